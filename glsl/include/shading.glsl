@@ -1,0 +1,18 @@
+// Phong shading shared by the renderers.
+#ifndef SHADING_GLSL
+#define SHADING_GLSL
+#include "frame.glsl"
+
+vec3 phong(vec3 n, vec3 world, vec3 albedo) {
+    vec3 v = normalize(frame.eye.xyz - world);
+    // Two-sided: a surface seen from behind is lit as its front.
+    if (dot(n, v) < 0.0) n = -n;
+    vec3 l = normalize(frame.light_dir.xyz);
+    float ndl = max(dot(n, l), 0.0);
+    vec3 r = reflect(-l, n);
+    float spec = ndl > 0.0 ? pow(max(dot(r, v), 0.0), frame.material.z) : 0.0;
+    return frame.light_color.rgb * (albedo * (frame.light_color.a + frame.material.x * ndl))
+         + frame.light_color.rgb * (frame.material.y * spec);
+}
+
+#endif

@@ -1,0 +1,288 @@
+//! Physical-device choice, the logical device, its queue and the memory allocator.
+
+use std::ffi::CStr;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use serde::Serialize;
+
+use crate::gpu::instance::{Instance, InstanceOptions};
+use crate::gpu::GpuError;
+
+/// What this project depends on, per physical device (`tetradisp devices`).
+#[derive(Clone, Debug, Serialize)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub device_type: String,
+    pub api_version: String,
+    pub driver_name: String,
+    pub driver_info: String,
+    pub vendor_id: u32,
+    pub device_id: u32,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period: f32,
+    /// Valid bits of timestamps on the chosen graphics queue family (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+    pub pipeline_statistics: bool,
+    pub geometry_shader: bool,
+    pub tessellation_shader: bool,
+    pub fill_mode_non_solid: bool,
+    pub max_fragment_input_components: u32,
+    pub max_push_constants_size: u32,
+    pub memory_types: u32,
+    /// All memory types are device-local and host-visible (lavapipe, integrated GPUs).
+    pub unified_memory: bool,
+    pub graphics_queue_family: Option<u32>,
+    /// Meets the project's minimum (Vulkan 1.3, a graphics queue).
+    pub usable: bool,
+}
+
+impl DeviceInfo {
+    fn rank(&self) -> u32 {
+        match self.device_type.as_str() {
+            "discrete" => 0,
+            "integrated" => 1,
+            "virtual" => 2,
+            "cpu" => 3,
+            _ => 4,
+        }
+    }
+}
+
+fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual",
+        vk::PhysicalDeviceType::CPU => "cpu",
+        _ => "other",
+    }
+}
+
+fn version_string(v: u32) -> String {
+    format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
+}
+
+fn cstr_field(bytes: &[std::ffi::c_char]) -> String {
+    // SAFETY: Vulkan guarantees these fixed arrays are NUL-terminated.
+    unsafe { CStr::from_ptr(bytes.as_ptr()) }.to_string_lossy().into_owned()
+}
+
+/// Describes every physical device the loader reports.
+pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>, GpuError> {
+    // SAFETY: enumeration on a live instance.
+    let devices = unsafe { instance.raw.enumerate_physical_devices() }?;
+    let mut out = Vec::new();
+    for (index, &pd) in devices.iter().enumerate() {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: queries on a physical device of this instance; props2 chain is well formed.
+        let (props, features, queues, memory) = unsafe {
+            instance.raw.get_physical_device_properties2(pd, &mut props2);
+            (
+                props2.properties,
+                instance.raw.get_physical_device_features(pd),
+                instance.raw.get_physical_device_queue_family_properties(pd),
+                instance.raw.get_physical_device_memory_properties(pd),
+            )
+        };
+        let graphics = queues.iter().position(|q| q.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        let types = &memory.memory_types[..memory.memory_type_count as usize];
+        let unified = types.iter().all(|t| {
+            t.property_flags
+                .contains(vk::MemoryPropertyFlags::DEVICE_LOCAL | vk::MemoryPropertyFlags::HOST_VISIBLE)
+        });
+        let info = DeviceInfo {
+            index,
+            name: cstr_field(&props.device_name),
+            device_type: type_name(props.device_type).into(),
+            api_version: version_string(props.api_version),
+            driver_name: cstr_field(&driver.driver_name),
+            driver_info: cstr_field(&driver.driver_info),
+            vendor_id: props.vendor_id,
+            device_id: props.device_id,
+            timestamp_period: props.limits.timestamp_period,
+            timestamp_valid_bits: graphics.map(|g| queues[g].timestamp_valid_bits).unwrap_or(0),
+            pipeline_statistics: features.pipeline_statistics_query == vk::TRUE,
+            geometry_shader: features.geometry_shader == vk::TRUE,
+            tessellation_shader: features.tessellation_shader == vk::TRUE,
+            fill_mode_non_solid: features.fill_mode_non_solid == vk::TRUE,
+            max_fragment_input_components: props.limits.max_fragment_input_components,
+            max_push_constants_size: props.limits.max_push_constants_size,
+            memory_types: memory.memory_type_count,
+            unified_memory: unified,
+            graphics_queue_family: graphics.map(|g| g as u32),
+            usable: graphics.is_some() && props.api_version >= vk::API_VERSION_1_3,
+        };
+        out.push((pd, info));
+    }
+    Ok(out)
+}
+
+/// Picks a device: an explicit index (`--device N`, else `TETRADISP_DEVICE`) wins; otherwise
+/// discrete, then integrated, then virtual, then CPU (lavapipe).
+pub fn choose(devices: &[(vk::PhysicalDevice, DeviceInfo)], explicit: Option<usize>) -> Result<usize, GpuError> {
+    if devices.is_empty() {
+        return Err(GpuError::NoDevice);
+    }
+    let explicit = match explicit {
+        Some(i) => Some(i),
+        None => match std::env::var("TETRADISP_DEVICE") {
+            Ok(s) if !s.trim().is_empty() => {
+                Some(s.trim().parse().map_err(|_| GpuError::BadDeviceIndex(s.clone(), devices.len()))?)
+            }
+            _ => None,
+        },
+    };
+    if let Some(i) = explicit {
+        let (_, info) = devices.get(i).ok_or_else(|| GpuError::BadDeviceIndex(i.to_string(), devices.len()))?;
+        if !info.usable {
+            return Err(GpuError::Unsuitable(info.name.clone()));
+        }
+        return Ok(i);
+    }
+    devices
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, info))| info.usable)
+        .min_by_key(|(_, (_, info))| info.rank())
+        .map(|(i, _)| i)
+        .ok_or(GpuError::NoDevice)
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct DeviceOptions {
+    pub instance: InstanceOptions,
+    /// Physical-device index; `None` = automatic (see [`choose`]).
+    pub device_index: Option<usize>,
+}
+
+/// Owns the logical device, its queue and the allocator. Everything created from the
+/// device holds an `Arc<Device>`, so the device is destroyed last (then the instance).
+pub struct Device {
+    pub instance: Arc<Instance>,
+    pub physical: vk::PhysicalDevice,
+    pub info: DeviceInfo,
+    pub raw: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub debug_utils: Option<ash::ext::debug_utils::Device>,
+    pub features: EnabledFeatures,
+}
+
+/// Optional features that were present and switched on.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnabledFeatures {
+    pub pipeline_statistics: bool,
+    pub fill_mode_non_solid: bool,
+    pub timestamps: bool,
+}
+
+impl Device {
+    pub fn new(options: &DeviceOptions) -> Result<Arc<Self>, GpuError> {
+        let instance = Instance::new(&options.instance)?;
+        let devices = enumerate(&instance)?;
+        let chosen = choose(&devices, options.device_index)?;
+        let (physical, info) = devices[chosen].clone();
+        let queue_family = info.graphics_queue_family.expect("usable devices have a graphics queue");
+
+        let features = EnabledFeatures {
+            pipeline_statistics: info.pipeline_statistics,
+            fill_mode_non_solid: info.fill_mode_non_solid,
+            timestamps: info.timestamp_valid_bits > 0,
+        };
+        let core = vk::PhysicalDeviceFeatures::default()
+            .pipeline_statistics_query(features.pipeline_statistics)
+            .fill_mode_non_solid(features.fill_mode_non_solid);
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
+        let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&core)
+            .push_next(&mut v12)
+            .push_next(&mut v13);
+        // SAFETY: `physical` comes from this instance; the create info outlives the call.
+        let raw = unsafe { instance.raw.create_device(physical, &create, None) }?;
+        // SAFETY: queue 0 of a family we asked one queue of.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| GpuError::Allocation(e.to_string()))?;
+        let debug_utils = instance.debug_utils.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let device = Arc::new(Self {
+            instance,
+            physical,
+            info,
+            raw,
+            queue,
+            queue_family,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            debug_utils,
+            features,
+        });
+        device.set_name(device.queue, "graphics queue");
+        Ok(device)
+    }
+
+    /// Gives an object a name that capture tools (RenderDoc, Nsight) and validation show.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(du) = &self.debug_utils else { return };
+        let name = std::ffi::CString::new(name).unwrap_or_default();
+        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        // SAFETY: `handle` is a live object of this device; naming is advisory.
+        unsafe {
+            let _ = du.set_debug_utils_object_name(&info);
+        }
+    }
+
+    /// Opens a debug label region in a command buffer (shown as a pass in capture tools).
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
+        let Some(du) = &self.debug_utils else { return };
+        let name = std::ffi::CString::new(name).unwrap_or_default();
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name).color([0.3, 0.6, 0.9, 1.0]);
+        // SAFETY: `cmd` is in the recording state (callers only label while recording).
+        unsafe { du.cmd_begin_debug_utils_label(cmd, &label) };
+    }
+
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        let Some(du) = &self.debug_utils else { return };
+        // SAFETY: paired with `begin_label` on the same recording command buffer.
+        unsafe { du.cmd_end_debug_utils_label(cmd) };
+    }
+
+    /// Waits until the GPU is idle (teardown, single-shot renders).
+    pub fn wait_idle(&self) -> Result<(), GpuError> {
+        // SAFETY: no other thread submits to this device while we wait.
+        unsafe { self.raw.device_wait_idle() }?;
+        Ok(())
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: every child object holds an Arc<Device>, so all are gone; the allocator's
+        // memory must be freed before the device it was allocated from.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

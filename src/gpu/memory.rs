@@ -1,0 +1,224 @@
+//! Buffers and images with memory from gpu-allocator. Each owns its allocation and frees it.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use crate::gpu::{Device, GpuError};
+
+pub struct Buffer {
+    device: Arc<Device>,
+    pub raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    pub size: u64,
+}
+
+impl Buffer {
+    pub fn new(
+        device: &Arc<Device>,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+        name: &str,
+    ) -> Result<Self, GpuError> {
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(4))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.raw.create_buffer(&info, None) }?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
+        let allocation = device
+            .allocator
+            .lock()
+            .unwrap()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| {
+                // SAFETY: `raw` has no memory bound and is not in use.
+                unsafe { device.raw.destroy_buffer(raw, None) };
+                GpuError::Allocation(format!("{name}: {e}"))
+            })?;
+        // SAFETY: the allocation satisfies `requirements` of `raw`.
+        unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
+        device.set_name(raw, name);
+        Ok(Self { device: device.clone(), raw, allocation: Some(allocation), size })
+    }
+
+    /// The mapped bytes, for host-visible buffers (None for device-only memory).
+    pub fn mapped(&self) -> Option<&[u8]> {
+        let a = self.allocation.as_ref()?;
+        a.mapped_slice().map(|s| &s[..self.size as usize])
+    }
+
+    pub fn mapped_mut(&mut self) -> Option<&mut [u8]> {
+        let size = self.size as usize;
+        let a = self.allocation.as_mut()?;
+        a.mapped_slice_mut().map(|s| &mut s[..size])
+    }
+
+    /// Pointer to the mapped bytes, for writers that fill disjoint ranges from many threads.
+    pub fn mapped_ptr(&self) -> Option<*mut u8> {
+        self.allocation.as_ref()?.mapped_ptr().map(|p| p.as_ptr() as *mut u8)
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator.lock().unwrap().free(a);
+        }
+        // SAFETY: owners drop buffers only after the GPU finished with them (frame fences).
+        unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+    }
+}
+
+/// A 2D image with one view over all its mips.
+pub struct Image {
+    device: Arc<Device>,
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    allocation: Option<Allocation>,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+    pub mip_levels: u32,
+    pub aspect: vk::ImageAspectFlags,
+}
+
+impl Image {
+    pub fn new(
+        device: &Arc<Device>,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        usage: vk::ImageUsageFlags,
+        mip_levels: u32,
+        name: &str,
+    ) -> Result<Self, GpuError> {
+        let aspect = match format {
+            vk::Format::D32_SFLOAT | vk::Format::D16_UNORM => vk::ImageAspectFlags::DEPTH,
+            _ => vk::ImageAspectFlags::COLOR,
+        };
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .mip_levels(mip_levels)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.raw.create_image(&info, None) }?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let allocation = device
+            .allocator
+            .lock()
+            .unwrap()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| {
+                // SAFETY: `raw` has no memory and is unused.
+                unsafe { device.raw.destroy_image(raw, None) };
+                GpuError::Allocation(format!("{name}: {e}"))
+            })?;
+        // SAFETY: the allocation satisfies `requirements` of `raw`.
+        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: aspect,
+                base_mip_level: 0,
+                level_count: mip_levels,
+                base_array_layer: 0,
+                layer_count: 1,
+            });
+        // SAFETY: `raw` is bound to memory; the view matches its format and mips.
+        let view = unsafe { device.raw.create_image_view(&view_info, None) }?;
+        device.set_name(raw, name);
+        device.set_name(view, &format!("{name} view"));
+        Ok(Self { device: device.clone(), raw, view, allocation: Some(allocation), format, extent, mip_levels, aspect })
+    }
+
+    pub fn full_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: self.aspect,
+            base_mip_level: 0,
+            level_count: self.mip_levels,
+            base_array_layer: 0,
+            layer_count: 1,
+        }
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: owners drop images only after the GPU finished with them.
+        unsafe {
+            self.device.raw.destroy_image_view(self.view, None);
+            self.device.raw.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator.lock().unwrap().free(a);
+        }
+    }
+}
+
+/// One image layout transition with synchronization2.
+#[allow(clippy::too_many_arguments)]
+pub fn image_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    (src_stage, src_access, old_layout): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    (dst_stage, dst_access, new_layout): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) {
+    let barrier = [vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .dst_stage_mask(dst_stage)
+        .dst_access_mask(dst_access)
+        .old_layout(old_layout)
+        .new_layout(new_layout)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range)];
+    let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
+    // SAFETY: `cmd` is recording; the barrier names a live image of this device.
+    unsafe { device.raw.cmd_pipeline_barrier2(cmd, &dep) };
+}
+
+/// A global memory barrier (buffer copies before use, device writes before host reads).
+pub fn memory_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    (src_stage, src_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
+    (dst_stage, dst_access): (vk::PipelineStageFlags2, vk::AccessFlags2),
+) {
+    let barrier = [vk::MemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .dst_stage_mask(dst_stage)
+        .dst_access_mask(dst_access)];
+    let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+    // SAFETY: `cmd` is recording.
+    unsafe { device.raw.cmd_pipeline_barrier2(cmd, &dep) };
+}

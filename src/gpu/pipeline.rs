@@ -1,0 +1,168 @@
+//! Graphics pipelines for dynamic rendering into the offscreen target's formats.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::gpu::target::{COLOR_FORMAT, DEPTH_FORMAT};
+use crate::gpu::{Device, GpuError};
+
+/// Creates a shader module from embedded SPIR-V; the caller destroys it after pipeline creation.
+fn shader_module(device: &Device, spirv: &[u8], name: &str) -> Result<vk::ShaderModule, GpuError> {
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|_| vk::Result::ERROR_INVALID_SHADER_NV)?;
+    // SAFETY: `words` is SPIR-V produced by glslang at build time.
+    let module = unsafe { device.raw.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) }?;
+    device.set_name(module, name);
+    Ok(module)
+}
+
+/// How a pipeline is built; defaults suit an opaque, depth-tested triangle list.
+pub struct PipelineDesc<'a> {
+    pub name: &'a str,
+    pub vertex_spirv: &'a [u8],
+    pub fragment_spirv: &'a [u8],
+    pub vertex_bindings: Vec<vk::VertexInputBindingDescription>,
+    pub vertex_attributes: Vec<vk::VertexInputAttributeDescription>,
+    pub set_layouts: Vec<vk::DescriptorSetLayout>,
+    pub push_constant_bytes: u32,
+    pub topology: vk::PrimitiveTopology,
+    pub polygon_mode: vk::PolygonMode,
+    pub cull_mode: vk::CullModeFlags,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    /// Specialisation constants of the fragment stage: (constant id, value).
+    pub fragment_constants: Vec<(u32, u32)>,
+    /// Depth bias (slope, constant) for overlays that must win against coplanar surfaces.
+    pub depth_bias: Option<(f32, f32)>,
+}
+
+impl<'a> PipelineDesc<'a> {
+    pub fn new(name: &'a str, vertex_spirv: &'a [u8], fragment_spirv: &'a [u8]) -> Self {
+        Self {
+            name,
+            vertex_spirv,
+            fragment_spirv,
+            vertex_bindings: Vec::new(),
+            vertex_attributes: Vec::new(),
+            set_layouts: Vec::new(),
+            push_constant_bytes: 0,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            polygon_mode: vk::PolygonMode::FILL,
+            cull_mode: vk::CullModeFlags::NONE,
+            depth_test: true,
+            depth_write: true,
+            fragment_constants: Vec::new(),
+            depth_bias: None,
+        }
+    }
+}
+
+/// Owns a pipeline and its layout.
+pub struct Pipeline {
+    device: Arc<Device>,
+    pub raw: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+}
+
+impl Pipeline {
+    pub fn new(device: &Arc<Device>, desc: &PipelineDesc) -> Result<Self, GpuError> {
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::ALL_GRAPHICS,
+            offset: 0,
+            size: desc.push_constant_bytes,
+        }];
+        let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&desc.set_layouts);
+        if desc.push_constant_bytes > 0 {
+            layout_info = layout_info.push_constant_ranges(&push);
+        }
+        // SAFETY: the set layouts are live for the call.
+        let layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }?;
+        device.set_name(layout, &format!("{} layout", desc.name));
+
+        let vs = shader_module(device, desc.vertex_spirv, &format!("{} vs", desc.name))?;
+        let fs = shader_module(device, desc.fragment_spirv, &format!("{} fs", desc.name))?;
+        let spec_data: Vec<u32> = desc.fragment_constants.iter().map(|c| c.1).collect();
+        let spec_entries: Vec<vk::SpecializationMapEntry> = desc
+            .fragment_constants
+            .iter()
+            .enumerate()
+            .map(|(i, c)| vk::SpecializationMapEntry { constant_id: c.0, offset: i as u32 * 4, size: 4 })
+            .collect();
+        let spec = vk::SpecializationInfo::default().map_entries(&spec_entries).data(bytemuck::cast_slice(&spec_data));
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs)
+                .name(c"main")
+                .specialization_info(&spec),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&desc.vertex_bindings)
+            .vertex_attribute_descriptions(&desc.vertex_attributes);
+        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let mut raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(desc.polygon_mode)
+            .cull_mode(desc.cull_mode)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        if let Some((slope, constant)) = desc.depth_bias {
+            raster = raster.depth_bias_enable(true).depth_bias_slope_factor(slope).depth_bias_constant_factor(constant);
+        }
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        // Reverse-Z: nearer is greater.
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(desc.depth_test)
+            .depth_write_enable(desc.depth_write)
+            .depth_compare_op(vk::CompareOp::GREATER);
+        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let color_formats = [COLOR_FORMAT];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&color_formats)
+            .depth_attachment_format(DEPTH_FORMAT);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&input_assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout)
+            .push_next(&mut rendering);
+        // SAFETY: all state structs live until the call returns; modules are destroyed after.
+        let result = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+        // SAFETY: modules are no longer needed once pipeline creation returned.
+        unsafe {
+            device.raw.destroy_shader_module(vs, None);
+            device.raw.destroy_shader_module(fs, None);
+        }
+        let raw = match result {
+            Ok(p) => p[0],
+            Err((_, e)) => {
+                // SAFETY: the layout is unused.
+                unsafe { device.raw.destroy_pipeline_layout(layout, None) };
+                return Err(e.into());
+            }
+        };
+        device.set_name(raw, desc.name);
+        Ok(Self { device: device.clone(), raw, layout })
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: owners drop pipelines after the frames using them retired.
+        unsafe {
+            self.device.raw.destroy_pipeline(self.raw, None);
+            self.device.raw.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}

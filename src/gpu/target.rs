@@ -1,0 +1,218 @@
+//! Offscreen render target: RGBA8 sRGB colour and D32 reverse-Z depth, with read-back of
+//! colour (to an RGBA8 image) and depth (to view-axis distance, for PFM export).
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::gpu::memory::{image_barrier, memory_barrier, Buffer, Image};
+use crate::gpu::{Device, GpuError};
+
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Reverse-Z: the depth buffer is cleared to 0 (= the far plane and beyond).
+pub const DEPTH_CLEAR: f32 = 0.0;
+
+pub struct OffscreenTarget {
+    device: Arc<Device>,
+    pub color: Image,
+    pub depth: Image,
+    color_readback: Buffer,
+    depth_readback: Buffer,
+    pub extent: vk::Extent2D,
+    pub clear_color: [f32; 4],
+}
+
+impl OffscreenTarget {
+    pub fn new(device: &Arc<Device>, width: u32, height: u32) -> Result<Self, GpuError> {
+        let extent = vk::Extent2D { width, height };
+        let color = Image::new(
+            device,
+            extent,
+            COLOR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            1,
+            "offscreen colour",
+        )?;
+        let depth = Image::new(
+            device,
+            extent,
+            DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            1,
+            "offscreen depth",
+        )?;
+        let bytes = width as u64 * height as u64 * 4;
+        let color_readback =
+            Buffer::new(device, bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "colour read-back")?;
+        let depth_readback =
+            Buffer::new(device, bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "depth read-back")?;
+        Ok(Self {
+            device: device.clone(),
+            color,
+            depth,
+            color_readback,
+            depth_readback,
+            extent,
+            clear_color: [0.0, 0.0, 0.0, 0.0],
+        })
+    }
+
+    /// Transitions both attachments (contents discarded) and begins dynamic rendering with
+    /// cleared colour and depth.
+    pub fn begin_rendering(&self, cmd: vk::CommandBuffer) {
+        let d = &self.device;
+        image_barrier(
+            d,
+            cmd,
+            self.color.raw,
+            self.color.full_range(),
+            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::empty(), vk::ImageLayout::UNDEFINED),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+        );
+        image_barrier(
+            d,
+            cmd,
+            self.depth.raw,
+            self.depth.full_range(),
+            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::empty(), vk::ImageLayout::UNDEFINED),
+            (
+                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
+        );
+        let color = [vk::RenderingAttachmentInfo::default()
+            .image_view(self.color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: self.clear_color } })];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(self.depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: DEPTH_CLEAR, stencil: 0 } });
+        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: self.extent };
+        let info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&color)
+            .depth_attachment(&depth);
+        let viewport = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: self.extent.width as f32,
+            height: self.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        // SAFETY: `cmd` is recording outside any render pass; the attachments are in the
+        // layouts named above.
+        unsafe {
+            d.raw.cmd_begin_rendering(cmd, &info);
+            d.raw.cmd_set_viewport(cmd, 0, &viewport);
+            d.raw.cmd_set_scissor(cmd, 0, &[area]);
+        }
+    }
+
+    pub fn end_rendering(&self, cmd: vk::CommandBuffer) {
+        // SAFETY: paired with `begin_rendering`.
+        unsafe { self.device.raw.cmd_end_rendering(cmd) };
+    }
+
+    /// Records copies of colour and depth into the read-back buffers (after `end_rendering`).
+    /// Read them with [`Self::read_color`] / [`Self::read_depth`] once the frame's fence signalled.
+    pub fn record_readback(&self, cmd: vk::CommandBuffer) {
+        let d = &self.device;
+        image_barrier(
+            d,
+            cmd,
+            self.color.raw,
+            self.color.full_range(),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        );
+        image_barrier(
+            d,
+            cmd,
+            self.depth.raw,
+            self.depth.full_range(),
+            (
+                vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        );
+        let region = |aspect| {
+            [vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: aspect,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 })]
+        };
+        // SAFETY: images are in TRANSFER_SRC_OPTIMAL; the buffers are large enough (w·h·4).
+        unsafe {
+            d.raw.cmd_copy_image_to_buffer(
+                cmd,
+                self.color.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.color_readback.raw,
+                &region(vk::ImageAspectFlags::COLOR),
+            );
+            d.raw.cmd_copy_image_to_buffer(
+                cmd,
+                self.depth.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.depth_readback.raw,
+                &region(vk::ImageAspectFlags::DEPTH),
+            );
+        }
+        memory_barrier(
+            d,
+            cmd,
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+        );
+    }
+
+    /// Colour of the last read-back, row 0 at the top.
+    pub fn read_color(&self) -> image::RgbaImage {
+        let bytes = self.color_readback.mapped().expect("read-back is host visible").to_vec();
+        image::RgbaImage::from_raw(self.extent.width, self.extent.height, bytes).expect("w·h·4 bytes")
+    }
+
+    /// Raw reverse-Z depth values of the last read-back, row 0 at the top.
+    pub fn read_depth_raw(&self) -> Vec<f32> {
+        bytemuck::cast_slice(self.depth_readback.mapped().expect("read-back is host visible")).to_vec()
+    }
+
+    /// View-axis distance per pixel (+inf where nothing was drawn), row 0 at the top.
+    pub fn read_depth(&self, near: f32, far: f32) -> Vec<f32> {
+        self.read_depth_raw().into_iter().map(|d| view_depth_from_reverse_z(d, near, far)).collect()
+    }
+}
+
+/// Inverse of the reverse-Z mapping d = n (f − z) / (z (f − n)): z = n f / (d (f − n) + n).
+/// The cleared value 0 (nothing drawn) maps to +inf.
+pub fn view_depth_from_reverse_z(d: f32, near: f32, far: f32) -> f32 {
+    if d <= DEPTH_CLEAR {
+        return f32::INFINITY;
+    }
+    let (n, f) = (near as f64, far as f64);
+    (n * f / (d as f64 * (f - n) + n)) as f32
+}

@@ -1,0 +1,260 @@
+//! The `tetradisp` command.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use tetradisp::gpu::{self, Device, DeviceOptions, GpuError, InstanceOptions};
+use tetradisp::image_io;
+use tetradisp::render::frame_loop::FrameLoop;
+use tetradisp::render::mesh::MeshRenderer;
+use tetradisp::render::FrameView;
+use tetradisp::scene::{load_scene as load_scene_file, presets, Scene};
+use tetradisp::shell::{Shell, ShellOptions};
+
+#[derive(Parser)]
+#[command(name = "tetradisp", version, about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan")]
+struct Cli {
+    /// Enable the Khronos validation layer (messages are printed to stderr).
+    #[arg(long, global = true)]
+    validate: bool,
+    /// Physical device index (see `tetradisp devices`); overrides TETRADISP_DEVICE.
+    #[arg(long, global = true)]
+    device: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List Vulkan devices and what this project depends on.
+    Devices {
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Render one frame to PNG (and optionally depth to PFM) and print its frame report.
+    Render(RenderArgs),
+    /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
+    Shell {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+}
+
+/// Which scene to use: a built-in preset or a TOML file.
+#[derive(clap::Args, Clone)]
+struct SceneArgs {
+    /// Built-in scene (see `tetradisp scenes`).
+    #[arg(long, conflicts_with = "scene")]
+    preset: Option<String>,
+    /// Scene file (TOML, see README.md).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Image size WIDTHxHEIGHT (overrides the scene).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Ray samples per fragment (overrides the scene).
+    #[arg(long)]
+    samples: Option<u32>,
+    /// The paper's [0, 1] shell instead of tight per-vertex bounds.
+    #[arg(long)]
+    loose_shell: bool,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Colour output (PNG).
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Depth output: view-axis distance per pixel, PFM.
+    #[arg(long)]
+    depth_out: Option<PathBuf>,
+    /// Frame report as JSON.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Frames rendered before the reported one (shader JIT and first-touch memory settle).
+    #[arg(long, default_value_t = 3)]
+    warmup: usize,
+    /// Print the scene as TOML (a file that reproduces it) and exit.
+    #[arg(long)]
+    dump_scene: bool,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("size {s:?} must be between 1x1 and 16384x16384"));
+    }
+    Ok((w, h))
+}
+
+/// An error in what the user gave us (exit code 2), as opposed to a failure while running.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct InputError(String);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let missing_vulkan = e.downcast_ref::<GpuError>().is_some_and(GpuError::is_missing_vulkan);
+            if missing_vulkan || e.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn device_options(cli: &Cli) -> DeviceOptions {
+    DeviceOptions {
+        instance: InstanceOptions { validation: cli.validate, echo_messages: cli.validate },
+        device_index: cli.device,
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Devices { json } => devices(&cli, *json),
+        Command::Scenes => {
+            for (name, what) in presets::PRESETS {
+                println!("{name:12} {what}");
+            }
+            Ok(())
+        }
+        Command::Render(args) => render(&cli, args),
+        Command::Shell { scene } => shell(scene),
+    }
+}
+
+fn devices(cli: &Cli, json: bool) -> anyhow::Result<()> {
+    let instance = gpu::instance::Instance::new(&device_options(cli).instance)?;
+    let list = gpu::device::enumerate(&instance)?;
+    if list.is_empty() {
+        return Err(GpuError::NoDevice.into());
+    }
+    let chosen = gpu::device::choose(&list, cli.device).ok();
+    if json {
+        let infos: Vec<_> = list.iter().map(|(_, i)| i).collect();
+        println!("{}", serde_json::to_string_pretty(&infos)?);
+        return Ok(());
+    }
+    for (_, d) in &list {
+        let mark = if Some(d.index) == chosen { "*" } else { " " };
+        println!("{mark}[{}] {} ({}, Vulkan {})", d.index, d.name, d.device_type, d.api_version);
+        println!("     driver                 {} — {}", d.driver_name, d.driver_info);
+        println!("     timestampPeriod        {} ns", d.timestamp_period);
+        println!("     timestampValidBits     {}", d.timestamp_valid_bits);
+        println!("     pipeline statistics    {}", d.pipeline_statistics);
+        println!("     geometry shader        {}", d.geometry_shader);
+        println!("     tessellation shader    {}", d.tessellation_shader);
+        println!("     wireframe (non-solid)  {}", d.fill_mode_non_solid);
+        println!("     max fragment inputs    {} components", d.max_fragment_input_components);
+        println!("     max push constants     {} bytes", d.max_push_constants_size);
+        println!("     memory types           {} ({})", d.memory_types, if d.unified_memory { "unified: all device-local + host-visible" } else { "discrete" });
+        if !d.usable {
+            println!("     (not usable: needs Vulkan 1.3 and a graphics queue)");
+        }
+    }
+    Ok(())
+}
+
+fn load_scene(args: &SceneArgs, default_preset: &str) -> anyhow::Result<Scene> {
+    let mut scene = match (&args.preset, &args.scene) {
+        (_, Some(path)) => load_scene_file(path).map_err(|e| InputError(e.to_string()))?,
+        (preset, None) => {
+            let name = preset.as_deref().unwrap_or(default_preset);
+            presets::preset(name)
+                .ok_or_else(|| InputError(format!("unknown preset {name:?}; `tetradisp scenes` lists them")))?
+                .map_err(|e| InputError(e.to_string()))?
+        }
+    };
+    if let Some((w, h)) = args.size {
+        scene.desc.render.width = w;
+        scene.desc.render.height = h;
+    }
+    if let Some(n) = args.samples {
+        if n == 0 || n > 1024 {
+            return Err(InputError(format!("--samples {n} must be within 1..=1024")).into());
+        }
+        scene.desc.render.samples = n;
+    }
+    if args.loose_shell {
+        scene.desc.shell.loose = true;
+    }
+    Ok(scene)
+}
+
+fn frame_view(scene: &Scene) -> FrameView {
+    let r = &scene.desc.render;
+    FrameView {
+        camera: scene.camera(),
+        light: scene.desc.light,
+        width: r.width,
+        height: r.height,
+        scale: scene.scale(),
+        samples: r.samples,
+    }
+}
+
+fn shell(args: &SceneArgs) -> anyhow::Result<()> {
+    let scene = load_scene(args, "crater")?;
+    let heights = scene.heights.as_ref().ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
+    let s = &scene.desc.shell;
+    let shell = Shell::build(&scene.mesh, heights, scene.scale(), ShellOptions { loose: s.loose, min_thickness: s.min_thickness });
+    let st = &shell.stats;
+    println!(
+        "{}: {} triangles, {} prisms, {} tetrahedra, shell volume {:.6} (bounds: {}), mean thickness {:.6}, built in {:.3} ms",
+        scene.name,
+        st.triangles,
+        st.prisms,
+        st.tetrahedra,
+        st.volume,
+        if s.loose { "loose [0,1]" } else { "tight" },
+        st.mean_thickness,
+        st.build_ms
+    );
+    if scene.mesh_fixes.degenerate_triangles_dropped > 0 {
+        println!("  dropped {} degenerate triangles", scene.mesh_fixes.degenerate_triangles_dropped);
+    }
+    Ok(())
+}
+
+fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
+    let scene = load_scene(&args.scene, "plane")?;
+    if args.dump_scene {
+        print!("{}", scene.desc.to_toml());
+        return Ok(());
+    }
+    let view = frame_view(&scene);
+    let device = Device::new(&device_options(cli))?;
+    let mut frames = FrameLoop::new(&device, view.width, view.height)?;
+    let mut renderer = MeshRenderer::new(&device, &frames.ring, &scene.mesh)?;
+    frames.run(&mut renderer, &view, 0, args.warmup)?;
+    let out = frames.render_one(&mut renderer, &view)?;
+    image_io::write_png(&args.output, &out.color)?;
+    if let Some(p) = &args.depth_out {
+        image_io::write_pfm(p, view.width, view.height, &out.depth)?;
+    }
+    if let Some(p) = &args.report {
+        std::fs::write(p, serde_json::to_string_pretty(&out.report)?).with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!("{}", out.report);
+    let messages = device.instance.log.count();
+    if messages > 0 {
+        eprintln!("warning: {messages} validation/debug messages (see above)");
+    }
+    Ok(())
+}

@@ -1,0 +1,62 @@
+//! Renderers behind one small interface: the frame loop (`render::frame_loop`) owns the
+//! target, the frames in flight and the timing; a renderer only prepares and draws.
+
+pub mod frame_loop;
+pub mod mesh;
+
+use glam::Mat4;
+
+use crate::gpu::frames::Frame;
+use crate::gpu::shaders::FrameUniforms;
+use crate::scene::{Camera, Light};
+
+/// What a frame is rendered from.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameView {
+    pub camera: Camera,
+    pub light: Light,
+    pub width: u32,
+    pub height: u32,
+    /// Displacement scale s (world units at height 1.0).
+    pub scale: f32,
+    /// Ray samples N per fragment.
+    pub samples: u32,
+}
+
+impl FrameView {
+    pub fn aspect(&self) -> f32 {
+        self.width as f32 / self.height as f32
+    }
+    pub fn view_proj(&self) -> Mat4 {
+        self.camera.proj(self.aspect()) * self.camera.view()
+    }
+
+    pub fn uniforms(&self) -> FrameUniforms {
+        let view = self.camera.view();
+        let proj = self.camera.proj(self.aspect());
+        let l = glam::Vec3::from(self.light.direction).normalize_or(glam::Vec3::Y);
+        let e = self.camera.eye;
+        FrameUniforms {
+            view: view.to_cols_array_2d(),
+            proj: proj.to_cols_array_2d(),
+            view_proj: (proj * view).to_cols_array_2d(),
+            eye: [e[0], e[1], e[2], 1.0],
+            light_dir: [l.x, l.y, l.z, 0.0],
+            light_color: [self.light.color[0], self.light.color[1], self.light.color[2], self.light.ambient],
+            material: [self.light.diffuse, self.light.specular, self.light.shininess, 0.0],
+            albedo: [self.light.albedo[0], self.light.albedo[1], self.light.albedo[2], 1.0],
+            depth_params: [self.camera.near, self.camera.far, self.width as f32, self.height as f32],
+            displacement: [self.scale, self.samples as f32, 0.0, 0.0],
+        }
+    }
+}
+
+/// One way of drawing a scene.
+pub trait Renderer {
+    fn name(&self) -> &'static str;
+    /// CPU work and transfers of this frame, recorded before the target's render pass
+    /// (decomposition, staging, uploads). The frame's uniforms are already written.
+    fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> anyhow::Result<()>;
+    /// Draw commands inside the target's render pass.
+    fn draw(&mut self, frame: &mut Frame, view: &FrameView);
+}

@@ -1,0 +1,330 @@
+//! Scene files (TOML) and their construction into a [`Scene`]. Presets are the same
+//! descriptions built into the binary, so `--dump-scene` prints a file that reproduces them.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scene::heightmap::{procedural, Channel, HeightMap, Wrap};
+use crate::scene::mesh::{Mesh, MeshFixes};
+use crate::scene::{generators, obj, Camera, Light};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    pub mesh: MeshDesc,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<DisplacementDesc>,
+    pub camera: Camera,
+    #[serde(default)]
+    pub render: RenderDesc,
+    #[serde(default)]
+    pub light: Light,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<TextureDesc>,
+    #[serde(default)]
+    pub shell: ShellDesc,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshKind {
+    Plane,
+    Cylinder,
+    Sphere,
+    Obj,
+}
+
+/// Subdivision count: one number (n × n for a plane; n around × n/2 along otherwise) or
+/// `[around, along]`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Subdivisions {
+    One(u32),
+    Two([u32; 2]),
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    pub kind: MeshKind,
+    /// plane: [extent x, extent z]; cylinder: [radius, height]; sphere: [radius].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<Vec<f32>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub subdivisions: Option<Subdivisions>,
+    /// obj: the file (relative to the scene file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// cylinder: y of the v = 0 rim (default: height / 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top: Option<f32>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisplacementDesc {
+    /// PNG height map, relative to the scene file; `@assets/NAME` names a built-in asset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<String>,
+    /// half-donut | crater | sine | steps | spikes | constant | ramp
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub procedural: Option<String>,
+    /// Procedural maps: texels per side (default 256).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<u32>,
+    /// Procedural parameter: sine frequency, steps levels, spikes spacing, constant value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub param: Option<f32>,
+    /// World units at height 1.0.
+    pub scale: f32,
+    #[serde(default)]
+    pub wrap: Wrap,
+    /// Which channel of a colour PNG holds the height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel: Option<Channel>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderDesc {
+    pub width: u32,
+    pub height: u32,
+    /// Ray samples N per fragment.
+    pub samples: u32,
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        Self { width: 500, height: 500, samples: 4 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureDesc {
+    /// Colour PNG/JPEG, relative to the scene file or `@assets/NAME`.
+    pub map: String,
+    /// Its own uv set: uv_texture = uv · uv_scale + uv_offset.
+    #[serde(default = "one2")]
+    pub uv_scale: [f32; 2],
+    #[serde(default)]
+    pub uv_offset: [f32; 2],
+}
+
+fn one2() -> [f32; 2] {
+    [1.0, 1.0]
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShellDesc {
+    /// The paper's [0, 1] shell instead of tight per-vertex bounds.
+    pub loose: bool,
+    /// Smallest hmax − hmin at a vertex, in height units (keeps tetrahedra non-degenerate).
+    pub min_thickness: f32,
+}
+
+impl Default for ShellDesc {
+    fn default() -> Self {
+        Self { loose: false, min_thickness: 0.01 }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{context}: {message}")]
+    Invalid { context: String, message: String },
+    #[error("{0}")]
+    Io(String),
+}
+
+/// Files shipped in the binary, addressed as `@assets/NAME` in scene files.
+pub const BUILTIN_ASSETS: &[(&str, &[u8])] = &[
+    ("jacksboro_dem_16bit.png", include_bytes!("../../assets/jacksboro_dem_16bit.png")),
+    ("head_cyberware_paul_cyl_16bit.png", include_bytes!("../../assets/head_cyberware_paul_cyl_16bit.png")),
+    ("earth_etopo5_1024x512_16bit.png", include_bytes!("../../assets/earth_etopo5_1024x512_16bit.png")),
+    ("bluemarble_1024x512.png", include_bytes!("../../assets/bluemarble_1024x512.png")),
+];
+
+/// A scene ready to render.
+#[derive(Clone)]
+pub struct Scene {
+    pub name: String,
+    pub desc: SceneDesc,
+    pub mesh: Mesh,
+    pub mesh_fixes: MeshFixes,
+    pub heights: Option<HeightMap>,
+    pub texture: Option<image::RgbaImage>,
+}
+
+impl Scene {
+    pub fn camera(&self) -> Camera {
+        self.desc.camera
+    }
+    pub fn scale(&self) -> f32 {
+        self.desc.displacement.as_ref().map_or(0.0, |d| d.scale)
+    }
+}
+
+impl SceneDesc {
+    pub fn from_toml(text: &str, path: &str) -> Result<Self, SceneError> {
+        // toml's messages name the line, column and key ("unknown field `x`").
+        toml::from_str(text).map_err(|e| SceneError::Parse { path: path.to_string(), message: e.to_string() })
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("scene descriptions serialise")
+    }
+
+    /// Builds meshes and maps; `base` resolves relative paths (the scene file's folder).
+    pub fn build(&self, name: &str, base: &Path) -> Result<Scene, SceneError> {
+        let invalid = |context: &str, message: String| SceneError::Invalid { context: format!("{name}: {context}"), message };
+        self.camera.validate().map_err(|m| invalid("[camera]", m))?;
+        let r = &self.render;
+        if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
+            return Err(invalid("[render] width/height", format!("{}×{} must be within 1..=16384", r.width, r.height)));
+        }
+        if r.samples == 0 || r.samples > 1024 {
+            return Err(invalid("[render] samples", format!("{} must be within 1..=1024", r.samples)));
+        }
+        if !(self.shell.min_thickness > 0.0 && self.shell.min_thickness <= 1.0) {
+            return Err(invalid("[shell] min_thickness", format!("{} must lie in (0, 1]", self.shell.min_thickness)));
+        }
+        let mut mesh = self.build_mesh(base).map_err(|m| invalid("[mesh]", m))?;
+        let heights = match &self.displacement {
+            None => None,
+            Some(d) => {
+                if !d.scale.is_finite() {
+                    return Err(invalid("[displacement] scale", format!("{} is not finite", d.scale)));
+                }
+                Some(d.build(base).map_err(|m| invalid("[displacement]", m))?)
+            }
+        };
+        let fixes = mesh.validate(heights.is_some()).map_err(|e| invalid("[mesh]", e.to_string()))?;
+        let texture = match &self.texture {
+            None => None,
+            Some(t) => Some(load_image(&t.map, base).map_err(|m| invalid("[texture] map", m))?.to_rgba8()),
+        };
+        Ok(Scene { name: name.to_string(), desc: self.clone(), mesh, mesh_fixes: fixes, heights, texture })
+    }
+
+    fn build_mesh(&self, base: &Path) -> Result<Mesh, String> {
+        let m = &self.mesh;
+        let size = |n: usize, default: &[f32]| -> Result<Vec<f32>, String> {
+            let s = m.size.clone().unwrap_or_else(|| default.to_vec());
+            if s.len() != n || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(format!("size = {s:?}: need {n} positive number(s)"));
+            }
+            Ok(s)
+        };
+        let subdiv = |default: [u32; 2]| -> Result<[u32; 2], String> {
+            let s = match m.subdivisions {
+                None => default,
+                Some(Subdivisions::One(n)) => [n, (n / 2).max(1)],
+                Some(Subdivisions::Two(s)) => s,
+            };
+            if s[0] == 0 || s[1] == 0 || s[0] as u64 * s[1] as u64 > 4_000_000 {
+                return Err(format!("subdivisions = {s:?} must be positive and at most 4M cells"));
+            }
+            Ok(s)
+        };
+        Ok(match m.kind {
+            MeshKind::Plane => {
+                let s = size(2, &[2.0, 2.0])?;
+                let n = match m.subdivisions {
+                    Some(Subdivisions::Two(_)) => return Err("plane subdivisions is one number (n × n quads)".into()),
+                    _ => subdiv([16, 16])?[0],
+                };
+                generators::plane([s[0], s[1]], n)
+            }
+            MeshKind::Cylinder => {
+                let s = size(2, &[0.5, 1.0])?;
+                let [around, along] = subdiv([32, 8])?;
+                generators::cylinder(s[0], s[1], m.top.unwrap_or(s[1] / 2.0), around, along)
+            }
+            MeshKind::Sphere => {
+                let s = size(1, &[1.0])?;
+                let [around, along] = subdiv([32, 16])?;
+                generators::sphere(s[0], around, along)
+            }
+            MeshKind::Obj => {
+                let p = m.path.as_ref().ok_or("kind = \"obj\" needs path = \"FILE.obj\"")?;
+                obj::load_obj(&base.join(p)).map_err(|e| e.to_string())?
+            }
+        })
+    }
+}
+
+impl DisplacementDesc {
+    fn build(&self, base: &Path) -> Result<HeightMap, String> {
+        let mut map = match (&self.map, &self.procedural) {
+            (Some(_), Some(_)) => return Err("give either map or procedural, not both".into()),
+            (None, None) => return Err("needs map = \"FILE.png\" or procedural = \"NAME\"".into()),
+            (Some(m), None) => load_height_map(m, base, self.channel)?,
+            (None, Some(p)) => {
+                let n = self.resolution.unwrap_or(256);
+                if !(2..=8192).contains(&n) {
+                    return Err(format!("resolution = {n} must be within 2..=8192"));
+                }
+                let param = self.param;
+                match p.as_str() {
+                    "half-donut" => procedural::half_donut(n),
+                    "crater" => procedural::crater(n),
+                    "sine" => procedural::sine(n, param.unwrap_or(4.0)),
+                    "steps" => procedural::steps(n, param.unwrap_or(4.0) as u32),
+                    "spikes" => procedural::spikes(n, param.unwrap_or(16.0) as u32),
+                    "constant" => procedural::constant(n, param.unwrap_or(0.5)),
+                    "ramp" => procedural::ramp(n),
+                    other => {
+                        return Err(format!(
+                            "procedural = {other:?} is not one of half-donut, crater, sine, steps, spikes, constant, ramp"
+                        ))
+                    }
+                }
+            }
+        };
+        map.wrap = self.wrap;
+        Ok(map)
+    }
+}
+
+fn resolve(name: &str, base: &Path) -> Result<Result<&'static [u8], PathBuf>, String> {
+    if let Some(asset) = name.strip_prefix("@assets/") {
+        return BUILTIN_ASSETS
+            .iter()
+            .find(|(n, _)| *n == asset)
+            .map(|(_, b)| Ok(*b))
+            .ok_or_else(|| format!("no built-in asset {asset:?}"));
+    }
+    Ok(Err(base.join(name)))
+}
+
+fn load_image(name: &str, base: &Path) -> Result<image::DynamicImage, String> {
+    match resolve(name, base)? {
+        Ok(bytes) => image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}")),
+        Err(path) => image::open(&path).map_err(|e| format!("{}: {e}", path.display())),
+    }
+}
+
+fn load_height_map(name: &str, base: &Path, channel: Option<Channel>) -> Result<HeightMap, String> {
+    match resolve(name, base)? {
+        Ok(bytes) => {
+            // Built-in assets are decoded through a temporary file-free path.
+            let img = image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}"))?;
+            HeightMap::from_image(&img, channel, Wrap::Clamp).map_err(|m| format!("{name}: {m}"))
+        }
+        Err(path) => HeightMap::load_png(&path, channel, Wrap::Clamp).map_err(|e| e.to_string()),
+    }
+}
+
+/// Reads and builds a scene file.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io(format!("{}: {e}", path.display())))?;
+    let desc = SceneDesc::from_toml(&text, &path.display().to_string())?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    desc.build(&name, base)
+}

@@ -1,0 +1,14 @@
+//! Scene input: meshes, generators, OBJ, height maps, textures, cameras and scene files.
+
+pub mod camera;
+pub mod file;
+pub mod generators;
+pub mod heightmap;
+pub mod mesh;
+pub mod obj;
+pub mod presets;
+
+pub use camera::{Camera, Light};
+pub use file::{load_scene, Scene, SceneDesc};
+pub use heightmap::HeightMap;
+pub use mesh::Mesh;

@@ -1,0 +1,58 @@
+//! Per-vertex tight height bounds (DESIGN §1): hmin/hmax at each vertex from the min–max
+//! pyramid over the uv footprint of every incident triangle, per welded id so that seam
+//! duplicates agree and neighbouring prisms share their side faces exactly.
+
+use crate::scene::heightmap::HeightMap;
+use crate::scene::Mesh;
+
+/// (hmin, hmax) per mesh vertex.
+///
+/// Conservative for the linear interpolation used inside a prism: for a point with
+/// barycentrics b in triangle T, Σ bᵢ·hminᵢ ≤ min over T's footprint ≤ D, because every
+/// hminᵢ is a minimum over a set that includes T's footprint (likewise for hmax).
+pub fn tight_bounds(mesh: &Mesh, heights: &HeightMap, min_thickness: f32) -> Vec<(f32, f32)> {
+    let pyramid = heights.min_max_pyramid();
+    let ids = mesh.weld.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut per_id = vec![(f32::INFINITY, f32::NEG_INFINITY); ids];
+    for t in &mesh.triangles {
+        let uv = t.map(|i| mesh.uvs[i as usize]);
+        // The triangle's uv bounding box contains its footprint (a superset: still conservative).
+        let (u0, u1) = (uv[0].x.min(uv[1].x).min(uv[2].x), uv[0].x.max(uv[1].x).max(uv[2].x));
+        let (v0, v1) = (uv[0].y.min(uv[1].y).min(uv[2].y), uv[0].y.max(uv[1].y).max(uv[2].y));
+        let (lo, hi) = pyramid.bilinear_bounds(u0, u1, v0, v1);
+        for &i in t {
+            let b = &mut per_id[mesh.weld[i as usize] as usize];
+            b.0 = b.0.min(lo);
+            b.1 = b.1.max(hi);
+        }
+    }
+    mesh.weld
+        .iter()
+        .map(|&w| {
+            let (lo, hi) = per_id[w as usize];
+            if !lo.is_finite() {
+                return (0.0, 1.0); // vertex on no triangle: irrelevant, keep it harmless
+            }
+            thicken(lo, hi, min_thickness)
+        })
+        .collect()
+}
+
+/// Widens [lo, hi] to at least `t` (kept inside [0, 1]) so no tetrahedron is flat where
+/// the map is constant.
+pub fn thicken(lo: f32, hi: f32, t: f32) -> (f32, f32) {
+    if hi - lo >= t {
+        return (lo, hi);
+    }
+    let mid = 0.5 * (lo + hi);
+    let (mut a, mut b) = (mid - 0.5 * t, mid + 0.5 * t);
+    if a < 0.0 {
+        b -= a;
+        a = 0.0;
+    }
+    if b > 1.0 {
+        a -= b - 1.0;
+        b = 1.0;
+    }
+    (a.max(0.0), b.min(1.0))
+}

@@ -1,0 +1,99 @@
+//! Shells: prisms extruded along the vertex normals, split into three tetrahedra each with
+//! the paper's ordering rule, stored compactly for the per-frame decomposition.
+
+pub mod bounds;
+pub mod tetra;
+
+use std::time::Instant;
+
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::scene::heightmap::HeightMap;
+use crate::scene::Mesh;
+
+/// One shell vertex: world position and texture-space coordinates (u, v, h).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShellVertex {
+    pub position: Vec3,
+    pub tex: Vec3,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct ShellOptions {
+    /// The paper's [0, 1] shell instead of tight per-vertex bounds.
+    pub loose: bool,
+    /// Smallest hmax − hmin per vertex, in height units.
+    pub min_thickness: f32,
+}
+
+impl Default for ShellOptions {
+    fn default() -> Self {
+        Self { loose: false, min_thickness: 0.01 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ShellStats {
+    pub triangles: usize,
+    pub prisms: usize,
+    pub tetrahedra: usize,
+    /// Sum of tetrahedron volumes, world units³.
+    pub volume: f64,
+    /// Mean of s·(hmax − hmin) over base vertices, world units.
+    pub mean_thickness: f64,
+    pub build_ms: f64,
+}
+
+/// The tetrahedral shell of a displaced mesh.
+pub struct Shell {
+    /// Bottom vertices 0..n, top vertices n..2n (top of base vertex i is n + i).
+    pub vertices: Vec<ShellVertex>,
+    /// Per base vertex: unit normal and tangent (the shading frame).
+    pub normals: Vec<Vec3>,
+    pub tangents: Vec<Vec3>,
+    /// Four indices into `vertices`, positively oriented.
+    pub tetrahedra: Vec<[u32; 4]>,
+    pub bounds: Vec<(f32, f32)>,
+    pub scale: f32,
+    pub stats: ShellStats,
+}
+
+impl Shell {
+    pub fn build(mesh: &Mesh, heights: &HeightMap, scale: f32, options: ShellOptions) -> Self {
+        let start = Instant::now();
+        let n = mesh.vertex_count();
+        let bounds = if options.loose {
+            vec![(0.0, 1.0); n]
+        } else {
+            bounds::tight_bounds(mesh, heights, options.min_thickness)
+        };
+        let mut vertices = Vec::with_capacity(2 * n);
+        for top in [false, true] {
+            for i in 0..n {
+                let h = if top { bounds[i].1 } else { bounds[i].0 };
+                let uv = mesh.uvs[i];
+                vertices.push(ShellVertex {
+                    position: mesh.positions[i] + mesh.normals[i] * (scale * h),
+                    tex: Vec3::new(uv.x, uv.y, h),
+                });
+            }
+        }
+        let tetrahedra = tetra::split_prisms(mesh, &vertices);
+        let volume = tetrahedra.iter().map(|t| tetra::signed_volume(&vertices, t) as f64).sum();
+        let mean_thickness = bounds.iter().map(|(a, b)| ((b - a) * scale.abs()) as f64).sum::<f64>() / n.max(1) as f64;
+        let stats = ShellStats {
+            triangles: mesh.triangles.len(),
+            prisms: mesh.triangles.len(),
+            tetrahedra: tetrahedra.len(),
+            volume,
+            mean_thickness,
+            build_ms: start.elapsed().as_secs_f64() * 1e3,
+        };
+        Self { vertices, normals: mesh.normals.clone(), tangents: mesh.tangents.clone(), tetrahedra, bounds, scale, stats }
+    }
+
+    pub fn base_vertex_count(&self) -> usize {
+        self.vertices.len() / 2
+    }
+}

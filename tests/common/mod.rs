@@ -1,0 +1,41 @@
+//! Shared test harness: every Vulkan test runs with validation on, and any message fails it.
+#![allow(dead_code)]
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use tetradisp::gpu::{Device, DeviceOptions, InstanceOptions, MessageLog};
+
+/// lavapipe spawns its rasteriser threads per device and the machine has 2 cores; running
+/// Vulkan tests one at a time keeps them from starving each other.
+static GPU_LOCK: Mutex<()> = Mutex::new(());
+
+pub struct GpuTest {
+    pub device: Arc<Device>,
+    pub log: Arc<MessageLog>,
+    _guard: MutexGuard<'static, ()>,
+}
+
+/// A validated device. Panics (fails the test) when there is none: "no device" is never a pass.
+pub fn gpu() -> GpuTest {
+    let guard = GPU_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let options = DeviceOptions { instance: InstanceOptions { validation: true, echo_messages: true }, device_index: None };
+    let device = match Device::new(&options) {
+        Ok(d) => d,
+        Err(e) => panic!("no Vulkan device for the tests: {e}"),
+    };
+    let log = device.instance.log.clone();
+    GpuTest { device, log, _guard: guard }
+}
+
+impl GpuTest {
+    /// Drops the device (so leak reports at vkDestroyDevice are collected) and asserts that
+    /// the validation layer said nothing.
+    pub fn finish(self) {
+        let GpuTest { device, log, _guard } = self;
+        assert_eq!(Arc::strong_count(&device), 1, "something still holds the device");
+        drop(device);
+        let messages = log.messages();
+        assert!(messages.is_empty(), "{} validation messages:\n{}", messages.len(),
+            messages.iter().map(|m| m.to_string()).collect::<Vec<_>>().join("\n"));
+    }
+}
