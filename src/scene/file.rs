@@ -175,8 +175,20 @@ impl SceneDesc {
         toml::from_str(text).map_err(|e| SceneError::Parse { path: path.to_string(), message: e.to_string() })
     }
 
+    /// TOML text of this description; floats are printed at f32 precision (1.3, not
+    /// 1.2999999523162842) since that is what the scene holds.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).expect("scene descriptions serialise")
+        fn shorten(v: &mut toml::Value) {
+            match v {
+                toml::Value::Float(f) => *f = format!("{}", *f as f32).parse().unwrap_or(*f),
+                toml::Value::Array(a) => a.iter_mut().for_each(shorten),
+                toml::Value::Table(t) => t.iter_mut().for_each(|(_, v)| shorten(v)),
+                _ => {}
+            }
+        }
+        let mut v = toml::Value::try_from(self).expect("scene descriptions serialise");
+        shorten(&mut v);
+        toml::to_string(&v).expect("scene descriptions serialise")
     }
 
     /// Builds meshes and maps; `base` resolves relative paths (the scene file's folder).
