@@ -3,6 +3,7 @@
 
 pub mod gpu;
 pub mod image_io;
+pub mod pt;
 pub mod render;
 pub mod scene;
 pub mod shell;

@@ -10,7 +10,8 @@ use tetradisp::gpu::{self, Device, DeviceOptions, GpuError, InstanceOptions};
 use tetradisp::image_io;
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::mesh::MeshRenderer;
-use tetradisp::render::FrameView;
+use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use tetradisp::render::{FrameView, Renderer};
 use tetradisp::scene::{load_scene as load_scene_file, presets, Scene};
 use tetradisp::shell::{Shell, ShellOptions};
 
@@ -70,9 +71,18 @@ struct SceneArgs {
 struct RenderArgs {
     #[command(flatten)]
     scene: SceneArgs,
-    /// Colour output (PNG).
-    #[arg(short, long, default_value = "out.png")]
-    output: PathBuf,
+    /// Colour output (PNG); default `<scene>.png`.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Renderer.
+    #[arg(long, value_enum, default_value_t = Mode::Tetra)]
+    mode: Mode,
+    /// How the per-frame triangles reach the GPU.
+    #[arg(long, value_enum, default_value_t = UploadMode::Staged)]
+    upload: UploadMode,
+    /// Overlay the tetrahedra's edges.
+    #[arg(long)]
+    wireframe: bool,
     /// Depth output: view-axis distance per pixel, PFM.
     #[arg(long)]
     depth_out: Option<PathBuf>,
@@ -85,6 +95,14 @@ struct RenderArgs {
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     dump_scene: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Mode {
+    /// The paper's §4: projected tetrahedra with a per-pixel ray cast.
+    Tetra,
+    /// The plain base mesh, Phong lit (no displacement).
+    Mesh,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -206,6 +224,8 @@ fn frame_view(scene: &Scene) -> FrameView {
         height: r.height,
         scale: scene.scale(),
         samples: r.samples,
+        entry_tolerance: 1e-3,
+        texture_uv: scene.desc.texture.as_ref().map(|t| [t.uv_scale[0], t.uv_scale[1], t.uv_offset[0], t.uv_offset[1]]),
     }
 }
 
@@ -232,19 +252,35 @@ fn shell(args: &SceneArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn make_renderer(device: &std::sync::Arc<Device>, frames: &FrameLoop, scene: &Scene, args: &RenderArgs) -> anyhow::Result<Box<dyn Renderer>> {
+    let heights = match (args.mode, &scene.heights) {
+        (Mode::Tetra, Some(h)) => h,
+        (Mode::Tetra, None) => {
+            eprintln!("note: scene {} has no displacement; drawing the plain mesh", scene.name);
+            return Ok(Box::new(MeshRenderer::new(device, &frames.ring, &scene.mesh)?));
+        }
+        (Mode::Mesh, _) => return Ok(Box::new(MeshRenderer::new(device, &frames.ring, &scene.mesh)?)),
+    };
+    let s = &scene.desc.shell;
+    let shell = Shell::build(&scene.mesh, heights, scene.scale(), ShellOptions { loose: s.loose, min_thickness: s.min_thickness });
+    let options = TetraOptions { samples: scene.desc.render.samples, upload: args.upload, wireframe: args.wireframe };
+    Ok(Box::new(TetraRenderer::new(device, &frames.ring, shell, heights, scene.texture.as_ref(), options)?))
+}
+
 fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
-    let scene = load_scene(&args.scene, "plane")?;
+    let scene = load_scene(&args.scene, "crater")?;
     if args.dump_scene {
         print!("{}", scene.desc.to_toml());
         return Ok(());
     }
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", scene.name)));
     let view = frame_view(&scene);
     let device = Device::new(&device_options(cli))?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
-    let mut renderer = MeshRenderer::new(&device, &frames.ring, &scene.mesh)?;
-    frames.run(&mut renderer, &view, 0, args.warmup)?;
-    let out = frames.render_one(&mut renderer, &view)?;
-    image_io::write_png(&args.output, &out.color)?;
+    let mut renderer = make_renderer(&device, &frames, &scene, args)?;
+    frames.run(renderer.as_mut(), &view, 0, args.warmup)?;
+    let out = frames.render_one(renderer.as_mut(), &view)?;
+    image_io::write_png(&output, &out.color)?;
     if let Some(p) = &args.depth_out {
         image_io::write_pfm(p, view.width, view.height, &out.depth)?;
     }
@@ -252,6 +288,8 @@ fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
         std::fs::write(p, serde_json::to_string_pretty(&out.report)?).with_context(|| format!("writing {}", p.display()))?;
     }
     println!("{}", out.report);
+    drop(renderer);
+    drop(frames);
     let messages = device.instance.log.count();
     if messages > 0 {
         eprintln!("warning: {messages} validation/debug messages (see above)");

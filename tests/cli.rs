@@ -36,7 +36,7 @@ fn render_plane_writes_png_pfm_and_report() {
     std::fs::create_dir_all(&dir).unwrap();
     let (png, pfm, json) = (dir.join("p.png"), dir.join("p.pfm"), dir.join("p.json"));
     let out = tetradisp()
-        .args(["--validate", "render", "--preset", "plane", "--size", "96x64", "--warmup", "1", "-o"])
+        .args(["--validate", "render", "--preset", "plane", "--mode", "mesh", "--size", "96x64", "--warmup", "1", "-o"])
         .arg(&png)
         .arg("--depth-out")
         .arg(&pfm)

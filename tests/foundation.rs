@@ -30,6 +30,8 @@ fn top_view() -> FrameView {
         height: SIZE,
         scale: 0.0,
         samples: 4,
+        entry_tolerance: 1e-3,
+        texture_uv: None,
     }
 }
 

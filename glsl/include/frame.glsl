@@ -14,7 +14,9 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     vec4 material;      // x: diffuse, y: specular, z: shininess
     vec4 albedo;        // rgb: base colour where no colour texture is bound
     vec4 depth_params;  // x: near, y: far, z: viewport width, w: viewport height
-    vec4 displacement;  // x: scale s, y: ray samples N, z: entry tolerance, w: unused
+    vec4 displacement;  // x: scale s, y: ray samples N, z: entry tolerance (height units),
+                        // w: 1 when a colour texture is bound
+    vec4 texture_uv;    // colour texture's own uv set: uv * xy + zw
 } frame;
 
 // Reverse-Z depth of a point at view depth z (distance along the view axis), the same

@@ -201,7 +201,9 @@ impl Device {
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
-            .synchronization2(true);
+            .synchronization2(true)
+            // glslang maps `discard` to OpDemoteToHelperInvocation for Vulkan 1.3 (core there).
+            .shader_demote_to_helper_invocation(true);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)

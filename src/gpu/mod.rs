@@ -9,6 +9,7 @@ pub mod pipeline;
 pub mod shaders;
 pub mod spirv;
 pub mod target;
+pub mod texture;
 pub mod timing;
 
 pub use device::{Device, DeviceInfo, DeviceOptions};

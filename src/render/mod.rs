@@ -3,6 +3,7 @@
 
 pub mod frame_loop;
 pub mod mesh;
+pub mod tetra;
 
 use glam::Mat4;
 
@@ -21,6 +22,13 @@ pub struct FrameView {
     pub scale: f32,
     /// Ray samples N per fragment.
     pub samples: u32,
+    /// Entry tolerance in height units (DESIGN §1): an entry at most this far below the
+    /// surface is a hit at the entry. 1e-3 covers the GPU's bilinear weight quantisation
+    /// (Vulkan allows 4 sub-texel bits; a neighbour difference of 0.01 then errs ≤ 6e-4)
+    /// and f32 interpolation (~1e-6) with margin, while staying far below visible relief.
+    pub entry_tolerance: f32,
+    /// The colour texture's own uv set (uv · xy + zw), when one is bound.
+    pub texture_uv: Option<[f32; 4]>,
 }
 
 impl FrameView {
@@ -46,7 +54,8 @@ impl FrameView {
             material: [self.light.diffuse, self.light.specular, self.light.shininess, 0.0],
             albedo: [self.light.albedo[0], self.light.albedo[1], self.light.albedo[2], 1.0],
             depth_params: [self.camera.near, self.camera.far, self.width as f32, self.height as f32],
-            displacement: [self.scale, self.samples as f32, 0.0, 0.0],
+            displacement: [self.scale, self.samples as f32, self.entry_tolerance, self.texture_uv.map_or(0.0, |_| 1.0)],
+            texture_uv: self.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]),
         }
     }
 }

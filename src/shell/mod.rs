@@ -2,6 +2,7 @@
 //! the paper's ordering rule, stored compactly for the per-frame decomposition.
 
 pub mod bounds;
+pub mod frame;
 pub mod tetra;
 
 use std::time::Instant;
@@ -49,9 +50,8 @@ pub struct ShellStats {
 pub struct Shell {
     /// Bottom vertices 0..n, top vertices n..2n (top of base vertex i is n + i).
     pub vertices: Vec<ShellVertex>,
-    /// Per base vertex: unit normal and tangent (the shading frame).
-    pub normals: Vec<Vec3>,
-    pub tangents: Vec<Vec3>,
+    /// Per base vertex: the shading frame (surface gradients of u and v).
+    pub frames: Vec<frame::SurfaceFrame>,
     /// Four indices into `vertices`, positively oriented.
     pub tetrahedra: Vec<[u32; 4]>,
     pub bounds: Vec<(f32, f32)>,
@@ -90,7 +90,15 @@ impl Shell {
             mean_thickness,
             build_ms: start.elapsed().as_secs_f64() * 1e3,
         };
-        Self { vertices, normals: mesh.normals.clone(), tangents: mesh.tangents.clone(), tetrahedra, bounds, scale, stats }
+        Self { vertices, frames: frame::surface_frames(mesh), tetrahedra, bounds, scale, stats }
+    }
+
+    /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one base
+    /// vertex per shell vertex, flat frames.
+    pub fn from_parts(vertices: Vec<ShellVertex>, tetrahedra: Vec<[u32; 4]>) -> Self {
+        let frames = vec![frame::SurfaceFrame { grad_u: Vec3::X, grad_v: Vec3::Z, sign: -1.0 }; vertices.len()];
+        let stats = ShellStats { triangles: 0, prisms: 0, tetrahedra: tetrahedra.len(), volume: 0.0, mean_thickness: 0.0, build_ms: 0.0 };
+        Self { bounds: vec![(0.0, 1.0); vertices.len()], vertices, frames, tetrahedra, scale: 1.0, stats }
     }
 
     pub fn base_vertex_count(&self) -> usize {

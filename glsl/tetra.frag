@@ -1,0 +1,30 @@
+#version 460
+#include "raycast.glsl"
+
+layout(location = 0) noperspective in vec4 v_front;
+layout(location = 1) noperspective in vec4 v_back;
+layout(location = 2) in vec3 v_grad_u;
+layout(location = 3) in vec3 v_grad_v;
+layout(location = 4) in float v_sign;
+
+layout(location = 0) out vec4 out_color;
+// The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
+// "less", so this is DESIGN's depth_greater in this project's depth convention.
+layout(depth_less) out float gl_FragDepth;
+
+void main() {
+    vec3 tf = v_front.xyz / v_front.w;
+    float zf = 1.0 / v_front.w;
+    vec3 tb = v_back.xyz / v_back.w;
+    float zb = 1.0 / v_back.w;
+    vec2 duv_dx = dFdx(tf.xy);
+    vec2 duv_dy = dFdy(tf.xy);
+    float t = march(tf, tb);
+    if (t < 0.0) {
+        discard;
+    }
+    vec3 tex = mix(tf, tb, t);
+    float z = mix(zf, zb, t);
+    gl_FragDepth = depth_from_view_z(z);
+    out_color = vec4(shade_hit(tex, z, v_grad_u, v_grad_v, v_sign, duv_dx, duv_dy), 1.0);
+}

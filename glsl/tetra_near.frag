@@ -1,0 +1,49 @@
+#version 460
+// Near-plane tetrahedra: the view ray is intersected with the tetrahedron's four planes,
+// its entry clamped to the near plane (the camera may be inside), then marched as usual.
+#include "raycast.glsl"
+#include "tet.glsl"
+
+layout(location = 0) flat in uint v_tet;
+layout(location = 0) out vec4 out_color;
+layout(depth_less) out float gl_FragDepth;
+
+void main() {
+    TetData td = tets[v_tet];
+    vec3 eye = frame.eye.xyz;
+    vec3 d = ray_direction_world();   // a point at view depth z is eye + z d
+    float z_in = frame.depth_params.x;
+    float z_out = 3.0e38;
+    for (int i = 0; i < 4; ++i) {
+        float den = dot(td.planes[i].xyz, d);
+        float num = td.planes[i].w - dot(td.planes[i].xyz, eye);
+        if (den < 0.0) {
+            z_in = max(z_in, num / den);
+        } else if (den > 0.0) {
+            z_out = min(z_out, num / den);
+        } else if (num < 0.0) {
+            discard;  // parallel to the face and outside it
+        }
+    }
+    if (z_in >= z_out) {
+        discard;
+    }
+    vec3 xf = eye + z_in * d;
+    vec3 xb = eye + z_out * d;
+    vec3 tf = vec3(dot(td.tex_rows[0], vec4(xf, 1.0)), dot(td.tex_rows[1], vec4(xf, 1.0)), dot(td.tex_rows[2], vec4(xf, 1.0)));
+    vec3 tb = vec3(dot(td.tex_rows[0], vec4(xb, 1.0)), dot(td.tex_rows[1], vec4(xb, 1.0)), dot(td.tex_rows[2], vec4(xb, 1.0)));
+    vec2 duv_dx = dFdx(tf.xy);
+    vec2 duv_dy = dFdy(tf.xy);
+    float t = march(tf, tb);
+    if (t < 0.0) {
+        discard;
+    }
+    float z = mix(z_in, z_out, t);
+    vec3 x = eye + z * d;
+    vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
+    vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
+    vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
+    vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
+    gl_FragDepth = depth_from_view_z(z);
+    out_color = vec4(shade_hit(mix(tf, tb, t), z, gu, gv, td.grad_u[0].w, duv_dx, duv_dy), 1.0);
+}

@@ -1,0 +1,135 @@
+//! Projected tetrahedra (Shirley & Tuchman 1990), per frame on the CPU: project the shell
+//! vertices once, classify every tetrahedron by its projection, and write the triangles
+//! straight into the caller's (mapped) output, in parallel with a deterministic order.
+
+pub mod classify;
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::gpu::shaders::{NearVertex, PtVertex};
+use crate::shell::Shell;
+pub use classify::{classify, TetClass};
+
+/// Tetrahedra per parallel work item: large enough to amortise scheduling, small enough
+/// to balance two cores.
+const CHUNK: usize = 2048;
+
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
+pub struct DecomposeCounts {
+    pub tetrahedra: usize,
+    pub culled: usize,
+    pub class1: usize,
+    pub class2: usize,
+    /// Straddling the near plane: drawn by the per-fragment ray/tetrahedron path.
+    pub near: usize,
+    pub triangles: usize,
+}
+
+impl DecomposeCounts {
+    pub fn vertices(&self) -> usize {
+        3 * self.triangles
+    }
+    pub fn near_vertices(&self) -> usize {
+        12 * self.near
+    }
+    fn add(mut self, o: Self) -> Self {
+        self.tetrahedra += o.tetrahedra;
+        self.culled += o.culled;
+        self.class1 += o.class1;
+        self.class2 += o.class2;
+        self.near += o.near;
+        self.triangles += o.triangles;
+        self
+    }
+}
+
+/// Reusable per-frame scratch (no allocation once warmed up).
+#[derive(Default)]
+pub struct Decomposer {
+    clip: Vec<Vec4>,
+    ndc: Vec<Vec2>,
+    classes: Vec<TetClass>,
+    chunks: Vec<DecomposeCounts>,
+}
+
+impl Decomposer {
+    /// Pass 1: projects the shell vertices and classifies every tetrahedron. Returns how
+    /// many triangles and near tetrahedra pass 2 will write (size the output from this).
+    pub fn classify(&mut self, shell: &Shell, view_proj: Mat4, near: f32, far: f32) -> DecomposeCounts {
+        let n = shell.vertices.len();
+        self.clip.resize(n, Vec4::ZERO);
+        self.ndc.resize(n, Vec2::ZERO);
+        self.clip.par_iter_mut().zip(self.ndc.par_iter_mut()).zip(&shell.vertices).for_each(|((c, s), v)| {
+            *c = view_proj * v.position.extend(1.0);
+            // Only meaningful for w > 0; tetrahedra with a vertex behind the near plane
+            // never use it.
+            *s = Vec2::new(c.x / c.w, c.y / c.w);
+        });
+        self.classes.resize(shell.tetrahedra.len(), TetClass::Culled);
+        let (clip, ndc) = (&self.clip, &self.ndc);
+        self.chunks.clear();
+        self.chunks.par_extend(self.classes.par_chunks_mut(CHUNK).zip(shell.tetrahedra.par_chunks(CHUNK)).map(|(classes, tets)| {
+            let mut c = DecomposeCounts { tetrahedra: tets.len(), ..Default::default() };
+            for (class, t) in classes.iter_mut().zip(tets) {
+                *class = classify(t, clip, ndc, near, far);
+                match class {
+                    TetClass::Culled => c.culled += 1,
+                    TetClass::Near => c.near += 1,
+                    TetClass::One { .. } => c.class1 += 1,
+                    TetClass::Two { .. } => c.class2 += 1,
+                }
+                c.triangles += class.triangles();
+            }
+            c
+        }));
+        self.chunks.iter().fold(DecomposeCounts::default(), |a, &b| a.add(b))
+    }
+
+    /// Pass 2: writes `3 × triangles` vertices into `out` and `12 × near` into `near_out`
+    /// (sizes from [`Self::classify`]), chunk by chunk in parallel, in tetrahedron order.
+    pub fn emit(&self, shell: &Shell, out: &mut [PtVertex], near_out: &mut [NearVertex]) {
+        let mut outs = Vec::with_capacity(self.chunks.len());
+        let (mut rest, mut near_rest) = (out, near_out);
+        for c in &self.chunks {
+            let (a, b) = rest.split_at_mut(c.vertices());
+            let (na, nb) = near_rest.split_at_mut(c.near_vertices());
+            outs.push((a, na));
+            rest = b;
+            near_rest = nb;
+        }
+        let (clip, ndc) = (&self.clip, &self.ndc);
+        outs.into_par_iter()
+            .zip(self.classes.par_chunks(CHUNK).zip(shell.tetrahedra.par_chunks(CHUNK)).enumerate())
+            .for_each(|((out, near_out), (chunk, (classes, tets)))| {
+                let (mut o, mut no) = (0, 0);
+                for (i, (class, t)) in classes.iter().zip(tets).enumerate() {
+                    match *class {
+                        TetClass::Culled => {}
+                        TetClass::Near => {
+                            emit_near(shell, t, (chunk * CHUNK + i) as u32, &mut near_out[no..no + 12]);
+                            no += 12;
+                        }
+                        _ => {
+                            let k = 3 * class.triangles();
+                            classify::emit(shell, t, *class, clip, ndc, &mut out[o..o + k]);
+                            o += k;
+                        }
+                    }
+                }
+            });
+    }
+}
+
+/// The four faces of a near-plane tetrahedron as plain triangles; the fragment shader
+/// intersects the pixel's ray with the tetrahedron itself.
+fn emit_near(shell: &Shell, t: &[u32; 4], index: u32, out: &mut [NearVertex]) {
+    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+    for (f, face) in FACES.iter().enumerate() {
+        for (k, &v) in face.iter().enumerate() {
+            let p: Vec3 = shell.vertices[t[v] as usize].position;
+            out[3 * f + k] = NearVertex { position: p.into(), tet: index };
+        }
+    }
+}
