@@ -13,7 +13,9 @@ fn main() {
     let glsl = manifest.join("glsl");
     let include_dir = glsl.join("include");
     // Optimise SPIR-V whenever the crate itself is optimised (release).
-    let optimize = std::env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
+    let optimize = std::env::var("PROFILE")
+        .map(|p| p == "release")
+        .unwrap_or(false);
 
     println!("cargo:rerun-if-changed=glsl");
     println!("cargo:rerun-if-changed=glsl/include");
@@ -25,7 +27,11 @@ fn main() {
         .filter(|p| shader_compile::stage_of(p).is_some())
         .collect();
     sources.sort();
-    for inc in std::fs::read_dir(&include_dir).into_iter().flatten().flatten() {
+    for inc in std::fs::read_dir(&include_dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
         println!("cargo:rerun-if-changed={}", inc.path().display());
     }
 
@@ -33,7 +39,11 @@ fn main() {
     let mut failures = Vec::new();
     for path in &sources {
         println!("cargo:rerun-if-changed={}", path.display());
-        let display = path.strip_prefix(&manifest).unwrap_or(path).display().to_string();
+        let display = path
+            .strip_prefix(&manifest)
+            .unwrap_or(path)
+            .display()
+            .to_string();
         let source = std::fs::read_to_string(path).expect("readable shader");
         let kind = shader_compile::stage_of(path).unwrap();
         match shader_compile::compile(&display, &source, kind, &include_dir, optimize) {

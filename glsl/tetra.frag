@@ -1,8 +1,11 @@
 #version 460
+// Misses terminate instead of demoting to helpers: nothing after the march needs
+// derivatives, and terminated lanes skip the shading that helpers would still run.
+#extension GL_EXT_terminate_invocation : require
 #include "raycast.glsl"
 
-layout(location = 0) noperspective in vec4 v_front;
-layout(location = 1) noperspective in vec4 v_back;
+layout(location = 0) in vec4 v_front;
+layout(location = 1) in vec4 v_back;
 layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
@@ -13,15 +16,16 @@ layout(location = 0) out vec4 out_color;
 layout(depth_less) out float gl_FragDepth;
 
 void main() {
-    vec3 tf = v_front.xyz / v_front.w;
-    float zf = 1.0 / v_front.w;
+    // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
+    vec3 tf = v_front.xyz;
+    float zf = 1.0 / gl_FragCoord.w;
     vec3 tb = v_back.xyz / v_back.w;
-    float zb = 1.0 / v_back.w;
+    float zb = zf / v_back.w;
     vec2 duv_dx = dFdx(tf.xy);
     vec2 duv_dy = dFdy(tf.xy);
     float t = march(tf, tb);
     if (t < 0.0) {
-        discard;
+        terminateInvocation;
     }
     vec3 tex = mix(tf, tb, t);
     float z = mix(zf, zb, t);

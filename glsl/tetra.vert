@@ -1,7 +1,13 @@
 #version 460
-// Projected-tetrahedron triangles: clip position of the front point; front and back
-// attributes as (a/w, 1/w) without perspective so the fragment divides them itself, each for
-// its own plane (the paper's homogeneous texture coordinates).
+// Projected-tetrahedron triangles. gl_Position is the front point, so the rasteriser's own
+// perspective-correct interpolation is exactly right for the front plane's attributes. The
+// back plane's attributes a_b are passed as (a_b · w_f/w_b, w_f/w_b): interpolated with the
+// front's weights λ_i/w_f,i and divided in the fragment shader, that is
+// Σ λ_i a_b,i / w_b,i ÷ Σ λ_i / w_b,i — perspective-correct for the back plane, the same
+// result as DESIGN §1's noperspective (a/w, 1/w) pair.
+// Why not noperspective: lavapipe (Mesa 22.3) interpolates noperspective attributes wrongly
+// on triangles its clipper cuts at the viewport edge; the closed-sphere test then shows
+// pinholes in the image corners. Smooth attributes clip correctly everywhere.
 #include "frame.glsl"
 
 layout(location = 0) in vec4 in_clip;
@@ -10,16 +16,16 @@ layout(location = 2) in vec4 in_back_tex_sign;
 layout(location = 3) in vec3 in_grad_u;
 layout(location = 4) in vec3 in_grad_v;
 
-layout(location = 0) noperspective out vec4 v_front;
-layout(location = 1) noperspective out vec4 v_back;
+layout(location = 0) out vec4 v_front;  // (u, v, h) of the front point, 1
+layout(location = 1) out vec4 v_back;   // (u, v, h, 1) of the back point · w_front / w_back
 layout(location = 2) out vec3 v_grad_u;
 layout(location = 3) out vec3 v_grad_v;
 layout(location = 4) out float v_sign;
 
 void main() {
     gl_Position = in_clip;
-    v_front = vec4(in_front_tex_back_w.xyz, 1.0) / in_clip.w;
-    v_back = vec4(in_back_tex_sign.xyz, 1.0) / in_front_tex_back_w.w;
+    v_front = vec4(in_front_tex_back_w.xyz, 1.0);
+    v_back = vec4(in_back_tex_sign.xyz, 1.0) * (in_clip.w / in_front_tex_back_w.w);
     v_grad_u = in_grad_u;
     v_grad_v = in_grad_v;
     v_sign = in_back_tex_sign.w;

@@ -1,4 +1,7 @@
 #version 460
+// Misses terminate instead of demoting to helpers: nothing after the march needs
+// derivatives, and terminated lanes skip the shading that helpers would still run.
+#extension GL_EXT_terminate_invocation : require
 // Near-plane tetrahedra: the view ray is intersected with the tetrahedron's four planes,
 // its entry clamped to the near plane (the camera may be inside), then marched as usual.
 #include "raycast.glsl"
@@ -22,11 +25,11 @@ void main() {
         } else if (den > 0.0) {
             z_out = min(z_out, num / den);
         } else if (num < 0.0) {
-            discard;  // parallel to the face and outside it
+            terminateInvocation;  // parallel to the face and outside it
         }
     }
     if (z_in >= z_out) {
-        discard;
+        terminateInvocation;
     }
     vec3 xf = eye + z_in * d;
     vec3 xb = eye + z_out * d;
@@ -36,7 +39,7 @@ void main() {
     vec2 duv_dy = dFdy(tf.xy);
     float t = march(tf, tb);
     if (t < 0.0) {
-        discard;
+        terminateInvocation;
     }
     float z = mix(z_in, z_out, t);
     vec3 x = eye + z * d;

@@ -30,24 +30,38 @@ pub fn read_pfm(path: &Path) -> anyhow::Result<(u32, u32, Vec<f32>)> {
     };
     let magic = next(&mut r)?;
     if magic != "Pf" {
-        bail!("{}: not a one-channel PFM (magic {magic:?}, expected \"Pf\")", path.display());
+        bail!(
+            "{}: not a one-channel PFM (magic {magic:?}, expected \"Pf\")",
+            path.display()
+        );
     }
     let dims = next(&mut r)?;
     let mut it = dims.split_whitespace().map(str::parse::<u32>);
     let (Some(Ok(w)), Some(Ok(h))) = (it.next(), it.next()) else {
         bail!("{}: bad PFM size line {dims:?}", path.display());
     };
-    let scale: f32 = next(&mut r)?.parse().with_context(|| format!("{}: bad PFM scale", path.display()))?;
+    let scale: f32 = next(&mut r)?
+        .parse()
+        .with_context(|| format!("{}: bad PFM scale", path.display()))?;
     let little = scale < 0.0;
     let mut bytes = Vec::new();
     r.read_to_end(&mut bytes)?;
     if bytes.len() != (w * h * 4) as usize {
-        bail!("{}: expected {} bytes of samples, found {}", path.display(), w * h * 4, bytes.len());
+        bail!(
+            "{}: expected {} bytes of samples, found {}",
+            path.display(),
+            w * h * 4,
+            bytes.len()
+        );
     }
     let mut values = vec![0f32; (w * h) as usize];
     for (i, c) in bytes.chunks_exact(4).enumerate() {
         let a = [c[0], c[1], c[2], c[3]];
-        let v = if little { f32::from_le_bytes(a) } else { f32::from_be_bytes(a) };
+        let v = if little {
+            f32::from_le_bytes(a)
+        } else {
+            f32::from_be_bytes(a)
+        };
         let (row, col) = (i / w as usize, i % w as usize);
         values[(h as usize - 1 - row) * w as usize + col] = v;
     }
@@ -55,7 +69,9 @@ pub fn read_pfm(path: &Path) -> anyhow::Result<(u32, u32, Vec<f32>)> {
 }
 
 pub fn write_png(path: &Path, image: &image::RgbaImage) -> anyhow::Result<()> {
-    image.save(path).with_context(|| format!("writing {}", path.display()))
+    image
+        .save(path)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 #[cfg(test)]

@@ -16,7 +16,11 @@ use tetradisp::scene::{load_scene as load_scene_file, presets, Scene};
 use tetradisp::shell::{Shell, ShellOptions};
 
 #[derive(Parser)]
-#[command(name = "tetradisp", version, about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan")]
+#[command(
+    name = "tetradisp",
+    version,
+    about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan"
+)]
 struct Cli {
     /// Enable the Khronos validation layer (messages are printed to stderr).
     #[arg(long, global = true)]
@@ -83,6 +87,9 @@ struct RenderArgs {
     /// Overlay the tetrahedra's edges.
     #[arg(long)]
     wireframe: bool,
+    /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
+    #[arg(long)]
+    keep_empty: bool,
     /// Depth output: view-axis distance per pixel, PFM.
     #[arg(long)]
     depth_out: Option<PathBuf>,
@@ -106,9 +113,17 @@ enum Mode {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in {s:?}"))?;
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
         return Err(format!("size {s:?} must be between 1x1 and 16384x16384"));
     }
@@ -126,7 +141,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            let missing_vulkan = e.downcast_ref::<GpuError>().is_some_and(GpuError::is_missing_vulkan);
+            let missing_vulkan = e
+                .downcast_ref::<GpuError>()
+                .is_some_and(GpuError::is_missing_vulkan);
             if missing_vulkan || e.downcast_ref::<InputError>().is_some() {
                 ExitCode::from(2)
             } else {
@@ -138,7 +155,10 @@ fn main() -> ExitCode {
 
 fn device_options(cli: &Cli) -> DeviceOptions {
     DeviceOptions {
-        instance: InstanceOptions { validation: cli.validate, echo_messages: cli.validate },
+        instance: InstanceOptions {
+            validation: cli.validate,
+            echo_messages: cli.validate,
+        },
         device_index: cli.device,
     }
 }
@@ -171,17 +191,37 @@ fn devices(cli: &Cli, json: bool) -> anyhow::Result<()> {
     }
     for (_, d) in &list {
         let mark = if Some(d.index) == chosen { "*" } else { " " };
-        println!("{mark}[{}] {} ({}, Vulkan {})", d.index, d.name, d.device_type, d.api_version);
-        println!("     driver                 {} — {}", d.driver_name, d.driver_info);
+        println!(
+            "{mark}[{}] {} ({}, Vulkan {})",
+            d.index, d.name, d.device_type, d.api_version
+        );
+        println!(
+            "     driver                 {} — {}",
+            d.driver_name, d.driver_info
+        );
         println!("     timestampPeriod        {} ns", d.timestamp_period);
         println!("     timestampValidBits     {}", d.timestamp_valid_bits);
         println!("     pipeline statistics    {}", d.pipeline_statistics);
         println!("     geometry shader        {}", d.geometry_shader);
         println!("     tessellation shader    {}", d.tessellation_shader);
         println!("     wireframe (non-solid)  {}", d.fill_mode_non_solid);
-        println!("     max fragment inputs    {} components", d.max_fragment_input_components);
-        println!("     max push constants     {} bytes", d.max_push_constants_size);
-        println!("     memory types           {} ({})", d.memory_types, if d.unified_memory { "unified: all device-local + host-visible" } else { "discrete" });
+        println!(
+            "     max fragment inputs    {} components",
+            d.max_fragment_input_components
+        );
+        println!(
+            "     max push constants     {} bytes",
+            d.max_push_constants_size
+        );
+        println!(
+            "     memory types           {} ({})",
+            d.memory_types,
+            if d.unified_memory {
+                "unified: all device-local + host-visible"
+            } else {
+                "discrete"
+            }
+        );
         if !d.usable {
             println!("     (not usable: needs Vulkan 1.3 and a graphics queue)");
         }
@@ -195,7 +235,11 @@ fn load_scene(args: &SceneArgs, default_preset: &str) -> anyhow::Result<Scene> {
         (preset, None) => {
             let name = preset.as_deref().unwrap_or(default_preset);
             presets::preset(name)
-                .ok_or_else(|| InputError(format!("unknown preset {name:?}; `tetradisp scenes` lists them")))?
+                .ok_or_else(|| {
+                    InputError(format!(
+                        "unknown preset {name:?}; `tetradisp scenes` lists them"
+                    ))
+                })?
                 .map_err(|e| InputError(e.to_string()))?
         }
     };
@@ -216,24 +260,25 @@ fn load_scene(args: &SceneArgs, default_preset: &str) -> anyhow::Result<Scene> {
 }
 
 fn frame_view(scene: &Scene) -> FrameView {
-    let r = &scene.desc.render;
-    FrameView {
-        camera: scene.camera(),
-        light: scene.desc.light,
-        width: r.width,
-        height: r.height,
-        scale: scene.scale(),
-        samples: r.samples,
-        entry_tolerance: 1e-3,
-        texture_uv: scene.desc.texture.as_ref().map(|t| [t.uv_scale[0], t.uv_scale[1], t.uv_offset[0], t.uv_offset[1]]),
-    }
+    FrameView::from_scene(scene)
 }
 
 fn shell(args: &SceneArgs) -> anyhow::Result<()> {
     let scene = load_scene(args, "crater")?;
-    let heights = scene.heights.as_ref().ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
+    let heights = scene
+        .heights
+        .as_ref()
+        .ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
     let s = &scene.desc.shell;
-    let shell = Shell::build(&scene.mesh, heights, scene.scale(), ShellOptions { loose: s.loose, min_thickness: s.min_thickness });
+    let shell = Shell::build(
+        &scene.mesh,
+        heights,
+        scene.scale(),
+        ShellOptions {
+            loose: s.loose,
+            min_thickness: s.min_thickness,
+        },
+    );
     let st = &shell.stats;
     println!(
         "{}: {} triangles, {} prisms, {} tetrahedra, shell volume {:.6} (bounds: {}), mean thickness {:.6}, built in {:.3} ms",
@@ -247,24 +292,41 @@ fn shell(args: &SceneArgs) -> anyhow::Result<()> {
         st.build_ms
     );
     if scene.mesh_fixes.degenerate_triangles_dropped > 0 {
-        println!("  dropped {} degenerate triangles", scene.mesh_fixes.degenerate_triangles_dropped);
+        println!(
+            "  dropped {} degenerate triangles",
+            scene.mesh_fixes.degenerate_triangles_dropped
+        );
     }
     Ok(())
 }
 
-fn make_renderer(device: &std::sync::Arc<Device>, frames: &FrameLoop, scene: &Scene, args: &RenderArgs) -> anyhow::Result<Box<dyn Renderer>> {
-    let heights = match (args.mode, &scene.heights) {
-        (Mode::Tetra, Some(h)) => h,
-        (Mode::Tetra, None) => {
-            eprintln!("note: scene {} has no displacement; drawing the plain mesh", scene.name);
-            return Ok(Box::new(MeshRenderer::new(device, &frames.ring, &scene.mesh)?));
+fn make_renderer(
+    device: &std::sync::Arc<Device>,
+    frames: &FrameLoop,
+    scene: &Scene,
+    args: &RenderArgs,
+) -> anyhow::Result<Box<dyn Renderer>> {
+    if args.mode == Mode::Tetra {
+        let options = TetraOptions {
+            samples: scene.desc.render.samples,
+            upload: args.upload,
+            wireframe: args.wireframe,
+        };
+        if let Some(r) =
+            TetraRenderer::for_scene(device, &frames.ring, scene, options, args.keep_empty)?
+        {
+            return Ok(Box::new(r));
         }
-        (Mode::Mesh, _) => return Ok(Box::new(MeshRenderer::new(device, &frames.ring, &scene.mesh)?)),
-    };
-    let s = &scene.desc.shell;
-    let shell = Shell::build(&scene.mesh, heights, scene.scale(), ShellOptions { loose: s.loose, min_thickness: s.min_thickness });
-    let options = TetraOptions { samples: scene.desc.render.samples, upload: args.upload, wireframe: args.wireframe };
-    Ok(Box::new(TetraRenderer::new(device, &frames.ring, shell, heights, scene.texture.as_ref(), options)?))
+        eprintln!(
+            "note: scene {} has no displacement; drawing the plain mesh",
+            scene.name
+        );
+    }
+    Ok(Box::new(MeshRenderer::new(
+        device,
+        &frames.ring,
+        &scene.mesh,
+    )?))
 }
 
 fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
@@ -273,7 +335,10 @@ fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
         print!("{}", scene.desc.to_toml());
         return Ok(());
     }
-    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", scene.name)));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", scene.name)));
     let view = frame_view(&scene);
     let device = Device::new(&device_options(cli))?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
@@ -285,7 +350,8 @@ fn render(cli: &Cli, args: &RenderArgs) -> anyhow::Result<()> {
         image_io::write_pfm(p, view.width, view.height, &out.depth)?;
     }
     if let Some(p) = &args.report {
-        std::fs::write(p, serde_json::to_string_pretty(&out.report)?).with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(p, serde_json::to_string_pretty(&out.report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     println!("{}", out.report);
     drop(renderer);

@@ -17,15 +17,28 @@ fn no_vulkan_device_is_a_clear_error_with_exit_code_2() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
-    assert!(stderr.contains("tools/setup"), "the error must name the fix: {stderr}");
+    assert!(
+        stderr.contains("tools/setup"),
+        "the error must name the fix: {stderr}"
+    );
 }
 
 #[test]
 fn devices_lists_what_the_project_depends_on() {
     let out = tetradisp().args(["devices"]).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for key in ["timestampPeriod", "timestampValidBits", "pipeline statistics", "geometry shader", "max fragment inputs"] {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for key in [
+        "timestampPeriod",
+        "timestampValidBits",
+        "pipeline statistics",
+        "geometry shader",
+        "max fragment inputs",
+    ] {
         assert!(stdout.contains(key), "missing {key}: {stdout}");
     }
 }
@@ -36,7 +49,19 @@ fn render_plane_writes_png_pfm_and_report() {
     std::fs::create_dir_all(&dir).unwrap();
     let (png, pfm, json) = (dir.join("p.png"), dir.join("p.pfm"), dir.join("p.json"));
     let out = tetradisp()
-        .args(["--validate", "render", "--preset", "plane", "--mode", "mesh", "--size", "96x64", "--warmup", "1", "-o"])
+        .args([
+            "--validate",
+            "render",
+            "--preset",
+            "plane",
+            "--mode",
+            "mesh",
+            "--size",
+            "96x64",
+            "--warmup",
+            "1",
+            "-o",
+        ])
         .arg(&png)
         .arg("--depth-out")
         .arg(&pfm)
@@ -48,20 +73,29 @@ fn render_plane_writes_png_pfm_and_report() {
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("gpu ms:") && stdout.contains("draw"), "{stdout}");
+    assert!(
+        stdout.contains("gpu ms:") && stdout.contains("draw"),
+        "{stdout}"
+    );
     let img = image::open(&png).unwrap();
     assert_eq!((img.width(), img.height()), (96, 64));
     let (w, h, depth) = tetradisp::image_io::read_pfm(&pfm).unwrap();
     assert_eq!((w, h), (96, 64));
-    assert!(depth.iter().any(|d| d.is_finite()) && depth.iter().all(|d| d.is_infinite() || *d > 0.0));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(
+        depth.iter().any(|d| d.is_finite()) && depth.iter().all(|d| d.is_infinite() || *d > 0.0)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(report["gpu"].as_array().unwrap().len() >= 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn unknown_preset_is_exit_code_2() {
-    let out = tetradisp().args(["render", "--preset", "nope", "-o", "/tmp/never.png"]).output().unwrap();
+    let out = tetradisp()
+        .args(["render", "--preset", "nope", "-o", "/tmp/never.png"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope"));
 }

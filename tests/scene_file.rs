@@ -37,45 +37,89 @@ fn err_of(dir: &TempDir, name: &str, text: &str) -> String {
 #[test]
 fn unknown_key_names_the_key_and_line() {
     let d = TempDir::new("unknown-key");
-    let msg = err_of(&d, "s.toml", &format!("[mesh]\nkind = \"plane\"\nsubdivison = 8\n{CAMERA}"));
-    assert!(msg.contains("subdivison") && msg.contains("line 3"), "{msg}");
-    let msg = err_of(&d, "t.toml", &format!("[mesh]\nkind = \"plane\"\n{CAMERA}fov = 30\n"));
+    let msg = err_of(
+        &d,
+        "s.toml",
+        &format!("[mesh]\nkind = \"plane\"\nsubdivison = 8\n{CAMERA}"),
+    );
+    assert!(
+        msg.contains("subdivison") && msg.contains("line 3"),
+        "{msg}"
+    );
+    let msg = err_of(
+        &d,
+        "t.toml",
+        &format!("[mesh]\nkind = \"plane\"\n{CAMERA}fov = 30\n"),
+    );
     assert!(msg.contains("fov") && msg.contains("line 6"), "{msg}");
 }
 
 #[test]
 fn cli_rejects_a_bad_scene_with_exit_2_and_writes_nothing() {
     let d = TempDir::new("cli-bad");
-    let scene = d.write("bad.toml", &format!("[mesh]\nkind = \"plane\"\ncolour = 1\n{CAMERA}"));
+    let scene = d.write(
+        "bad.toml",
+        &format!("[mesh]\nkind = \"plane\"\ncolour = 1\n{CAMERA}"),
+    );
     let out_png = d.0.join("never.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_tetradisp")).args(["render", "--scene"]).arg(&scene).arg("-o").arg(&out_png).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tetradisp"))
+        .args(["render", "--scene"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out_png)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("colour") && stderr.contains("line 3"), "{stderr}");
+    assert!(
+        stderr.contains("colour") && stderr.contains("line 3"),
+        "{stderr}"
+    );
     assert!(!out_png.exists(), "no output file may be written");
 }
 
 #[test]
 fn semantic_errors_name_the_section() {
     let d = TempDir::new("semantic");
-    let msg = err_of(&d, "a.toml", "[mesh]\nkind = \"plane\"\n[camera]\neye = [0.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n");
-    assert!(msg.contains("[camera]") && msg.contains("coincide"), "{msg}");
+    let msg = err_of(
+        &d,
+        "a.toml",
+        "[mesh]\nkind = \"plane\"\n[camera]\neye = [0.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n",
+    );
+    assert!(
+        msg.contains("[camera]") && msg.contains("coincide"),
+        "{msg}"
+    );
     let msg = err_of(&d, "b.toml", &format!("[mesh]\nkind = \"plane\"\n[displacement]\nprocedural = \"wobble\"\nscale = 0.1\n{CAMERA}"));
-    assert!(msg.contains("[displacement]") && msg.contains("wobble"), "{msg}");
+    assert!(
+        msg.contains("[displacement]") && msg.contains("wobble"),
+        "{msg}"
+    );
     let msg = err_of(&d, "c.toml", &format!("[mesh]\nkind = \"plane\"\n[displacement]\nmap = \"missing.png\"\nscale = 0.1\n{CAMERA}"));
     assert!(msg.contains("missing.png"), "{msg}");
-    let msg = err_of(&d, "e.toml", &format!("[mesh]\nkind = \"plane\"\n[render]\nsamples = 0\n{CAMERA}"));
+    let msg = err_of(
+        &d,
+        "e.toml",
+        &format!("[mesh]\nkind = \"plane\"\n[render]\nsamples = 0\n{CAMERA}"),
+    );
     assert!(msg.contains("samples"), "{msg}");
 }
 
 #[test]
 fn colour_height_map_needs_a_channel() {
     let d = TempDir::new("channel");
-    image::RgbImage::from_pixel(4, 4, image::Rgb([10, 200, 30])).save(d.0.join("rgb.png")).unwrap();
-    let body = format!("[mesh]\nkind = \"plane\"\n[displacement]\nmap = \"rgb.png\"\nscale = 0.1\n{CAMERA}");
+    image::RgbImage::from_pixel(4, 4, image::Rgb([10, 200, 30]))
+        .save(d.0.join("rgb.png"))
+        .unwrap();
+    let body = format!(
+        "[mesh]\nkind = \"plane\"\n[displacement]\nmap = \"rgb.png\"\nscale = 0.1\n{CAMERA}"
+    );
     let msg = err_of(&d, "a.toml", &body);
     assert!(msg.contains("channel"), "{msg}");
-    let p = d.write("b.toml", &body.replace("scale = 0.1", "scale = 0.1\nchannel = \"g\""));
+    let p = d.write(
+        "b.toml",
+        &body.replace("scale = 0.1", "scale = 0.1\nchannel = \"g\""),
+    );
     let scene = load_scene(&p).unwrap();
     let h = scene.heights.unwrap();
     assert!((h.data[0] - 200.0 / 255.0).abs() < 1e-6);
@@ -85,9 +129,16 @@ fn colour_height_map_needs_a_channel() {
 fn relative_paths_and_16_bit_maps() {
     let d = TempDir::new("rel");
     std::fs::create_dir_all(d.0.join("maps")).unwrap();
-    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(3, 2, |x, y| image::Luma([(x * 20000 + y) as u16]));
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(3, 2, |x, y| {
+        image::Luma([(x * 20000 + y) as u16])
+    });
     img.save(d.0.join("maps/h.png")).unwrap();
-    let p = d.write("s.toml", &format!("[mesh]\nkind = \"plane\"\n[displacement]\nmap = \"maps/h.png\"\nscale = 0.2\n{CAMERA}"));
+    let p = d.write(
+        "s.toml",
+        &format!(
+            "[mesh]\nkind = \"plane\"\n[displacement]\nmap = \"maps/h.png\"\nscale = 0.2\n{CAMERA}"
+        ),
+    );
     let h = load_scene(&p).unwrap().heights.unwrap();
     assert_eq!((h.width, h.height), (3, 2));
     // Row 0 of the file is row 0 of the map; 16-bit values divide by 65535.
@@ -99,22 +150,45 @@ fn relative_paths_and_16_bit_maps() {
 fn obj_errors_name_the_problem() {
     let d = TempDir::new("obj");
     let scene = |obj: &str, disp: bool| {
-        let extra = if disp { "[displacement]\nprocedural = \"sine\"\nscale = 0.1\n" } else { "" };
-        d.write("s.toml", &format!("[mesh]\nkind = \"obj\"\npath = \"m.obj\"\n{extra}{CAMERA}"));
+        let extra = if disp {
+            "[displacement]\nprocedural = \"sine\"\nscale = 0.1\n"
+        } else {
+            ""
+        };
+        d.write(
+            "s.toml",
+            &format!("[mesh]\nkind = \"obj\"\npath = \"m.obj\"\n{extra}{CAMERA}"),
+        );
         d.write("m.obj", obj);
         load_scene(&d.0.join("s.toml"))
     };
-    let msg = scene("v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 9\n", false).err().unwrap().to_string();
-    assert!(msg.to_lowercase().contains("index") || msg.contains("bounds"), "{msg}");
-    let msg = scene("v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n", true).err().unwrap().to_string();
+    let msg = scene("v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 9\n", false)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        msg.to_lowercase().contains("index") || msg.contains("bounds"),
+        "{msg}"
+    );
+    let msg = scene("v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n", true)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(msg.contains("texture coordinates"), "{msg}");
-    let msg = scene("v nan 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n", false).err().unwrap().to_string();
+    let msg = scene("v nan 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n", false)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(msg.contains("non-finite"), "{msg}");
     // A degenerate triangle is dropped and counted; missing normals are computed.
     let ok = scene("v 0 0 0\nv 1 0 0\nv 0 0 1\nv 2 0 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nf 1/1 3/3 2/2\nf 1/1 2/2 4/4\n", true).unwrap();
     assert_eq!(ok.mesh_fixes.degenerate_triangles_dropped, 1);
     assert!(ok.mesh_fixes.normals_computed);
-    assert!((ok.mesh.normals[0] - glam::Vec3::Y).length() < 1e-6, "normal {:?}", ok.mesh.normals[0]);
+    assert!(
+        (ok.mesh.normals[0] - glam::Vec3::Y).length() < 1e-6,
+        "normal {:?}",
+        ok.mesh.normals[0]
+    );
 }
 
 #[test]
@@ -122,7 +196,8 @@ fn presets_dump_to_toml_that_rebuilds_them() {
     for (name, _) in presets::PRESETS {
         let desc = presets::preset_desc(name).unwrap();
         let text = desc.to_toml();
-        let back = SceneDesc::from_toml(&text, "dump").unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        let back =
+            SceneDesc::from_toml(&text, "dump").unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
         let a = desc.build(name, std::path::Path::new(".")).unwrap();
         let b = back.build(name, std::path::Path::new(".")).unwrap();
         assert_eq!(a.mesh.triangles.len(), b.mesh.triangles.len());

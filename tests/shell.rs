@@ -20,7 +20,10 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
     assert_eq!(shell.tetrahedra.len(), 3 * mesh.triangles.len());
     // Positive volume after orientation.
     for t in &shell.tetrahedra {
-        assert!(tetra::signed_volume(&shell.vertices, t) > 0.0, "tetrahedron {t:?} is not positively oriented");
+        assert!(
+            tetra::signed_volume(&shell.vertices, t) > 0.0,
+            "tetrahedron {t:?} is not positively oriented"
+        );
     }
     // The diagonal of every side quad, per welded edge: both prisms must pick the same one.
     let mut diagonal: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
@@ -35,16 +38,29 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
             })
             .collect();
         for e in 0..3 {
-            let (a, b) = (mesh.weld[tri[e] as usize], mesh.weld[tri[(e + 1) % 3] as usize]);
-            let has = |x: (u32, bool), y: (u32, bool)| edges.iter().any(|&(p, q)| (p, q) == (x, y) || (q, p) == (x, y));
+            let (a, b) = (
+                mesh.weld[tri[e] as usize],
+                mesh.weld[tri[(e + 1) % 3] as usize],
+            );
+            let has = |x: (u32, bool), y: (u32, bool)| {
+                edges
+                    .iter()
+                    .any(|&(p, q)| (p, q) == (x, y) || (q, p) == (x, y))
+            };
             let ab = has((a, false), (b, true));
             let ba = has((b, false), (a, true));
-            assert!(ab ^ ba, "side quad {a}-{b} of prism {p} must be split by exactly one diagonal");
+            assert!(
+                ab ^ ba,
+                "side quad {a}-{b} of prism {p} must be split by exactly one diagonal"
+            );
             let chosen = if ab { (a, b) } else { (b, a) };
             let edge = (a.min(b), a.max(b));
             if let Some(prev) = diagonal.insert(edge, chosen) {
                 interior_edges += 1;
-                assert_eq!(prev, chosen, "prisms sharing side {edge:?} split it along different diagonals");
+                assert_eq!(
+                    prev, chosen,
+                    "prisms sharing side {edge:?} split it along different diagonals"
+                );
             }
         }
     }
@@ -54,13 +70,20 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
     for (ti, t) in shell.tetrahedra.iter().enumerate() {
         for skip in 0..4 {
             let f: Vec<u32> = (0..4).filter(|&i| i != skip).map(|i| t[i]).collect();
-            let mut k = [key(shell, mesh, f[0]), key(shell, mesh, f[1]), key(shell, mesh, f[2])];
+            let mut k = [
+                key(shell, mesh, f[0]),
+                key(shell, mesh, f[1]),
+                key(shell, mesh, f[2]),
+            ];
             k.sort();
             faces.entry(k).or_default().push((ti, [f[0], f[1], f[2]]));
         }
     }
     let shared: Vec<_> = faces.values().filter(|v| v.len() == 2).collect();
-    assert!(faces.values().all(|v| v.len() <= 2), "a face is shared by more than two tetrahedra");
+    assert!(
+        faces.values().all(|v| v.len() <= 2),
+        "a face is shared by more than two tetrahedra"
+    );
     assert_eq!(shared.len(), 2 * mesh.triangles.len() + 2 * interior_edges);
     // Welded ids whose duplicates differ in u by other than the period: the poles of a UV
     // sphere, where u is undefined. Their tetrahedra cannot agree in u (an intrinsic
@@ -71,10 +94,12 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
     }
     let singular = |w: u32| {
         let u = &us[&w];
-        u.iter().any(|a| u.iter().any(|b| {
-            let d = (a - b).abs();
-            d > 1e-6 && (d - 1.0).abs() > 1e-6
-        }))
+        u.iter().any(|a| {
+            u.iter().any(|b| {
+                let d = (a - b).abs();
+                d > 1e-6 && (d - 1.0).abs() > 1e-6
+            })
+        })
     };
     // The world→texture maps of two tetrahedra agree on their shared face.
     for pair in shared {
@@ -83,8 +108,14 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
         let u_defined = fa.iter().all(|&i| !singular(key(shell, mesh, i).0));
         let ma = tetra::world_to_texture(&shell.vertices, &shell.tetrahedra[ta]).unwrap();
         let mb = tetra::world_to_texture(&shell.vertices, &shell.tetrahedra[tb]).unwrap();
-        for b in [[1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0], [0.6, 0.3, 0.1], [0.1, 0.1, 0.8]] {
-            let x = fa.iter().zip(b).fold(Vec3::ZERO, |acc, (&i, w)| acc + shell.vertices[i as usize].position * w as f32);
+        for b in [
+            [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+            [0.6, 0.3, 0.1],
+            [0.1, 0.1, 0.8],
+        ] {
+            let x = fa.iter().zip(b).fold(Vec3::ZERO, |acc, (&i, w)| {
+                acc + shell.vertices[i as usize].position * w as f32
+            });
             let (a, c) = (tetra::apply(&ma, x), tetra::apply(&mb, x));
             let mut du = (a.x - c.x).abs();
             if let Some(p) = u_period {
@@ -96,7 +127,10 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
             if !u_defined {
                 du = 0.0;
             }
-            assert!(du < tol && (a.y - c.y).abs() < tol && (a.z - c.z).abs() < tol, "maps disagree on a shared face: {a:?} vs {c:?}");
+            assert!(
+                du < tol && (a.y - c.y).abs() < tol && (a.z - c.z).abs() < tol,
+                "maps disagree on a shared face: {a:?} vs {c:?}"
+            );
         }
     }
 }
@@ -214,8 +248,14 @@ fn cylinder_and_sphere_seams_split_consistently() {
         for a in 0..n {
             for b in 0..n {
                 if mesh.weld[a] == mesh.weld[b] {
-                    assert_eq!(shell.bounds[a], shell.bounds[b], "{name}: welded {a},{b} got different bounds");
-                    assert_eq!(shell.vertices[n + a].position, shell.vertices[n + b].position);
+                    assert_eq!(
+                        shell.bounds[a], shell.bounds[b],
+                        "{name}: welded {a},{b} got different bounds"
+                    );
+                    assert_eq!(
+                        shell.vertices[n + a].position,
+                        shell.vertices[n + b].position
+                    );
                 }
             }
         }
@@ -226,7 +266,12 @@ fn cylinder_and_sphere_seams_split_consistently() {
 fn presets_match_their_own_welding() {
     for name in ["head", "earth"] {
         let scene = presets::preset(name).unwrap().unwrap();
-        let shell = Shell::build(&scene.mesh, scene.heights.as_ref().unwrap(), scene.scale(), ShellOptions::default());
+        let shell = Shell::build(
+            &scene.mesh,
+            scene.heights.as_ref().unwrap(),
+            scene.scale(),
+            ShellOptions::default(),
+        );
         check_shell(&scene.mesh, &shell, Some(1.0));
     }
 }
@@ -239,18 +284,33 @@ fn tight_bounds_are_conservative() {
     for wrap in [Wrap::Clamp, Wrap::RepeatU, Wrap::Repeat] {
         for (w, h) in [(2, 2), (5, 3), (8, 8), (13, 7)] {
             let map = random_map((w * 31 + h) as u64, w, h, wrap);
-            let mut meshes = vec![generators::plane([2.0, 2.0], 3), generators::plane([1.0, 1.0], 1)];
+            let mut meshes = vec![
+                generators::plane([2.0, 2.0], 3),
+                generators::plane([1.0, 1.0], 1),
+            ];
             if wrap.repeats_u() {
                 meshes.push(generators::cylinder(0.5, 1.0, 0.5, 5, 2));
             }
             for mut mesh in meshes {
                 mesh.validate(true).unwrap();
-                let shell = Shell::build(&mesh, &map, 0.3, ShellOptions { loose: false, min_thickness: 1e-4 });
+                let shell = Shell::build(
+                    &mesh,
+                    &map,
+                    0.3,
+                    ShellOptions {
+                        loose: false,
+                        min_thickness: 1e-4,
+                    },
+                );
                 for t in &mesh.triangles {
                     let steps = 24;
                     for a in 0..=steps {
                         for b in 0..=steps - a {
-                            let bary = [a as f32 / steps as f32, b as f32 / steps as f32, (steps - a - b) as f32 / steps as f32];
+                            let bary = [
+                                a as f32 / steps as f32,
+                                b as f32 / steps as f32,
+                                (steps - a - b) as f32 / steps as f32,
+                            ];
                             let mut uv = Vec2::ZERO;
                             let (mut lo, mut hi) = (0.0, 0.0);
                             for k in 0..3 {
@@ -260,7 +320,10 @@ fn tight_bounds_are_conservative() {
                                 hi += shell.bounds[i].1 * bary[k];
                             }
                             let d = map.sample(uv.x, uv.y);
-                            assert!(lo - 1e-6 <= d && d <= hi + 1e-6, "{w}×{h} {wrap:?}: D({uv}) = {d} outside [{lo}, {hi}]");
+                            assert!(
+                                lo - 1e-6 <= d && d <= hi + 1e-6,
+                                "{w}×{h} {wrap:?}: D({uv}) = {d} outside [{lo}, {hi}]"
+                            );
                         }
                     }
                 }
@@ -272,18 +335,43 @@ fn tight_bounds_are_conservative() {
 #[test]
 fn every_preset_builds_a_shell() {
     for (name, _) in presets::PRESETS {
-        let scene = presets::preset(name).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let scene = presets::preset(name)
+            .unwrap()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let Some(map) = &scene.heights else {
             assert_eq!(*name, "plane");
             continue;
         };
         for loose in [false, true] {
-            let shell = Shell::build(&scene.mesh, map, scene.scale(), ShellOptions { loose, min_thickness: 0.01 });
+            let shell = Shell::build(
+                &scene.mesh,
+                map,
+                scene.scale(),
+                ShellOptions {
+                    loose,
+                    min_thickness: 0.01,
+                },
+            );
             assert_eq!(shell.stats.tetrahedra, 3 * scene.mesh.triangles.len());
             assert!(shell.stats.volume > 0.0, "{name}: zero shell volume");
         }
-        let tight = Shell::build(&scene.mesh, map, scene.scale(), ShellOptions::default()).stats.volume;
-        let loose = Shell::build(&scene.mesh, map, scene.scale(), ShellOptions { loose: true, min_thickness: 0.01 }).stats.volume;
-        assert!(tight <= loose * (1.0 + 1e-4), "{name}: tight shell {tight} larger than loose {loose}");
+        let tight = Shell::build(&scene.mesh, map, scene.scale(), ShellOptions::default())
+            .stats
+            .volume;
+        let loose = Shell::build(
+            &scene.mesh,
+            map,
+            scene.scale(),
+            ShellOptions {
+                loose: true,
+                min_thickness: 0.01,
+            },
+        )
+        .stats
+        .volume;
+        assert!(
+            tight <= loose * (1.0 + 1e-4),
+            "{name}: tight shell {tight} larger than loose {loose}"
+        );
     }
 }

@@ -29,7 +29,12 @@ pub struct ShaderError {
 
 impl fmt::Display for ShaderError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "GLSL compile of {} failed:\n{}", self.file, self.message.trim_end())
+        write!(
+            f,
+            "GLSL compile of {} failed:\n{}",
+            self.file,
+            self.message.trim_end()
+        )
     }
 }
 
@@ -49,11 +54,18 @@ pub fn compile(
     include_dir: &Path,
     optimize: bool,
 ) -> Result<Compiled, ShaderError> {
-    let err = |message: String| ShaderError { file: display_name.to_string(), message };
-    let compiler = shaderc::Compiler::new().map_err(|e| err(format!("no shaderc compiler: {e}")))?;
+    let err = |message: String| ShaderError {
+        file: display_name.to_string(),
+        message,
+    };
+    let compiler =
+        shaderc::Compiler::new().map_err(|e| err(format!("no shaderc compiler: {e}")))?;
     let mut options =
         shaderc::CompileOptions::new().map_err(|e| err(format!("no shaderc options: {e}")))?;
-    options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+    options.set_target_env(
+        shaderc::TargetEnv::Vulkan,
+        shaderc::EnvVersion::Vulkan1_3 as u32,
+    );
     options.set_source_language(shaderc::SourceLanguage::GLSL);
     options.set_generate_debug_info();
     options.set_optimization_level(if optimize {
@@ -67,7 +79,10 @@ pub fn compile(
     let include_dir = include_dir.to_path_buf();
     let seen = includes.clone();
     options.set_include_callback(move |requested, _kind, requester, _depth| {
-        let requester_dir = Path::new(requester).parent().map(Path::to_path_buf).unwrap_or_default();
+        let requester_dir = Path::new(requester)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
         for candidate in [requester_dir.join(requested), include_dir.join(requested)] {
             if let Ok(content) = std::fs::read_to_string(&candidate) {
                 seen.borrow_mut().push(candidate.clone());
@@ -77,12 +92,18 @@ pub fn compile(
                 });
             }
         }
-        Err(format!("cannot find include \"{requested}\" next to {requester} or in {}", include_dir.display()))
+        Err(format!(
+            "cannot find include \"{requested}\" next to {requester} or in {}",
+            include_dir.display()
+        ))
     });
 
     let artifact = compiler
         .compile_into_spirv(source, kind, display_name, "main", Some(&options))
         .map_err(|e| err(e.to_string()))?;
     drop(options);
-    Ok(Compiled { spirv: artifact.as_binary_u8().to_vec(), includes: includes.take() })
+    Ok(Compiled {
+        spirv: artifact.as_binary_u8().to_vec(),
+        includes: includes.take(),
+    })
 }

@@ -32,6 +32,8 @@ pub struct DeviceInfo {
     pub fill_mode_non_solid: bool,
     pub max_fragment_input_components: u32,
     pub max_push_constants_size: u32,
+    /// Fractional bits of texel coordinates in filtering (bilinear weight precision).
+    pub sub_texel_precision_bits: u32,
     pub memory_types: u32,
     /// All memory types are device-local and host-visible (lavapipe, integrated GPUs).
     pub unified_memory: bool,
@@ -63,12 +65,19 @@ fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
 }
 
 fn version_string(v: u32) -> String {
-    format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
 }
 
 fn cstr_field(bytes: &[std::ffi::c_char]) -> String {
     // SAFETY: Vulkan guarantees these fixed arrays are NUL-terminated.
-    unsafe { CStr::from_ptr(bytes.as_ptr()) }.to_string_lossy().into_owned()
+    unsafe { CStr::from_ptr(bytes.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// Describes every physical device the loader reports.
@@ -81,7 +90,9 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
         let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
         // SAFETY: queries on a physical device of this instance; props2 chain is well formed.
         let (props, features, queues, memory) = unsafe {
-            instance.raw.get_physical_device_properties2(pd, &mut props2);
+            instance
+                .raw
+                .get_physical_device_properties2(pd, &mut props2);
             (
                 props2.properties,
                 instance.raw.get_physical_device_features(pd),
@@ -89,11 +100,14 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
                 instance.raw.get_physical_device_memory_properties(pd),
             )
         };
-        let graphics = queues.iter().position(|q| q.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        let graphics = queues
+            .iter()
+            .position(|q| q.queue_flags.contains(vk::QueueFlags::GRAPHICS));
         let types = &memory.memory_types[..memory.memory_type_count as usize];
         let unified = types.iter().all(|t| {
-            t.property_flags
-                .contains(vk::MemoryPropertyFlags::DEVICE_LOCAL | vk::MemoryPropertyFlags::HOST_VISIBLE)
+            t.property_flags.contains(
+                vk::MemoryPropertyFlags::DEVICE_LOCAL | vk::MemoryPropertyFlags::HOST_VISIBLE,
+            )
         });
         let info = DeviceInfo {
             index,
@@ -105,13 +119,16 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
             vendor_id: props.vendor_id,
             device_id: props.device_id,
             timestamp_period: props.limits.timestamp_period,
-            timestamp_valid_bits: graphics.map(|g| queues[g].timestamp_valid_bits).unwrap_or(0),
+            timestamp_valid_bits: graphics
+                .map(|g| queues[g].timestamp_valid_bits)
+                .unwrap_or(0),
             pipeline_statistics: features.pipeline_statistics_query == vk::TRUE,
             geometry_shader: features.geometry_shader == vk::TRUE,
             tessellation_shader: features.tessellation_shader == vk::TRUE,
             fill_mode_non_solid: features.fill_mode_non_solid == vk::TRUE,
             max_fragment_input_components: props.limits.max_fragment_input_components,
             max_push_constants_size: props.limits.max_push_constants_size,
+            sub_texel_precision_bits: props.limits.sub_texel_precision_bits,
             memory_types: memory.memory_type_count,
             unified_memory: unified,
             graphics_queue_family: graphics.map(|g| g as u32),
@@ -124,21 +141,28 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
 
 /// Picks a device: an explicit index (`--device N`, else `TETRADISP_DEVICE`) wins; otherwise
 /// discrete, then integrated, then virtual, then CPU (lavapipe).
-pub fn choose(devices: &[(vk::PhysicalDevice, DeviceInfo)], explicit: Option<usize>) -> Result<usize, GpuError> {
+pub fn choose(
+    devices: &[(vk::PhysicalDevice, DeviceInfo)],
+    explicit: Option<usize>,
+) -> Result<usize, GpuError> {
     if devices.is_empty() {
         return Err(GpuError::NoDevice);
     }
     let explicit = match explicit {
         Some(i) => Some(i),
         None => match std::env::var("TETRADISP_DEVICE") {
-            Ok(s) if !s.trim().is_empty() => {
-                Some(s.trim().parse().map_err(|_| GpuError::BadDeviceIndex(s.clone(), devices.len()))?)
-            }
+            Ok(s) if !s.trim().is_empty() => Some(
+                s.trim()
+                    .parse()
+                    .map_err(|_| GpuError::BadDeviceIndex(s.clone(), devices.len()))?,
+            ),
             _ => None,
         },
     };
     if let Some(i) = explicit {
-        let (_, info) = devices.get(i).ok_or_else(|| GpuError::BadDeviceIndex(i.to_string(), devices.len()))?;
+        let (_, info) = devices
+            .get(i)
+            .ok_or_else(|| GpuError::BadDeviceIndex(i.to_string(), devices.len()))?;
         if !info.usable {
             return Err(GpuError::Unsuitable(info.name.clone()));
         }
@@ -188,7 +212,9 @@ impl Device {
         let devices = enumerate(&instance)?;
         let chosen = choose(&devices, options.device_index)?;
         let (physical, info) = devices[chosen].clone();
-        let queue_family = info.graphics_queue_family.expect("usable devices have a graphics queue");
+        let queue_family = info
+            .graphics_queue_family
+            .expect("usable devices have a graphics queue");
 
         let features = EnabledFeatures {
             pipeline_statistics: info.pipeline_statistics,
@@ -203,7 +229,8 @@ impl Device {
             .dynamic_rendering(true)
             .synchronization2(true)
             // glslang maps `discard` to OpDemoteToHelperInvocation for Vulkan 1.3 (core there).
-            .shader_demote_to_helper_invocation(true);
+            .shader_demote_to_helper_invocation(true)
+            .shader_terminate_invocation(true);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -227,7 +254,10 @@ impl Device {
             allocation_sizes: Default::default(),
         })
         .map_err(|e| GpuError::Allocation(e.to_string()))?;
-        let debug_utils = instance.debug_utils.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let debug_utils = instance
+            .debug_utils
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
         let device = Arc::new(Self {
             instance,
             physical,
@@ -247,7 +277,9 @@ impl Device {
     pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
         let Some(du) = &self.debug_utils else { return };
         let name = std::ffi::CString::new(name).unwrap_or_default();
-        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
         // SAFETY: `handle` is a live object of this device; naming is advisory.
         unsafe {
             let _ = du.set_debug_utils_object_name(&info);
@@ -258,7 +290,9 @@ impl Device {
     pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
         let Some(du) = &self.debug_utils else { return };
         let name = std::ffi::CString::new(name).unwrap_or_default();
-        let label = vk::DebugUtilsLabelEXT::default().label_name(&name).color([0.3, 0.6, 0.9, 1.0]);
+        let label = vk::DebugUtilsLabelEXT::default()
+            .label_name(&name)
+            .color([0.3, 0.6, 0.9, 1.0]);
         // SAFETY: `cmd` is in the recording state (callers only label while recording).
         unsafe { du.cmd_begin_debug_utils_label(cmd, &label) };
     }

@@ -43,7 +43,9 @@ impl FrameSlot {
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
             let cmd = device.raw.allocate_command_buffers(&alloc)?[0];
-            let fence = device.raw.create_fence(&vk::FenceCreateInfo::default(), None)?;
+            let fence = device
+                .raw
+                .create_fence(&vk::FenceCreateInfo::default(), None)?;
             (pool, cmd, fence)
         };
         device.set_name(pool, &format!("frame {index} command pool"));
@@ -56,7 +58,11 @@ impl FrameSlot {
             MemoryLocation::CpuToGpu,
             &format!("frame {index} uniforms"),
         )?;
-        let buffer_info = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let buffer_info = [vk::DescriptorBufferInfo {
+            buffer: uniforms.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let write = [vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(0)
@@ -81,10 +87,14 @@ impl FrameSlot {
 
     /// Waits for this slot's work, if any, and returns its report.
     fn retire(&mut self) -> Result<Option<FrameReport>, GpuError> {
-        let Some((frame, submitted_at)) = self.submitted.take() else { return Ok(None) };
+        let Some((frame, submitted_at)) = self.submitted.take() else {
+            return Ok(None);
+        };
         // SAFETY: the fence belongs to this device and was submitted with this slot's work.
         unsafe {
-            self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX)?;
+            self.device
+                .raw
+                .wait_for_fences(&[self.fence], true, u64::MAX)?;
         }
         let fence_ms = submitted_at.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence is signalled and no longer in use.
@@ -107,7 +117,10 @@ impl Drop for FrameSlot {
         // SAFETY: wait for the slot's work, then destroy what it owns (buffers free themselves).
         unsafe {
             if self.submitted.is_some() {
-                let _ = self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX);
+                let _ = self
+                    .device
+                    .raw
+                    .wait_for_fences(&[self.fence], true, u64::MAX);
             }
             self.device.raw.destroy_fence(self.fence, None);
             self.device.raw.destroy_command_pool(self.pool, None);
@@ -132,26 +145,44 @@ impl FrameRing {
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::ALL_GRAPHICS)];
-        let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: FRAMES_IN_FLIGHT as u32 }];
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: FRAMES_IN_FLIGHT as u32,
+        }];
         // SAFETY: valid create infos; destroyed in Drop after the slots.
         let (layout, pool, sets) = unsafe {
-            let layout = device
-                .raw
-                .create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding), None)?;
+            let layout = device.raw.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
+                None,
+            )?;
             let pool = device.raw.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default().max_sets(FRAMES_IN_FLIGHT as u32).pool_sizes(&sizes),
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(FRAMES_IN_FLIGHT as u32)
+                    .pool_sizes(&sizes),
                 None,
             )?;
             let layouts = [layout; FRAMES_IN_FLIGHT];
-            let sets = device
-                .raw
-                .allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts))?;
+            let sets = device.raw.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(pool)
+                    .set_layouts(&layouts),
+            )?;
             (layout, pool, sets)
         };
         device.set_name(layout, "frame set layout");
         device.set_name(pool, "frame descriptor pool");
-        let slots = sets.iter().enumerate().map(|(i, &s)| FrameSlot::new(device, i, s)).collect::<Result<_, _>>()?;
-        Ok(Self { device: device.clone(), slots, next_frame: 0, frame_set_layout: layout, descriptor_pool: pool })
+        let slots = sets
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| FrameSlot::new(device, i, s))
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            device: device.clone(),
+            slots,
+            next_frame: 0,
+            frame_set_layout: layout,
+            descriptor_pool: pool,
+        })
     }
 
     /// Starts the next frame: waits for the slot's previous use and returns that frame's
@@ -164,15 +195,25 @@ impl FrameRing {
         let report = slot.retire()?;
         // SAFETY: the slot's previous work has completed (retired above).
         unsafe {
-            device.raw.reset_command_pool(slot.pool, vk::CommandPoolResetFlags::empty())?;
+            device
+                .raw
+                .reset_command_pool(slot.pool, vk::CommandPoolResetFlags::empty())?;
             device.raw.begin_command_buffer(
                 slot.cmd,
-                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
             )?;
         }
         slot.cpu.begin("frame");
         slot.gpu.begin(slot.cmd, "frame");
-        Ok((Frame { device, slot, frame }, report))
+        Ok((
+            Frame {
+                device,
+                slot,
+                frame,
+            },
+            report,
+        ))
     }
 
     /// Waits for every frame still in flight and returns their reports in frame order.
@@ -193,8 +234,12 @@ impl Drop for FrameRing {
         self.slots.clear();
         // SAFETY: the slots (and their sets' users) are gone; the sets die with the pool.
         unsafe {
-            self.device.raw.destroy_descriptor_pool(self.descriptor_pool, None);
-            self.device.raw.destroy_descriptor_set_layout(self.frame_set_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_pool(self.descriptor_pool, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.frame_set_layout, None);
         }
     }
 }
@@ -214,7 +259,11 @@ impl Frame<'_> {
         self.slot.frame_set
     }
     pub fn set_uniforms(&mut self, u: &FrameUniforms) {
-        let bytes = self.slot.uniforms.mapped_mut().expect("uniforms are host visible");
+        let bytes = self
+            .slot
+            .uniforms
+            .mapped_mut()
+            .expect("uniforms are host visible");
         bytes.copy_from_slice(bytemuck::bytes_of(u));
     }
     pub fn cpu(&mut self) -> &mut CpuTimer {
@@ -247,7 +296,9 @@ impl Frame<'_> {
         // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire).
         unsafe {
             self.device.raw.end_command_buffer(cmd)?;
-            self.device.raw.queue_submit2(self.device.queue, &submit, self.slot.fence)?;
+            self.device
+                .raw
+                .queue_submit2(self.device.queue, &submit, self.slot.fence)?;
         }
         self.slot.submitted = Some((self.frame, Instant::now()));
         self.slot.cpu.end();

@@ -20,7 +20,11 @@ pub struct DebugMessage {
 
 impl std::fmt::Display for DebugMessage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "[{:?} {:?}] {}: {}", self.severity, self.kind, self.id_name, self.text)
+        write!(
+            f,
+            "[{:?} {:?}] {}: {}",
+            self.severity, self.kind, self.id_name, self.text
+        )
     }
 }
 
@@ -102,7 +106,11 @@ impl Instance {
 
         // SAFETY: plain enumeration calls on a loaded entry.
         let layers = unsafe { entry.enumerate_instance_layer_properties() }?;
-        let has_layer = |name: &CStr| layers.iter().any(|l| l.layer_name_as_c_str().ok() == Some(name));
+        let has_layer = |name: &CStr| {
+            layers
+                .iter()
+                .any(|l| l.layer_name_as_c_str().ok() == Some(name))
+        };
         if options.validation && !has_layer(VALIDATION_LAYER) {
             return Err(GpuError::NoValidationLayer);
         }
@@ -118,17 +126,24 @@ impl Instance {
             .application_version(1)
             .engine_name(&app_name)
             .api_version(vk::API_VERSION_1_3);
-        let layer_names: Vec<*const std::ffi::c_char> =
-            if options.validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
+        let layer_names: Vec<*const std::ffi::c_char> = if options.validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            vec![]
+        };
         let mut ext_names = Vec::new();
         if has_debug_utils {
             ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
         }
 
-        let log = Arc::new(MessageLog { messages: Mutex::new(Vec::new()), echo: options.echo_messages });
+        let log = Arc::new(MessageLog {
+            messages: Mutex::new(Vec::new()),
+            echo: options.echo_messages,
+        });
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                    | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
             )
             .message_type(
                 vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -161,7 +176,14 @@ impl Instance {
         } else {
             (None, vk::DebugUtilsMessengerEXT::null())
         };
-        Ok(Arc::new(Self { entry, raw, debug_utils, messenger, log, validation: options.validation }))
+        Ok(Arc::new(Self {
+            entry,
+            raw,
+            debug_utils,
+            messenger,
+            log,
+            validation: options.validation,
+        }))
     }
 }
 

@@ -48,9 +48,18 @@ impl Buffer {
                 GpuError::Allocation(format!("{name}: {e}"))
             })?;
         // SAFETY: the allocation satisfies `requirements` of `raw`.
-        unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
+        unsafe {
+            device
+                .raw
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        }?;
         device.set_name(raw, name);
-        Ok(Self { device: device.clone(), raw, allocation: Some(allocation), size })
+        Ok(Self {
+            device: device.clone(),
+            raw,
+            allocation: Some(allocation),
+            size,
+        })
     }
 
     /// The mapped bytes, for host-visible buffers (None for device-only memory).
@@ -67,7 +76,10 @@ impl Buffer {
 
     /// Pointer to the mapped bytes, for writers that fill disjoint ranges from many threads.
     pub fn mapped_ptr(&self) -> Option<*mut u8> {
-        self.allocation.as_ref()?.mapped_ptr().map(|p| p.as_ptr() as *mut u8)
+        self.allocation
+            .as_ref()?
+            .mapped_ptr()
+            .map(|p| p.as_ptr() as *mut u8)
     }
 }
 
@@ -109,7 +121,11 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
-            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
             .mip_levels(mip_levels)
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -137,7 +153,11 @@ impl Image {
                 GpuError::Allocation(format!("{name}: {e}"))
             })?;
         // SAFETY: the allocation satisfies `requirements` of `raw`.
-        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }?;
+        unsafe {
+            device
+                .raw
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        }?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
@@ -153,7 +173,16 @@ impl Image {
         let view = unsafe { device.raw.create_image_view(&view_info, None) }?;
         device.set_name(raw, name);
         device.set_name(view, &format!("{name} view"));
-        Ok(Self { device: device.clone(), raw, view, allocation: Some(allocation), format, extent, mip_levels, aspect })
+        Ok(Self {
+            device: device.clone(),
+            raw,
+            view,
+            allocation: Some(allocation),
+            format,
+            extent,
+            mip_levels,
+            aspect,
+        })
     }
 
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
@@ -187,8 +216,16 @@ pub fn image_barrier(
     cmd: vk::CommandBuffer,
     image: vk::Image,
     range: vk::ImageSubresourceRange,
-    (src_stage, src_access, old_layout): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
-    (dst_stage, dst_access, new_layout): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    (src_stage, src_access, old_layout): (
+        vk::PipelineStageFlags2,
+        vk::AccessFlags2,
+        vk::ImageLayout,
+    ),
+    (dst_stage, dst_access, new_layout): (
+        vk::PipelineStageFlags2,
+        vk::AccessFlags2,
+        vk::ImageLayout,
+    ),
 ) {
     let barrier = [vk::ImageMemoryBarrier2::default()
         .src_stage_mask(src_stage)

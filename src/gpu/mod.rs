@@ -40,6 +40,9 @@ pub enum GpuError {
 impl GpuError {
     /// True when the machine has no working Vulkan stack (exit code 2 on the command line).
     pub fn is_missing_vulkan(&self) -> bool {
-        matches!(self, GpuError::NoLoader(_) | GpuError::NoDevice | GpuError::NoValidationLayer)
+        matches!(
+            self,
+            GpuError::NoLoader(_) | GpuError::NoDevice | GpuError::NoValidationLayer
+        )
     }
 }

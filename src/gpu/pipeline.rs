@@ -9,9 +9,14 @@ use crate::gpu::{Device, GpuError};
 
 /// Creates a shader module from embedded SPIR-V; the caller destroys it after pipeline creation.
 fn shader_module(device: &Device, spirv: &[u8], name: &str) -> Result<vk::ShaderModule, GpuError> {
-    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|_| vk::Result::ERROR_INVALID_SHADER_NV)?;
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| vk::Result::ERROR_INVALID_SHADER_NV)?;
     // SAFETY: `words` is SPIR-V produced by glslang at build time.
-    let module = unsafe { device.raw.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) }?;
+    let module = unsafe {
+        device
+            .raw
+            .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+    }?;
     device.set_name(module, name);
     Ok(module)
 }
@@ -71,7 +76,8 @@ impl Pipeline {
             offset: 0,
             size: desc.push_constant_bytes,
         }];
-        let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&desc.set_layouts);
+        let mut layout_info =
+            vk::PipelineLayoutCreateInfo::default().set_layouts(&desc.set_layouts);
         if desc.push_constant_bytes > 0 {
             layout_info = layout_info.push_constant_ranges(&push);
         }
@@ -86,11 +92,20 @@ impl Pipeline {
             .fragment_constants
             .iter()
             .enumerate()
-            .map(|(i, c)| vk::SpecializationMapEntry { constant_id: c.0, offset: i as u32 * 4, size: 4 })
+            .map(|(i, c)| vk::SpecializationMapEntry {
+                constant_id: c.0,
+                offset: i as u32 * 4,
+                size: 4,
+            })
             .collect();
-        let spec = vk::SpecializationInfo::default().map_entries(&spec_entries).data(bytemuck::cast_slice(&spec_data));
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&spec_entries)
+            .data(bytemuck::cast_slice(&spec_data));
         let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs)
+                .name(c"main"),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(fs)
@@ -100,24 +115,31 @@ impl Pipeline {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&desc.vertex_bindings)
             .vertex_attribute_descriptions(&desc.vertex_attributes);
-        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let input_assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
         let mut raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(desc.polygon_mode)
             .cull_mode(desc.cull_mode)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         if let Some((slope, constant)) = desc.depth_bias {
-            raster = raster.depth_bias_enable(true).depth_bias_slope_factor(slope).depth_bias_constant_factor(constant);
+            raster = raster
+                .depth_bias_enable(true)
+                .depth_bias_slope_factor(slope)
+                .depth_bias_constant_factor(constant);
         }
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
         // Reverse-Z: nearer is greater.
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)
             .depth_compare_op(vk::CompareOp::GREATER);
-        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
@@ -138,7 +160,11 @@ impl Pipeline {
             .layout(layout)
             .push_next(&mut rendering);
         // SAFETY: all state structs live until the call returns; modules are destroyed after.
-        let result = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+        let result = unsafe {
+            device
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        };
         // SAFETY: modules are no longer needed once pipeline creation returned.
         unsafe {
             device.raw.destroy_shader_module(vs, None);
@@ -153,7 +179,11 @@ impl Pipeline {
             }
         };
         device.set_name(raw, desc.name);
-        Ok(Self { device: device.clone(), raw, layout })
+        Ok(Self {
+            device: device.clone(),
+            raw,
+            layout,
+        })
     }
 }
 

@@ -58,8 +58,15 @@ mod tests {
 
     #[test]
     fn frame_uniforms_match_glsl() {
-        for spirv in [MESH_VERT, MESH_FRAG, TETRA_NEAR_VERT, TETRA_FRAG, TETRA_NEAR_FRAG] {
-            let glsl = crate::gpu::spirv::member_offsets(spirv, "FrameUniforms").expect("FrameUniforms in SPIR-V");
+        for spirv in [
+            MESH_VERT,
+            MESH_FRAG,
+            TETRA_NEAR_VERT,
+            TETRA_FRAG,
+            TETRA_NEAR_FRAG,
+        ] {
+            let glsl = crate::gpu::spirv::member_offsets(spirv, "FrameUniforms")
+                .expect("FrameUniforms in SPIR-V");
             for (name, offset) in frame_uniforms_layout() {
                 // A member the optimiser removed as unused has no offset left to compare.
                 if let Some(&o) = glsl.get(name) {

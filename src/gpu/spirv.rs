@@ -9,11 +9,18 @@ const OP_MEMBER_DECORATE: u32 = 72;
 const DECORATION_OFFSET: u32 = 35;
 
 fn words(spirv: &[u8]) -> Vec<u32> {
-    spirv.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+    spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
 }
 
 fn string_at(words: &[u32]) -> String {
-    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).take_while(|&b| b != 0).collect();
+    let bytes: Vec<u8> = words
+        .iter()
+        .flat_map(|w| w.to_le_bytes())
+        .take_while(|&b| b != 0)
+        .collect();
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
@@ -42,7 +49,9 @@ pub fn member_offsets(spirv: &[u8], struct_name: &str) -> Option<HashMap<String,
         match op {
             OP_NAME if string_at(&ins[2..]) == struct_name => id = Some(ins[1]),
             OP_MEMBER_NAME => all_names.push((ins[1], ins[2], string_at(&ins[3..]))),
-            OP_MEMBER_DECORATE if ins[3] == DECORATION_OFFSET => all_offsets.push((ins[1], ins[2], ins[4])),
+            OP_MEMBER_DECORATE if ins[3] == DECORATION_OFFSET => {
+                all_offsets.push((ins[1], ins[2], ins[4]))
+            }
             _ => {}
         }
         i += count;
@@ -58,5 +67,10 @@ pub fn member_offsets(spirv: &[u8], struct_name: &str) -> Option<HashMap<String,
             offsets.insert(m, o);
         }
     }
-    Some(names.into_iter().filter_map(|(m, n)| offsets.get(&m).map(|&o| (n, o))).collect())
+    Some(
+        names
+            .into_iter()
+            .filter_map(|(m, n)| offsets.get(&m).map(|&o| (n, o)))
+            .collect(),
+    )
 }

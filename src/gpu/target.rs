@@ -44,10 +44,20 @@ impl OffscreenTarget {
             "offscreen depth",
         )?;
         let bytes = width as u64 * height as u64 * 4;
-        let color_readback =
-            Buffer::new(device, bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "colour read-back")?;
-        let depth_readback =
-            Buffer::new(device, bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "depth read-back")?;
+        let color_readback = Buffer::new(
+            device,
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+            "colour read-back",
+        )?;
+        let depth_readback = Buffer::new(
+            device,
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+            "depth read-back",
+        )?;
         Ok(Self {
             device: device.clone(),
             color,
@@ -68,7 +78,11 @@ impl OffscreenTarget {
             cmd,
             self.color.raw,
             self.color.full_range(),
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::empty(), vk::ImageLayout::UNDEFINED),
+            (
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::empty(),
+                vk::ImageLayout::UNDEFINED,
+            ),
             (
                 vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
                 vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
@@ -80,10 +94,16 @@ impl OffscreenTarget {
             cmd,
             self.depth.raw,
             self.depth.full_range(),
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::empty(), vk::ImageLayout::UNDEFINED),
             (
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::empty(),
+                vk::ImageLayout::UNDEFINED,
+            ),
+            (
+                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             ),
         );
@@ -92,14 +112,26 @@ impl OffscreenTarget {
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: self.clear_color } })];
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: self.clear_color,
+                },
+            })];
         let depth = vk::RenderingAttachmentInfo::default()
             .image_view(self.depth.view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: DEPTH_CLEAR, stencil: 0 } });
-        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent: self.extent };
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: DEPTH_CLEAR,
+                    stencil: 0,
+                },
+            });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: self.extent,
+        };
         let info = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
@@ -141,7 +173,11 @@ impl OffscreenTarget {
                 vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
                 vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             ),
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ),
         );
         image_barrier(
             d,
@@ -153,7 +189,11 @@ impl OffscreenTarget {
                 vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             ),
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_READ,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ),
         );
         let region = |aspect| {
             [vk::BufferImageCopy::default()
@@ -163,7 +203,11 @@ impl OffscreenTarget {
                     base_array_layer: 0,
                     layer_count: 1,
                 })
-                .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 })]
+                .image_extent(vk::Extent3D {
+                    width: self.extent.width,
+                    height: self.extent.height,
+                    depth: 1,
+                })]
         };
         // SAFETY: images are in TRANSFER_SRC_OPTIMAL; the buffers are large enough (w·h·4).
         unsafe {
@@ -185,25 +229,41 @@ impl OffscreenTarget {
         memory_barrier(
             d,
             cmd,
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            ),
             (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
         );
     }
 
     /// Colour of the last read-back, row 0 at the top.
     pub fn read_color(&self) -> image::RgbaImage {
-        let bytes = self.color_readback.mapped().expect("read-back is host visible").to_vec();
-        image::RgbaImage::from_raw(self.extent.width, self.extent.height, bytes).expect("w·h·4 bytes")
+        let bytes = self
+            .color_readback
+            .mapped()
+            .expect("read-back is host visible")
+            .to_vec();
+        image::RgbaImage::from_raw(self.extent.width, self.extent.height, bytes)
+            .expect("w·h·4 bytes")
     }
 
     /// Raw reverse-Z depth values of the last read-back, row 0 at the top.
     pub fn read_depth_raw(&self) -> Vec<f32> {
-        bytemuck::cast_slice(self.depth_readback.mapped().expect("read-back is host visible")).to_vec()
+        bytemuck::cast_slice(
+            self.depth_readback
+                .mapped()
+                .expect("read-back is host visible"),
+        )
+        .to_vec()
     }
 
     /// View-axis distance per pixel (+inf where nothing was drawn), row 0 at the top.
     pub fn read_depth(&self, near: f32, far: f32) -> Vec<f32> {
-        self.read_depth_raw().into_iter().map(|d| view_depth_from_reverse_z(d, near, far)).collect()
+        self.read_depth_raw()
+            .into_iter()
+            .map(|d| view_depth_from_reverse_z(d, near, far))
+            .collect()
     }
 }
 

@@ -9,24 +9,42 @@ use crate::gpu::memory::{image_barrier, Buffer, Image};
 use crate::gpu::{Device, GpuError};
 
 /// Records `f` into a one-time command buffer, submits it and waits (load-time uploads only).
-pub fn one_shot(device: &Arc<Device>, name: &str, f: impl FnOnce(vk::CommandBuffer)) -> Result<(), GpuError> {
-    let pool_info = vk::CommandPoolCreateInfo::default().queue_family_index(device.queue_family).flags(vk::CommandPoolCreateFlags::TRANSIENT);
+pub fn one_shot(
+    device: &Arc<Device>,
+    name: &str,
+    f: impl FnOnce(vk::CommandBuffer),
+) -> Result<(), GpuError> {
+    let pool_info = vk::CommandPoolCreateInfo::default()
+        .queue_family_index(device.queue_family)
+        .flags(vk::CommandPoolCreateFlags::TRANSIENT);
     // SAFETY: objects are created, used once and destroyed here; we wait on the fence
     // before destroying anything the GPU could still read.
     unsafe {
         let pool = device.raw.create_command_pool(&pool_info, None)?;
-        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).level(vk::CommandBufferLevel::PRIMARY).command_buffer_count(1);
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
         let cmd = device.raw.allocate_command_buffers(&alloc)?[0];
         device.set_name(cmd, name);
-        let fence = device.raw.create_fence(&vk::FenceCreateInfo::default(), None)?;
-        device.raw.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))?;
+        let fence = device
+            .raw
+            .create_fence(&vk::FenceCreateInfo::default(), None)?;
+        device.raw.begin_command_buffer(
+            cmd,
+            &vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+        )?;
         device.begin_label(cmd, name);
         f(cmd);
         device.end_label(cmd);
         device.raw.end_command_buffer(cmd)?;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
-        let result = device.raw.queue_submit2(device.queue, &submit, fence).and_then(|_| device.raw.wait_for_fences(&[fence], true, u64::MAX));
+        let result = device
+            .raw
+            .queue_submit2(device.queue, &submit, fence)
+            .and_then(|_| device.raw.wait_for_fences(&[fence], true, u64::MAX));
         device.raw.destroy_fence(fence, None);
         device.raw.destroy_command_pool(pool, None);
         result?;
@@ -51,14 +69,36 @@ pub struct Texture {
 
 impl Texture {
     /// `levels`: (width, height, bytes) per mip, level 0 first, tightly packed texels.
-    pub fn new(device: &Arc<Device>, format: vk::Format, levels: &[(u32, u32, &[u8])], sampler: SamplerDesc, name: &str) -> Result<Self, GpuError> {
+    pub fn new(
+        device: &Arc<Device>,
+        format: vk::Format,
+        levels: &[(u32, u32, &[u8])],
+        sampler: SamplerDesc,
+        name: &str,
+    ) -> Result<Self, GpuError> {
         // SAFETY: a plain query on the physical device.
-        let props = unsafe { device.instance.raw.get_physical_device_format_properties(device.physical, format) };
-        if !props.optimal_tiling_features.contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR) {
-            return Err(GpuError::Allocation(format!("{name}: format {format:?} cannot be sampled with linear filtering on this device")));
+        let props = unsafe {
+            device
+                .instance
+                .raw
+                .get_physical_device_format_properties(device.physical, format)
+        };
+        if !props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
+        {
+            return Err(GpuError::Allocation(format!(
+                "{name}: format {format:?} cannot be sampled with linear filtering on this device"
+            )));
         }
         let total: usize = levels.iter().map(|l| l.2.len()).sum();
-        let mut staging = Buffer::new(device, total as u64, vk::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu, &format!("{name} staging"))?;
+        let mut staging = Buffer::new(
+            device,
+            total as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+            &format!("{name} staging"),
+        )?;
         let mut regions = Vec::new();
         {
             let bytes = staging.mapped_mut().expect("staging is host visible");
@@ -68,8 +108,17 @@ impl Texture {
                 regions.push(
                     vk::BufferImageCopy::default()
                         .buffer_offset(offset as u64)
-                        .image_subresource(vk::ImageSubresourceLayers { aspect_mask: vk::ImageAspectFlags::COLOR, mip_level: mip as u32, base_array_layer: 0, layer_count: 1 })
-                        .image_extent(vk::Extent3D { width: *w, height: *h, depth: 1 }),
+                        .image_subresource(vk::ImageSubresourceLayers {
+                            aspect_mask: vk::ImageAspectFlags::COLOR,
+                            mip_level: mip as u32,
+                            base_array_layer: 0,
+                            layer_count: 1,
+                        })
+                        .image_extent(vk::Extent3D {
+                            width: *w,
+                            height: *h,
+                            depth: 1,
+                        }),
                 );
                 offset += data.len();
             }
@@ -77,7 +126,10 @@ impl Texture {
         let (w0, h0) = (levels[0].0, levels[0].1);
         let image = Image::new(
             device,
-            vk::Extent2D { width: w0, height: h0 },
+            vk::Extent2D {
+                width: w0,
+                height: h0,
+            },
             format,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             levels.len() as u32,
@@ -89,33 +141,69 @@ impl Texture {
                 cmd,
                 image.raw,
                 image.full_range(),
-                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+                (
+                    vk::PipelineStageFlags2::NONE,
+                    vk::AccessFlags2::NONE,
+                    vk::ImageLayout::UNDEFINED,
+                ),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
             );
             // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the regions lie in `staging`.
-            unsafe { device.raw.cmd_copy_buffer_to_image(cmd, staging.raw, image.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &regions) };
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                )
+            };
             image_barrier(
                 device,
                 cmd,
                 image.raw,
                 image.full_range(),
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-                (vk::PipelineStageFlags2::FRAGMENT_SHADER, vk::AccessFlags2::SHADER_SAMPLED_READ, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+                (
+                    vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                    vk::AccessFlags2::SHADER_SAMPLED_READ,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
             );
         })?;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(if sampler.trilinear { vk::SamplerMipmapMode::LINEAR } else { vk::SamplerMipmapMode::NEAREST })
+            .mipmap_mode(if sampler.trilinear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            })
             .address_mode_u(sampler.address_u)
             .address_mode_v(sampler.address_v)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .min_lod(0.0)
-            .max_lod(if sampler.trilinear { levels.len() as f32 } else { 0.0 });
+            .max_lod(if sampler.trilinear {
+                levels.len() as f32
+            } else {
+                0.0
+            });
         // SAFETY: valid create info on a live device.
         let sampler = unsafe { device.raw.create_sampler(&info, None) }?;
         device.set_name(sampler, &format!("{name} sampler"));
-        Ok(Self { device: device.clone(), image, sampler })
+        Ok(Self {
+            device: device.clone(),
+            image,
+            sampler,
+        })
     }
 }
 

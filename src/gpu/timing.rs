@@ -77,13 +77,22 @@ pub struct FrameReport {
 
 impl FrameReport {
     pub fn gpu_ms(&self, name: &str) -> Option<f64> {
-        self.gpu.iter().find(|s| s.name == name || s.name.ends_with(&format!("/{name}"))).map(|s| s.ms)
+        self.gpu
+            .iter()
+            .find(|s| s.name == name || s.name.ends_with(&format!("/{name}")))
+            .map(|s| s.ms)
     }
     pub fn cpu_ms(&self, name: &str) -> Option<f64> {
-        self.cpu.iter().find(|s| s.name == name || s.name.ends_with(&format!("/{name}"))).map(|s| s.ms)
+        self.cpu
+            .iter()
+            .find(|s| s.name == name || s.name.ends_with(&format!("/{name}")))
+            .map(|s| s.ms)
     }
     pub fn pass_stats(&self, pass: &str) -> Option<&PipelineStats> {
-        self.stats.iter().find(|s| s.pass == pass || s.pass.ends_with(&format!("/{pass}"))).map(|s| &s.stats)
+        self.stats
+            .iter()
+            .find(|s| s.pass == pass || s.pass.ends_with(&format!("/{pass}")))
+            .map(|s| &s.stats)
     }
 }
 
@@ -92,13 +101,22 @@ fn leaf(name: &str) -> &str {
 }
 
 fn scopes_line(scopes: &[ScopeTime]) -> String {
-    scopes.iter().map(|s| format!("{} {:.3}", leaf(&s.name), s.ms)).collect::<Vec<_>>().join(", ")
+    scopes
+        .iter()
+        .map(|s| format!("{} {:.3}", leaf(&s.name), s.ms))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl std::fmt::Display for FrameReport {
     /// One line: `frame 3 | cpu ms: … | gpu ms: … | draw: ia … | fence … ms`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "frame {} | cpu ms: {}", self.frame, scopes_line(&self.cpu))?;
+        write!(
+            f,
+            "frame {} | cpu ms: {}",
+            self.frame,
+            scopes_line(&self.cpu)
+        )?;
         if self.gpu_timing {
             write!(f, " | gpu ms: {}", scopes_line(&self.gpu))?;
         } else {
@@ -142,7 +160,14 @@ impl CpuTimer {
     pub fn end(&mut self) {
         let (name, start, order) = self.stack.pop().expect("CpuTimer::end without begin");
         let depth = self.stack.len() as u32;
-        self.done.push((order, ScopeTime { name, depth, ms: start.elapsed().as_secs_f64() * 1e3 }));
+        self.done.push((
+            order,
+            ScopeTime {
+                name,
+                depth,
+                ms: start.elapsed().as_secs_f64() * 1e3,
+            },
+        ));
     }
     /// Runs `f` inside a scope.
     pub fn scope<T>(&mut self, name: &str, f: impl FnOnce() -> T) -> T {
@@ -153,7 +178,11 @@ impl CpuTimer {
     }
     /// Finished scopes in the order they were opened.
     pub fn take(&mut self) -> Vec<ScopeTime> {
-        assert!(self.stack.is_empty(), "CPU scopes left open: {:?}", self.stack.iter().map(|s| &s.0).collect::<Vec<_>>());
+        assert!(
+            self.stack.is_empty(),
+            "CPU scopes left open: {:?}",
+            self.stack.iter().map(|s| &s.0).collect::<Vec<_>>()
+        );
         let mut done = std::mem::take(&mut self.done);
         done.sort_by_key(|(order, _)| *order);
         self.opened = 0;
@@ -221,7 +250,11 @@ impl GpuTimer {
             stat_passes: Vec::new(),
             stats_active: false,
             period_ns: device.info.timestamp_period as f64,
-            valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
+            valid_mask: if bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << bits) - 1
+            },
         })
     }
 
@@ -232,7 +265,12 @@ impl GpuTimer {
         for q in [first, first + 1] {
             // SAFETY: `cmd` is recording; the query was reset after its last use.
             unsafe {
-                self.device.raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.timestamps, q)
+                self.device.raw.cmd_write_timestamp2(
+                    cmd,
+                    vk::PipelineStageFlags2::ALL_COMMANDS,
+                    self.timestamps,
+                    q,
+                )
             };
         }
     }
@@ -240,7 +278,10 @@ impl GpuTimer {
     /// Opens a timed scope (and a debug label of the same name).
     pub fn begin(&mut self, cmd: vk::CommandBuffer, name: &str) {
         let query = self.scopes.len() as u32 * 4;
-        assert!(query < MAX_GPU_SCOPES * 4, "more than {MAX_GPU_SCOPES} GPU scopes in one frame");
+        assert!(
+            query < MAX_GPU_SCOPES * 4,
+            "more than {MAX_GPU_SCOPES} GPU scopes in one frame"
+        );
         let path = match self.stack.last() {
             Some(&p) => format!("{}/{name}", self.scopes[p].name),
             None => name.to_string(),
@@ -248,7 +289,12 @@ impl GpuTimer {
         self.device.begin_label(cmd, name);
         self.write_pair(cmd, query);
         self.stack.push(self.scopes.len());
-        self.scopes.push(GpuScope { name: path, depth: self.stack.len() as u32 - 1, query, closed: false });
+        self.scopes.push(GpuScope {
+            name: path,
+            depth: self.stack.len() as u32 - 1,
+            query,
+            closed: false,
+        });
     }
 
     pub fn end(&mut self, cmd: vk::CommandBuffer) {
@@ -262,17 +308,28 @@ impl GpuTimer {
     /// (one active query per type), so a pass inside another pass is timed without them.
     pub fn begin_pass(&mut self, cmd: vk::CommandBuffer, name: &str) {
         self.begin(cmd, name);
-        if self.stats != vk::QueryPool::null() && !self.stats_active && (self.stat_passes.len() as u32) < MAX_STAT_PASSES {
+        if self.stats != vk::QueryPool::null()
+            && !self.stats_active
+            && (self.stat_passes.len() as u32) < MAX_STAT_PASSES
+        {
             let q = self.stat_passes.len() as u32;
             // SAFETY: `cmd` is recording; the query was reset; no statistics query is active.
-            unsafe { self.device.raw.cmd_begin_query(cmd, self.stats, q, vk::QueryControlFlags::empty()) };
-            self.stat_passes.push(self.scopes.last().unwrap().name.clone());
+            unsafe {
+                self.device
+                    .raw
+                    .cmd_begin_query(cmd, self.stats, q, vk::QueryControlFlags::empty())
+            };
+            self.stat_passes
+                .push(self.scopes.last().unwrap().name.clone());
             self.stats_active = true;
         }
     }
 
     pub fn end_pass(&mut self, cmd: vk::CommandBuffer) {
-        let i = *self.stack.last().expect("GpuTimer::end_pass without begin_pass");
+        let i = *self
+            .stack
+            .last()
+            .expect("GpuTimer::end_pass without begin_pass");
         if self.stats_active && self.stat_passes.last() == Some(&self.scopes[i].name) {
             let q = self.stat_passes.len() as u32 - 1;
             // SAFETY: ends the query begun in `begin_pass` on the same command buffer.
@@ -309,8 +366,14 @@ impl GpuTimer {
                     continue; // never written or not available: leave it out, never report 0
                 }
                 let ticks = e[0].wrapping_sub(b[0]) & self.valid_mask;
-                times.push(ScopeTime { name: s.name.clone(), depth: s.depth, ms: ticks as f64 * self.period_ns * 1e-6 });
-                begins.push((b[0].wrapping_sub(origin) & self.valid_mask) as f64 * self.period_ns * 1e-6);
+                times.push(ScopeTime {
+                    name: s.name.clone(),
+                    depth: s.depth,
+                    ms: ticks as f64 * self.period_ns * 1e-6,
+                });
+                begins.push(
+                    (b[0].wrapping_sub(origin) & self.valid_mask) as f64 * self.period_ns * 1e-6,
+                );
             }
         }
         let mut stats = Vec::new();

@@ -22,7 +22,11 @@ pub enum TetClass {
     Near,
     /// Vertex `inside` projects inside the face made of the other three; `face_front`
     /// says whether that face is the front (else the vertex is).
-    One { inside: u8, face: [u8; 3], face_front: bool },
+    One {
+        inside: u8,
+        face: [u8; 3],
+        face_front: bool,
+    },
     /// Front edge crosses back edge in projection.
     Two { front: [u8; 2], back: [u8; 2] },
 }
@@ -70,7 +74,13 @@ fn face_area(ids: [u32; 3], p: [Vec2; 3]) -> f64 {
 pub fn classify(t: &[u32; 4], clip: &[Vec4], ndc: &[Vec2], near: f32, far: f32) -> TetClass {
     let c = t.map(|i| clip[i as usize]);
     let all = |f: &dyn Fn(&Vec4) -> bool| c.iter().all(f);
-    if all(&|v| v.x > v.w) || all(&|v| v.x < -v.w) || all(&|v| v.y > v.w) || all(&|v| v.y < -v.w) || all(&|v| v.w < near) || all(&|v| v.w > far) {
+    if all(&|v| v.x > v.w)
+        || all(&|v| v.x < -v.w)
+        || all(&|v| v.y > v.w)
+        || all(&|v| v.y < -v.w)
+        || all(&|v| v.w < near)
+        || all(&|v| v.w > far)
+    {
         return TetClass::Culled;
     }
     if c.iter().any(|v| !(v.w >= near)) {
@@ -89,7 +99,11 @@ pub fn classify(t: &[u32; 4], clip: &[Vec4], ndc: &[Vec2], near: f32, far: f32) 
             let odd = if fronts == 1 { true } else { false };
             let m = front.iter().position(|&f| f == odd).unwrap();
             let f = FACES[m];
-            TetClass::One { inside: m as u8, face: [f[0] as u8, f[1] as u8, f[2] as u8], face_front: fronts == 1 }
+            TetClass::One {
+                inside: m as u8,
+                face: [f[0] as u8, f[1] as u8, f[2] as u8],
+                face_front: fronts == 1,
+            }
         }
         2 => {
             let mut back = [0u8; 2];
@@ -125,11 +139,23 @@ struct Point {
 fn vertex_point(shell: &Shell, clip: &[Vec4], k: u32) -> Point {
     let v = &shell.vertices[k as usize];
     let f = &shell.frames[k as usize % shell.frames.len()];
-    Point { clip: clip[k as usize], tex: v.tex, grad_u: f.grad_u, grad_v: f.grad_v, sign: f.sign }
+    Point {
+        clip: clip[k as usize],
+        tex: v.tex,
+        grad_u: f.grad_u,
+        grad_v: f.grad_v,
+        sign: f.sign,
+    }
 }
 
 fn combine(points: &[Point], weights: &[f32]) -> Point {
-    let mut p = Point { clip: Vec4::ZERO, tex: Vec3::ZERO, grad_u: Vec3::ZERO, grad_v: Vec3::ZERO, sign: points[0].sign };
+    let mut p = Point {
+        clip: Vec4::ZERO,
+        tex: Vec3::ZERO,
+        grad_u: Vec3::ZERO,
+        grad_v: Vec3::ZERO,
+        sign: points[0].sign,
+    };
     let mut best = -1.0;
     for (q, &w) in points.iter().zip(weights) {
         p.clip += q.clip * w;
@@ -157,7 +183,11 @@ fn thin(p: &Point) -> PtVertex {
 }
 
 fn thick(front: &Point, back: &Point) -> PtVertex {
-    PtVertex { back_w: back.clip.w, back_tex: back.tex.into(), ..thin(front) }
+    PtVertex {
+        back_w: back.clip.w,
+        back_tex: back.tex.into(),
+        ..thin(front)
+    }
 }
 
 /// Screen-space parameter s along an edge → the 3D parameter t of the same point
@@ -172,15 +202,30 @@ fn to_3d(s: f64, wa: f32, wb: f32) -> f32 {
 }
 
 /// Writes the class's triangles (3 × `class.triangles()` vertices) into `out`.
-pub fn emit(shell: &Shell, t: &[u32; 4], class: TetClass, clip: &[Vec4], ndc: &[Vec2], out: &mut [PtVertex]) {
+pub fn emit(
+    shell: &Shell,
+    t: &[u32; 4],
+    class: TetClass,
+    clip: &[Vec4],
+    ndc: &[Vec2],
+    out: &mut [PtVertex],
+) {
     let pts = t.map(|k| vertex_point(shell, clip, k));
     let p = t.map(|k| ndc[k as usize]);
     match class {
-        TetClass::One { inside, face, face_front } => {
+        TetClass::One {
+            inside,
+            face,
+            face_front,
+        } => {
             let (i, [j, k, l]) = (inside as usize, face.map(|x| x as usize));
             // Screen-space barycentrics of p_i in (p_j, p_k, p_l), clamped against rounding.
             let total = orient(p[j], p[k], p[l]);
-            let mut lam = [orient(p[i], p[k], p[l]), orient(p[j], p[i], p[l]), orient(p[j], p[k], p[i])];
+            let mut lam = [
+                orient(p[i], p[k], p[l]),
+                orient(p[j], p[i], p[l]),
+                orient(p[j], p[k], p[i]),
+            ];
             if total.abs() > 0.0 {
                 for x in &mut lam {
                     *x = (*x / total).max(0.0);
@@ -190,7 +235,11 @@ pub fn emit(shell: &Shell, t: &[u32; 4], class: TetClass, clip: &[Vec4], ndc: &[
             }
             // Perspective: 3D barycentrics ∝ λ / w.
             let w = [pts[j].clip.w, pts[k].clip.w, pts[l].clip.w];
-            let mut b = [lam[0] / w[0] as f64, lam[1] / w[1] as f64, lam[2] / w[2] as f64];
+            let mut b = [
+                lam[0] / w[0] as f64,
+                lam[1] / w[1] as f64,
+                lam[2] / w[2] as f64,
+            ];
             let sum: f64 = b.iter().sum();
             if sum > 0.0 {
                 b.iter_mut().for_each(|x| *x /= sum);
@@ -198,18 +247,28 @@ pub fn emit(shell: &Shell, t: &[u32; 4], class: TetClass, clip: &[Vec4], ndc: &[
                 b = [1.0, 0.0, 0.0];
             }
             let on_face = combine(&[pts[j], pts[k], pts[l]], &b.map(|x| x as f32));
-            let x = if face_front { thick(&on_face, &pts[i]) } else { thick(&pts[i], &on_face) };
+            let x = if face_front {
+                thick(&on_face, &pts[i])
+            } else {
+                thick(&pts[i], &on_face)
+            };
             let (tj, tk, tl) = (thin(&pts[j]), thin(&pts[k]), thin(&pts[l]));
             out[..9].copy_from_slice(&[tj, tk, x, tk, tl, x, tl, tj, x]);
         }
-        TetClass::Two { front: [a, b], back: [c, d] } => {
+        TetClass::Two {
+            front: [a, b],
+            back: [c, d],
+        } => {
             let (a, b, c, d) = (a as usize, b as usize, c as usize, d as usize);
             // p_a + s (p_b − p_a) = p_c + r (p_d − p_c).
             let (eab, ecd, eac) = (p[b] - p[a], p[d] - p[c], p[c] - p[a]);
             let cross = |u: Vec2, v: Vec2| u.x as f64 * v.y as f64 - u.y as f64 * v.x as f64;
             let den = cross(eab, ecd);
             let (s, r) = if den != 0.0 {
-                ((cross(eac, ecd) / den).clamp(0.0, 1.0), (cross(eac, eab) / den).clamp(0.0, 1.0))
+                (
+                    (cross(eac, ecd) / den).clamp(0.0, 1.0),
+                    (cross(eac, eab) / den).clamp(0.0, 1.0),
+                )
             } else {
                 (0.5, 0.5)
             };
@@ -245,13 +304,23 @@ mod tests {
     }
 
     fn hull_area(mut pts: Vec<Vec2>) -> f64 {
-        pts.sort_by(|a, b| a.x.partial_cmp(&b.x).unwrap().then(a.y.partial_cmp(&b.y).unwrap()));
+        pts.sort_by(|a, b| {
+            a.x.partial_cmp(&b.x)
+                .unwrap()
+                .then(a.y.partial_cmp(&b.y).unwrap())
+        });
         let mut hull: Vec<Vec2> = Vec::new();
         for pass in 0..2 {
             let start = hull.len();
-            let it: Vec<Vec2> = if pass == 0 { pts.clone() } else { pts.iter().rev().copied().collect() };
+            let it: Vec<Vec2> = if pass == 0 {
+                pts.clone()
+            } else {
+                pts.iter().rev().copied().collect()
+            };
             for p in it {
-                while hull.len() >= start + 2 && orient(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                while hull.len() >= start + 2
+                    && orient(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+                {
                     hull.pop();
                 }
                 hull.push(p);
@@ -267,7 +336,14 @@ mod tests {
     }
 
     fn single_tet_shell(p: [Vec3; 4]) -> Shell {
-        let vertices = p.iter().enumerate().map(|(i, &x)| ShellVertex { position: x, tex: Vec3::new(i as f32 * 0.1, 0.5, i as f32 * 0.25) }).collect();
+        let vertices = p
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| ShellVertex {
+                position: x,
+                tex: Vec3::new(i as f32 * 0.1, 0.5, i as f32 * 0.25),
+            })
+            .collect();
         let mut t = [0, 1, 2, 3];
         let vol = (p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]);
         if vol < 0.0 {
@@ -283,7 +359,14 @@ mod tests {
     #[test]
     fn pieces_tile_the_projection() {
         let mut r = rng(42);
-        let cam = Camera { eye: [0.0, 0.0, 5.0], target: [0.0, 0.0, 0.0], up: [0.0, 1.0, 0.0], fov_y_deg: 60.0, near: 0.1, far: 100.0 };
+        let cam = Camera {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0, 0.0, 0.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
         let vp = cam.proj(1.0) * cam.view();
         let (mut ones, mut twos) = (0, 0);
         for _ in 0..5000 {
@@ -296,32 +379,79 @@ mod tests {
             ones += counts.class1;
             twos += counts.class2;
             let ndc = |v: &PtVertex| Vec2::new(v.clip[0] / v.clip[3], v.clip[1] / v.clip[3]);
-            let sum: f64 = out.chunks(3).map(|t| orient(ndc(&t[0]), ndc(&t[1]), ndc(&t[2])).abs() / 2.0).sum();
-            let hull = hull_area(shell.vertices.iter().map(|v| {
-                let c = vp * v.position.extend(1.0);
-                Vec2::new(c.x / c.w, c.y / c.w)
-            }).collect());
-            assert!((sum - hull).abs() <= 1e-5 * hull + 1e-7, "pieces {sum} vs hull {hull} ({counts:?})");
+            let sum: f64 = out
+                .chunks(3)
+                .map(|t| orient(ndc(&t[0]), ndc(&t[1]), ndc(&t[2])).abs() / 2.0)
+                .sum();
+            let hull = hull_area(
+                shell
+                    .vertices
+                    .iter()
+                    .map(|v| {
+                        let c = vp * v.position.extend(1.0);
+                        Vec2::new(c.x / c.w, c.y / c.w)
+                    })
+                    .collect(),
+            );
+            assert!(
+                (sum - hull).abs() <= 1e-5 * hull + 1e-7,
+                "pieces {sum} vs hull {hull} ({counts:?})"
+            );
             for v in &out {
-                assert!(v.clip.iter().chain(&v.front_tex).chain(&v.back_tex).all(|x| x.is_finite()));
+                assert!(v
+                    .clip
+                    .iter()
+                    .chain(&v.front_tex)
+                    .chain(&v.back_tex)
+                    .all(|x| x.is_finite()));
                 // Front is never behind back (view depth w).
-                assert!(v.clip[3] <= v.back_w * (1.0 + 1e-5), "front {} behind back {}", v.clip[3], v.back_w);
+                assert!(
+                    v.clip[3] <= v.back_w * (1.0 + 1e-5),
+                    "front {} behind back {}",
+                    v.clip[3],
+                    v.back_w
+                );
             }
         }
-        assert!(ones > 100 && twos > 100, "both classes exercised: {ones} / {twos}");
+        assert!(
+            ones > 100 && twos > 100,
+            "both classes exercised: {ones} / {twos}"
+        );
     }
 
     #[test]
     fn degenerate_projections_never_give_nan() {
-        let cam = Camera { eye: [0.0, 0.0, 5.0], target: [0.0, 0.0, 0.0], up: [0.0, 1.0, 0.0], fov_y_deg: 60.0, near: 0.1, far: 100.0 };
+        let cam = Camera {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0, 0.0, 0.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
         let vp: Mat4 = cam.proj(1.0) * cam.view();
         let cases = [
             // A vertex straight behind another (coincident projections).
-            [Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+            [
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
             // A vertex projecting onto an edge.
-            [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.0, 1.0, 0.0)],
+            [
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
             // Edge-on: all four in a plane through the eye.
-            [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.3, 0.0, 1.0)],
+            [
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.3, 0.0, 1.0),
+            ],
         ];
         for p in cases {
             let shell = single_tet_shell(p);
@@ -330,17 +460,34 @@ mod tests {
             let mut out = vec![PtVertex::default(); counts.vertices()];
             d.emit(&shell, &mut out, &mut []);
             for v in &out {
-                assert!(bytemuck::cast_slice::<PtVertex, f32>(std::slice::from_ref(v)).iter().all(|x| x.is_finite()), "{v:?}");
+                assert!(
+                    bytemuck::cast_slice::<PtVertex, f32>(std::slice::from_ref(v))
+                        .iter()
+                        .all(|x| x.is_finite()),
+                    "{v:?}"
+                );
             }
         }
     }
 
     #[test]
     fn near_plane_tetrahedra_take_the_ray_path() {
-        let cam = Camera { eye: [0.0, 0.0, 0.0], target: [0.0, 0.0, -1.0], up: [0.0, 1.0, 0.0], fov_y_deg: 60.0, near: 0.1, far: 100.0 };
+        let cam = Camera {
+            eye: [0.0, 0.0, 0.0],
+            target: [0.0, 0.0, -1.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
         let vp = cam.proj(1.0) * cam.view();
         // Contains the camera.
-        let shell = single_tet_shell([Vec3::new(-1.0, -1.0, 1.0), Vec3::new(1.0, -1.0, 1.0), Vec3::new(0.0, 1.0, 1.0), Vec3::new(0.0, 0.0, -2.0)]);
+        let shell = single_tet_shell([
+            Vec3::new(-1.0, -1.0, 1.0),
+            Vec3::new(1.0, -1.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(0.0, 0.0, -2.0),
+        ]);
         let mut d = Decomposer::default();
         let counts = d.classify(&shell, vp, cam.near, cam.far);
         assert_eq!(counts.near, 1);

@@ -50,41 +50,95 @@ impl DecomposeCounts {
 pub struct Decomposer {
     clip: Vec<Vec4>,
     ndc: Vec<Vec2>,
+    /// Tetrahedron indices in emission order.
+    order: Vec<u32>,
+    keys: Vec<(u32, u32)>,
     classes: Vec<TetClass>,
     chunks: Vec<DecomposeCounts>,
+    /// Emit nearest tetrahedra first (by their nearest vertex), so that a renderer relying
+    /// on early depth rejection shades hidden tetrahedra as little as possible.
+    pub front_to_back: bool,
 }
 
 impl Decomposer {
+    pub fn new(front_to_back: bool) -> Self {
+        Self {
+            front_to_back,
+            ..Default::default()
+        }
+    }
+
     /// Pass 1: projects the shell vertices and classifies every tetrahedron. Returns how
     /// many triangles and near tetrahedra pass 2 will write (size the output from this).
-    pub fn classify(&mut self, shell: &Shell, view_proj: Mat4, near: f32, far: f32) -> DecomposeCounts {
+    pub fn classify(
+        &mut self,
+        shell: &Shell,
+        view_proj: Mat4,
+        near: f32,
+        far: f32,
+    ) -> DecomposeCounts {
         let n = shell.vertices.len();
         self.clip.resize(n, Vec4::ZERO);
         self.ndc.resize(n, Vec2::ZERO);
-        self.clip.par_iter_mut().zip(self.ndc.par_iter_mut()).zip(&shell.vertices).for_each(|((c, s), v)| {
-            *c = view_proj * v.position.extend(1.0);
-            // Only meaningful for w > 0; tetrahedra with a vertex behind the near plane
-            // never use it.
-            *s = Vec2::new(c.x / c.w, c.y / c.w);
-        });
-        self.classes.resize(shell.tetrahedra.len(), TetClass::Culled);
+        self.clip
+            .par_iter_mut()
+            .zip(self.ndc.par_iter_mut())
+            .zip(&shell.vertices)
+            .for_each(|((c, s), v)| {
+                *c = view_proj * v.position.extend(1.0);
+                // Only meaningful for w > 0; tetrahedra with a vertex behind the near plane
+                // never use it.
+                *s = Vec2::new(c.x / c.w, c.y / c.w);
+            });
+        let count = shell.tetrahedra.len();
+        self.order.clear();
+        if self.front_to_back {
+            let clip = &self.clip;
+            self.keys.clear();
+            self.keys
+                .par_extend(shell.tetrahedra.par_iter().enumerate().map(|(i, t)| {
+                    let w = t
+                        .iter()
+                        .map(|&k| clip[k as usize].w)
+                        .fold(f32::INFINITY, f32::min);
+                    // Non-negative floats order like their bit patterns; negatives (behind the
+                    // eye) clamp to 0 and go first, where the near path handles them.
+                    (w.max(0.0).to_bits(), i as u32)
+                }));
+            self.keys.par_sort_unstable();
+            self.order.extend(self.keys.iter().map(|k| k.1));
+        } else {
+            self.order.extend(0..count as u32);
+        }
+        self.classes.resize(count, TetClass::Culled);
         let (clip, ndc) = (&self.clip, &self.ndc);
+        let tets = &shell.tetrahedra;
         self.chunks.clear();
-        self.chunks.par_extend(self.classes.par_chunks_mut(CHUNK).zip(shell.tetrahedra.par_chunks(CHUNK)).map(|(classes, tets)| {
-            let mut c = DecomposeCounts { tetrahedra: tets.len(), ..Default::default() };
-            for (class, t) in classes.iter_mut().zip(tets) {
-                *class = classify(t, clip, ndc, near, far);
-                match class {
-                    TetClass::Culled => c.culled += 1,
-                    TetClass::Near => c.near += 1,
-                    TetClass::One { .. } => c.class1 += 1,
-                    TetClass::Two { .. } => c.class2 += 1,
-                }
-                c.triangles += class.triangles();
-            }
-            c
-        }));
-        self.chunks.iter().fold(DecomposeCounts::default(), |a, &b| a.add(b))
+        self.chunks.par_extend(
+            self.classes
+                .par_chunks_mut(CHUNK)
+                .zip(self.order.par_chunks(CHUNK))
+                .map(|(classes, order)| {
+                    let mut c = DecomposeCounts {
+                        tetrahedra: order.len(),
+                        ..Default::default()
+                    };
+                    for (class, &ti) in classes.iter_mut().zip(order) {
+                        *class = classify(&tets[ti as usize], clip, ndc, near, far);
+                        match class {
+                            TetClass::Culled => c.culled += 1,
+                            TetClass::Near => c.near += 1,
+                            TetClass::One { .. } => c.class1 += 1,
+                            TetClass::Two { .. } => c.class2 += 1,
+                        }
+                        c.triangles += class.triangles();
+                    }
+                    c
+                }),
+        );
+        self.chunks
+            .iter()
+            .fold(DecomposeCounts::default(), |a, &b| a.add(b))
     }
 
     /// Pass 2: writes `3 × triangles` vertices into `out` and `12 × near` into `near_out`
@@ -101,14 +155,19 @@ impl Decomposer {
         }
         let (clip, ndc) = (&self.clip, &self.ndc);
         outs.into_par_iter()
-            .zip(self.classes.par_chunks(CHUNK).zip(shell.tetrahedra.par_chunks(CHUNK)).enumerate())
-            .for_each(|((out, near_out), (chunk, (classes, tets)))| {
+            .zip(
+                self.classes
+                    .par_chunks(CHUNK)
+                    .zip(self.order.par_chunks(CHUNK)),
+            )
+            .for_each(|((out, near_out), (classes, order))| {
                 let (mut o, mut no) = (0, 0);
-                for (i, (class, t)) in classes.iter().zip(tets).enumerate() {
+                for (class, &ti) in classes.iter().zip(order) {
+                    let t = &shell.tetrahedra[ti as usize];
                     match *class {
                         TetClass::Culled => {}
                         TetClass::Near => {
-                            emit_near(shell, t, (chunk * CHUNK + i) as u32, &mut near_out[no..no + 12]);
+                            emit_near(shell, t, ti, &mut near_out[no..no + 12]);
                             no += 12;
                         }
                         _ => {
@@ -129,7 +188,10 @@ fn emit_near(shell: &Shell, t: &[u32; 4], index: u32, out: &mut [NearVertex]) {
     for (f, face) in FACES.iter().enumerate() {
         for (k, &v) in face.iter().enumerate() {
             let p: Vec3 = shell.vertices[t[v] as usize].position;
-            out[3 * f + k] = NearVertex { position: p.into(), tet: index };
+            out[3 * f + k] = NearVertex {
+                position: p.into(),
+                tet: index,
+            };
         }
     }
 }

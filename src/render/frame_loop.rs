@@ -24,11 +24,20 @@ pub struct RenderOutput {
 
 impl FrameLoop {
     pub fn new(device: &Arc<Device>, width: u32, height: u32) -> Result<Self, GpuError> {
-        Ok(Self { device: device.clone(), ring: FrameRing::new(device)?, target: OffscreenTarget::new(device, width, height)? })
+        Ok(Self {
+            device: device.clone(),
+            ring: FrameRing::new(device)?,
+            target: OffscreenTarget::new(device, width, height)?,
+        })
     }
 
     /// Records and submits one frame; returns the report of an earlier frame that retired.
-    pub fn frame(&mut self, renderer: &mut dyn Renderer, view: &FrameView, readback: bool) -> anyhow::Result<Option<FrameReport>> {
+    pub fn frame(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        view: &FrameView,
+        readback: bool,
+    ) -> anyhow::Result<Option<FrameReport>> {
         let (mut frame, retired) = self.ring.begin()?;
         frame.set_uniforms(&view.uniforms());
         frame.cpu().begin("prepare");
@@ -52,7 +61,13 @@ impl FrameLoop {
 
     /// Renders `warmup + frames` frames through the ring (two in flight) and returns the
     /// reports of the last `frames`, in order.
-    pub fn run(&mut self, renderer: &mut dyn Renderer, view: &FrameView, warmup: usize, frames: usize) -> anyhow::Result<Vec<FrameReport>> {
+    pub fn run(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        view: &FrameView,
+        warmup: usize,
+        frames: usize,
+    ) -> anyhow::Result<Vec<FrameReport>> {
         let mut reports = Vec::new();
         for _ in 0..warmup + frames {
             reports.extend(self.frame(renderer, view, false)?);
@@ -62,7 +77,11 @@ impl FrameLoop {
     }
 
     /// Renders one frame and reads back colour and depth.
-    pub fn render_one(&mut self, renderer: &mut dyn Renderer, view: &FrameView) -> anyhow::Result<RenderOutput> {
+    pub fn render_one(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        view: &FrameView,
+    ) -> anyhow::Result<RenderOutput> {
         // Earlier frames in flight retire first, so the read-back is this frame's.
         self.ring.finish()?;
         self.frame(renderer, view, true)?;

@@ -29,10 +29,23 @@ impl MeshRenderer {
             stride: std::mem::size_of::<MeshVertex>() as u32,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
-        let attr = |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset };
+        let attr = |location, format, offset| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format,
+            offset,
+        };
         desc.vertex_attributes = vec![
-            attr(0, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(MeshVertex, position) as u32),
-            attr(1, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(MeshVertex, normal) as u32),
+            attr(
+                0,
+                vk::Format::R32G32B32_SFLOAT,
+                std::mem::offset_of!(MeshVertex, position) as u32,
+            ),
+            attr(
+                1,
+                vk::Format::R32G32B32_SFLOAT,
+                std::mem::offset_of!(MeshVertex, normal) as u32,
+            ),
         ];
         desc.set_layouts = vec![ring.frame_set_layout];
         let pipeline = Pipeline::new(device, &desc)?;
@@ -47,14 +60,41 @@ impl MeshRenderer {
         let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
         // Written once at load: host-visible memory is device-local on UMA devices (lavapipe)
         // and a static mesh is read once per frame, so no staging copy is worth it here.
-        let vertices = upload(device, bytemuck::cast_slice(&verts), vk::BufferUsageFlags::VERTEX_BUFFER, "plain mesh vertices")?;
-        let indices = upload(device, bytemuck::cast_slice(&idx), vk::BufferUsageFlags::INDEX_BUFFER, "plain mesh indices")?;
-        Ok(Self { device: device.clone(), pipeline, vertices, indices, index_count: idx.len() as u32 })
+        let vertices = upload(
+            device,
+            bytemuck::cast_slice(&verts),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            "plain mesh vertices",
+        )?;
+        let indices = upload(
+            device,
+            bytemuck::cast_slice(&idx),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            "plain mesh indices",
+        )?;
+        Ok(Self {
+            device: device.clone(),
+            pipeline,
+            vertices,
+            indices,
+            index_count: idx.len() as u32,
+        })
     }
 }
 
-fn upload(device: &Arc<Device>, bytes: &[u8], usage: vk::BufferUsageFlags, name: &str) -> anyhow::Result<Buffer> {
-    let mut b = Buffer::new(device, bytes.len() as u64, usage, MemoryLocation::CpuToGpu, name)?;
+fn upload(
+    device: &Arc<Device>,
+    bytes: &[u8],
+    usage: vk::BufferUsageFlags,
+    name: &str,
+) -> anyhow::Result<Buffer> {
+    let mut b = Buffer::new(
+        device,
+        bytes.len() as u64,
+        usage,
+        MemoryLocation::CpuToGpu,
+        name,
+    )?;
     b.mapped_mut().expect("host visible").copy_from_slice(bytes);
     Ok(b)
 }
@@ -76,7 +116,14 @@ impl Renderer for MeshRenderer {
         // this frame retires (the renderer outlives the frame loop).
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.layout, 0, &[frame.frame_set()], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline.layout,
+                0,
+                &[frame.frame_set()],
+                &[],
+            );
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
             d.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);

@@ -32,6 +32,25 @@ pub struct FrameView {
 }
 
 impl FrameView {
+    /// The view a scene describes (its camera, light, size, scale and samples).
+    pub fn from_scene(scene: &crate::scene::Scene) -> Self {
+        let r = &scene.desc.render;
+        FrameView {
+            camera: scene.camera(),
+            light: scene.desc.light,
+            width: r.width,
+            height: r.height,
+            scale: scene.scale(),
+            samples: r.samples,
+            entry_tolerance: 1e-3,
+            texture_uv: scene
+                .desc
+                .texture
+                .as_ref()
+                .map(|t| [t.uv_scale[0], t.uv_scale[1], t.uv_offset[0], t.uv_offset[1]]),
+        }
+    }
+
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height as f32
     }
@@ -50,11 +69,36 @@ impl FrameView {
             view_proj: (proj * view).to_cols_array_2d(),
             eye: [e[0], e[1], e[2], 1.0],
             light_dir: [l.x, l.y, l.z, 0.0],
-            light_color: [self.light.color[0], self.light.color[1], self.light.color[2], self.light.ambient],
-            material: [self.light.diffuse, self.light.specular, self.light.shininess, 0.0],
-            albedo: [self.light.albedo[0], self.light.albedo[1], self.light.albedo[2], 1.0],
-            depth_params: [self.camera.near, self.camera.far, self.width as f32, self.height as f32],
-            displacement: [self.scale, self.samples as f32, self.entry_tolerance, self.texture_uv.map_or(0.0, |_| 1.0)],
+            light_color: [
+                self.light.color[0],
+                self.light.color[1],
+                self.light.color[2],
+                self.light.ambient,
+            ],
+            material: [
+                self.light.diffuse,
+                self.light.specular,
+                self.light.shininess,
+                0.0,
+            ],
+            albedo: [
+                self.light.albedo[0],
+                self.light.albedo[1],
+                self.light.albedo[2],
+                1.0,
+            ],
+            depth_params: [
+                self.camera.near,
+                self.camera.far,
+                self.width as f32,
+                self.height as f32,
+            ],
+            displacement: [
+                self.scale,
+                self.samples as f32,
+                self.entry_tolerance,
+                self.texture_uv.map_or(0.0, |_| 1.0),
+            ],
             texture_uv: self.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]),
         }
     }

@@ -50,7 +50,13 @@ struct Slot {
 }
 
 fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
-    let m = |r: bool| if r { vk::SamplerAddressMode::REPEAT } else { vk::SamplerAddressMode::CLAMP_TO_EDGE };
+    let m = |r: bool| {
+        if r {
+            vk::SamplerAddressMode::REPEAT
+        } else {
+            vk::SamplerAddressMode::CLAMP_TO_EDGE
+        }
+    };
     (m(w.repeats_u()), m(w.repeats_v()))
 }
 
@@ -76,8 +82,19 @@ pub struct TetraRenderer {
     pub counts: DecomposeCounts,
 }
 
-fn host_buffer(device: &Arc<Device>, bytes: &[u8], usage: vk::BufferUsageFlags, name: &str) -> Result<Buffer, GpuError> {
-    let mut b = Buffer::new(device, bytes.len().max(16) as u64, usage, MemoryLocation::CpuToGpu, name)?;
+fn host_buffer(
+    device: &Arc<Device>,
+    bytes: &[u8],
+    usage: vk::BufferUsageFlags,
+    name: &str,
+) -> Result<Buffer, GpuError> {
+    let mut b = Buffer::new(
+        device,
+        bytes.len().max(16) as u64,
+        usage,
+        MemoryLocation::CpuToGpu,
+        name,
+    )?;
     b.mapped_mut().expect("host visible")[..bytes.len()].copy_from_slice(bytes);
     Ok(b)
 }
@@ -141,17 +158,28 @@ impl TetraRenderer {
             device,
             vk::Format::R32G32B32A32_SFLOAT,
             &[(mips[0].0, mips[0].1, base)],
-            SamplerDesc { address_u: au, address_v: av, trilinear: false },
+            SamplerDesc {
+                address_u: au,
+                address_v: av,
+                trilinear: false,
+            },
             "height + gradients",
         )?;
         let fallback = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
         let color_levels = rgba8_mips(color.unwrap_or(&fallback));
-        let levels: Vec<(u32, u32, &[u8])> = color_levels.iter().map(|(w, h, d)| (*w, *h, d.as_slice())).collect();
+        let levels: Vec<(u32, u32, &[u8])> = color_levels
+            .iter()
+            .map(|(w, h, d)| (*w, *h, d.as_slice()))
+            .collect();
         let color = Texture::new(
             device,
             vk::Format::R8G8B8A8_SRGB,
             &levels,
-            SamplerDesc { address_u: au, address_v: av, trilinear: true },
+            SamplerDesc {
+                address_u: au,
+                address_v: av,
+                trilinear: true,
+            },
             "colour texture",
         )?;
 
@@ -169,17 +197,43 @@ impl TetraRenderer {
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
         let sizes = [
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 },
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: 2,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 1,
+            },
         ];
         let table = tet_table(&shell);
-        let tet_table = host_buffer(device, bytemuck::cast_slice(&table), vk::BufferUsageFlags::STORAGE_BUFFER, "tetrahedron table")?;
+        let tet_table = host_buffer(
+            device,
+            bytemuck::cast_slice(&table),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "tetrahedron table",
+        )?;
         // SAFETY: create infos are valid; the objects are destroyed in Drop.
         let (texture_layout, tet_layout, pool, sets) = unsafe {
-            let tl = device.raw.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_bindings), None)?;
-            let ttl = device.raw.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&tet_bindings), None)?;
-            let pool = device.raw.create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes), None)?;
-            let sets = device.raw.allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&[tl, ttl]))?;
+            let tl = device.raw.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_bindings),
+                None,
+            )?;
+            let ttl = device.raw.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&tet_bindings),
+                None,
+            )?;
+            let pool = device.raw.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(2)
+                    .pool_sizes(&sizes),
+                None,
+            )?;
+            let sets = device.raw.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(pool)
+                    .set_layouts(&[tl, ttl]),
+            )?;
             (tl, ttl, pool, sets)
         };
         device.set_name(texture_layout, "tetra texture set layout");
@@ -188,38 +242,103 @@ impl TetraRenderer {
         device.set_name(sets[0], "tetra texture set");
         device.set_name(sets[1], "tetra table set");
         let images = [
-            vk::DescriptorImageInfo { sampler: height.sampler, image_view: height.image.view, image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL },
-            vk::DescriptorImageInfo { sampler: color.sampler, image_view: color.image.view, image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL },
+            vk::DescriptorImageInfo {
+                sampler: height.sampler,
+                image_view: height.image.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            },
+            vk::DescriptorImageInfo {
+                sampler: color.sampler,
+                image_view: color.image.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            },
         ];
-        let table_info = [vk::DescriptorBufferInfo { buffer: tet_table.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let table_info = [vk::DescriptorBufferInfo {
+            buffer: tet_table.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let writes = [
-            vk::WriteDescriptorSet::default().dst_set(sets[0]).dst_binding(0).descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&images[0..1]),
-            vk::WriteDescriptorSet::default().dst_set(sets[0]).dst_binding(1).descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&images[1..2]),
-            vk::WriteDescriptorSet::default().dst_set(sets[1]).dst_binding(0).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).buffer_info(&table_info),
+            vk::WriteDescriptorSet::default()
+                .dst_set(sets[0])
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&images[0..1]),
+            vk::WriteDescriptorSet::default()
+                .dst_set(sets[0])
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&images[1..2]),
+            vk::WriteDescriptorSet::default()
+                .dst_set(sets[1])
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&table_info),
         ];
         // SAFETY: the sets are new and unused by the GPU.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 
         let samples = options.samples.max(1);
         let mut desc = PipelineDesc::new("tetra", shaders::TETRA_VERT, shaders::TETRA_FRAG);
-        desc.vertex_bindings = vec![vk::VertexInputBindingDescription { binding: 0, stride: std::mem::size_of::<PtVertex>() as u32, input_rate: vk::VertexInputRate::VERTEX }];
-        let attr = |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset: offset as u32 };
+        desc.vertex_bindings = vec![vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<PtVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attr = |location, format, offset| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format,
+            offset: offset as u32,
+        };
         use std::mem::offset_of;
         desc.vertex_attributes = vec![
-            attr(0, vk::Format::R32G32B32A32_SFLOAT, offset_of!(PtVertex, clip)),
-            attr(1, vk::Format::R32G32B32A32_SFLOAT, offset_of!(PtVertex, front_tex)),
-            attr(2, vk::Format::R32G32B32A32_SFLOAT, offset_of!(PtVertex, back_tex)),
-            attr(3, vk::Format::R32G32B32_SFLOAT, offset_of!(PtVertex, grad_u)),
-            attr(4, vk::Format::R32G32B32_SFLOAT, offset_of!(PtVertex, grad_v)),
+            attr(
+                0,
+                vk::Format::R32G32B32A32_SFLOAT,
+                offset_of!(PtVertex, clip),
+            ),
+            attr(
+                1,
+                vk::Format::R32G32B32A32_SFLOAT,
+                offset_of!(PtVertex, front_tex),
+            ),
+            attr(
+                2,
+                vk::Format::R32G32B32A32_SFLOAT,
+                offset_of!(PtVertex, back_tex),
+            ),
+            attr(
+                3,
+                vk::Format::R32G32B32_SFLOAT,
+                offset_of!(PtVertex, grad_u),
+            ),
+            attr(
+                4,
+                vk::Format::R32G32B32_SFLOAT,
+                offset_of!(PtVertex, grad_v),
+            ),
         ];
         desc.set_layouts = vec![ring.frame_set_layout, texture_layout];
         desc.fragment_constants = vec![(0, samples)];
         let pipeline = Pipeline::new(device, &desc)?;
 
-        let mut near = PipelineDesc::new("tetra near-plane", shaders::TETRA_NEAR_VERT, shaders::TETRA_NEAR_FRAG);
-        near.vertex_bindings = vec![vk::VertexInputBindingDescription { binding: 0, stride: std::mem::size_of::<NearVertex>() as u32, input_rate: vk::VertexInputRate::VERTEX }];
+        let mut near = PipelineDesc::new(
+            "tetra near-plane",
+            shaders::TETRA_NEAR_VERT,
+            shaders::TETRA_NEAR_FRAG,
+        );
+        near.vertex_bindings = vec![vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<NearVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
         near.vertex_attributes = vec![
-            attr(0, vk::Format::R32G32B32_SFLOAT, offset_of!(NearVertex, position)),
+            attr(
+                0,
+                vk::Format::R32G32B32_SFLOAT,
+                offset_of!(NearVertex, position),
+            ),
             attr(1, vk::Format::R32_UINT, offset_of!(NearVertex, tet)),
         ];
         near.set_layouts = vec![ring.frame_set_layout, texture_layout, tet_layout];
@@ -227,8 +346,13 @@ impl TetraRenderer {
         let near_pipeline = Pipeline::new(device, &near)?;
 
         let (wire_pipeline, wire) = if options.wireframe {
-            let mut w = PipelineDesc::new("tetra wireframe", shaders::WIRE_VERT, shaders::WIRE_FRAG);
-            w.vertex_bindings = vec![vk::VertexInputBindingDescription { binding: 0, stride: 12, input_rate: vk::VertexInputRate::VERTEX }];
+            let mut w =
+                PipelineDesc::new("tetra wireframe", shaders::WIRE_VERT, shaders::WIRE_FRAG);
+            w.vertex_bindings = vec![vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: 12,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }];
             w.vertex_attributes = vec![attr(0, vk::Format::R32G32B32_SFLOAT, 0)];
             w.set_layouts = vec![ring.frame_set_layout];
             w.topology = vk::PrimitiveTopology::LINE_LIST;
@@ -236,14 +360,31 @@ impl TetraRenderer {
             let mut edges: Vec<[u32; 2]> = shell
                 .tetrahedra
                 .iter()
-                .flat_map(|t| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])]))
+                .flat_map(|t| {
+                    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                        .map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])])
+                })
                 .collect();
             edges.sort_unstable();
             edges.dedup();
-            let positions: Vec<[f32; 3]> = shell.vertices.iter().map(|v| v.position.into()).collect();
-            let vb = host_buffer(device, bytemuck::cast_slice(&positions), vk::BufferUsageFlags::VERTEX_BUFFER, "wireframe vertices")?;
-            let ib = host_buffer(device, bytemuck::cast_slice(&edges), vk::BufferUsageFlags::INDEX_BUFFER, "wireframe edges")?;
-            (Some(Pipeline::new(device, &w)?), Some((vb, ib, edges.len() as u32 * 2)))
+            let positions: Vec<[f32; 3]> =
+                shell.vertices.iter().map(|v| v.position.into()).collect();
+            let vb = host_buffer(
+                device,
+                bytemuck::cast_slice(&positions),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "wireframe vertices",
+            )?;
+            let ib = host_buffer(
+                device,
+                bytemuck::cast_slice(&edges),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                "wireframe edges",
+            )?;
+            (
+                Some(Pipeline::new(device, &w)?),
+                Some((vb, ib, edges.len() as u32 * 2)),
+            )
         } else {
             (None, None)
         };
@@ -251,7 +392,7 @@ impl TetraRenderer {
         Ok(Self {
             device: device.clone(),
             shell,
-            decomposer: Decomposer::default(),
+            decomposer: Decomposer::new(true),
             options,
             pipeline,
             near_pipeline,
@@ -270,9 +411,51 @@ impl TetraRenderer {
         })
     }
 
+    /// Builds the scene's shell (dropping empty tetrahedra unless `keep_empty`) and the
+    /// renderer for it. None when the scene has no displacement.
+    pub fn for_scene(
+        device: &Arc<Device>,
+        ring: &FrameRing,
+        scene: &crate::scene::Scene,
+        options: TetraOptions,
+        keep_empty: bool,
+    ) -> anyhow::Result<Option<Self>> {
+        let Some(heights) = &scene.heights else {
+            return Ok(None);
+        };
+        let s = &scene.desc.shell;
+        let mut shell = Shell::build(
+            &scene.mesh,
+            heights,
+            scene.scale(),
+            crate::shell::ShellOptions {
+                loose: s.loose,
+                min_thickness: s.min_thickness,
+            },
+        );
+        if !keep_empty {
+            shell.drop_empty_tetrahedra(heights, FrameView::from_scene(scene).entry_tolerance);
+        }
+        Ok(Some(Self::new(
+            device,
+            ring,
+            shell,
+            heights,
+            scene.texture.as_ref(),
+            options,
+        )?))
+    }
+
     /// Makes sure `buffer` holds at least `bytes`, replacing it (never mid-frame: the slot's
     /// previous frame has retired when `prepare` runs) with 50 % headroom.
-    fn ensure(device: &Arc<Device>, buffer: &mut Option<Buffer>, bytes: u64, usage: vk::BufferUsageFlags, location: MemoryLocation, name: &str) -> Result<(), GpuError> {
+    fn ensure(
+        device: &Arc<Device>,
+        buffer: &mut Option<Buffer>,
+        bytes: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+        name: &str,
+    ) -> Result<(), GpuError> {
         if buffer.as_ref().is_some_and(|b| b.size >= bytes) {
             return Ok(());
         }
@@ -283,7 +466,8 @@ impl TetraRenderer {
 
     /// Bytes staged per frame for the last decomposition.
     pub fn staged_bytes(&self) -> usize {
-        self.counts.vertices() * std::mem::size_of::<PtVertex>() + self.counts.near_vertices() * std::mem::size_of::<NearVertex>()
+        self.counts.vertices() * std::mem::size_of::<PtVertex>()
+            + self.counts.near_vertices() * std::mem::size_of::<NearVertex>()
     }
 }
 
@@ -294,7 +478,12 @@ impl Renderer for TetraRenderer {
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> anyhow::Result<()> {
         frame.cpu().begin("decompose");
-        let counts = self.decomposer.classify(&self.shell, view.view_proj(), view.camera.near, view.camera.far);
+        let counts = self.decomposer.classify(
+            &self.shell,
+            view.view_proj(),
+            view.camera.near,
+            view.camera.far,
+        );
         let bytes = (counts.vertices() * std::mem::size_of::<PtVertex>()) as u64;
         let near_bytes = (counts.near_vertices() * std::mem::size_of::<NearVertex>()) as u64;
         let i = frame.slot_index();
@@ -304,7 +493,14 @@ impl Renderer for TetraRenderer {
         if !staged {
             usage |= vk::BufferUsageFlags::VERTEX_BUFFER;
         }
-        Self::ensure(&self.device, &mut slot.staging, bytes, usage, MemoryLocation::CpuToGpu, &format!("pt staging slot {i}"))?;
+        Self::ensure(
+            &self.device,
+            &mut slot.staging,
+            bytes,
+            usage,
+            MemoryLocation::CpuToGpu,
+            &format!("pt staging slot {i}"),
+        )?;
         if staged {
             Self::ensure(
                 &self.device,
@@ -315,27 +511,62 @@ impl Renderer for TetraRenderer {
                 &format!("pt vertices slot {i}"),
             )?;
         }
-        Self::ensure(&self.device, &mut slot.near, near_bytes, vk::BufferUsageFlags::VERTEX_BUFFER, MemoryLocation::CpuToGpu, &format!("near faces slot {i}"))?;
+        Self::ensure(
+            &self.device,
+            &mut slot.near,
+            near_bytes,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+            &format!("near faces slot {i}"),
+        )?;
         {
-            let staging = slot.staging.as_mut().unwrap().mapped_mut().expect("staging is host visible");
+            let staging = slot
+                .staging
+                .as_mut()
+                .unwrap()
+                .mapped_mut()
+                .expect("staging is host visible");
             let out: &mut [PtVertex] = bytemuck::cast_slice_mut(&mut staging[..bytes as usize]);
-            let near_buf = slot.near.as_mut().unwrap().mapped_mut().expect("host visible");
-            let near_out: &mut [NearVertex] = bytemuck::cast_slice_mut(&mut near_buf[..near_bytes as usize]);
+            let near_buf = slot
+                .near
+                .as_mut()
+                .unwrap()
+                .mapped_mut()
+                .expect("host visible");
+            let near_out: &mut [NearVertex] =
+                bytemuck::cast_slice_mut(&mut near_buf[..near_bytes as usize]);
             self.decomposer.emit(&self.shell, out, near_out);
         }
         frame.cpu().end();
         self.counts = counts;
         if staged && bytes > 0 {
             frame.gpu_begin("upload");
-            let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: bytes }];
+            let region = [vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: bytes,
+            }];
             // SAFETY: both buffers are at least `bytes` long; the slot's previous draw from
             // the device buffer retired before this frame began.
-            unsafe { self.device.raw.cmd_copy_buffer(frame.cmd(), slot.staging.as_ref().unwrap().raw, slot.device.as_ref().unwrap().raw, &region) };
+            unsafe {
+                self.device.raw.cmd_copy_buffer(
+                    frame.cmd(),
+                    slot.staging.as_ref().unwrap().raw,
+                    slot.device.as_ref().unwrap().raw,
+                    &region,
+                )
+            };
             memory_barrier(
                 &self.device,
                 frame.cmd(),
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
-                (vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT, vk::AccessFlags2::VERTEX_ATTRIBUTE_READ),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                ),
+                (
+                    vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+                    vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+                ),
             );
             frame.gpu_end();
         }
@@ -352,9 +583,20 @@ impl Renderer for TetraRenderer {
         // after their frame retired).
         unsafe {
             if self.counts.triangles > 0 {
-                let vb = if self.options.upload == UploadMode::Staged { slot.device.as_ref() } else { slot.staging.as_ref() };
+                let vb = if self.options.upload == UploadMode::Staged {
+                    slot.device.as_ref()
+                } else {
+                    slot.staging.as_ref()
+                };
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.layout, 0, &[frame.frame_set(), self.texture_set], &[]);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline.layout,
+                    0,
+                    &[frame.frame_set(), self.texture_set],
+                    &[],
+                );
                 d.cmd_bind_vertex_buffers(cmd, 0, &[vb.unwrap().raw], &[0]);
                 d.cmd_draw(cmd, self.counts.vertices() as u32, 1, 0, 0);
             }
@@ -378,7 +620,14 @@ impl Renderer for TetraRenderer {
             // SAFETY: as above; static buffers.
             unsafe {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.raw);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, p.layout, 0, &[frame.frame_set()], &[]);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    p.layout,
+                    0,
+                    &[frame.frame_set()],
+                    &[],
+                );
                 d.cmd_bind_vertex_buffers(cmd, 0, &[vb.raw], &[0]);
                 d.cmd_bind_index_buffer(cmd, ib.raw, 0, vk::IndexType::UINT32);
                 d.cmd_draw_indexed(cmd, *n, 1, 0, 0, 0);
@@ -393,9 +642,12 @@ impl Drop for TetraRenderer {
         // SAFETY: the frame loop finished (all frames retired) before renderers drop.
         unsafe {
             self.device.raw.destroy_descriptor_pool(self.pool, None);
-            self.device.raw.destroy_descriptor_set_layout(self.texture_layout, None);
-            self.device.raw.destroy_descriptor_set_layout(self.tet_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.texture_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.tet_layout, None);
         }
     }
 }
-

@@ -69,10 +69,16 @@ impl Camera {
             return Err("camera up is parallel to the view direction".into());
         }
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
-            return Err(format!("fov_y_deg = {} must lie in (0, 180)", self.fov_y_deg));
+            return Err(format!(
+                "fov_y_deg = {} must lie in (0, 180)",
+                self.fov_y_deg
+            ));
         }
         if !(self.near > 0.0 && self.far > self.near && self.far.is_finite()) {
-            return Err(format!("need 0 < near < far < inf (near = {}, far = {})", self.near, self.far));
+            return Err(format!(
+                "need 0 < near < far < inf (near = {}, far = {})",
+                self.near, self.far
+            ));
         }
         Ok(())
     }

@@ -67,7 +67,7 @@ pub struct DisplacementDesc {
     /// PNG height map, relative to the scene file; `@assets/NAME` names a built-in asset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<String>,
-    /// half-donut | crater | sine | steps | spikes | constant | ramp
+    /// half-donut | crater | sine | steps | spikes | sphere-bumps | constant | ramp
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub procedural: Option<String>,
     /// Procedural maps: texels per side (default 256).
@@ -96,7 +96,11 @@ pub struct RenderDesc {
 
 impl Default for RenderDesc {
     fn default() -> Self {
-        Self { width: 500, height: 500, samples: 4 }
+        Self {
+            width: 500,
+            height: 500,
+            samples: 4,
+        }
     }
 }
 
@@ -127,7 +131,10 @@ pub struct ShellDesc {
 
 impl Default for ShellDesc {
     fn default() -> Self {
-        Self { loose: false, min_thickness: 0.01 }
+        Self {
+            loose: false,
+            min_thickness: 0.01,
+        }
     }
 }
 
@@ -143,10 +150,22 @@ pub enum SceneError {
 
 /// Files shipped in the binary, addressed as `@assets/NAME` in scene files.
 pub const BUILTIN_ASSETS: &[(&str, &[u8])] = &[
-    ("jacksboro_dem_16bit.png", include_bytes!("../../assets/jacksboro_dem_16bit.png")),
-    ("head_cyberware_paul_cyl_16bit.png", include_bytes!("../../assets/head_cyberware_paul_cyl_16bit.png")),
-    ("earth_etopo5_1024x512_16bit.png", include_bytes!("../../assets/earth_etopo5_1024x512_16bit.png")),
-    ("bluemarble_1024x512.png", include_bytes!("../../assets/bluemarble_1024x512.png")),
+    (
+        "jacksboro_dem_16bit.png",
+        include_bytes!("../../assets/jacksboro_dem_16bit.png"),
+    ),
+    (
+        "head_cyberware_paul_cyl_16bit.png",
+        include_bytes!("../../assets/head_cyberware_paul_cyl_16bit.png"),
+    ),
+    (
+        "earth_etopo5_1024x512_16bit.png",
+        include_bytes!("../../assets/earth_etopo5_1024x512_16bit.png"),
+    ),
+    (
+        "bluemarble_1024x512.png",
+        include_bytes!("../../assets/bluemarble_1024x512.png"),
+    ),
 ];
 
 /// A scene ready to render.
@@ -172,7 +191,10 @@ impl Scene {
 impl SceneDesc {
     pub fn from_toml(text: &str, path: &str) -> Result<Self, SceneError> {
         // toml's messages name the line, column and key ("unknown field `x`").
-        toml::from_str(text).map_err(|e| SceneError::Parse { path: path.to_string(), message: e.to_string() })
+        toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: path.to_string(),
+            message: e.to_string(),
+        })
     }
 
     /// TOML text of this description; floats are printed at f32 precision (1.3, not
@@ -193,34 +215,62 @@ impl SceneDesc {
 
     /// Builds meshes and maps; `base` resolves relative paths (the scene file's folder).
     pub fn build(&self, name: &str, base: &Path) -> Result<Scene, SceneError> {
-        let invalid = |context: &str, message: String| SceneError::Invalid { context: format!("{name}: {context}"), message };
+        let invalid = |context: &str, message: String| SceneError::Invalid {
+            context: format!("{name}: {context}"),
+            message,
+        };
         self.camera.validate().map_err(|m| invalid("[camera]", m))?;
         let r = &self.render;
         if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
-            return Err(invalid("[render] width/height", format!("{}×{} must be within 1..=16384", r.width, r.height)));
+            return Err(invalid(
+                "[render] width/height",
+                format!("{}×{} must be within 1..=16384", r.width, r.height),
+            ));
         }
         if r.samples == 0 || r.samples > 1024 {
-            return Err(invalid("[render] samples", format!("{} must be within 1..=1024", r.samples)));
+            return Err(invalid(
+                "[render] samples",
+                format!("{} must be within 1..=1024", r.samples),
+            ));
         }
         if !(self.shell.min_thickness > 0.0 && self.shell.min_thickness <= 1.0) {
-            return Err(invalid("[shell] min_thickness", format!("{} must lie in (0, 1]", self.shell.min_thickness)));
+            return Err(invalid(
+                "[shell] min_thickness",
+                format!("{} must lie in (0, 1]", self.shell.min_thickness),
+            ));
         }
         let mut mesh = self.build_mesh(base).map_err(|m| invalid("[mesh]", m))?;
         let heights = match &self.displacement {
             None => None,
             Some(d) => {
                 if !d.scale.is_finite() {
-                    return Err(invalid("[displacement] scale", format!("{} is not finite", d.scale)));
+                    return Err(invalid(
+                        "[displacement] scale",
+                        format!("{} is not finite", d.scale),
+                    ));
                 }
                 Some(d.build(base).map_err(|m| invalid("[displacement]", m))?)
             }
         };
-        let fixes = mesh.validate(heights.is_some()).map_err(|e| invalid("[mesh]", e.to_string()))?;
+        let fixes = mesh
+            .validate(heights.is_some())
+            .map_err(|e| invalid("[mesh]", e.to_string()))?;
         let texture = match &self.texture {
             None => None,
-            Some(t) => Some(load_image(&t.map, base).map_err(|m| invalid("[texture] map", m))?.to_rgba8()),
+            Some(t) => Some(
+                load_image(&t.map, base)
+                    .map_err(|m| invalid("[texture] map", m))?
+                    .to_rgba8(),
+            ),
         };
-        Ok(Scene { name: name.to_string(), desc: self.clone(), mesh, mesh_fixes: fixes, heights, texture })
+        Ok(Scene {
+            name: name.to_string(),
+            desc: self.clone(),
+            mesh,
+            mesh_fixes: fixes,
+            heights,
+            texture,
+        })
     }
 
     fn build_mesh(&self, base: &Path) -> Result<Mesh, String> {
@@ -239,7 +289,9 @@ impl SceneDesc {
                 Some(Subdivisions::Two(s)) => s,
             };
             if s[0] == 0 || s[1] == 0 || s[0] as u64 * s[1] as u64 > 4_000_000 {
-                return Err(format!("subdivisions = {s:?} must be positive and at most 4M cells"));
+                return Err(format!(
+                    "subdivisions = {s:?} must be positive and at most 4M cells"
+                ));
             }
             Ok(s)
         };
@@ -247,7 +299,9 @@ impl SceneDesc {
             MeshKind::Plane => {
                 let s = size(2, &[2.0, 2.0])?;
                 let n = match m.subdivisions {
-                    Some(Subdivisions::Two(_)) => return Err("plane subdivisions is one number (n × n quads)".into()),
+                    Some(Subdivisions::Two(_)) => {
+                        return Err("plane subdivisions is one number (n × n quads)".into())
+                    }
                     _ => subdiv([16, 16])?[0],
                 };
                 generators::plane([s[0], s[1]], n)
@@ -263,7 +317,10 @@ impl SceneDesc {
                 generators::sphere(s[0], around, along)
             }
             MeshKind::Obj => {
-                let p = m.path.as_ref().ok_or("kind = \"obj\" needs path = \"FILE.obj\"")?;
+                let p = m
+                    .path
+                    .as_ref()
+                    .ok_or("kind = \"obj\" needs path = \"FILE.obj\"")?;
                 obj::load_obj(&base.join(p)).map_err(|e| e.to_string())?
             }
         })
@@ -289,10 +346,11 @@ impl DisplacementDesc {
                     "steps" => procedural::steps(n, param.unwrap_or(4.0) as u32),
                     "spikes" => procedural::spikes(n, param.unwrap_or(16.0) as u32),
                     "constant" => procedural::constant(n, param.unwrap_or(0.5)),
+                    "sphere-bumps" => procedural::sphere_bumps(n, param.unwrap_or(6.0)),
                     "ramp" => procedural::ramp(n),
                     other => {
                         return Err(format!(
-                            "procedural = {other:?} is not one of half-donut, crater, sine, steps, spikes, constant, ramp"
+                            "procedural = {other:?} is not one of half-donut, crater, sine, steps, spikes, sphere-bumps, constant, ramp"
                         ))
                     }
                 }
@@ -334,9 +392,12 @@ fn load_height_map(name: &str, base: &Path, channel: Option<Channel>) -> Result<
 
 /// Reads and builds a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError::Io(format!("{}: {e}", path.display())))?;
     let desc = SceneDesc::from_toml(&text, &path.display().to_string())?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    let name = path
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
     desc.build(&name, base)
 }

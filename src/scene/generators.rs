@@ -15,7 +15,8 @@ pub fn plane(size: [f32; 2], n: u32) -> Mesh {
     for j in 0..=n {
         for i in 0..=n {
             let (u, v) = (i as f32 / n as f32, j as f32 / n as f32);
-            m.positions.push(Vec3::new((u - 0.5) * size[0], 0.0, (v - 0.5) * size[1]));
+            m.positions
+                .push(Vec3::new((u - 0.5) * size[0], 0.0, (v - 0.5) * size[1]));
             m.normals.push(Vec3::Y);
             m.uvs.push(Vec2::new(u, v));
             m.tangents.push(Vec3::X);
@@ -26,7 +27,8 @@ pub fn plane(size: [f32; 2], n: u32) -> Mesh {
         for i in 0..n {
             // Counter-clockwise seen from +y.
             m.triangles.push([id(i, j), id(i, j + 1), id(i + 1, j)]);
-            m.triangles.push([id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)]);
+            m.triangles
+                .push([id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)]);
         }
     }
     m.weld = (0..m.positions.len() as u32).collect();
@@ -49,7 +51,11 @@ pub fn cylinder(radius: f32, height: f32, top: f32, around: u32, along: u32) -> 
             let (u, v) = (i as f32 / around as f32, j as f32 / along as f32);
             let phi = cylinder_phi(u);
             let n = Vec3::new(phi.cos(), 0.0, phi.sin());
-            m.positions.push(Vec3::new(radius * phi.cos(), top - v * height, radius * phi.sin()));
+            m.positions.push(Vec3::new(
+                radius * phi.cos(),
+                top - v * height,
+                radius * phi.sin(),
+            ));
             m.normals.push(n);
             m.uvs.push(Vec2::new(u, v));
             // dP/du ∝ dφ/du · (−sin φ, 0, cos φ), dφ/du < 0.
@@ -59,7 +65,10 @@ pub fn cylinder(radius: f32, height: f32, top: f32, around: u32, along: u32) -> 
     }
     // Recompute exact seam positions: cos/sin of φ(0) and φ(1) differ in the last bit.
     for j in 0..=along {
-        let (first, last) = ((j * (around + 1)) as usize, (j * (around + 1) + around) as usize);
+        let (first, last) = (
+            (j * (around + 1)) as usize,
+            (j * (around + 1) + around) as usize,
+        );
         m.positions[last] = m.positions[first];
         m.normals[last] = m.normals[first];
         m.tangents[last] = m.tangents[first];
@@ -69,7 +78,8 @@ pub fn cylinder(radius: f32, height: f32, top: f32, around: u32, along: u32) -> 
         for i in 0..around {
             // Outward-facing (counter-clockwise seen from outside; φ falls as u grows).
             m.triangles.push([id(i, j), id(i, j + 1), id(i + 1, j)]);
-            m.triangles.push([id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)]);
+            m.triangles
+                .push([id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)]);
         }
     }
     m
@@ -82,59 +92,66 @@ pub fn sphere_point(u: f32, v: f32) -> Vec3 {
     Vec3::new(lat.cos() * lon.cos(), lat.sin(), -lat.cos() * lon.sin())
 }
 
+/// v of the extra ring next to each pole (see [`sphere`]).
+pub const POLE_CAP_V: f32 = 1e-3;
+
 /// UV sphere of radius r with `around × along` cells; the seam column is duplicated and each
 /// pole is one vertex per segment (u at the segment centre), all sharing one welded id.
+///
+/// A pole is a singularity of the uv map: its duplicates carry different u, so the pole
+/// fan's neighbouring tetrahedra disagree on u along their shared faces and the surface can
+/// crack there. An extra ring at v = POLE_CAP_V (0.18° from the pole; under a pixel at any
+/// ordinary view) confines that fan to a tiny cap where D barely varies with u; every other
+/// face is continuous in u.
 pub fn sphere(radius: f32, around: u32, along: u32) -> Mesh {
     let (around, along) = (around.max(3), along.max(2));
+    let mut ring_v: Vec<f32> = vec![POLE_CAP_V];
+    ring_v.extend((1..along).map(|j| j as f32 / along as f32));
+    ring_v.push(1.0 - POLE_CAP_V);
+    let rings = ring_v.len() as u32;
     let mut m = Mesh::default();
-    // Rings 1..along-1 carry around+1 vertices; poles carry `around`.
-    let ring_start = |j: u32| around + (j - 1) * (around + 1);
-    let pole_weld_north = 0u32;
-    let pole_weld_south = 1 + (along - 1) * around;
+    let ring_start = |r: u32| around + r * (around + 1);
     let tangent_at = |u: f32| {
         let lon = -PI + TAU * u;
         Vec3::new(-lon.sin(), 0.0, -lon.cos())
     };
-    for i in 0..around {
-        let u = (i as f32 + 0.5) / around as f32;
-        m.positions.push(Vec3::Y * radius);
-        m.normals.push(Vec3::Y);
-        m.uvs.push(Vec2::new(u, 0.0));
-        m.tangents.push(tangent_at(u));
-        m.weld.push(pole_weld_north);
-    }
-    for j in 1..along {
+    let pole = |m: &mut Mesh, y: f32, v: f32, weld: u32| {
+        for i in 0..around {
+            let u = (i as f32 + 0.5) / around as f32;
+            m.positions.push(Vec3::Y * (y * radius));
+            m.normals.push(Vec3::Y * y);
+            m.uvs.push(Vec2::new(u, v));
+            m.tangents.push(tangent_at(u));
+            m.weld.push(weld);
+        }
+    };
+    pole(&mut m, 1.0, 0.0, 0);
+    for (r, &v) in ring_v.iter().enumerate() {
         for i in 0..=around {
-            let (u, v) = (i as f32 / around as f32, j as f32 / along as f32);
+            let u = i as f32 / around as f32;
             let p = sphere_point(if i == around { 0.0 } else { u }, v);
             m.positions.push(p * radius);
             m.normals.push(p);
             m.uvs.push(Vec2::new(u, v));
-            m.tangents.push(tangent_at(if i == around { 0.0 } else { u }));
-            m.weld.push(1 + (j - 1) * around + (i % around));
+            m.tangents
+                .push(tangent_at(if i == around { 0.0 } else { u }));
+            m.weld.push(1 + r as u32 * around + (i % around));
         }
     }
     let south_start = m.positions.len() as u32;
+    pole(&mut m, -1.0, 1.0, 1 + rings * around);
     for i in 0..around {
-        let u = (i as f32 + 0.5) / around as f32;
-        m.positions.push(-Vec3::Y * radius);
-        m.normals.push(-Vec3::Y);
-        m.uvs.push(Vec2::new(u, 1.0));
-        m.tangents.push(tangent_at(u));
-        m.weld.push(pole_weld_south);
-    }
-    for i in 0..around {
-        let r = ring_start(1);
+        let r = ring_start(0);
         m.triangles.push([i, r + i, r + i + 1]);
     }
-    for j in 1..along - 1 {
+    for j in 0..rings - 1 {
         let (a, b) = (ring_start(j), ring_start(j + 1));
         for i in 0..around {
             m.triangles.push([a + i, b + i, a + i + 1]);
             m.triangles.push([a + i + 1, b + i, b + i + 1]);
         }
     }
-    let last = ring_start(along - 1);
+    let last = ring_start(rings - 1);
     for i in 0..around {
         m.triangles.push([last + i, south_start + i, last + i + 1]);
     }
@@ -151,18 +168,31 @@ mod tests {
             let face = (p[1] - p[0]).cross(p[2] - p[0]);
             let centre = (p[0] + p[1] + p[2]) / 3.0;
             let n = m.normals[t[0] as usize] + m.normals[t[1] as usize] + m.normals[t[2] as usize];
-            assert!(face.dot(n) > 0.0, "triangle {t:?} faces inwards (centre {centre})");
+            assert!(
+                face.dot(n) > 0.0,
+                "triangle {t:?} faces inwards (centre {centre})"
+            );
         }
         for a in 0..m.positions.len() {
             for b in 0..m.positions.len() {
                 if m.weld[a] == m.weld[b] {
-                    assert_eq!(m.positions[a], m.positions[b], "welded {a},{b} differ in position");
-                    assert_eq!(m.normals[a], m.normals[b], "welded {a},{b} differ in normal");
+                    assert_eq!(
+                        m.positions[a], m.positions[b],
+                        "welded {a},{b} differ in position"
+                    );
+                    assert_eq!(
+                        m.normals[a], m.normals[b],
+                        "welded {a},{b} differ in normal"
+                    );
                 }
             }
         }
         for (n, t) in m.normals.iter().zip(&m.tangents) {
-            assert!((n.length() - 1.0).abs() < 1e-5 && (t.length() - 1.0).abs() < 1e-5 && n.dot(*t).abs() < 1e-5);
+            assert!(
+                (n.length() - 1.0).abs() < 1e-5
+                    && (t.length() - 1.0).abs() < 1e-5
+                    && n.dot(*t).abs() < 1e-5
+            );
         }
     }
 
@@ -178,11 +208,17 @@ mod tests {
         for m in [cylinder(0.5, 1.0, 0.5, 16, 2), sphere(1.0, 16, 8)] {
             for t in &m.triangles {
                 let [a, b, c] = t.map(|i| i as usize);
-                let (e1, e2) = (m.positions[b] - m.positions[a], m.positions[c] - m.positions[a]);
+                let (e1, e2) = (
+                    m.positions[b] - m.positions[a],
+                    m.positions[c] - m.positions[a],
+                );
                 let (d1, d2) = (m.uvs[b] - m.uvs[a], m.uvs[c] - m.uvs[a]);
                 let det = d1.x * d2.y - d2.x * d1.y;
                 let dpdu = ((e1 * d2.y - e2 * d1.y) / det).normalize();
-                assert!(dpdu.dot(m.tangents[a]) > 0.8, "tangent disagrees with dP/du");
+                assert!(
+                    dpdu.dot(m.tangents[a]) > 0.8,
+                    "tangent disagrees with dP/du"
+                );
             }
         }
     }

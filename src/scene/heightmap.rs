@@ -68,28 +68,53 @@ impl HeightMap {
         let mut data = Vec::with_capacity((width * height) as usize);
         for j in 0..height {
             for i in 0..width {
-                let (u, v) = ((i as f32 + 0.5) / width as f32, (j as f32 + 0.5) / height as f32);
+                let (u, v) = (
+                    (i as f32 + 0.5) / width as f32,
+                    (j as f32 + 0.5) / height as f32,
+                );
                 data.push(f(u, v).clamp(0.0, 1.0));
             }
         }
-        Self { width, height, data, wrap }
+        Self {
+            width,
+            height,
+            data,
+            wrap,
+        }
     }
 
     /// Loads a grayscale PNG (8-bit: /255, 16-bit: /65535). A colour image needs `channel`.
-    pub fn load_png(path: &Path, channel: Option<Channel>, wrap: Wrap) -> Result<Self, HeightMapError> {
-        let err = |message: String| HeightMapError::Load { path: path.display().to_string(), message };
+    pub fn load_png(
+        path: &Path,
+        channel: Option<Channel>,
+        wrap: Wrap,
+    ) -> Result<Self, HeightMapError> {
+        let err = |message: String| HeightMapError::Load {
+            path: path.display().to_string(),
+            message,
+        };
         let img = image::open(path).map_err(|e| err(e.to_string()))?;
         Self::from_image(&img, channel, wrap).map_err(err)
     }
 
     /// Heights from a decoded image; 8- and 16-bit grayscale directly, colour via `channel`.
-    pub fn from_image(img: &image::DynamicImage, channel: Option<Channel>, wrap: Wrap) -> Result<Self, String> {
+    pub fn from_image(
+        img: &image::DynamicImage,
+        channel: Option<Channel>,
+        wrap: Wrap,
+    ) -> Result<Self, String> {
         let (width, height) = (img.width(), img.height());
         if width < 2 || height < 2 {
             return Err(format!("height map is {width}×{height}; need at least 2×2"));
         }
         let color = img.color();
-        let gray = matches!(color, image::ColorType::L8 | image::ColorType::L16 | image::ColorType::La8 | image::ColorType::La16);
+        let gray = matches!(
+            color,
+            image::ColorType::L8
+                | image::ColorType::L16
+                | image::ColorType::La8
+                | image::ColorType::La16
+        );
         // 8-bit values widen exactly to 16 bits (v · 257), so /65535 equals v/255.
         let data: Vec<f32> = match (gray, channel) {
             (true, None) | (true, Some(Channel::Luma)) => img.to_luma16().into_raw().into_iter().map(|v| v as f32 / 65535.0).collect(),
@@ -113,7 +138,12 @@ impl HeightMap {
                 ))
             }
         };
-        Ok(Self { width, height, data, wrap })
+        Ok(Self {
+            width,
+            height,
+            data,
+            wrap,
+        })
     }
 
     pub fn texel(&self, i: i64, j: i64) -> f32 {
@@ -142,8 +172,10 @@ impl HeightMap {
         for j in 0..h {
             for i in 0..w {
                 let t = |di: i64, dj: i64| self.texel(i + di, j + dj);
-                let gx = (t(1, -1) + 2.0 * t(1, 0) + t(1, 1)) - (t(-1, -1) + 2.0 * t(-1, 0) + t(-1, 1));
-                let gy = (t(-1, 1) + 2.0 * t(0, 1) + t(1, 1)) - (t(-1, -1) + 2.0 * t(0, -1) + t(1, -1));
+                let gx =
+                    (t(1, -1) + 2.0 * t(1, 0) + t(1, 1)) - (t(-1, -1) + 2.0 * t(-1, 0) + t(-1, 1));
+                let gy =
+                    (t(-1, 1) + 2.0 * t(0, 1) + t(1, 1)) - (t(-1, -1) + 2.0 * t(0, -1) + t(1, -1));
                 out.push([gx * self.width as f32 / 8.0, gy * self.height as f32 / 8.0]);
             }
         }
@@ -154,7 +186,11 @@ impl HeightMap {
     /// mip chain, followed by box-filtered mips down to 1×1.
     pub fn combined_texture_mips(&self) -> Vec<(u32, u32, Vec<[f32; 4]>)> {
         let g = self.sobel_gradients();
-        let base: Vec<[f32; 4]> = g.iter().zip(&self.data).map(|(g, &d)| [g[0], g[1], 0.0, d]).collect();
+        let base: Vec<[f32; 4]> = g
+            .iter()
+            .zip(&self.data)
+            .map(|(g, &d)| [g[0], g[1], 0.0, d])
+            .collect();
         let mut levels = vec![(self.width, self.height, base)];
         while let Some((w, h, prev)) = levels.last() {
             if *w == 1 && *h == 1 {
@@ -216,7 +252,12 @@ impl MinMaxPyramid {
             }
             levels.push((nw, nh, next));
         }
-        Self { levels, width: map.width, height: map.height, wrap: map.wrap }
+        Self {
+            levels,
+            width: map.width,
+            height: map.height,
+            wrap: map.wrap,
+        }
     }
 
     /// Exact (min, max) over texels i0..=i1 × j0..=j1, all inside the map.
@@ -226,14 +267,24 @@ impl MinMaxPyramid {
         acc
     }
 
-    fn descend(&self, level: usize, bx: u32, by: u32, r: (u32, u32, u32, u32), acc: &mut (f32, f32)) {
+    fn descend(
+        &self,
+        level: usize,
+        bx: u32,
+        by: u32,
+        r: (u32, u32, u32, u32),
+        acc: &mut (f32, f32),
+    ) {
         let (w, h, data) = &self.levels[level];
         if bx >= *w || by >= *h {
             return;
         }
         let size = 1u32 << level;
         let (x0, y0) = (bx * size, by * size);
-        let (x1, y1) = ((x0 + size - 1).min(self.width - 1), (y0 + size - 1).min(self.height - 1));
+        let (x1, y1) = (
+            (x0 + size - 1).min(self.width - 1),
+            (y0 + size - 1).min(self.height - 1),
+        );
         if x1 < r.0 || x0 > r.1 || y1 < r.2 || y0 > r.3 {
             return;
         }
@@ -298,7 +349,11 @@ pub mod procedural {
             let d = ((u - 0.5).powi(2) + (v - 0.5).powi(2)).sqrt();
             let r = 0.15f32;
             let x = (d - 0.25) / r;
-            if x.abs() < 1.0 { (1.0 - x * x).sqrt() } else { 0.0 }
+            if x.abs() < 1.0 {
+                (1.0 - x * x).sqrt()
+            } else {
+                0.0
+            }
         })
     }
 
@@ -324,7 +379,9 @@ pub mod procedural {
     /// `levels` flat terraces along u with vertical cliffs between them.
     pub fn steps(n: u32, levels: u32) -> HeightMap {
         let levels = levels.max(2);
-        HeightMap::from_fn(n, n, Wrap::Clamp, |u, _| ((u * levels as f32).floor() / (levels - 1) as f32).min(1.0))
+        HeightMap::from_fn(n, n, Wrap::Clamp, |u, _| {
+            ((u * levels as f32).floor() / (levels - 1) as f32).min(1.0)
+        })
     }
 
     /// Zero everywhere except single texels of height 1 on a regular grid `spacing` apart.
@@ -337,6 +394,16 @@ pub mod procedural {
             }
         }
         m
+    }
+
+    /// A function of the 3D point on the unit sphere (sphere_point convention), so the map
+    /// is continuous over the whole sphere, poles and seam included:
+    /// 0.5 + 0.5 sin(k x) sin(k y) sin(k z). Equirectangular, 2n × n texels.
+    pub fn sphere_bumps(n: u32, k: f32) -> HeightMap {
+        HeightMap::from_fn(2 * n, n, Wrap::RepeatU, |u, v| {
+            let p = crate::scene::generators::sphere_point(u, v);
+            0.5 + 0.5 * (k * p.x).sin() * (k * p.y).sin() * (k * p.z).sin()
+        })
     }
 
     pub fn constant(n: u32, value: f32) -> HeightMap {
@@ -362,7 +429,10 @@ mod tests {
         for j in 1..31 {
             for i in 1..63 {
                 let [gu, gv] = g[j * 64 + i];
-                assert!((gu - 0.5).abs() < 1e-4 && (gv - 0.25).abs() < 1e-4, "({i},{j}): {gu} {gv}");
+                assert!(
+                    (gu - 0.5).abs() < 1e-4 && (gv - 0.25).abs() < 1e-4,
+                    "({i},{j}): {gu} {gv}"
+                );
             }
         }
     }
@@ -373,7 +443,9 @@ mod tests {
         // change a function of u alone): error = D'''·h²/6 with h = 1/W, D''' ≤ 0.5 (2π f)³.
         // f = 2, W = 256: bound 0.5·(4π)³/(6·256²) ≈ 2.5e-3, against |D'| up to 2π ≈ 6.3.
         let (w, f) = (256u32, 2.0f32);
-        let m = HeightMap::from_fn(w, 16, Wrap::Repeat, |u, _| 0.5 + 0.5 * (std::f32::consts::TAU * f * u).sin());
+        let m = HeightMap::from_fn(w, 16, Wrap::Repeat, |u, _| {
+            0.5 + 0.5 * (std::f32::consts::TAU * f * u).sin()
+        });
         let g = m.sobel_gradients();
         let t = std::f32::consts::TAU * f;
         let bound = 0.5 * t.powi(3) / (6.0 * (w * w) as f32) + 1e-4;
@@ -381,16 +453,27 @@ mod tests {
             let u = (i as f32 + 0.5) / w as f32;
             let exact = 0.5 * t * (t * u).cos();
             let [gu, gv] = g[5 * w as usize + i];
-            assert!((gu - exact).abs() <= bound, "u = {u}: {gu} vs {exact} (bound {bound})");
+            assert!(
+                (gu - exact).abs() <= bound,
+                "u = {u}: {gu} vs {exact} (bound {bound})"
+            );
             assert!(gv.abs() < 1e-4);
         }
     }
 
     #[test]
     fn pyramid_query_equals_brute_force() {
-        let m = HeightMap::from_fn(37, 23, Wrap::Clamp, |u, v| (u * 13.0).sin() * (v * 7.0).cos() * 0.5 + 0.5);
+        let m = HeightMap::from_fn(37, 23, Wrap::Clamp, |u, v| {
+            (u * 13.0).sin() * (v * 7.0).cos() * 0.5 + 0.5
+        });
         let p = m.min_max_pyramid();
-        for (i0, i1, j0, j1) in [(0, 36, 0, 22), (3, 9, 4, 4), (10, 30, 1, 20), (36, 36, 22, 22), (5, 6, 0, 22)] {
+        for (i0, i1, j0, j1) in [
+            (0, 36, 0, 22),
+            (3, 9, 4, 4),
+            (10, 30, 1, 20),
+            (36, 36, 22, 22),
+            (5, 6, 0, 22),
+        ] {
             let mut brute = (f32::INFINITY, f32::NEG_INFINITY);
             for j in j0..=j1 {
                 for i in i0..=i1 {
@@ -398,7 +481,10 @@ mod tests {
                     brute = (brute.0.min(d), brute.1.max(d));
                 }
             }
-            assert_eq!(p.query_inside(i0 as u32, i1 as u32, j0 as u32, j1 as u32), brute);
+            assert_eq!(
+                p.query_inside(i0 as u32, i1 as u32, j0 as u32, j1 as u32),
+                brute
+            );
         }
     }
 

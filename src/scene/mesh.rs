@@ -30,13 +30,25 @@ pub struct MeshFixes {
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
     #[error("vertex {vertex}: non-finite {what} {value}")]
-    NonFinite { vertex: usize, what: &'static str, value: String },
+    NonFinite {
+        vertex: usize,
+        what: &'static str,
+        value: String,
+    },
     #[error("triangle {triangle}: index {index} out of range (mesh has {count} vertices)")]
-    IndexOutOfRange { triangle: usize, index: u32, count: usize },
+    IndexOutOfRange {
+        triangle: usize,
+        index: u32,
+        count: usize,
+    },
     #[error("mesh has no texture coordinates, but displacement mapping needs them")]
     MissingUvs,
     #[error("{what} has {got} entries for {count} vertices")]
-    AttributeCount { what: &'static str, got: usize, count: usize },
+    AttributeCount {
+        what: &'static str,
+        got: usize,
+        count: usize,
+    },
     #[error("mesh has no triangles left (all {0} were degenerate)")]
     Empty(usize),
 }
@@ -53,17 +65,33 @@ impl Mesh {
         let mut fixes = MeshFixes::default();
         for (vertex, p) in self.positions.iter().enumerate() {
             if !p.is_finite() {
-                return Err(MeshError::NonFinite { vertex, what: "position", value: format!("{p:?}") });
+                return Err(MeshError::NonFinite {
+                    vertex,
+                    what: "position",
+                    value: format!("{p:?}"),
+                });
             }
         }
-        for (what, got) in [("normals", self.normals.len()), ("uvs", self.uvs.len()), ("tangents", self.tangents.len())] {
+        for (what, got) in [
+            ("normals", self.normals.len()),
+            ("uvs", self.uvs.len()),
+            ("tangents", self.tangents.len()),
+        ] {
             if got != 0 && got != n {
-                return Err(MeshError::AttributeCount { what, got, count: n });
+                return Err(MeshError::AttributeCount {
+                    what,
+                    got,
+                    count: n,
+                });
             }
         }
         for (vertex, uv) in self.uvs.iter().enumerate() {
             if !uv.is_finite() {
-                return Err(MeshError::NonFinite { vertex, what: "uv", value: format!("{uv:?}") });
+                return Err(MeshError::NonFinite {
+                    vertex,
+                    what: "uv",
+                    value: format!("{uv:?}"),
+                });
             }
         }
         if needs_uvs && self.uvs.is_empty() {
@@ -72,7 +100,11 @@ impl Mesh {
         for (triangle, t) in self.triangles.iter().enumerate() {
             for &index in t {
                 if index as usize >= n {
-                    return Err(MeshError::IndexOutOfRange { triangle, index, count: n });
+                    return Err(MeshError::IndexOutOfRange {
+                        triangle,
+                        index,
+                        count: n,
+                    });
                 }
             }
         }
@@ -85,14 +117,19 @@ impl Mesh {
             let distinct = weld[t[0] as usize] != weld[t[1] as usize]
                 && weld[t[1] as usize] != weld[t[2] as usize]
                 && weld[t[0] as usize] != weld[t[2] as usize];
-            let area = (pos[t[1] as usize] - pos[t[0] as usize]).cross(pos[t[2] as usize] - pos[t[0] as usize]).length();
+            let area = (pos[t[1] as usize] - pos[t[0] as usize])
+                .cross(pos[t[2] as usize] - pos[t[0] as usize])
+                .length();
             distinct && area > 1e-12
         });
         fixes.degenerate_triangles_dropped = before - self.triangles.len();
         if self.triangles.is_empty() {
             return Err(MeshError::Empty(before));
         }
-        let bad_normal = self.normals.iter().any(|v| !v.is_finite() || v.length() < 1e-6);
+        let bad_normal = self
+            .normals
+            .iter()
+            .any(|v| !v.is_finite() || v.length() < 1e-6);
         if self.normals.is_empty() || bad_normal {
             self.normals = angle_weighted_normals(&self.positions, &self.triangles, &self.weld);
             fixes.normals_computed = true;
@@ -124,7 +161,11 @@ pub fn weld_by_position(positions: &[Vec3]) -> Vec<u32> {
 }
 
 /// Angle-weighted vertex normals, accumulated per welded id so seam duplicates agree.
-pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]], weld: &[u32]) -> Vec<Vec3> {
+pub fn angle_weighted_normals(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    weld: &[u32],
+) -> Vec<Vec3> {
     let ids = weld.iter().copied().max().map_or(0, |m| m as usize + 1);
     let mut acc = vec![Vec3::ZERO; ids];
     for t in triangles {
@@ -138,7 +179,9 @@ pub fn angle_weighted_normals(positions: &[Vec3], triangles: &[[u32; 3]], weld: 
             }
         }
     }
-    weld.iter().map(|&w| acc[w as usize].normalize_or(Vec3::Y)).collect()
+    weld.iter()
+        .map(|&w| acc[w as usize].normalize_or(Vec3::Y))
+        .collect()
 }
 
 /// Tangents along dP/du from the uv parametrisation, Gram–Schmidt against the normal; an
@@ -148,7 +191,10 @@ pub fn tangents_from_uvs(m: &Mesh) -> Vec<Vec3> {
     if !m.uvs.is_empty() {
         for t in &m.triangles {
             let [a, b, c] = t.map(|i| i as usize);
-            let (e1, e2) = (m.positions[b] - m.positions[a], m.positions[c] - m.positions[a]);
+            let (e1, e2) = (
+                m.positions[b] - m.positions[a],
+                m.positions[c] - m.positions[a],
+            );
             let (d1, d2) = (m.uvs[b] - m.uvs[a], m.uvs[c] - m.uvs[a]);
             let det = d1.x * d2.y - d2.x * d1.y;
             if det.abs() < 1e-20 {

@@ -9,19 +9,34 @@ use crate::scene::mesh::Mesh;
 #[derive(Debug, thiserror::Error)]
 pub enum ObjError {
     #[error("{path}: {source}")]
-    Load { path: String, source: tobj::LoadError },
+    Load {
+        path: String,
+        source: tobj::LoadError,
+    },
     #[error("{path}: no triangles in any object")]
     Empty { path: String },
     #[error("{path}: object {object:?} has {normals} normals for {positions} positions")]
-    Mismatch { path: String, object: String, normals: usize, positions: usize },
+    Mismatch {
+        path: String,
+        object: String,
+        normals: usize,
+        positions: usize,
+    },
 }
 
 /// Loads every object of the file into one mesh. OBJ's `vt` origin is the bottom-left of
 /// the image while our v runs down from the first image row, so v = 1 − vt.
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let p = path.display().to_string();
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|source| ObjError::Load { path: p.clone(), source })?;
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|source| ObjError::Load {
+        path: p.clone(),
+        source,
+    })?;
     let mut m = Mesh::default();
     let mut all_have_normals = true;
     let mut all_have_uvs = true;
@@ -40,7 +55,8 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
         all_have_normals &= !mesh.normals.is_empty();
         all_have_uvs &= mesh.texcoords.len() == count * 2;
         for i in 0..count {
-            m.positions.push(Vec3::from_slice(&mesh.positions[3 * i..3 * i + 3]));
+            m.positions
+                .push(Vec3::from_slice(&mesh.positions[3 * i..3 * i + 3]));
             if let Some(n) = mesh.normals.get(3 * i..3 * i + 3) {
                 m.normals.push(Vec3::from_slice(n));
             }

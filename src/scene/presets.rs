@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use crate::scene::file::{
-    DisplacementDesc, MeshDesc, MeshKind, RenderDesc, Scene, SceneDesc, SceneError, ShellDesc, Subdivisions, TextureDesc,
+    DisplacementDesc, MeshDesc, MeshKind, RenderDesc, Scene, SceneDesc, SceneError, ShellDesc,
+    Subdivisions, TextureDesc,
 };
 use crate::scene::heightmap::Wrap;
 use crate::scene::{Camera, Light};
@@ -18,11 +19,24 @@ pub const PRESETS: &[(&str, &str)] = &[
 ];
 
 fn camera(eye: [f32; 3], target: [f32; 3], near: f32) -> Camera {
-    Camera { eye, target, up: [0.0, 1.0, 0.0], fov_y_deg: 45.0, near, far: 100.0 }
+    Camera {
+        eye,
+        target,
+        up: [0.0, 1.0, 0.0],
+        fov_y_deg: 45.0,
+        near,
+        far: 100.0,
+    }
 }
 
 fn plane_mesh(size: [f32; 2], n: u32) -> MeshDesc {
-    MeshDesc { kind: MeshKind::Plane, size: Some(size.to_vec()), subdivisions: Some(Subdivisions::One(n)), path: None, top: None }
+    MeshDesc {
+        kind: MeshKind::Plane,
+        size: Some(size.to_vec()),
+        subdivisions: Some(Subdivisions::One(n)),
+        path: None,
+        top: None,
+    }
 }
 
 fn map(name: &str, scale: f32, wrap: Wrap) -> Option<DisplacementDesc> {
@@ -49,7 +63,11 @@ pub fn preset_desc(name: &str) -> Option<SceneDesc> {
         shell: ShellDesc::default(),
     };
     Some(match name {
-        "plane" => base(plane_mesh([2.0, 2.0], 16), None, camera([1.6, 1.1, 1.9], [0.0, 0.0, 0.0], 0.01)),
+        "plane" => base(
+            plane_mesh([2.0, 2.0], 16),
+            None,
+            camera([1.6, 1.1, 1.9], [0.0, 0.0, 0.0], 0.01),
+        ),
         "half-donut" => base(
             plane_mesh([2.0, 2.0], 16),
             // Minor radius 0.15 uv = 0.3 world on a 2-unit plane: scale 0.3 makes the
@@ -65,11 +83,12 @@ pub fn preset_desc(name: &str) -> Option<SceneDesc> {
             }),
             camera([1.5, 1.4, 1.9], [0.0, 0.05, 0.0], 0.01),
         ),
-        // 403×344 texels: the plane keeps the map's aspect. Relief 840 m over ≈30 km,
-        // exaggerated ×9 so it reads clearly at 500².
+        // 403×344 texels: the plane keeps the map's aspect. Relief 840 m over ≈30 km is
+        // 0.056 on a 2-unit plane; scale 0.12 exaggerates it ×2 (a thinner shell also
+        // means fewer tetrahedra along each ray). 16×16 quads: see README (performance).
         "crater" => base(
             plane_mesh([2.0, 2.0 * 344.0 / 403.0], 16),
-            map("jacksboro_dem_16bit.png", 0.25, Wrap::Clamp),
+            map("jacksboro_dem_16bit.png", 0.12, Wrap::Clamp),
             camera([1.3, 1.3, 1.7], [0.0, 0.0, 0.0], 0.01),
         ),
         // The scan's own geometry: base radius = vmin, scale = vmax − vmin reproduce the
@@ -82,7 +101,11 @@ pub fn preset_desc(name: &str) -> Option<SceneDesc> {
                 path: None,
                 top: Some(0.0588),
             },
-            map("head_cyberware_paul_cyl_16bit.png", 0.113_086_5 - 0.052_524_1, Wrap::RepeatU),
+            map(
+                "head_cyberware_paul_cyl_16bit.png",
+                0.113_086_5 - 0.052_524_1,
+                Wrap::RepeatU,
+            ),
             camera([0.16, 0.02, 0.38], [0.0, -0.02, 0.0], 0.01),
         ),
         // Relief 15 km on a 6371 km radius is 0.0024; scale 0.06 exaggerates it ×25.
@@ -99,7 +122,11 @@ pub fn preset_desc(name: &str) -> Option<SceneDesc> {
                 // Looking at Europe (lon 10°E, lat 50°N) as the paper's Fig. 11.
                 camera([1.75, 2.05, -0.3], [0.0, 0.0, 0.0], 0.01),
             );
-            d.texture = Some(TextureDesc { map: "@assets/bluemarble_1024x512.png".into(), uv_scale: [1.0, 1.0], uv_offset: [0.0, 0.0] });
+            d.texture = Some(TextureDesc {
+                map: "@assets/bluemarble_1024x512.png".into(),
+                uv_scale: [1.0, 1.0],
+                uv_offset: [0.0, 0.0],
+            });
             d
         }
         _ => return None,

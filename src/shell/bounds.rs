@@ -12,13 +12,24 @@ use crate::scene::Mesh;
 /// hminᵢ is a minimum over a set that includes T's footprint (likewise for hmax).
 pub fn tight_bounds(mesh: &Mesh, heights: &HeightMap, min_thickness: f32) -> Vec<(f32, f32)> {
     let pyramid = heights.min_max_pyramid();
-    let ids = mesh.weld.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let ids = mesh
+        .weld
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| m as usize + 1);
     let mut per_id = vec![(f32::INFINITY, f32::NEG_INFINITY); ids];
     for t in &mesh.triangles {
         let uv = t.map(|i| mesh.uvs[i as usize]);
         // The triangle's uv bounding box contains its footprint (a superset: still conservative).
-        let (u0, u1) = (uv[0].x.min(uv[1].x).min(uv[2].x), uv[0].x.max(uv[1].x).max(uv[2].x));
-        let (v0, v1) = (uv[0].y.min(uv[1].y).min(uv[2].y), uv[0].y.max(uv[1].y).max(uv[2].y));
+        let (u0, u1) = (
+            uv[0].x.min(uv[1].x).min(uv[2].x),
+            uv[0].x.max(uv[1].x).max(uv[2].x),
+        );
+        let (v0, v1) = (
+            uv[0].y.min(uv[1].y).min(uv[2].y),
+            uv[0].y.max(uv[1].y).max(uv[2].y),
+        );
         let (lo, hi) = pyramid.bilinear_bounds(u0, u1, v0, v1);
         for &i in t {
             let b = &mut per_id[mesh.weld[i as usize] as usize];

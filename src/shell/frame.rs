@@ -18,13 +18,21 @@ pub struct SurfaceFrame {
 
 /// Frames per vertex, accumulated per welded id so seam duplicates shade alike.
 pub fn surface_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
-    let ids = mesh.weld.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let ids = mesh
+        .weld
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| m as usize + 1);
     let mut pu = vec![Vec3::ZERO; ids];
     let mut pv = vec![Vec3::ZERO; ids];
     let mut weight = vec![0f32; ids];
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|i| i as usize);
-        let (e1, e2) = (mesh.positions[b] - mesh.positions[a], mesh.positions[c] - mesh.positions[a]);
+        let (e1, e2) = (
+            mesh.positions[b] - mesh.positions[a],
+            mesh.positions[c] - mesh.positions[a],
+        );
         let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
         let det = d1.x * d2.y - d2.x * d1.y;
         if det.abs() < 1e-20 {
@@ -45,7 +53,11 @@ pub fn surface_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
         .map(|i| {
             let n = mesh.normals[i];
             let w = mesh.weld[i] as usize;
-            let inv = if weight[w] > 0.0 { 1.0 / weight[w] } else { 0.0 };
+            let inv = if weight[w] > 0.0 {
+                1.0 / weight[w]
+            } else {
+                0.0
+            };
             let (pu, pv) = (pu[w] * inv, pv[w] * inv);
             let a = pu - n * n.dot(pu);
             let b = pv - n * n.dot(pv);
@@ -54,11 +66,23 @@ pub fn surface_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
             if !(j.abs() > 1e-6 * scale && scale > 1e-20) {
                 // No usable parametrisation (a pole): no bump, but keep N recoverable.
                 let t = mesh.tangents[i];
-                return SurfaceFrame { grad_u: t * 1e-6, grad_v: n.cross(t) * 1e-6, sign: 1.0 };
+                return SurfaceFrame {
+                    grad_u: t * 1e-6,
+                    grad_v: n.cross(t) * 1e-6,
+                    sign: 1.0,
+                };
             }
             let (gu, gv) = (b.cross(n) / j, n.cross(a) / j);
-            let sign = if n.dot(gu.cross(gv)) >= 0.0 { 1.0 } else { -1.0 };
-            SurfaceFrame { grad_u: gu, grad_v: gv, sign }
+            let sign = if n.dot(gu.cross(gv)) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            SurfaceFrame {
+                grad_u: gu,
+                grad_v: gv,
+                sign,
+            }
         })
         .collect()
 }
@@ -73,8 +97,14 @@ mod tests {
         let m = generators::plane([2.0, 4.0], 3);
         for f in surface_frames(&m) {
             // u = (x + 1)/2, v = (z + 2)/4.
-            assert!((f.grad_u - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-5, "{f:?}");
-            assert!((f.grad_v - Vec3::new(0.0, 0.0, 0.25)).length() < 1e-5, "{f:?}");
+            assert!(
+                (f.grad_u - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-5,
+                "{f:?}"
+            );
+            assert!(
+                (f.grad_v - Vec3::new(0.0, 0.0, 0.25)).length() < 1e-5,
+                "{f:?}"
+            );
             assert!((f.grad_u.cross(f.grad_v).normalize() * f.sign - Vec3::Y).length() < 1e-5);
         }
     }

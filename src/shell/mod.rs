@@ -30,7 +30,10 @@ pub struct ShellOptions {
 
 impl Default for ShellOptions {
     fn default() -> Self {
-        Self { loose: false, min_thickness: 0.01 }
+        Self {
+            loose: false,
+            min_thickness: 0.01,
+        }
     }
 }
 
@@ -44,6 +47,8 @@ pub struct ShellStats {
     /// Mean of s·(hmax − hmin) over base vertices, world units.
     pub mean_thickness: f64,
     pub build_ms: f64,
+    /// Tetrahedra removed by [`Shell::drop_empty_tetrahedra`].
+    pub empty_dropped: usize,
 }
 
 /// The tetrahedral shell of a displaced mesh.
@@ -80,8 +85,15 @@ impl Shell {
             }
         }
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
-        let volume = tetrahedra.iter().map(|t| tetra::signed_volume(&vertices, t) as f64).sum();
-        let mean_thickness = bounds.iter().map(|(a, b)| ((b - a) * scale.abs()) as f64).sum::<f64>() / n.max(1) as f64;
+        let volume = tetrahedra
+            .iter()
+            .map(|t| tetra::signed_volume(&vertices, t) as f64)
+            .sum();
+        let mean_thickness = bounds
+            .iter()
+            .map(|(a, b)| ((b - a) * scale.abs()) as f64)
+            .sum::<f64>()
+            / n.max(1) as f64;
         let stats = ShellStats {
             triangles: mesh.triangles.len(),
             prisms: mesh.triangles.len(),
@@ -89,16 +101,71 @@ impl Shell {
             volume,
             mean_thickness,
             build_ms: start.elapsed().as_secs_f64() * 1e3,
+            empty_dropped: 0,
         };
-        Self { vertices, frames: frame::surface_frames(mesh), tetrahedra, bounds, scale, stats }
+        Self {
+            vertices,
+            frames: frame::surface_frames(mesh),
+            tetrahedra,
+            bounds,
+            scale,
+            stats,
+        }
     }
 
     /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one base
     /// vertex per shell vertex, flat frames.
     pub fn from_parts(vertices: Vec<ShellVertex>, tetrahedra: Vec<[u32; 4]>) -> Self {
-        let frames = vec![frame::SurfaceFrame { grad_u: Vec3::X, grad_v: Vec3::Z, sign: -1.0 }; vertices.len()];
-        let stats = ShellStats { triangles: 0, prisms: 0, tetrahedra: tetrahedra.len(), volume: 0.0, mean_thickness: 0.0, build_ms: 0.0 };
-        Self { bounds: vec![(0.0, 1.0); vertices.len()], vertices, frames, tetrahedra, scale: 1.0, stats }
+        let frames = vec![
+            frame::SurfaceFrame {
+                grad_u: Vec3::X,
+                grad_v: Vec3::Z,
+                sign: -1.0
+            };
+            vertices.len()
+        ];
+        let stats = ShellStats {
+            triangles: 0,
+            prisms: 0,
+            tetrahedra: tetrahedra.len(),
+            volume: 0.0,
+            mean_thickness: 0.0,
+            build_ms: 0.0,
+            empty_dropped: 0,
+        };
+        Self {
+            bounds: vec![(0.0, 1.0); vertices.len()],
+            vertices,
+            frames,
+            tetrahedra,
+            scale: 1.0,
+            stats,
+        }
+    }
+
+    /// Drops the tetrahedra that can never produce a hit: those entirely above the height
+    /// map over their uv footprint (min h > max D: every sample misses) and those entirely
+    /// below it by more than the entry tolerance (max h < min D − tol: every entry is
+    /// discarded). h is affine in a tetrahedron, so its range is its vertices' range; D's
+    /// range comes from the min–max pyramid over the uv box, which is conservative. The
+    /// image is unchanged; only fragments that would be discarded are not rasterised.
+    pub fn drop_empty_tetrahedra(&mut self, heights: &HeightMap, entry_tolerance: f32) -> usize {
+        let pyramid = heights.min_max_pyramid();
+        let before = self.tetrahedra.len();
+        let vertices = &self.vertices;
+        self.tetrahedra.retain(|t| {
+            let tex = t.map(|i| vertices[i as usize].tex);
+            let (mut lo, mut hi) = (tex[0], tex[0]);
+            for x in &tex[1..] {
+                lo = lo.min(*x);
+                hi = hi.max(*x);
+            }
+            let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
+            !(lo.z > dmax || hi.z < dmin - entry_tolerance)
+        });
+        let dropped = before - self.tetrahedra.len();
+        self.stats.empty_dropped = dropped;
+        dropped
     }
 
     pub fn base_vertex_count(&self) -> usize {

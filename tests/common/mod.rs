@@ -18,24 +18,50 @@ pub struct GpuTest {
 /// A validated device. Panics (fails the test) when there is none: "no device" is never a pass.
 pub fn gpu() -> GpuTest {
     let guard = GPU_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let options = DeviceOptions { instance: InstanceOptions { validation: true, echo_messages: true }, device_index: None };
+    let options = DeviceOptions {
+        instance: InstanceOptions {
+            validation: true,
+            echo_messages: true,
+        },
+        device_index: None,
+    };
     let device = match Device::new(&options) {
         Ok(d) => d,
         Err(e) => panic!("no Vulkan device for the tests: {e}"),
     };
     let log = device.instance.log.clone();
-    GpuTest { device, log, _guard: guard }
+    GpuTest {
+        device,
+        log,
+        _guard: guard,
+    }
 }
 
 impl GpuTest {
     /// Drops the device (so leak reports at vkDestroyDevice are collected) and asserts that
     /// the validation layer said nothing.
     pub fn finish(self) {
-        let GpuTest { device, log, _guard } = self;
-        assert_eq!(Arc::strong_count(&device), 1, "something still holds the device");
+        let GpuTest {
+            device,
+            log,
+            _guard,
+        } = self;
+        assert_eq!(
+            Arc::strong_count(&device),
+            1,
+            "something still holds the device"
+        );
         drop(device);
         let messages = log.messages();
-        assert!(messages.is_empty(), "{} validation messages:\n{}", messages.len(),
-            messages.iter().map(|m| m.to_string()).collect::<Vec<_>>().join("\n"));
+        assert!(
+            messages.is_empty(),
+            "{} validation messages:\n{}",
+            messages.len(),
+            messages
+                .iter()
+                .map(|m| m.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
     }
 }

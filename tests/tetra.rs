@@ -1,0 +1,336 @@
+//! The tetrahedral renderer on lavapipe with validation on: analytic depth and coverage on
+//! flat planes, no pinholes on a closed displaced sphere from many views (outside, inside the
+//! shell, near plane through the shell), and per-preset images against checked-in references.
+
+mod common;
+
+use glam::{Mat3, Vec3};
+use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
+use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use tetradisp::render::FrameView;
+use tetradisp::scene::{Camera, Scene, SceneDesc};
+
+fn scene(toml: &str) -> Scene {
+    SceneDesc::from_toml(toml, "test")
+        .unwrap()
+        .build("test", std::path::Path::new("."))
+        .unwrap()
+}
+
+fn render_views(
+    t: &common::GpuTest,
+    scene: &Scene,
+    views: &[FrameView],
+    upload: UploadMode,
+) -> Vec<RenderOutput> {
+    let (w, h) = (views[0].width, views[0].height);
+    let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
+    let options = TetraOptions {
+        samples: scene.desc.render.samples,
+        upload,
+        wireframe: false,
+    };
+    let mut r = TetraRenderer::for_scene(&t.device, &frames.ring, scene, options, false)
+        .unwrap()
+        .unwrap();
+    views
+        .iter()
+        .map(|v| frames.render_one(&mut r, v).unwrap())
+        .collect()
+}
+
+/// World-space direction of the ray through pixel centre (px, py), scaled so that the point
+/// at view depth z is eye + z·d (the fragment shader's own construction).
+fn pixel_ray(cam: &Camera, w: u32, h: u32, px: u32, py: u32) -> Vec3 {
+    let p = cam.proj(w as f32 / h as f32);
+    let ndc = (
+        (px as f32 + 0.5) / w as f32 * 2.0 - 1.0,
+        (py as f32 + 0.5) / h as f32 * 2.0 - 1.0,
+    );
+    let d_view = Vec3::new(ndc.0 / p.x_axis.x, ndc.1 / p.y_axis.y, -1.0);
+    Mat3::from_mat4(cam.view()).transpose() * d_view
+}
+
+const PLANE: &str = "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 4\n";
+const CAMERA: &str = "[camera]\neye = [1.3, 1.6, 2.1]\ntarget = [0.0, 0.1, 0.0]\n[render]\nwidth = 96\nheight = 96\n";
+
+#[derive(Clone, Copy, PartialEq)]
+enum Expect {
+    /// The analytic surface is hit at this view depth, within this tolerance.
+    Hit(f32, f32),
+    Miss,
+    /// Not checked (where the analytic model does not apply).
+    Skip,
+}
+
+/// Compares every pixel with `expected`; pixels next to a hit/miss change are boundary
+/// pixels (rasterisation of the footprint's edge) and are skipped. Returns pixels checked.
+fn check_plane(out: &RenderOutput, w: u32, h: u32, expected: impl Fn(u32, u32) -> Expect) -> usize {
+    let hit = |e: Expect| matches!(e, Expect::Hit(..));
+    let mut checked = 0;
+    for py in 1..h - 1 {
+        for px in 1..w - 1 {
+            let e = expected(px, py);
+            let boundary = (-1i32..=1).any(|dy| {
+                (-1i32..=1).any(|dx| {
+                    hit(expected((px as i32 + dx) as u32, (py as i32 + dy) as u32)) != hit(e)
+                })
+            });
+            if boundary {
+                continue;
+            }
+            let got = out.depth[(py * w + px) as usize];
+            match e {
+                Expect::Hit(z, tol) => {
+                    assert!(
+                        (got - z).abs() <= tol,
+                        "pixel {px},{py}: depth {got}, analytic {z} (tolerance {tol})"
+                    );
+                    checked += 1;
+                }
+                Expect::Miss => assert!(
+                    got.is_infinite(),
+                    "pixel {px},{py} outside the footprint has depth {got}"
+                ),
+                Expect::Skip => {}
+            }
+        }
+    }
+    checked
+}
+
+#[test]
+fn constant_height_plane_has_analytic_depth_and_footprint() {
+    let t = common::gpu();
+    {
+        let (c, s) = (0.4f32, 0.3f32);
+        let sc = scene(&format!("{PLANE}[displacement]\nprocedural = \"constant\"\nparam = {c}\nresolution = 16\nscale = {s}\n{CAMERA}"));
+        let view = FrameView::from_scene(&sc);
+        for upload in [UploadMode::Staged, UploadMode::Direct] {
+            let out = &render_views(&t, &sc, &[view], upload)[0];
+            let cam = view.camera;
+            let eye = cam.eye();
+            // Tolerance: the depth is mix(z_front, z_back, t) with z from an f32 perspective
+            // division (~1e-7 relative) and t from the secant step, exact for a linear
+            // h − D but for f32 rounding of h (~1e-7) over a difference of order the shell
+            // half-thickness (5e-3): ~1e-5 of a segment no longer than ~0.02. The depth
+            // buffer round trip (reverse-Z, f32) adds ~1e-7 relative. 1e-5·z bounds it all.
+            let n = check_plane(out, 96, 96, |px, py| {
+                let d = pixel_ray(&cam, 96, 96, px, py);
+                let z = (s * c - eye.y) / d.y;
+                let p = eye + d * z;
+                if z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0 {
+                    Expect::Hit(z, 1e-5 * z)
+                } else {
+                    Expect::Miss
+                }
+            });
+            assert!(n > 2000, "too few pixels checked: {n}");
+        }
+    }
+    t.finish();
+}
+
+#[test]
+fn linear_ramp_plane_has_analytic_depth() {
+    let t = common::gpu();
+    {
+        let (s, n) = (0.3f32, 64u32);
+        let sc = scene(&format!(
+            "{PLANE}[displacement]\nprocedural = \"ramp\"\nresolution = {n}\nscale = {s}\n{CAMERA}"
+        ));
+        let view = FrameView::from_scene(&sc);
+        let out = &render_views(&t, &sc, &[view], UploadMode::Staged)[0];
+        let cam = view.camera;
+        let eye = cam.eye();
+        // D = u exactly between the outermost texel centres (u in [0.5/n, 1 − 0.5/n]), so the
+        // surface is the plane y = s·(x + 1)/2 there; the clamp flattens D beyond, and those
+        // pixels are skipped. The secant step is exact for a linear h − D; on top of the
+        // constant-plane bound (1e-5·z) comes the sampler: bilinear weights carry
+        // subTexelPrecisionBits fractional bits, so D may err by (1/n)·2^−bits, i.e.
+        // s·(1/n)·2^−bits in world height, which the ray turns into Δz = Δy / |d_y − s·d_x/2|.
+        let bits = t.device.info.sub_texel_precision_bits;
+        let dy_world = s / n as f32 * 2f32.powi(-(bits as i32));
+        let checked = check_plane(out, 96, 96, |px, py| {
+            let d = pixel_ray(&cam, 96, 96, px, py);
+            let rate = d.y - s * d.x / 2.0;
+            let z = (s * (eye.x + 1.0) / 2.0 - eye.y) / rate;
+            let p = eye + d * z;
+            let u = (p.x + 1.0) / 2.0;
+            if !(z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0) {
+                Expect::Miss
+            } else if (0.5 / n as f32..=1.0 - 0.5 / n as f32).contains(&u) {
+                Expect::Hit(z, 1e-5 * z + dy_world / rate.abs())
+            } else {
+                Expect::Skip
+            }
+        });
+        assert!(checked > 1500, "too few pixels checked: {checked}");
+    }
+    t.finish();
+}
+
+fn sphere_scene(loose: bool, near: f32) -> Scene {
+    scene(&format!(
+        "[mesh]\nkind = \"sphere\"\nsize = [1.0]\nsubdivisions = [32, 16]\n\
+         [displacement]\nprocedural = \"sphere-bumps\"\nparam = 6.0\nresolution = 64\nscale = 0.15\nwrap = \"repeat-u\"\n\
+         [camera]\neye = [3.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nnear = {near}\n\
+         [render]\nwidth = 64\nheight = 64\n[shell]\nloose = {loose}\n"
+    ))
+}
+
+/// Radius of a sphere the displaced surface surely encloses: the base mesh's triangles lie
+/// on chords, at least `chord` from the centre, and the surface rises from there by
+/// s·D ≥ s·min D along normals within a few degrees of radial (cos ≥ 0.95 at this
+/// resolution). A 1 % margin keeps silhouette-edge pixels out of the argument.
+fn inner_radius(sc: &Scene) -> f32 {
+    let m = &sc.mesh;
+    let chord = m
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| m.positions[i as usize]);
+            let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+            n.dot(p[0]).abs()
+        })
+        .fold(f32::INFINITY, f32::min);
+    let min_d = sc
+        .heights
+        .as_ref()
+        .unwrap()
+        .data
+        .iter()
+        .copied()
+        .fold(f32::INFINITY, f32::min);
+    (chord + sc.scale() * min_d * 0.95) * 0.99
+}
+
+/// Depth along the view axis where the ray eye + z·d enters the sphere of radius r.
+fn sphere_entry(eye: Vec3, d: Vec3, r: f32) -> Option<f32> {
+    let (a, b, c) = (d.dot(d), 2.0 * eye.dot(d), eye.dot(eye) - r * r);
+    let disc = b * b - 4.0 * a * c;
+    (disc > 0.0)
+        .then(|| (-b - disc.sqrt()) / (2.0 * a))
+        .filter(|z| *z > 0.0)
+}
+
+fn pinholes(out: &RenderOutput, cam: &Camera, r_in: f32, w: u32, h: u32) -> (usize, usize) {
+    let (mut holes, mut inside) = (0, 0);
+    for py in 0..h {
+        for px in 0..w {
+            let d = pixel_ray(cam, w, h, px, py);
+            // Pixels whose ray meets the inner sphere in front of the near plane must show a
+            // surface; a hit nearer than the inner sphere is what we expect.
+            if let Some(z) = sphere_entry(cam.eye(), d, r_in) {
+                if z > cam.near {
+                    inside += 1;
+                    if out.color.get_pixel(px, py)[3] == 0 {
+                        holes += 1;
+                    }
+                }
+            }
+        }
+    }
+    (holes, inside)
+}
+
+fn rng(seed: u64) -> impl FnMut() -> f32 {
+    let mut s = seed | 1;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s % 1_000_000) as f32 / 1_000_000.0
+    }
+}
+
+fn random_unit(r: &mut impl FnMut() -> f32) -> Vec3 {
+    loop {
+        let v = Vec3::new(r() * 2.0 - 1.0, r() * 2.0 - 1.0, r() * 2.0 - 1.0);
+        if v.length_squared() > 0.01 && v.length_squared() <= 1.0 {
+            return v.normalize();
+        }
+    }
+}
+
+#[test]
+fn closed_sphere_has_no_pinholes_from_fifty_views() {
+    let t = common::gpu();
+    {
+        let mut r = rng(2024);
+        // 40 views from outside (tight shell).
+        let sc = sphere_scene(false, 0.01);
+        let r_in = inner_radius(&sc);
+        let base = FrameView::from_scene(&sc);
+        let views: Vec<FrameView> = (0..40)
+            .map(|_| {
+                let eye = random_unit(&mut r) * (2.0 + 2.0 * r());
+                let target = random_unit(&mut r) * 0.3;
+                let mut v = base;
+                v.camera.eye = eye.into();
+                v.camera.target = target.into();
+                v.camera.up = if eye.normalize().dot(Vec3::Y).abs() > 0.95 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 1.0, 0.0]
+                };
+                v
+            })
+            .collect();
+        let outs = render_views(&t, &sc, &views, UploadMode::Staged);
+        for (v, out) in views.iter().zip(&outs) {
+            let (holes, inside) = pinholes(out, &v.camera, r_in, 64, 64);
+            assert!(
+                inside > 50,
+                "view {:?} does not see the sphere",
+                v.camera.eye
+            );
+            assert_eq!(
+                holes, 0,
+                "{holes} pinholes in {inside} pixels from outside at {:?} looking at {:?}",
+                v.camera.eye, v.camera.target
+            );
+        }
+        // 10 views from inside the (loose, [0, 1]) shell, above the surface, looking down at
+        // it; half of them with the near plane pushed out so that it cuts through the shell.
+        for (k, near) in [0.01f32, 0.04].into_iter().enumerate() {
+            let sc = sphere_scene(true, near);
+            let heights = sc.heights.as_ref().unwrap();
+            let s = sc.scale();
+            let base = FrameView::from_scene(&sc);
+            let views: Vec<FrameView> = (0..5)
+                .map(|_| {
+                    // A direction where the surface is at most 0.5 (u, v of the direction in
+                    // the sphere_point convention), the eye at 0.95 of the shell's height
+                    // there: inside the shell and s·0.45 − (chord sag < 0.005) ≥ 0.06 above
+                    // the surface, so a near plane at 0.04 cuts the shell but not the surface.
+                    let dir = loop {
+                        let d = random_unit(&mut r);
+                        let (u, v) = (
+                            0.5 + (-d.z).atan2(d.x) / std::f32::consts::TAU,
+                            0.5 - d.y.asin() / std::f32::consts::PI,
+                        );
+                        if heights.sample(u, v) < 0.5 {
+                            break d;
+                        }
+                    };
+                    let eye = dir * (1.0 + s * 0.95);
+                    let target = dir * 0.2 + random_unit(&mut r) * 0.3;
+                    let mut vw = base;
+                    vw.camera.eye = eye.into();
+                    vw.camera.target = target.into();
+                    vw.camera.up = random_unit(&mut r).cross(dir).normalize().into();
+                    vw.camera.fov_y_deg = 70.0;
+                    vw
+                })
+                .collect();
+            let outs = render_views(&t, &sc, &views, UploadMode::Direct);
+            for (v, out) in views.iter().zip(&outs) {
+                let (holes, inside) = pinholes(out, &v.camera, inner_radius(&sc), 64, 64);
+                assert!(inside > 50, "inside view {k} does not see the sphere");
+                assert_eq!(holes, 0, "{holes} pinholes in {inside} pixels from inside the shell at {:?} (near {near})", v.camera.eye);
+            }
+        }
+    }
+    t.finish();
+}
