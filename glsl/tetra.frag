@@ -10,10 +10,6 @@ layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 
-layout(location = 0) out vec4 out_color;
-// The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
-// "less", so this is DESIGN's depth_greater in this project's depth convention.
-layout(depth_less) out float gl_FragDepth;
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
@@ -29,6 +25,5 @@ void main() {
     }
     vec3 tex = mix(tf, tb, t);
     float z = mix(zf, zb, t);
-    gl_FragDepth = depth_from_view_z(z);
-    out_color = vec4(shade_hit(tex, z, v_grad_u, v_grad_v, v_sign, duv_dx, duv_dy), 1.0);
+    write_hit(tex, z, v_grad_u, v_grad_v, v_sign, duv_dx, duv_dy);
 }

@@ -8,13 +8,11 @@
 #include "tet.glsl"
 
 layout(location = 0) flat in uint v_tet;
-layout(location = 0) out vec4 out_color;
-layout(depth_less) out float gl_FragDepth;
 
 void main() {
     TetData td = tets[v_tet];
     vec3 eye = frame.eye.xyz;
-    vec3 d = ray_direction_world();   // a point at view depth z is eye + z d
+    vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
     float z_in = frame.depth_params.x;
     float z_out = 3.0e38;
     for (int i = 0; i < 4; ++i) {
@@ -47,6 +45,5 @@ void main() {
     vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
     vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
     vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
-    gl_FragDepth = depth_from_view_z(z);
-    out_color = vec4(shade_hit(mix(tf, tb, t), z, gu, gv, td.grad_u[0].w, duv_dx, duv_dy), 1.0);
+    write_hit(mix(tf, tb, t), z, gu, gv, td.grad_u[0].w, duv_dx, duv_dy);
 }

@@ -312,8 +312,7 @@ fn make_renderer(
             upload: args.upload,
             wireframe: args.wireframe,
         };
-        if let Some(r) =
-            TetraRenderer::for_scene(device, &frames.ring, scene, options, args.keep_empty)?
+        if let Some(r) = TetraRenderer::for_scene(device, frames, scene, options, args.keep_empty)?
         {
             return Ok(Box::new(r));
         }

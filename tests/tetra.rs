@@ -30,7 +30,7 @@ fn render_views(
         upload,
         wireframe: false,
     };
-    let mut r = TetraRenderer::for_scene(&t.device, &frames.ring, scene, options, false)
+    let mut r = TetraRenderer::for_scene(&t.device, &frames, scene, options, false)
         .unwrap()
         .unwrap();
     views

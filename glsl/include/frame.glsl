@@ -27,4 +27,14 @@ float depth_from_view_z(float z) {
     return n * (f - z) / (z * (f - n));
 }
 
+// Direction of the view ray through framebuffer position `frag_coord`, scaled so that the
+// point at view depth z is eye + z · d: a view-space point at depth z is
+// z · (ndc.x / P00, ndc.y / P11, −1), and the view matrix is rigid, so its inverse rotation is
+// the transpose.
+vec3 ray_direction_world(vec2 frag_coord) {
+    vec2 ndc = frag_coord / frame.depth_params.zw * 2.0 - 1.0;
+    vec3 d_view = vec3(ndc.x / frame.proj[0][0], ndc.y / frame.proj[1][1], -1.0);
+    return transpose(mat3(frame.view)) * d_view;
+}
+
 #endif

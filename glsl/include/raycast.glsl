@@ -3,16 +3,6 @@
 #ifndef RAYCAST_GLSL
 #define RAYCAST_GLSL
 #include "frame.glsl"
-#include "shading.glsl"
-
-// World position on this fragment's view ray at view depth z. The ray is rebuilt from
-// gl_FragCoord: a view-space point at depth z is z · (ndc.x / P00, ndc.y / P11, −1), and the
-// view matrix is rigid, so its inverse rotation is the transpose.
-vec3 ray_direction_world() {
-    vec2 ndc = gl_FragCoord.xy / frame.depth_params.zw * 2.0 - 1.0;
-    vec3 d_view = vec3(ndc.x / frame.proj[0][0], ndc.y / frame.proj[1][1], -1.0);
-    return transpose(mat3(frame.view)) * d_view;
-}
 
 layout(constant_id = 0) const int SAMPLES = 4;
 
@@ -49,21 +39,35 @@ float march(vec3 tf, vec3 tb) {
     return -1.0;
 }
 
-// Shaded colour of the hit at texture point `tex`, view depth `z`. The normal is
-// N − s (D_u ∇u + D_v ∇v), N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs).
-vec3 shade_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn, vec2 duv_dx, vec2 duv_dy) {
+// Bump-mapped normal at texture point `tex`: N − s (D_u ∇u + D_v ∇v) with
+// N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs), for the current scale s.
+vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
     vec4 g = textureLod(height_map, tex.xy, 0.0);
     vec3 n0 = normalize(cross(grad_u, grad_v)) * sgn;
-    vec3 n = normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
-    vec3 albedo = frame.albedo.rgb;
-    if (frame.displacement.w > 0.5) {
-        vec2 uv = tex.xy * frame.texture_uv.xy + frame.texture_uv.zw;
-        // Explicit gradients (of the front face's uv, taken in uniform control flow):
-        // implicit derivatives are undefined after the data-dependent march and discard.
-        albedo = textureGrad(color_map, uv, duv_dx * frame.texture_uv.xy, duv_dy * frame.texture_uv.xy).rgb;
-    }
-    vec3 world = frame.eye.xyz + z * ray_direction_world();
-    return phong(n, world, albedo);
+    return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
+}
+
+// Mip level for the colour texture from the front face's uv derivatives (taken in uniform
+// control flow: implicit derivatives are undefined after the data-dependent march).
+float color_lod(vec2 duv_dx, vec2 duv_dy) {
+    vec2 size = vec2(textureSize(color_map, 0)) * frame.texture_uv.xy;
+    float rho = max(length(duv_dx * size), length(duv_dy * size));
+    return log2(max(rho, 1e-8));
+}
+
+// The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
+// "less", so this is DESIGN's depth_greater in this project's depth convention.
+layout(depth_less) out float gl_FragDepth;
+
+// The G-buffer a hit writes (shaded once per pixel by glsl/resolve.frag): world normal and
+// view depth; uv and colour-texture mip level.
+layout(location = 0) out vec4 g_normal_depth;
+layout(location = 1) out vec4 g_uv_lod;
+
+void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn, vec2 duv_dx, vec2 duv_dy) {
+    gl_FragDepth = depth_from_view_z(z);
+    g_normal_depth = vec4(surface_normal(tex, grad_u, grad_v, sgn), z);
+    g_uv_lod = vec4(tex.xy, color_lod(duv_dx, duv_dy), 1.0);
 }
 
 #endif

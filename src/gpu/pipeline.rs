@@ -39,6 +39,10 @@ pub struct PipelineDesc<'a> {
     pub fragment_constants: Vec<(u32, u32)>,
     /// Depth bias (slope, constant) for overlays that must win against coplanar surfaces.
     pub depth_bias: Option<(f32, f32)>,
+    /// Formats of the colour attachments (one blend state each).
+    pub color_formats: Vec<vk::Format>,
+    /// Format of the depth attachment, None for passes without one.
+    pub depth_format: Option<vk::Format>,
 }
 
 impl<'a> PipelineDesc<'a> {
@@ -58,6 +62,8 @@ impl<'a> PipelineDesc<'a> {
             depth_write: true,
             fragment_constants: Vec::new(),
             depth_bias: None,
+            color_formats: vec![COLOR_FORMAT],
+            depth_format: Some(DEPTH_FORMAT),
         }
     }
 }
@@ -138,15 +144,17 @@ impl Pipeline {
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)
             .depth_compare_op(vk::CompareOp::GREATER);
-        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend_attachment = vec![
+            vk::PipelineColorBlendAttachmentState::default()
+                .color_write_mask(vk::ColorComponentFlags::RGBA);
+            desc.color_formats.len()
+        ];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let color_formats = [COLOR_FORMAT];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&color_formats)
-            .depth_attachment_format(DEPTH_FORMAT);
+            .color_attachment_formats(&desc.color_formats)
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)

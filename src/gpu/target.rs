@@ -70,88 +70,27 @@ impl OffscreenTarget {
     }
 
     /// Transitions both attachments (contents discarded) and begins dynamic rendering with
-    /// cleared colour and depth.
+    /// cleared colour and depth (a forward pass).
     pub fn begin_rendering(&self, cmd: vk::CommandBuffer) {
-        let d = &self.device;
-        image_barrier(
-            d,
+        begin_attachments(
+            &self.device,
             cmd,
-            self.color.raw,
-            self.color.full_range(),
-            (
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::empty(),
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
+            self.extent,
+            &[(&self.color, self.clear_color)],
+            Some(&self.depth),
         );
-        image_barrier(
-            d,
+    }
+
+    /// Begins rendering into the colour target alone, cleared, keeping the depth buffer
+    /// as the previous pass left it (a deferred renderer's resolve).
+    pub fn begin_color_only(&self, cmd: vk::CommandBuffer) {
+        begin_attachments(
+            &self.device,
             cmd,
-            self.depth.raw,
-            self.depth.full_range(),
-            (
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::empty(),
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            ),
+            self.extent,
+            &[(&self.color, self.clear_color)],
+            None,
         );
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(self.color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: self.clear_color,
-                },
-            })];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(self.depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: DEPTH_CLEAR,
-                    stencil: 0,
-                },
-            });
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: self.extent,
-        };
-        let info = vk::RenderingInfo::default()
-            .render_area(area)
-            .layer_count(1)
-            .color_attachments(&color)
-            .depth_attachment(&depth);
-        let viewport = [vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: self.extent.width as f32,
-            height: self.extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        }];
-        // SAFETY: `cmd` is recording outside any render pass; the attachments are in the
-        // layouts named above.
-        unsafe {
-            d.raw.cmd_begin_rendering(cmd, &info);
-            d.raw.cmd_set_viewport(cmd, 0, &viewport);
-            d.raw.cmd_set_scissor(cmd, 0, &[area]);
-        }
     }
 
     pub fn end_rendering(&self, cmd: vk::CommandBuffer) {
@@ -264,6 +203,109 @@ impl OffscreenTarget {
             .into_iter()
             .map(|d| view_depth_from_reverse_z(d, near, far))
             .collect()
+    }
+}
+
+/// Transitions `colors` and `depth` from UNDEFINED (contents discarded; the source stage
+/// ALL_COMMANDS orders this after every earlier use, also by frames still in flight) to
+/// attachment layouts, begins dynamic rendering with all of them cleared, and sets the
+/// viewport and scissor to `extent`.
+pub fn begin_attachments(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    colors: &[(&Image, [f32; 4])],
+    depth: Option<&Image>,
+) {
+    for (image, _) in colors {
+        image_barrier(
+            device,
+            cmd,
+            image.raw,
+            image.full_range(),
+            (
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::empty(),
+                vk::ImageLayout::UNDEFINED,
+            ),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+        );
+    }
+    if let Some(depth) = depth {
+        image_barrier(
+            device,
+            cmd,
+            depth.raw,
+            depth.full_range(),
+            (
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::empty(),
+                vk::ImageLayout::UNDEFINED,
+            ),
+            (
+                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
+        );
+    }
+    let color_infos: Vec<vk::RenderingAttachmentInfo> = colors
+        .iter()
+        .map(|(image, clear)| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(image.view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue { float32: *clear },
+                })
+        })
+        .collect();
+    let depth_info = depth.map(|d| {
+        vk::RenderingAttachmentInfo::default()
+            .image_view(d.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: DEPTH_CLEAR,
+                    stencil: 0,
+                },
+            })
+    });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    };
+    let mut info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color_infos);
+    if let Some(d) = depth_info.as_ref() {
+        info = info.depth_attachment(d);
+    }
+    let viewport = [vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }];
+    // SAFETY: `cmd` is recording outside any render pass; the attachments were just moved
+    // to the layouts named in `info`.
+    unsafe {
+        device.raw.cmd_begin_rendering(cmd, &info);
+        device.raw.cmd_set_viewport(cmd, 0, &viewport);
+        device.raw.cmd_set_scissor(cmd, 0, &[area]);
     }
 }
 

@@ -46,9 +46,7 @@ impl FrameLoop {
         prepared?;
         frame.cpu().begin("record");
         let cmd = frame.cmd();
-        self.target.begin_rendering(cmd);
-        renderer.draw(&mut frame, view);
-        self.target.end_rendering(cmd);
+        renderer.record(&mut frame, &self.target, view);
         if readback {
             frame.gpu_begin("readback");
             self.target.record_readback(cmd);

@@ -9,6 +9,7 @@ use crate::gpu::frames::{Frame, FrameRing};
 use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::{Pipeline, PipelineDesc};
 use crate::gpu::shaders::{self, MeshVertex};
+use crate::gpu::target::OffscreenTarget;
 use crate::gpu::Device;
 use crate::render::{FrameView, Renderer};
 use crate::scene::Mesh;
@@ -108,8 +109,9 @@ impl Renderer for MeshRenderer {
         Ok(())
     }
 
-    fn draw(&mut self, frame: &mut Frame, _view: &FrameView) {
+    fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
+        target.begin_rendering(cmd);
         let d = &self.device.raw;
         frame.pass_begin("draw");
         // SAFETY: `cmd` is inside the target's render pass; buffers and set are live until
@@ -129,5 +131,6 @@ impl Renderer for MeshRenderer {
             d.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
         }
         frame.pass_end();
+        target.end_rendering(cmd);
     }
 }

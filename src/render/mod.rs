@@ -9,6 +9,7 @@ use glam::Mat4;
 
 use crate::gpu::frames::Frame;
 use crate::gpu::shaders::FrameUniforms;
+use crate::gpu::target::OffscreenTarget;
 use crate::scene::{Camera, Light};
 
 /// What a frame is rendered from.
@@ -110,6 +111,7 @@ pub trait Renderer {
     /// CPU work and transfers of this frame, recorded before the target's render pass
     /// (decomposition, staging, uploads). The frame's uniforms are already written.
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> anyhow::Result<()>;
-    /// Draw commands inside the target's render pass.
-    fn draw(&mut self, frame: &mut Frame, view: &FrameView);
+    /// The frame's rendering into `target` (colour and depth), after `prepare`: the
+    /// renderer opens and closes its own passes (a deferred one needs more than one).
+    fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, view: &FrameView);
 }

@@ -14,16 +14,21 @@ use ash::vk;
 use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 
-use crate::gpu::frames::{Frame, FrameRing, FRAMES_IN_FLIGHT};
-use crate::gpu::memory::{memory_barrier, Buffer};
+use crate::gpu::frames::{Frame, FRAMES_IN_FLIGHT};
+use crate::gpu::memory::{image_barrier, memory_barrier, Buffer, Image};
 use crate::gpu::pipeline::{Pipeline, PipelineDesc};
 use crate::gpu::shaders::{self, NearVertex, PtVertex, TetData};
+use crate::gpu::target::{begin_attachments, OffscreenTarget};
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
 use crate::pt::{classify::FACES, DecomposeCounts, Decomposer};
+use crate::render::frame_loop::FrameLoop;
 use crate::render::{FrameView, Renderer};
 use crate::scene::heightmap::{HeightMap, Wrap};
 use crate::shell::{tetra, Shell};
+
+/// G-buffer format: f32 keeps the view depth and uv exact for export and texturing.
+const GBUFFER_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// How triangles reach the GPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
@@ -77,6 +82,11 @@ pub struct TetraRenderer {
     tet_set: vk::DescriptorSet,
     _tet_table: Buffer,
     wire: Option<(Buffer, Buffer, u32)>,
+    resolve_pipeline: Pipeline,
+    gbuffer: [Image; 2],
+    gbuffer_sampler: vk::Sampler,
+    gbuffer_layout: vk::DescriptorSetLayout,
+    gbuffer_set: vk::DescriptorSet,
     slots: Vec<Slot>,
     /// What the last prepared frame decomposed.
     pub counts: DecomposeCounts,
@@ -144,12 +154,13 @@ fn tet_table(shell: &Shell) -> Vec<TetData> {
 impl TetraRenderer {
     pub fn new(
         device: &Arc<Device>,
-        ring: &FrameRing,
+        frames: &FrameLoop,
         shell: Shell,
         heights: &HeightMap,
         color: Option<&image::RgbaImage>,
         options: TetraOptions,
     ) -> anyhow::Result<Self> {
+        let ring = &frames.ring;
         let (au, av) = wrap_modes(heights.wrap);
         let mips = heights.combined_texture_mips();
         // Bilinear on the base level only: the ray cast must see the map the reference sees.
@@ -199,7 +210,7 @@ impl TetraRenderer {
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 2,
+                descriptor_count: 4,
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -214,7 +225,8 @@ impl TetraRenderer {
             "tetrahedron table",
         )?;
         // SAFETY: create infos are valid; the objects are destroyed in Drop.
-        let (texture_layout, tet_layout, pool, sets) = unsafe {
+        let gbuffer_bindings = [sampled(0), sampled(1)];
+        let (texture_layout, tet_layout, gbuffer_layout, pool, sets) = unsafe {
             let tl = device.raw.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_bindings),
                 None,
@@ -223,19 +235,67 @@ impl TetraRenderer {
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&tet_bindings),
                 None,
             )?;
+            let gl = device.raw.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&gbuffer_bindings),
+                None,
+            )?;
             let pool = device.raw.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(2)
+                    .max_sets(3)
                     .pool_sizes(&sizes),
                 None,
             )?;
             let sets = device.raw.allocate_descriptor_sets(
                 &vk::DescriptorSetAllocateInfo::default()
                     .descriptor_pool(pool)
-                    .set_layouts(&[tl, ttl]),
+                    .set_layouts(&[tl, ttl, gl]),
             )?;
-            (tl, ttl, pool, sets)
+            (tl, ttl, gl, pool, sets)
         };
+        device.set_name(gbuffer_layout, "tetra g-buffer set layout");
+        device.set_name(sets[2], "tetra g-buffer set");
+        // The G-buffer: (normal, view depth) and (u, v, colour mip, 1) per pixel.
+        let gbuffer = [
+            Image::new(
+                device,
+                frames.target.extent,
+                GBUFFER_FORMAT,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                1,
+                "g-buffer normal+depth",
+            )?,
+            Image::new(
+                device,
+                frames.target.extent,
+                GBUFFER_FORMAT,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                1,
+                "g-buffer uv+lod",
+            )?,
+        ];
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: valid create info; destroyed in Drop.
+        let gbuffer_sampler = unsafe { device.raw.create_sampler(&sampler_info, None) }?;
+        device.set_name(gbuffer_sampler, "g-buffer sampler");
+        let g_infos = gbuffer.each_ref().map(|g| vk::DescriptorImageInfo {
+            sampler: gbuffer_sampler,
+            image_view: g.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        });
+        let g_writes = [0usize, 1].map(|b| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(sets[2])
+                .dst_binding(b as u32)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&g_infos[b..b + 1])
+        });
+        // SAFETY: the set is new and unused by the GPU.
+        unsafe { device.raw.update_descriptor_sets(&g_writes, &[]) };
         device.set_name(texture_layout, "tetra texture set layout");
         device.set_name(tet_layout, "tetra table set layout");
         device.set_name(pool, "tetra descriptor pool");
@@ -321,6 +381,7 @@ impl TetraRenderer {
         ];
         desc.set_layouts = vec![ring.frame_set_layout, texture_layout];
         desc.fragment_constants = vec![(0, samples)];
+        desc.color_formats = vec![GBUFFER_FORMAT; 2];
         let pipeline = Pipeline::new(device, &desc)?;
 
         let mut near = PipelineDesc::new(
@@ -343,7 +404,19 @@ impl TetraRenderer {
         ];
         near.set_layouts = vec![ring.frame_set_layout, texture_layout, tet_layout];
         near.fragment_constants = vec![(0, samples)];
+        near.color_formats = vec![GBUFFER_FORMAT; 2];
         let near_pipeline = Pipeline::new(device, &near)?;
+
+        let mut resolve = PipelineDesc::new(
+            "tetra resolve",
+            shaders::FULLSCREEN_VERT,
+            shaders::RESOLVE_FRAG,
+        );
+        resolve.set_layouts = vec![ring.frame_set_layout, texture_layout, gbuffer_layout];
+        resolve.depth_test = false;
+        resolve.depth_write = false;
+        resolve.depth_format = None;
+        let resolve_pipeline = Pipeline::new(device, &resolve)?;
 
         let (wire_pipeline, wire) = if options.wireframe {
             let mut w =
@@ -356,7 +429,10 @@ impl TetraRenderer {
             w.vertex_attributes = vec![attr(0, vk::Format::R32G32B32_SFLOAT, 0)];
             w.set_layouts = vec![ring.frame_set_layout];
             w.topology = vk::PrimitiveTopology::LINE_LIST;
+            // Drawn over the resolved image without depth (all edges, as the paper's figures).
+            w.depth_test = false;
             w.depth_write = false;
+            w.depth_format = None;
             let mut edges: Vec<[u32; 2]> = shell
                 .tetrahedra
                 .iter()
@@ -390,6 +466,11 @@ impl TetraRenderer {
         };
 
         Ok(Self {
+            resolve_pipeline,
+            gbuffer,
+            gbuffer_sampler,
+            gbuffer_layout,
+            gbuffer_set: sets[2],
             device: device.clone(),
             shell,
             decomposer: Decomposer::new(true),
@@ -415,7 +496,7 @@ impl TetraRenderer {
     /// renderer for it. None when the scene has no displacement.
     pub fn for_scene(
         device: &Arc<Device>,
-        ring: &FrameRing,
+        frames: &FrameLoop,
         scene: &crate::scene::Scene,
         options: TetraOptions,
         keep_empty: bool,
@@ -438,7 +519,7 @@ impl TetraRenderer {
         }
         Ok(Some(Self::new(
             device,
-            ring,
+            frames,
             shell,
             heights,
             scene.texture.as_ref(),
@@ -573,14 +654,22 @@ impl Renderer for TetraRenderer {
         Ok(())
     }
 
-    fn draw(&mut self, frame: &mut Frame, _view: &FrameView) {
+    fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
         let d = &self.device.raw;
         let slot = &self.slots[frame.slot_index()];
+        let gb = &self.gbuffer;
+        begin_attachments(
+            &self.device,
+            cmd,
+            target.extent,
+            &[(&gb[0], [0.0; 4]), (&gb[1], [0.0; 4])],
+            Some(&target.depth),
+        );
         frame.pass_begin("draw");
-        // SAFETY: inside the target's render pass; every bound object lives until this
-        // frame retires (the renderer outlives the frame loop, slots are only replaced
-        // after their frame retired).
+        // SAFETY: inside the G-buffer pass; every bound object lives until this frame
+        // retires (the renderer outlives the frame loop; slots are only replaced after
+        // their frame retired).
         unsafe {
             if self.counts.triangles > 0 {
                 let vb = if self.options.upload == UploadMode::Staged {
@@ -615,6 +704,45 @@ impl Renderer for TetraRenderer {
             }
         }
         frame.pass_end();
+        target.end_rendering(cmd);
+        for g in gb {
+            image_barrier(
+                &self.device,
+                cmd,
+                g.raw,
+                g.full_range(),
+                (
+                    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                ),
+                (
+                    vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                    vk::AccessFlags2::SHADER_SAMPLED_READ,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+            );
+        }
+        target.begin_color_only(cmd);
+        frame.pass_begin("resolve");
+        // SAFETY: inside the resolve pass; the G-buffer is in SHADER_READ_ONLY_OPTIMAL.
+        unsafe {
+            d.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.resolve_pipeline.raw,
+            );
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.resolve_pipeline.layout,
+                0,
+                &[frame.frame_set(), self.texture_set, self.gbuffer_set],
+                &[],
+            );
+            d.cmd_draw(cmd, 3, 1, 0, 0);
+        }
+        frame.pass_end();
         if let (Some(p), Some((vb, ib, n))) = (&self.wire_pipeline, &self.wire) {
             frame.gpu_begin("wireframe");
             // SAFETY: as above; static buffers.
@@ -634,6 +762,7 @@ impl Renderer for TetraRenderer {
             }
             frame.gpu_end();
         }
+        target.end_rendering(cmd);
     }
 }
 
@@ -648,6 +777,10 @@ impl Drop for TetraRenderer {
             self.device
                 .raw
                 .destroy_descriptor_set_layout(self.tet_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.gbuffer_layout, None);
+            self.device.raw.destroy_sampler(self.gbuffer_sampler, None);
         }
     }
 }
