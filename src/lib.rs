@@ -4,6 +4,7 @@
 pub mod gpu;
 pub mod image_io;
 pub mod pt;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shell;

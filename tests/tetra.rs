@@ -334,3 +334,50 @@ fn closed_sphere_has_no_pinholes_from_fifty_views() {
     }
     t.finish();
 }
+
+/// Each preset at 128² against its checked-in image (`tools/update-expected` made them, on
+/// lavapipe). Threshold on mean ꟻLIP: a rerun on another CPU differs only by llvmpipe's JIT
+/// (vector width, FMA contraction): shading within 1/255, which ꟻLIP scores ≲ 0.005, and a
+/// few hit/miss flips where a ray grazes a sample boundary (≤ 0.9 each; 0.1 % of pixels is
+/// ≤ 0.001 of mean). 0.01 covers both with margin. A 10 % change of the relief must exceed
+/// it (checked below), so the threshold still sees a real change.
+#[test]
+fn presets_match_their_reference_images() {
+    const THRESHOLD: f32 = 0.01;
+    let t = common::gpu();
+    {
+        for name in ["half-donut", "crater", "head", "earth"] {
+            let mut sc = tetradisp::scene::presets::preset(name).unwrap().unwrap();
+            sc.desc.render.width = 128;
+            sc.desc.render.height = 128;
+            let view = FrameView::from_scene(&sc);
+            let out = &render_views(&t, &sc, &[view], UploadMode::Staged)[0];
+            let path = format!("{}/tests/expected/{name}.png", env!("CARGO_MANIFEST_DIR"));
+            let expected = image::open(&path)
+                .unwrap_or_else(|e| panic!("{path}: {e}"))
+                .to_rgba8();
+            let err = tetradisp::reference::metrics::flip_mean(&expected, &out.color);
+            assert!(
+                err <= THRESHOLD,
+                "{name}: mean FLIP {err} > {THRESHOLD} against {path}"
+            );
+            // Negative control: the same frame with the relief 10 % higher (shell rebuilt).
+            let mut desc = sc.desc.clone();
+            desc.displacement.as_mut().unwrap().scale *= 1.1;
+            let taller = desc.build(name, std::path::Path::new(".")).unwrap();
+            let changed = &render_views(
+                &t,
+                &taller,
+                &[FrameView::from_scene(&taller)],
+                UploadMode::Staged,
+            )[0];
+            let err_changed = tetradisp::reference::metrics::flip_mean(&expected, &changed.color);
+            assert!(
+                err_changed > THRESHOLD,
+                "{name}: a 10 % taller relief went unnoticed (FLIP {err_changed})"
+            );
+            eprintln!("{name}: FLIP {err:.5}, with scale ×1.1: {err_changed:.5}");
+        }
+    }
+    t.finish();
+}

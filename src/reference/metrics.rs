@@ -1,0 +1,148 @@
+//! Error metrics between two renders (colour with hit mask in alpha, depth per pixel).
+
+use serde::Serialize;
+
+/// Background that transparent (no-hit) pixels are composited over before image metrics:
+/// mid grey, so a missing surface counts against either shade of surface.
+const BACKGROUND: [f32; 3] = [0.5, 0.5, 0.5];
+
+fn composite_rgb8(img: &image::RgbaImage) -> Vec<u8> {
+    img.pixels()
+        .flat_map(|p| {
+            let a = p[3] as f32 / 255.0;
+            [0, 1, 2].map(|c| (p[c] as f32 * a + BACKGROUND[c] * 255.0 * (1.0 - a)).round() as u8)
+        })
+        .collect()
+}
+
+/// Mean ꟻLIP error (0 = identical, 1 = maximal) of `test` against `reference`, both
+/// composited over the grey background; with the error map when asked.
+pub fn flip(
+    reference: &image::RgbaImage,
+    test: &image::RgbaImage,
+) -> (f32, nv_flip::FlipImageFloat) {
+    assert_eq!(
+        reference.dimensions(),
+        test.dimensions(),
+        "images differ in size"
+    );
+    let (w, h) = reference.dimensions();
+    let a = nv_flip::FlipImageRgb8::with_data(w, h, &composite_rgb8(reference));
+    let b = nv_flip::FlipImageRgb8::with_data(w, h, &composite_rgb8(test));
+    let map = nv_flip::flip(a, b, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    let pool = nv_flip::FlipPool::from_image(&map);
+    (pool.mean(), map)
+}
+
+pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
+    flip(reference, test).0
+}
+
+/// Peak signal-to-noise ratio in dB of the composited 8-bit images (inf when identical).
+pub fn psnr(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
+    let (a, b) = (composite_rgb8(reference), composite_rgb8(test));
+    let mse = a
+        .iter()
+        .zip(&b)
+        .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
+        .sum::<f64>()
+        / a.len() as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
+}
+
+/// Depth and coverage error of one frame against a reference.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct DepthError {
+    /// Pixels hit in exactly one of the two, as a percentage of all pixels.
+    pub coverage_mismatch_pct: f64,
+    pub hit_both: usize,
+    /// |Δ view depth| over pixels hit in both: mean, 99th percentile, max (world units).
+    pub mean: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+impl DepthError {
+    /// The same figures relative to a length (the displacement scale s).
+    pub fn relative_to(&self, s: f64) -> (f64, f64, f64) {
+        (self.mean / s, self.p99 / s, self.max / s)
+    }
+}
+
+/// Compares per-pixel view depths (+inf = no hit).
+pub fn depth_error(reference: &[f32], test: &[f32]) -> DepthError {
+    assert_eq!(reference.len(), test.len());
+    let mut diffs = Vec::new();
+    let mut mismatch = 0usize;
+    for (&a, &b) in reference.iter().zip(test) {
+        match (a.is_finite(), b.is_finite()) {
+            (true, true) => diffs.push((a as f64 - b as f64).abs()),
+            (false, false) => {}
+            _ => mismatch += 1,
+        }
+    }
+    let mut e = DepthError {
+        coverage_mismatch_pct: 100.0 * mismatch as f64 / reference.len().max(1) as f64,
+        hit_both: diffs.len(),
+        ..Default::default()
+    };
+    if !diffs.is_empty() {
+        diffs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        e.mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+        e.p99 = diffs[((diffs.len() - 1) as f64 * 0.99).round() as usize];
+        e.max = *diffs.last().unwrap();
+    }
+    e
+}
+
+/// Heat map of |Δ depth| (magma, scaled to `max`), magenta where coverage differs.
+pub fn depth_error_image(
+    reference: &[f32],
+    test: &[f32],
+    width: u32,
+    height: u32,
+    max: f32,
+) -> image::RgbImage {
+    let lut = nv_flip::magma_lut();
+    let lut = lut.to_vec();
+    image::RgbImage::from_fn(width, height, |x, y| {
+        let i = (y * width + x) as usize;
+        let (a, b) = (reference[i], test[i]);
+        match (a.is_finite(), b.is_finite()) {
+            (false, false) => image::Rgb([0, 0, 0]),
+            (true, true) => {
+                let t = ((a - b).abs() / max.max(1e-30)).clamp(0.0, 1.0);
+                let k = (t * 255.0) as usize * 3;
+                image::Rgb([lut[k], lut[k + 1], lut[k + 2]])
+            }
+            _ => image::Rgb([255, 0, 255]),
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_of_identical_and_different_inputs() {
+        let a = image::RgbaImage::from_pixel(16, 16, image::Rgba([200, 100, 50, 255]));
+        assert_eq!(flip_mean(&a, &a), 0.0);
+        assert!(psnr(&a, &a).is_infinite());
+        let mut b = a.clone();
+        b.put_pixel(3, 3, image::Rgba([0, 0, 0, 0]));
+        assert!(flip_mean(&a, &b) > 0.0);
+        assert!(psnr(&a, &b) < 60.0);
+        let d = depth_error(
+            &[1.0, 2.0, f32::INFINITY, 4.0],
+            &[1.5, 2.0, 3.0, f32::INFINITY],
+        );
+        assert_eq!(d.hit_both, 2);
+        assert_eq!(d.coverage_mismatch_pct, 50.0);
+        assert!((d.mean - 0.25).abs() < 1e-12 && (d.max - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,3 @@
+//! References and error metrics: how wrong a frame is, next to what it cost.
+
+pub mod metrics;
