@@ -6,12 +6,14 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 
+use tetradisp::bench::perf;
 use tetradisp::gpu::{self, Device, DeviceOptions, GpuError, InstanceOptions};
 use tetradisp::image_io;
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::mesh::MeshRenderer;
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use tetradisp::render::{FrameView, Renderer};
+use tetradisp::scene::file::Subdivisions;
 use tetradisp::scene::{load_scene as load_scene_file, presets, Scene};
 use tetradisp::shell::{Shell, ShellOptions};
 
@@ -44,6 +46,11 @@ enum Command {
     Scenes,
     /// Render one frame to PNG (and optionally depth to PFM) and print its frame report.
     Render(RenderArgs),
+    /// The renderer's own performance: decomposition throughput and per-preset frame breakdown.
+    Perf {
+        #[command(subcommand)]
+        what: PerfCommand,
+    },
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
     Shell {
         #[command(flatten)]
@@ -87,6 +94,10 @@ struct RenderArgs {
     /// Overlay the tetrahedra's edges.
     #[arg(long)]
     wireframe: bool,
+    /// Emission order of the tetrahedra (default: front-to-back on GPUs, mesh order on CPU
+    /// devices, where early depth is off anyway).
+    #[arg(long, value_enum)]
+    order: Option<Order>,
     /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
     #[arg(long)]
     keep_empty: bool,
@@ -102,6 +113,52 @@ struct RenderArgs {
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     dump_scene: bool,
+}
+
+#[derive(Subcommand)]
+enum PerfCommand {
+    /// Tetrahedra per second of the per-frame decomposition, on one core and on all cores.
+    Decompose {
+        /// Presets, comma separated.
+        #[arg(long, default_value = "crater,earth", value_delimiter = ',')]
+        presets: Vec<String>,
+        /// Timed repetitions per configuration (the median is reported).
+        #[arg(long, default_value_t = 200)]
+        reps: usize,
+        /// Also measure each preset re-meshed at these subdivisions (throughput at scale).
+        #[arg(long, value_delimiter = ',')]
+        subdivisions: Vec<u32>,
+    },
+    /// Frame breakdown per preset (CPU decomposition, upload, draw, resolve, fragments) and
+    /// the ratio to the plain base mesh, interleaved in one run.
+    Frames {
+        #[arg(
+            long,
+            default_value = "half-donut,crater,head,earth",
+            value_delimiter = ','
+        )]
+        presets: Vec<String>,
+        /// Rounds of interleaving (tetra frames, then mesh frames).
+        #[arg(long, default_value_t = 6)]
+        rounds: usize,
+        /// Frames per renderer per round.
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+        #[arg(long, value_enum, default_value_t = UploadMode::Staged)]
+        upload: UploadMode,
+        /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Order {
+    FrontToBack,
+    Mesh,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -174,6 +231,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Render(args) => render(&cli, args),
         Command::Shell { scene } => shell(scene),
+        Command::Perf { what } => perf(&cli, what),
     }
 }
 
@@ -263,6 +321,119 @@ fn frame_view(scene: &Scene) -> FrameView {
     FrameView::from_scene(scene)
 }
 
+fn preset_scene(name: &str) -> anyhow::Result<Scene> {
+    Ok(presets::preset(name)
+        .ok_or_else(|| {
+            InputError(format!(
+                "unknown preset {name:?}; `tetradisp scenes` lists them"
+            ))
+        })?
+        .map_err(|e| InputError(e.to_string()))?)
+}
+
+fn perf(cli: &Cli, what: &PerfCommand) -> anyhow::Result<()> {
+    match what {
+        PerfCommand::Decompose {
+            presets,
+            reps,
+            subdivisions,
+        } => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            println!("| preset | threads | tetrahedra | PT triangles | ms (median) | M tetrahedra/s | M tetrahedra/s per thread | bytes staged / tetrahedron |");
+            println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+            let mut scenes = Vec::new();
+            for name in presets {
+                scenes.push(preset_scene(name)?);
+                for &n in subdivisions {
+                    let mut desc = presets::preset_desc(name).unwrap();
+                    desc.mesh.subdivisions = Some(match desc.mesh.kind {
+                        tetradisp::scene::file::MeshKind::Plane => Subdivisions::One(n),
+                        _ => Subdivisions::Two([n, n / 2]),
+                    });
+                    scenes.push(
+                        desc.build(&format!("{name}@{n}"), std::path::Path::new("."))
+                            .map_err(|e| InputError(e.to_string()))?,
+                    );
+                }
+            }
+            for scene in &scenes {
+                for threads in [1, cores] {
+                    let r = perf::decompose(scene, threads, *reps)?;
+                    println!(
+                        "| {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} |",
+                        r.preset,
+                        r.threads,
+                        r.tetrahedra,
+                        r.triangles,
+                        r.ms,
+                        r.tetrahedra_per_s / 1e6,
+                        r.tetrahedra_per_s / 1e6 / threads as f64,
+                        r.bytes_staged_per_tetrahedron
+                    );
+                }
+            }
+            Ok(())
+        }
+        PerfCommand::Frames {
+            presets,
+            rounds,
+            frames,
+            upload,
+            size,
+            json,
+        } => {
+            let device = Device::new(&device_options(cli))?;
+            println!(
+                "device: {} ({}), {}",
+                device.info.name,
+                device.info.driver_info,
+                if device.instance.validation {
+                    "validation ON (slow)"
+                } else {
+                    "validation off"
+                }
+            );
+            println!("| preset | size | N | tetrahedra | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh |");
+            println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+            let mut all = Vec::new();
+            for name in presets {
+                let mut scene = preset_scene(name)?;
+                if let Some((w, h)) = size {
+                    scene.desc.render.width = *w;
+                    scene.desc.render.height = *h;
+                }
+                let r = perf::frames(&device, &scene, *upload, *rounds, *frames)?;
+                println!(
+                    "| {} | {}×{} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} |",
+                    r.preset,
+                    r.width,
+                    r.height,
+                    r.samples,
+                    r.tetrahedra,
+                    r.pt_triangles,
+                    r.cpu_decompose_ms,
+                    r.gpu_upload_ms,
+                    r.gpu_draw_ms,
+                    r.gpu_resolve_ms,
+                    r.gpu_frame_ms,
+                    r.gpu_frame_p95_ms,
+                    r.wall_fps,
+                    r.fragment_invocations,
+                    r.fragments_per_covered_pixel,
+                    r.mesh_gpu_frame_ms,
+                    r.ratio_to_mesh
+                );
+                all.push(r);
+            }
+            if let Some(p) = json {
+                std::fs::write(p, serde_json::to_string_pretty(&all)?)
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
+            Ok(())
+        }
+    }
+}
+
 fn shell(args: &SceneArgs) -> anyhow::Result<()> {
     let scene = load_scene(args, "crater")?;
     let heights = scene
@@ -307,11 +478,12 @@ fn make_renderer(
     args: &RenderArgs,
 ) -> anyhow::Result<Box<dyn Renderer>> {
     if args.mode == Mode::Tetra {
-        let options = TetraOptions {
-            samples: scene.desc.render.samples,
-            upload: args.upload,
-            wireframe: args.wireframe,
-        };
+        let mut options = TetraOptions::for_device(device, scene.desc.render.samples);
+        options.upload = args.upload;
+        options.wireframe = args.wireframe;
+        if let Some(order) = args.order {
+            options.front_to_back = order == Order::FrontToBack;
+        }
         if let Some(r) = TetraRenderer::for_scene(device, frames, scene, options, args.keep_empty)?
         {
             return Ok(Box::new(r));

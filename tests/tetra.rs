@@ -25,11 +25,8 @@ fn render_views(
 ) -> Vec<RenderOutput> {
     let (w, h) = (views[0].width, views[0].height);
     let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
-    let options = TetraOptions {
-        samples: scene.desc.render.samples,
-        upload,
-        wireframe: false,
-    };
+    let mut options = TetraOptions::for_device(&t.device, scene.desc.render.samples);
+    options.upload = upload;
     let mut r = TetraRenderer::for_scene(&t.device, &frames, scene, options, false)
         .unwrap()
         .unwrap();

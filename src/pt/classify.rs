@@ -32,6 +32,15 @@ pub enum TetClass {
 }
 
 impl TetClass {
+    /// Distinct vertices written: the thin ones and the thick one.
+    pub fn vertices(&self) -> usize {
+        match self {
+            TetClass::Culled | TetClass::Near => 0,
+            TetClass::One { .. } => 4,
+            TetClass::Two { .. } => 5,
+        }
+    }
+
     pub fn triangles(&self) -> usize {
         match self {
             TetClass::Culled | TetClass::Near => 0,
@@ -138,7 +147,13 @@ struct Point {
 
 fn vertex_point(shell: &Shell, clip: &[Vec4], k: u32) -> Point {
     let v = &shell.vertices[k as usize];
-    let f = &shell.frames[k as usize % shell.frames.len()];
+    // Top vertex n + i shares base vertex i's frame (a subtraction, not a division).
+    let n = shell.frames.len();
+    let f = &shell.frames[if (k as usize) < n {
+        k as usize
+    } else {
+        k as usize - n
+    }];
     Point {
         clip: clip[k as usize],
         tex: v.tex,
@@ -201,7 +216,8 @@ fn to_3d(s: f64, wa: f32, wb: f32) -> f32 {
     }
 }
 
-/// Writes the class's triangles (3 × `class.triangles()` vertices) into `out`.
+/// Writes the class's `vertices()` vertices into `out` and its `3 × triangles()` indices
+/// (offset by `base`, the index of `out[0]` in the whole draw) into `indices`.
 pub fn emit(
     shell: &Shell,
     t: &[u32; 4],
@@ -209,6 +225,8 @@ pub fn emit(
     clip: &[Vec4],
     ndc: &[Vec2],
     out: &mut [PtVertex],
+    indices: &mut [u32],
+    base: u32,
 ) {
     let pts = t.map(|k| vertex_point(shell, clip, k));
     let p = t.map(|k| ndc[k as usize]);
@@ -253,7 +271,10 @@ pub fn emit(
                 thick(&pts[i], &on_face)
             };
             let (tj, tk, tl) = (thin(&pts[j]), thin(&pts[k]), thin(&pts[l]));
-            out[..9].copy_from_slice(&[tj, tk, x, tk, tl, x, tl, tj, x]);
+            // Vertices j, k, l, thick; triangles (j k X) (k l X) (l j X).
+            out[..4].copy_from_slice(&[tj, tk, tl, x]);
+            let b = base;
+            indices[..9].copy_from_slice(&[b, b + 1, b + 3, b + 1, b + 2, b + 3, b + 2, b, b + 3]);
         }
         TetClass::Two {
             front: [a, b],
@@ -278,8 +299,23 @@ pub fn emit(
             let k = combine(&[pts[c], pts[d]], &[1.0 - tc, tc]);
             let x = thick(&f, &k);
             let (va, vb, vc, vd) = (thin(&pts[a]), thin(&pts[b]), thin(&pts[c]), thin(&pts[d]));
-            // The projection is the quadrilateral a, c, b, d around S.
-            out[..12].copy_from_slice(&[va, vc, x, vc, vb, x, vb, vd, x, vd, va, x]);
+            // The projection is the quadrilateral a, c, b, d around S (vertex 4).
+            out[..5].copy_from_slice(&[va, vc, vb, vd, x]);
+            let b = base;
+            indices[..12].copy_from_slice(&[
+                b,
+                b + 1,
+                b + 4,
+                b + 1,
+                b + 2,
+                b + 4,
+                b + 2,
+                b + 3,
+                b + 4,
+                b + 3,
+                b,
+                b + 4,
+            ]);
         }
         TetClass::Culled | TetClass::Near => {}
     }
@@ -375,12 +411,14 @@ mod tests {
             let mut d = Decomposer::default();
             let counts = d.classify(&shell, vp, cam.near, cam.far);
             let mut out = vec![PtVertex::default(); counts.vertices()];
-            d.emit(&shell, &mut out, &mut []);
+            let mut idx = vec![0u32; counts.indices()];
+            d.emit(&shell, &mut out, &mut idx, &mut []);
             ones += counts.class1;
             twos += counts.class2;
             let ndc = |v: &PtVertex| Vec2::new(v.clip[0] / v.clip[3], v.clip[1] / v.clip[3]);
-            let sum: f64 = out
+            let sum: f64 = idx
                 .chunks(3)
+                .map(|t| [out[t[0] as usize], out[t[1] as usize], out[t[2] as usize]])
                 .map(|t| orient(ndc(&t[0]), ndc(&t[1]), ndc(&t[2])).abs() / 2.0)
                 .sum();
             let hull = hull_area(
@@ -458,7 +496,9 @@ mod tests {
             let mut d = Decomposer::default();
             let counts = d.classify(&shell, vp, cam.near, cam.far);
             let mut out = vec![PtVertex::default(); counts.vertices()];
-            d.emit(&shell, &mut out, &mut []);
+            let mut idx = vec![0u32; counts.indices()];
+            d.emit(&shell, &mut out, &mut idx, &mut []);
+            assert!(idx.iter().all(|&i| (i as usize) < out.len()));
             for v in &out {
                 assert!(
                     bytemuck::cast_slice::<PtVertex, f32>(std::slice::from_ref(v))
@@ -492,7 +532,7 @@ mod tests {
         let counts = d.classify(&shell, vp, cam.near, cam.far);
         assert_eq!(counts.near, 1);
         let mut near = vec![crate::gpu::shaders::NearVertex::default(); counts.near_vertices()];
-        d.emit(&shell, &mut [], &mut near);
+        d.emit(&shell, &mut [], &mut [], &mut near);
         assert!(near.iter().all(|v| v.tet == 0));
     }
 }

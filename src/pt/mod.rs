@@ -25,10 +25,15 @@ pub struct DecomposeCounts {
     /// Straddling the near plane: drawn by the per-fragment ray/tetrahedron path.
     pub near: usize,
     pub triangles: usize,
+    /// Distinct vertices (4 per class-1, 5 per class-2 tetrahedron); triangles index them.
+    pub vertices: usize,
 }
 
 impl DecomposeCounts {
     pub fn vertices(&self) -> usize {
+        self.vertices
+    }
+    pub fn indices(&self) -> usize {
         3 * self.triangles
     }
     pub fn near_vertices(&self) -> usize {
@@ -41,6 +46,7 @@ impl DecomposeCounts {
         self.class2 += o.class2;
         self.near += o.near;
         self.triangles += o.triangles;
+        self.vertices += o.vertices;
         self
     }
 }
@@ -132,6 +138,7 @@ impl Decomposer {
                             TetClass::Two { .. } => c.class2 += 1,
                         }
                         c.triangles += class.triangles();
+                        c.vertices += class.vertices();
                     }
                     c
                 }),
@@ -141,16 +148,27 @@ impl Decomposer {
             .fold(DecomposeCounts::default(), |a, &b| a.add(b))
     }
 
-    /// Pass 2: writes `3 × triangles` vertices into `out` and `12 × near` into `near_out`
-    /// (sizes from [`Self::classify`]), chunk by chunk in parallel, in tetrahedron order.
-    pub fn emit(&self, shell: &Shell, out: &mut [PtVertex], near_out: &mut [NearVertex]) {
+    /// Pass 2: writes `vertices` vertices and `3 × triangles` indices into `out` and
+    /// `indices`, and `12 × near` vertices into `near_out` (sizes from [`Self::classify`]),
+    /// chunk by chunk in parallel, in emission order.
+    pub fn emit(
+        &self,
+        shell: &Shell,
+        out: &mut [PtVertex],
+        indices: &mut [u32],
+        near_out: &mut [NearVertex],
+    ) {
         let mut outs = Vec::with_capacity(self.chunks.len());
-        let (mut rest, mut near_rest) = (out, near_out);
+        let (mut rest, mut index_rest, mut near_rest) = (out, indices, near_out);
+        let mut base = 0u32;
         for c in &self.chunks {
             let (a, b) = rest.split_at_mut(c.vertices());
+            let (ia, ib) = index_rest.split_at_mut(c.indices());
             let (na, nb) = near_rest.split_at_mut(c.near_vertices());
-            outs.push((a, na));
+            outs.push((a, ia, na, base));
+            base += c.vertices() as u32;
             rest = b;
+            index_rest = ib;
             near_rest = nb;
         }
         let (clip, ndc) = (&self.clip, &self.ndc);
@@ -160,8 +178,8 @@ impl Decomposer {
                     .par_chunks(CHUNK)
                     .zip(self.order.par_chunks(CHUNK)),
             )
-            .for_each(|((out, near_out), (classes, order))| {
-                let (mut o, mut no) = (0, 0);
+            .for_each(|((out, indices, near_out, base), (classes, order))| {
+                let (mut o, mut io, mut no) = (0, 0, 0);
                 for (class, &ti) in classes.iter().zip(order) {
                     let t = &shell.tetrahedra[ti as usize];
                     match *class {
@@ -171,9 +189,19 @@ impl Decomposer {
                             no += 12;
                         }
                         _ => {
-                            let k = 3 * class.triangles();
-                            classify::emit(shell, t, *class, clip, ndc, &mut out[o..o + k]);
+                            let (k, ki) = (class.vertices(), 3 * class.triangles());
+                            classify::emit(
+                                shell,
+                                t,
+                                *class,
+                                clip,
+                                ndc,
+                                &mut out[o..o + k],
+                                &mut indices[io..io + ki],
+                                base + o as u32,
+                            );
                             o += k;
+                            io += ki;
                         }
                     }
                 }

@@ -44,6 +44,22 @@ pub struct TetraOptions {
     pub samples: u32,
     pub upload: UploadMode,
     pub wireframe: bool,
+    /// Emit tetrahedra nearest first. It pays where early depth rejection survives a
+    /// conservative gl_FragDepth (GPUs); lavapipe turns early depth off for any shader that
+    /// writes depth, so there the sort (~50 ns per tetrahedron) buys nothing.
+    pub front_to_back: bool,
+}
+
+impl TetraOptions {
+    /// Defaults for `device`: 4 samples, staged upload, front-to-back except on CPU devices.
+    pub fn for_device(device: &Device, samples: u32) -> Self {
+        Self {
+            samples,
+            upload: UploadMode::Staged,
+            wireframe: false,
+            front_to_back: device.info.device_type != "cpu",
+        }
+    }
 }
 
 /// One frame slot's buffers; grown by whole reallocation only when a frame needs more.
@@ -90,6 +106,8 @@ pub struct TetraRenderer {
     slots: Vec<Slot>,
     /// What the last prepared frame decomposed.
     pub counts: DecomposeCounts,
+    /// Byte offset of the indices in the last prepared slot.
+    index_offset: u64,
 }
 
 fn host_buffer(
@@ -473,7 +491,7 @@ impl TetraRenderer {
             gbuffer_set: sets[2],
             device: device.clone(),
             shell,
-            decomposer: Decomposer::new(true),
+            decomposer: Decomposer::new(options.front_to_back),
             options,
             pipeline,
             near_pipeline,
@@ -489,6 +507,7 @@ impl TetraRenderer {
             wire,
             slots: (0..FRAMES_IN_FLIGHT).map(|_| Slot::default()).collect(),
             counts: DecomposeCounts::default(),
+            index_offset: 0,
         })
     }
 
@@ -548,6 +567,7 @@ impl TetraRenderer {
     /// Bytes staged per frame for the last decomposition.
     pub fn staged_bytes(&self) -> usize {
         self.counts.vertices() * std::mem::size_of::<PtVertex>()
+            + self.counts.indices() * 4
             + self.counts.near_vertices() * std::mem::size_of::<NearVertex>()
     }
 }
@@ -565,14 +585,17 @@ impl Renderer for TetraRenderer {
             view.camera.near,
             view.camera.far,
         );
-        let bytes = (counts.vertices() * std::mem::size_of::<PtVertex>()) as u64;
+        // One slot holds the vertices, then the indices (u32, so 4-byte aligned after them).
+        let vertex_bytes = (counts.vertices() * std::mem::size_of::<PtVertex>()) as u64;
+        let bytes = vertex_bytes + (counts.indices() * 4) as u64;
+        self.index_offset = vertex_bytes;
         let near_bytes = (counts.near_vertices() * std::mem::size_of::<NearVertex>()) as u64;
         let i = frame.slot_index();
         let slot = &mut self.slots[i];
         let staged = self.options.upload == UploadMode::Staged;
         let mut usage = vk::BufferUsageFlags::TRANSFER_SRC;
         if !staged {
-            usage |= vk::BufferUsageFlags::VERTEX_BUFFER;
+            usage |= vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::INDEX_BUFFER;
         }
         Self::ensure(
             &self.device,
@@ -587,7 +610,9 @@ impl Renderer for TetraRenderer {
                 &self.device,
                 &mut slot.device,
                 bytes,
-                vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::VERTEX_BUFFER,
+                vk::BufferUsageFlags::TRANSFER_DST
+                    | vk::BufferUsageFlags::VERTEX_BUFFER
+                    | vk::BufferUsageFlags::INDEX_BUFFER,
                 MemoryLocation::GpuOnly,
                 &format!("pt vertices slot {i}"),
             )?;
@@ -607,7 +632,10 @@ impl Renderer for TetraRenderer {
                 .unwrap()
                 .mapped_mut()
                 .expect("staging is host visible");
-            let out: &mut [PtVertex] = bytemuck::cast_slice_mut(&mut staging[..bytes as usize]);
+            let (vertex_part, index_part) =
+                staging[..bytes as usize].split_at_mut(vertex_bytes as usize);
+            let out: &mut [PtVertex] = bytemuck::cast_slice_mut(vertex_part);
+            let indices: &mut [u32] = bytemuck::cast_slice_mut(index_part);
             let near_buf = slot
                 .near
                 .as_mut()
@@ -616,7 +644,7 @@ impl Renderer for TetraRenderer {
                 .expect("host visible");
             let near_out: &mut [NearVertex] =
                 bytemuck::cast_slice_mut(&mut near_buf[..near_bytes as usize]);
-            self.decomposer.emit(&self.shell, out, near_out);
+            self.decomposer.emit(&self.shell, out, indices, near_out);
         }
         frame.cpu().end();
         self.counts = counts;
@@ -645,8 +673,9 @@ impl Renderer for TetraRenderer {
                     vk::AccessFlags2::TRANSFER_WRITE,
                 ),
                 (
-                    vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
-                    vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
+                    vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT
+                        | vk::PipelineStageFlags2::INDEX_INPUT,
+                    vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::INDEX_READ,
                 ),
             );
             frame.gpu_end();
@@ -686,8 +715,10 @@ impl Renderer for TetraRenderer {
                     &[frame.frame_set(), self.texture_set],
                     &[],
                 );
-                d.cmd_bind_vertex_buffers(cmd, 0, &[vb.unwrap().raw], &[0]);
-                d.cmd_draw(cmd, self.counts.vertices() as u32, 1, 0, 0);
+                let vb = vb.unwrap().raw;
+                d.cmd_bind_vertex_buffers(cmd, 0, &[vb], &[0]);
+                d.cmd_bind_index_buffer(cmd, vb, self.index_offset, vk::IndexType::UINT32);
+                d.cmd_draw_indexed(cmd, self.counts.indices() as u32, 1, 0, 0, 0);
             }
             if self.counts.near > 0 {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.near_pipeline.raw);

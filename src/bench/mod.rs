@@ -1,0 +1,5 @@
+//! Benchmarks: the frame loop with a sweep around it. Not tests: they report, they assert
+//! nothing about speed.
+
+pub mod perf;
+pub mod stats;

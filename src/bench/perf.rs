@@ -1,0 +1,180 @@
+//! The renderer's own performance figures: decomposition throughput on one core and on all
+//! cores, and the frame breakdown per preset against the plain base mesh, interleaved in one
+//! run so that a noisy machine affects both alike.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::bench::stats::median_p95;
+use crate::gpu::shaders::{NearVertex, PtVertex};
+use crate::gpu::timing::FrameReport;
+use crate::gpu::Device;
+use crate::pt::Decomposer;
+use crate::render::frame_loop::FrameLoop;
+use crate::render::mesh::MeshRenderer;
+use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::{FrameView, Renderer};
+use crate::scene::Scene;
+use crate::shell::{Shell, ShellOptions};
+
+#[derive(Clone, Debug, Serialize)]
+pub struct DecomposeResult {
+    pub preset: String,
+    pub threads: usize,
+    pub tetrahedra: usize,
+    pub triangles: usize,
+    /// Median over repetitions of (classify + emit) time.
+    pub ms: f64,
+    pub tetrahedra_per_s: f64,
+    pub bytes_staged_per_tetrahedron: f64,
+}
+
+/// Times the per-frame decomposition (projection, classification, emission into a
+/// preallocated buffer) of `scene`'s shell from its camera, on a rayon pool of `threads`.
+pub fn decompose(scene: &Scene, threads: usize, reps: usize) -> anyhow::Result<DecomposeResult> {
+    let heights = scene
+        .heights
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("{} has no displacement", scene.name))?;
+    let s = &scene.desc.shell;
+    let mut shell = Shell::build(
+        &scene.mesh,
+        heights,
+        scene.scale(),
+        ShellOptions {
+            loose: s.loose,
+            min_thickness: s.min_thickness,
+        },
+    );
+    let view = FrameView::from_scene(scene);
+    shell.drop_empty_tetrahedra(heights, view.entry_tolerance);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let vp = view.view_proj();
+    // Mesh order, as the renderer uses on CPU devices (see TetraOptions::front_to_back).
+    let mut d = Decomposer::new(false);
+    let counts = pool.install(|| d.classify(&shell, vp, view.camera.near, view.camera.far));
+    let mut out = vec![PtVertex::default(); counts.vertices()];
+    let mut indices = vec![0u32; counts.indices()];
+    let mut near = vec![NearVertex::default(); counts.near_vertices()];
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        pool.install(|| {
+            d.classify(&shell, vp, view.camera.near, view.camera.far);
+            d.emit(&shell, &mut out, &mut indices, &mut near);
+        });
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let (ms, _) = median_p95(&times);
+    let bytes = counts.vertices() * std::mem::size_of::<PtVertex>()
+        + counts.indices() * 4
+        + counts.near_vertices() * std::mem::size_of::<NearVertex>();
+    Ok(DecomposeResult {
+        preset: scene.name.clone(),
+        threads,
+        tetrahedra: shell.tetrahedra.len(),
+        triangles: counts.triangles,
+        ms,
+        tetrahedra_per_s: shell.tetrahedra.len() as f64 / (ms * 1e-3),
+        bytes_staged_per_tetrahedron: bytes as f64 / shell.tetrahedra.len().max(1) as f64,
+    })
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameBreakdown {
+    pub preset: String,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub base_triangles: usize,
+    pub tetrahedra: usize,
+    pub pt_triangles: usize,
+    pub near_tetrahedra: usize,
+    /// Medians over the timed frames.
+    pub cpu_decompose_ms: f64,
+    pub gpu_upload_ms: f64,
+    pub gpu_draw_ms: f64,
+    pub gpu_resolve_ms: f64,
+    pub gpu_frame_ms: f64,
+    pub gpu_frame_p95_ms: f64,
+    /// Frames per second of the pipelined loop (two in flight), wall clock.
+    pub wall_fps: f64,
+    pub fragment_invocations: u64,
+    pub covered_pixels: usize,
+    pub fragments_per_covered_pixel: f64,
+    pub mesh_gpu_frame_ms: f64,
+    pub mesh_wall_fps: f64,
+    /// Tetra GPU frame time over the plain mesh's, measured interleaved.
+    pub ratio_to_mesh: f64,
+}
+
+fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> (f64, f64) {
+    median_p95(&reports.iter().filter_map(f).collect::<Vec<_>>())
+}
+
+/// Runs `rounds` × (`per_round` tetra frames, then `per_round` plain-mesh frames) after a
+/// warm-up of each, and returns medians of the per-pass figures.
+pub fn frames(
+    device: &std::sync::Arc<Device>,
+    scene: &Scene,
+    upload: UploadMode,
+    rounds: usize,
+    per_round: usize,
+) -> anyhow::Result<FrameBreakdown> {
+    let view = FrameView::from_scene(scene);
+    let mut fl = FrameLoop::new(device, view.width, view.height)?;
+    let mut options = TetraOptions::for_device(device, view.samples);
+    options.upload = upload;
+    let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, false)?
+        .ok_or_else(|| anyhow::anyhow!("{} has no displacement", scene.name))?;
+    let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
+    fl.run(&mut tetra, &view, 0, 5)?;
+    fl.run(&mut mesh, &view, 0, 5)?;
+    let (mut tr, mut mr) = (Vec::new(), Vec::new());
+    let (mut t_wall, mut m_wall) = (0.0, 0.0);
+    for _ in 0..rounds {
+        for (r, reports, wall) in [
+            (&mut tetra as &mut dyn Renderer, &mut tr, &mut t_wall),
+            (&mut mesh, &mut mr, &mut m_wall),
+        ] {
+            let t0 = Instant::now();
+            reports.extend(fl.run(r, &view, 0, per_round)?);
+            *wall += t0.elapsed().as_secs_f64();
+        }
+    }
+    let last = fl.render_one(&mut tetra, &view)?;
+    let covered = last.color.pixels().filter(|p| p[3] > 0).count();
+    let fs = last
+        .report
+        .pass_stats("draw")
+        .map_or(0, |s| s.fragment_shader_invocations);
+    let (frame, frame_p95) = medians(&tr, |r| r.gpu_ms("frame"));
+    let (mesh_frame, _) = medians(&mr, |r| r.gpu_ms("frame"));
+    let n = (rounds * per_round) as f64;
+    Ok(FrameBreakdown {
+        preset: scene.name.clone(),
+        width: view.width,
+        height: view.height,
+        samples: view.samples,
+        base_triangles: scene.mesh.triangles.len(),
+        tetrahedra: tetra.shell.tetrahedra.len(),
+        pt_triangles: tetra.counts.triangles,
+        near_tetrahedra: tetra.counts.near,
+        cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose")).0,
+        gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload")).0,
+        gpu_draw_ms: medians(&tr, |r| r.gpu_ms("draw")).0,
+        gpu_resolve_ms: medians(&tr, |r| r.gpu_ms("resolve")).0,
+        gpu_frame_ms: frame,
+        gpu_frame_p95_ms: frame_p95,
+        wall_fps: n / t_wall,
+        fragment_invocations: fs,
+        covered_pixels: covered,
+        fragments_per_covered_pixel: fs as f64 / covered.max(1) as f64,
+        mesh_gpu_frame_ms: mesh_frame,
+        mesh_wall_fps: n / m_wall,
+        ratio_to_mesh: frame / mesh_frame,
+    })
+}
