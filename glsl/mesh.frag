@@ -8,5 +8,5 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     vec3 n = normalize(v_normal);
-    out_color = vec4(phong(n, v_world, frame.albedo.rgb), 1.0);
+    out_color = vec4(phong(n, normalize(frame.eye.xyz - v_world), frame.albedo.rgb), 1.0);
 }

@@ -6,22 +6,30 @@
 #include "shading.glsl"
 
 layout(set = 1, binding = 1) uniform sampler2D color_map;
-layout(set = 2, binding = 0) uniform sampler2D g_normal_depth;
-layout(set = 2, binding = 1) uniform sampler2D g_uv_lod;
+layout(set = 2, binding = 0) uniform sampler2D g_buffer;
 
 layout(location = 0) out vec4 out_color;
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 a = texelFetch(g_normal_depth, p, 0);
-    if (a.w <= 0.0) {
+    vec4 g = texelFetch(g_buffer, p, 0);
+    // The texture coordinate's screen derivatives, taken before any divergence; where the
+    // neighbour is another surface or background they overestimate, which only blurs the
+    // colour texture at silhouettes.
+    vec2 uv = unpackUnorm2x16(floatBitsToUint(g.w)) * frame.texture_uv.xy + frame.texture_uv.zw;
+    vec2 duv_dx = dFdx(uv);
+    vec2 duv_dy = dFdy(uv);
+    // Across the u = 0/1 seam the packed uv jumps by one whole period: not a derivative.
+    duv_dx -= round(duv_dx);
+    duv_dy -= round(duv_dy);
+    if (g.z <= 0.0) {
         discard;  // no hit: keep the clear colour
     }
-    vec4 b = texelFetch(g_uv_lod, p, 0);
     vec3 albedo = frame.albedo.rgb;
     if (frame.displacement.w > 0.5) {
-        albedo = textureLod(color_map, b.xy * frame.texture_uv.xy + frame.texture_uv.zw, b.z).rgb;
+        albedo = textureGrad(color_map, uv, duv_dx, duv_dy).rgb;
     }
-    vec3 world = frame.eye.xyz + a.w * ray_direction_world(gl_FragCoord.xy);
-    out_color = vec4(phong(a.xyz, world, albedo), 1.0);
+    // The surface lies on the pixel's ray, so the direction to the eye is minus the ray's.
+    vec3 v = -normalize(ray_direction_world(gl_FragCoord.xy));
+    out_color = vec4(phong(oct_decode(g.xy), v, albedo), 1.0);
 }

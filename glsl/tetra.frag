@@ -17,13 +17,11 @@ void main() {
     float zf = 1.0 / gl_FragCoord.w;
     vec3 tb = v_back.xyz / v_back.w;
     float zb = zf / v_back.w;
-    vec2 duv_dx = dFdx(tf.xy);
-    vec2 duv_dy = dFdy(tf.xy);
     float t = march(tf, tb);
     if (t < 0.0) {
         terminateInvocation;
     }
     vec3 tex = mix(tf, tb, t);
     float z = mix(zf, zb, t);
-    write_hit(tex, z, v_grad_u, v_grad_v, v_sign, duv_dx, duv_dy);
+    write_hit(tex, z, v_grad_u, v_grad_v, v_sign);
 }

@@ -27,6 +27,24 @@ float depth_from_view_z(float z) {
     return n * (f - z) / (z * (f - n));
 }
 
+// Octahedral encoding of a unit vector into [-1, 1]² (the G-buffer's normal).
+vec2 oct_encode(vec3 n) {
+    n /= abs(n.x) + abs(n.y) + abs(n.z);
+    vec2 e = n.xy;
+    if (n.z < 0.0) {
+        e = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return e;
+}
+
+vec3 oct_decode(vec2 e) {
+    vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+    if (n.z < 0.0) {
+        n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return normalize(n);
+}
+
 // Direction of the view ray through framebuffer position `frag_coord`, scaled so that the
 // point at view depth z is eye + z · d: a view-space point at depth z is
 // z · (ndc.x / P00, ndc.y / P11, −1), and the view matrix is rigid, so its inverse rotation is

@@ -47,27 +47,19 @@ vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
     return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
 }
 
-// Mip level for the colour texture from the front face's uv derivatives (taken in uniform
-// control flow: implicit derivatives are undefined after the data-dependent march).
-float color_lod(vec2 duv_dx, vec2 duv_dy) {
-    vec2 size = vec2(textureSize(color_map, 0)) * frame.texture_uv.xy;
-    float rho = max(length(duv_dx * size), length(duv_dy * size));
-    return log2(max(rho, 1e-8));
-}
+// The hit's G-buffer texel (shaded once per pixel by glsl/resolve.frag): octahedral world
+// normal, view depth, and the height-map uv packed as two 16-bit unorms (1/65536 of the
+// texture: finer than any texel the colour map has).
+layout(location = 0) out vec4 g_buffer;
 
 // The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
 // "less", so this is DESIGN's depth_greater in this project's depth convention.
 layout(depth_less) out float gl_FragDepth;
 
-// The G-buffer a hit writes (shaded once per pixel by glsl/resolve.frag): world normal and
-// view depth; uv and colour-texture mip level.
-layout(location = 0) out vec4 g_normal_depth;
-layout(location = 1) out vec4 g_uv_lod;
-
-void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn, vec2 duv_dx, vec2 duv_dy) {
+void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn) {
     gl_FragDepth = depth_from_view_z(z);
-    g_normal_depth = vec4(surface_normal(tex, grad_u, grad_v, sgn), z);
-    g_uv_lod = vec4(tex.xy, color_lod(duv_dx, duv_dy), 1.0);
+    vec2 uv = fract(tex.xy);
+    g_buffer = vec4(oct_encode(surface_normal(tex, grad_u, grad_v, sgn)), z, uintBitsToFloat(packUnorm2x16(uv)));
 }
 
 #endif

@@ -99,7 +99,7 @@ pub struct TetraRenderer {
     _tet_table: Buffer,
     wire: Option<(Buffer, Buffer, u32)>,
     resolve_pipeline: Pipeline,
-    gbuffer: [Image; 2],
+    gbuffer: Image,
     gbuffer_sampler: vk::Sampler,
     gbuffer_layout: vk::DescriptorSetLayout,
     gbuffer_set: vk::DescriptorSet,
@@ -243,7 +243,7 @@ impl TetraRenderer {
             "tetrahedron table",
         )?;
         // SAFETY: create infos are valid; the objects are destroyed in Drop.
-        let gbuffer_bindings = [sampled(0), sampled(1)];
+        let gbuffer_bindings = [sampled(0)];
         let (texture_layout, tet_layout, gbuffer_layout, pool, sets) = unsafe {
             let tl = device.raw.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_bindings),
@@ -272,25 +272,15 @@ impl TetraRenderer {
         };
         device.set_name(gbuffer_layout, "tetra g-buffer set layout");
         device.set_name(sets[2], "tetra g-buffer set");
-        // The G-buffer: (normal, view depth) and (u, v, colour mip, 1) per pixel.
-        let gbuffer = [
-            Image::new(
-                device,
-                frames.target.extent,
-                GBUFFER_FORMAT,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-                1,
-                "g-buffer normal+depth",
-            )?,
-            Image::new(
-                device,
-                frames.target.extent,
-                GBUFFER_FORMAT,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-                1,
-                "g-buffer uv+lod",
-            )?,
-        ];
+        // The G-buffer: (octahedral normal, view depth, packed uv) per pixel.
+        let gbuffer = Image::new(
+            device,
+            frames.target.extent,
+            GBUFFER_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            1,
+            "g-buffer",
+        )?;
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::NEAREST)
             .min_filter(vk::Filter::NEAREST)
@@ -300,18 +290,16 @@ impl TetraRenderer {
         // SAFETY: valid create info; destroyed in Drop.
         let gbuffer_sampler = unsafe { device.raw.create_sampler(&sampler_info, None) }?;
         device.set_name(gbuffer_sampler, "g-buffer sampler");
-        let g_infos = gbuffer.each_ref().map(|g| vk::DescriptorImageInfo {
+        let g_info = [vk::DescriptorImageInfo {
             sampler: gbuffer_sampler,
-            image_view: g.view,
+            image_view: gbuffer.view,
             image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        });
-        let g_writes = [0usize, 1].map(|b| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(sets[2])
-                .dst_binding(b as u32)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&g_infos[b..b + 1])
-        });
+        }];
+        let g_writes = [vk::WriteDescriptorSet::default()
+            .dst_set(sets[2])
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&g_info)];
         // SAFETY: the set is new and unused by the GPU.
         unsafe { device.raw.update_descriptor_sets(&g_writes, &[]) };
         device.set_name(texture_layout, "tetra texture set layout");
@@ -399,7 +387,7 @@ impl TetraRenderer {
         ];
         desc.set_layouts = vec![ring.frame_set_layout, texture_layout];
         desc.fragment_constants = vec![(0, samples)];
-        desc.color_formats = vec![GBUFFER_FORMAT; 2];
+        desc.color_formats = vec![GBUFFER_FORMAT];
         let pipeline = Pipeline::new(device, &desc)?;
 
         let mut near = PipelineDesc::new(
@@ -422,7 +410,7 @@ impl TetraRenderer {
         ];
         near.set_layouts = vec![ring.frame_set_layout, texture_layout, tet_layout];
         near.fragment_constants = vec![(0, samples)];
-        near.color_formats = vec![GBUFFER_FORMAT; 2];
+        near.color_formats = vec![GBUFFER_FORMAT];
         let near_pipeline = Pipeline::new(device, &near)?;
 
         let mut resolve = PipelineDesc::new(
@@ -692,7 +680,7 @@ impl Renderer for TetraRenderer {
             &self.device,
             cmd,
             target.extent,
-            &[(&gb[0], [0.0; 4]), (&gb[1], [0.0; 4])],
+            &[(gb, [0.0; 4])],
             Some(&target.depth),
         );
         frame.pass_begin("draw");
@@ -736,24 +724,22 @@ impl Renderer for TetraRenderer {
         }
         frame.pass_end();
         target.end_rendering(cmd);
-        for g in gb {
-            image_barrier(
-                &self.device,
-                cmd,
-                g.raw,
-                g.full_range(),
-                (
-                    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                ),
-                (
-                    vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                    vk::AccessFlags2::SHADER_SAMPLED_READ,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-            );
-        }
+        image_barrier(
+            &self.device,
+            cmd,
+            gb.raw,
+            gb.full_range(),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            ),
+        );
         target.begin_color_only(cmd);
         frame.pass_begin("resolve");
         // SAFETY: inside the resolve pass; the G-buffer is in SHADER_READ_ONLY_OPTIMAL.
