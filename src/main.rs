@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use tetradisp::bench::perf;
 use tetradisp::gpu::{self, Device, DeviceOptions, GpuError, InstanceOptions};
 use tetradisp::image_io;
+use tetradisp::reference::{exact::ExactReference, metrics};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::mesh::MeshRenderer;
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
@@ -50,6 +51,32 @@ enum Command {
     Perf {
         #[command(subcommand)]
         what: PerfCommand,
+    },
+    /// Render the exact tetrahedral reference on the CPU (same shell and surface rule, exact
+    /// first root per pixel) to PNG and PFM.
+    Reference {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[arg(long)]
+        depth_out: Option<PathBuf>,
+    },
+    /// Error metrics between two outputs: depth (PFM) and optionally colour (PNG).
+    Compare {
+        /// Reference depth (PFM).
+        reference: PathBuf,
+        /// Tested depth (PFM).
+        test: PathBuf,
+        /// Reference and tested colour images (PNG), for ꟻLIP and PSNR.
+        #[arg(long, num_args = 2, value_names = ["REF_PNG", "TEST_PNG"])]
+        images: Option<Vec<PathBuf>>,
+        /// Displacement scale s, to report depth errors relative to it.
+        #[arg(long)]
+        scale: Option<f64>,
+        /// Write a heat map of |Δ depth| (magenta: coverage differs).
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
     },
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
     Shell {
@@ -232,6 +259,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => render(&cli, args),
         Command::Shell { scene } => shell(scene),
         Command::Perf { what } => perf(&cli, what),
+        Command::Reference {
+            scene,
+            output,
+            depth_out,
+        } => reference(scene, output.as_ref(), depth_out.as_ref()),
+        Command::Compare {
+            reference,
+            test,
+            images,
+            scale,
+            heatmap,
+        } => compare(reference, test, images.as_deref(), *scale, heatmap.as_ref()),
     }
 }
 
@@ -432,6 +471,97 @@ fn perf(cli: &Cli, what: &PerfCommand) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+fn reference(
+    args: &SceneArgs,
+    output: Option<&PathBuf>,
+    depth_out: Option<&PathBuf>,
+) -> anyhow::Result<()> {
+    let scene = load_scene(args, "crater")?;
+    let heights = scene
+        .heights
+        .as_ref()
+        .ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
+    let s = &scene.desc.shell;
+    let view = frame_view(&scene);
+    let mut shell = Shell::build(
+        &scene.mesh,
+        heights,
+        scene.scale(),
+        ShellOptions {
+            loose: s.loose,
+            min_thickness: s.min_thickness,
+        },
+    );
+    shell.drop_empty_tetrahedra(heights, view.entry_tolerance);
+    let t0 = std::time::Instant::now();
+    let r = ExactReference::new(&shell, heights, scene.texture.as_ref());
+    let img = r.render(&view);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let out = output
+        .cloned()
+        .unwrap_or_else(|| PathBuf::from(format!("{}-reference.png", scene.name)));
+    image_io::write_png(&out, &img.color)?;
+    if let Some(p) = depth_out {
+        image_io::write_pfm(p, img.width, img.height, &img.depth)?;
+    }
+    let hits = img.depth.iter().filter(|d| d.is_finite()).count();
+    println!(
+        "{}: exact reference {}×{} in {ms:.0} ms ({} threads), {hits} pixels hit",
+        scene.name,
+        img.width,
+        img.height,
+        rayon::current_num_threads()
+    );
+    Ok(())
+}
+
+fn compare(
+    reference: &PathBuf,
+    test: &PathBuf,
+    images: Option<&[PathBuf]>,
+    scale: Option<f64>,
+    heatmap: Option<&PathBuf>,
+) -> anyhow::Result<()> {
+    let (w, h, a) = image_io::read_pfm(reference).map_err(|e| InputError(e.to_string()))?;
+    let (w2, h2, b) = image_io::read_pfm(test).map_err(|e| InputError(e.to_string()))?;
+    if (w, h) != (w2, h2) {
+        return Err(InputError(format!("sizes differ: {w}×{h} vs {w2}×{h2}")).into());
+    }
+    let e = metrics::depth_error(&a, &b);
+    println!("coverage mismatch {:.3} % | depth over {} pixels hit in both: mean {:.3e}, p99 {:.3e}, max {:.3e}", e.coverage_mismatch_pct, e.hit_both, e.mean, e.p99, e.max);
+    if let Some(s) = scale {
+        let (m, p, x) = e.relative_to(s);
+        println!("relative to s = {s}: mean {m:.3e}, p99 {p:.3e}, max {x:.3e}");
+    }
+    if let Some([ra, tb]) = images {
+        let ia = image::open(ra)
+            .map_err(|e| InputError(format!("{}: {e}", ra.display())))?
+            .to_rgba8();
+        let ib = image::open(tb)
+            .map_err(|e| InputError(format!("{}: {e}", tb.display())))?
+            .to_rgba8();
+        if ia.dimensions() != ib.dimensions() {
+            return Err(InputError("images differ in size".into()).into());
+        }
+        println!(
+            "FLIP mean {:.5} | PSNR {:.2} dB",
+            metrics::flip_mean(&ia, &ib),
+            metrics::psnr(&ia, &ib)
+        );
+    }
+    if let Some(p) = heatmap {
+        let max = if e.max > 0.0 {
+            e.p99.max(e.max * 0.1) as f32
+        } else {
+            1.0
+        };
+        metrics::depth_error_image(&a, &b, w, h, max)
+            .save(p)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
 }
 
 fn shell(args: &SceneArgs) -> anyhow::Result<()> {
