@@ -47,6 +47,10 @@ enum Command {
     Scenes,
     /// Render one frame to PNG (and optionally depth to PFM) and print its frame report.
     Render(RenderArgs),
+    /// Sweep configurations (presets, samples, subdivisions, sizes, shells, uploads) over an
+    /// orbit of views: GPU time per pass and error against both references; writes
+    /// results.json, results.csv, report.md and plot.svg. With no arguments: about a minute.
+    Bench(BenchArgs),
     /// The renderer's own performance: decomposition throughput and per-preset frame breakdown.
     Perf {
         #[command(subcommand)]
@@ -57,6 +61,10 @@ enum Command {
     Reference {
         #[command(flatten)]
         scene: SceneArgs,
+        /// exact: the tetrahedral surface solved exactly (CPU); smooth: the continuous
+        /// displaced surface P + s·N·D tessellated below half a texel (GPU).
+        #[arg(long, value_enum, default_value_t = RefKind::Exact)]
+        kind: RefKind,
         #[arg(short, long)]
         output: Option<PathBuf>,
         #[arg(long)]
@@ -142,6 +150,48 @@ struct RenderArgs {
     dump_scene: bool,
 }
 
+#[derive(clap::Args)]
+struct BenchArgs {
+    #[arg(
+        long,
+        default_value = "half-donut,crater,head,earth",
+        value_delimiter = ','
+    )]
+    presets: Vec<String>,
+    /// Ray samples per fragment.
+    #[arg(long, default_value = "2,4,8,16", value_delimiter = ',')]
+    samples: Vec<u32>,
+    /// Base-mesh subdivisions (plane: n × n quads; cylinder/sphere: n around × n/2 along);
+    /// default: each preset's own.
+    #[arg(long, value_delimiter = ',')]
+    subdivisions: Vec<u32>,
+    /// Image sizes WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x320", value_delimiter = ',', value_parser = parse_size)]
+    sizes: Vec<(u32, u32)>,
+    /// Shells: tight and/or loose.
+    #[arg(long, default_value = "tight", value_delimiter = ',')]
+    shell: Vec<String>,
+    #[arg(long, default_value = "staged", value_delimiter = ',', value_enum)]
+    upload: Vec<UploadMode>,
+    /// Views on the camera orbit.
+    #[arg(long, default_value_t = 4)]
+    views: usize,
+    /// Warm-up frames per view.
+    #[arg(long, default_value_t = 3)]
+    warmup: usize,
+    /// Timed frames per view (views × frames per configuration).
+    #[arg(long, default_value_t = 8)]
+    frames: usize,
+    /// Skip the references (timing only).
+    #[arg(long)]
+    no_errors: bool,
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum PerfCommand {
     /// Tetrahedra per second of the per-frame decomposition, on one core and on all cores.
@@ -180,6 +230,12 @@ enum PerfCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum RefKind {
+    Exact,
+    Smooth,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -259,11 +315,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => render(&cli, args),
         Command::Shell { scene } => shell(scene),
         Command::Perf { what } => perf(&cli, what),
+        Command::Bench(args) => bench(&cli, args),
         Command::Reference {
             scene,
+            kind,
             output,
             depth_out,
-        } => reference(scene, output.as_ref(), depth_out.as_ref()),
+        } => reference(&cli, scene, *kind, output.as_ref(), depth_out.as_ref()),
         Command::Compare {
             reference,
             test,
@@ -358,6 +416,71 @@ fn load_scene(args: &SceneArgs, default_preset: &str) -> anyhow::Result<Scene> {
 
 fn frame_view(scene: &Scene) -> FrameView {
     FrameView::from_scene(scene)
+}
+
+fn bench(cli: &Cli, a: &BenchArgs) -> anyhow::Result<()> {
+    for p in &a.presets {
+        preset_scene(p)?;
+    }
+    let loose = a
+        .shell
+        .iter()
+        .map(|s| match s.as_str() {
+            "tight" => Ok(false),
+            "loose" => Ok(true),
+            other => Err(InputError(format!(
+                "--shell {other:?}: expected tight or loose"
+            ))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if a.samples.iter().any(|&n| n == 0 || n > 1024) {
+        return Err(InputError("--samples must lie within 1..=1024".into()).into());
+    }
+    let spec = tetradisp::bench::sweep::SweepSpec {
+        presets: a.presets.clone(),
+        samples: a.samples.clone(),
+        subdivisions: a.subdivisions.clone(),
+        sizes: a.sizes.clone(),
+        loose,
+        uploads: a.upload.clone(),
+        views: a.views,
+        warmup: a.warmup,
+        frames: a.frames,
+        errors: !a.no_errors,
+    };
+    let total = spec.presets.len()
+        * spec.samples.len()
+        * spec.subdivisions.len().max(1)
+        * spec.sizes.len()
+        * spec.loose.len()
+        * spec.uploads.len();
+    let device = Device::new(&device_options(cli))?;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(total as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let t0 = std::time::Instant::now();
+    let results = tetradisp::bench::sweep::run(&device, &spec, |r| {
+        bar.set_message(format!(
+            "{} N={} {:.1} ms",
+            r.preset, r.samples, r.gpu_frame_ms_median
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    tetradisp::bench::report::write_all(&a.out, &spec, &device.info, &results, wall)?;
+    print!("{}", std::fs::read_to_string(a.out.join("report.md"))?);
+    println!(
+        "\nwrote {}/results.json, results.csv, report.md, plot.svg in {wall:.0} s",
+        a.out.display()
+    );
+    Ok(())
 }
 
 fn preset_scene(name: &str) -> anyhow::Result<Scene> {
@@ -474,7 +597,9 @@ fn perf(cli: &Cli, what: &PerfCommand) -> anyhow::Result<()> {
 }
 
 fn reference(
+    cli: &Cli,
     args: &SceneArgs,
+    kind: RefKind,
     output: Option<&PathBuf>,
     depth_out: Option<&PathBuf>,
 ) -> anyhow::Result<()> {
@@ -483,6 +608,30 @@ fn reference(
         .heights
         .as_ref()
         .ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
+    if kind == RefKind::Smooth {
+        let view = frame_view(&scene);
+        let t0 = std::time::Instant::now();
+        let fine =
+            tetradisp::reference::smooth::tessellate(&scene.mesh, heights, scene.scale(), 0.5);
+        let device = Device::new(&device_options(cli))?;
+        let mut frames = FrameLoop::new(&device, view.width, view.height)?;
+        let mut r = MeshRenderer::new(&device, &frames.ring, &fine)?;
+        let out = frames.render_one(&mut r, &view)?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let path = output
+            .cloned()
+            .unwrap_or_else(|| PathBuf::from(format!("{}-smooth.png", scene.name)));
+        image_io::write_png(&path, &out.color)?;
+        if let Some(p) = depth_out {
+            image_io::write_pfm(p, view.width, view.height, &out.depth)?;
+        }
+        println!(
+            "{}: smooth-shell reference, {} triangles, in {ms:.0} ms",
+            scene.name,
+            fine.triangles.len()
+        );
+        return Ok(());
+    }
     let s = &scene.desc.shell;
     let view = frame_view(&scene);
     let mut shell = Shell::build(

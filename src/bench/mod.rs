@@ -2,4 +2,6 @@
 //! nothing about speed.
 
 pub mod perf;
+pub mod report;
 pub mod stats;
+pub mod sweep;

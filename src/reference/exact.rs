@@ -312,7 +312,10 @@ impl<'a> ExactReference<'a> {
             if let Some(tau) = best {
                 return Some(za + (zb - za) * (s0 + (s1 - s0) * tau));
             }
-            if g1 <= 0.0 {
+            // At the tetrahedron's exit the surface may coincide with the shell's bottom face
+            // (D = hmin, e.g. a flat region at the map's minimum): exactly 0 there, but h comes
+            // from an f64 affine map, so allow its rounding (~1e-15 of values ≤ 1).
+            if g1 <= 1e-12 {
                 return Some(za + (zb - za) * s1);
             }
         }

@@ -1,0 +1,279 @@
+//! `tetradisp bench`: sweeps configurations over a deterministic orbit of views, times them
+//! with the frame loop, and measures every configuration's error against both references.
+
+use std::sync::Arc;
+
+use glam::{Quat, Vec3};
+use serde::Serialize;
+
+use crate::bench::stats::median_p95;
+use crate::gpu::Device;
+use crate::reference::exact::ExactReference;
+use crate::reference::metrics::{depth_error, flip_mean, psnr};
+use crate::reference::smooth;
+use crate::render::frame_loop::FrameLoop;
+use crate::render::mesh::MeshRenderer;
+use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::FrameView;
+use crate::scene::file::{MeshKind, Subdivisions};
+use crate::scene::{presets, Scene};
+use crate::shell::{Shell, ShellOptions};
+
+#[derive(Clone, Debug)]
+pub struct SweepSpec {
+    pub presets: Vec<String>,
+    pub samples: Vec<u32>,
+    /// Base-mesh subdivisions; empty = each preset's own.
+    pub subdivisions: Vec<u32>,
+    pub sizes: Vec<(u32, u32)>,
+    pub loose: Vec<bool>,
+    pub uploads: Vec<UploadMode>,
+    pub views: usize,
+    pub warmup: usize,
+    pub frames: usize,
+    /// Measure errors against the references (the costly part).
+    pub errors: bool,
+}
+
+/// Error of one configuration against one reference, averaged over the views (max: the
+/// largest over all views).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ErrorSummary {
+    pub coverage_mismatch_pct: f64,
+    pub depth_mean: f64,
+    pub depth_p99: f64,
+    pub depth_max: f64,
+    /// Mean depth error divided by the displacement scale s.
+    pub depth_mean_rel: f64,
+    pub flip_mean: f64,
+    pub psnr_db: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ConfigResult {
+    pub preset: String,
+    pub samples: u32,
+    pub subdivisions: String,
+    pub width: u32,
+    pub height: u32,
+    pub shell: &'static str,
+    pub upload: UploadMode,
+    pub tetrahedra: usize,
+    pub pt_triangles_mean: f64,
+    pub gpu_frame_ms_median: f64,
+    pub gpu_frame_ms_p95: f64,
+    pub gpu_upload_ms_median: f64,
+    pub gpu_draw_ms_median: f64,
+    pub gpu_draw_ms_p95: f64,
+    pub gpu_resolve_ms_median: f64,
+    pub cpu_decompose_ms_median: f64,
+    pub fragment_invocations_mean: f64,
+    pub fragments_per_covered_pixel: f64,
+    pub vs_exact: Option<ErrorSummary>,
+    pub vs_smooth: Option<ErrorSummary>,
+}
+
+/// The camera orbit: the preset's eye turned about the up axis through the target, in
+/// `n` equal steps (view 0 is the preset's own camera).
+pub fn orbit(view: &FrameView, n: usize) -> Vec<FrameView> {
+    let target = Vec3::from(view.camera.target);
+    let up = Vec3::from(view.camera.up).normalize();
+    (0..n)
+        .map(|k| {
+            let q = Quat::from_axis_angle(up, std::f32::consts::TAU * k as f32 / n as f32);
+            let mut v = *view;
+            v.camera.eye = (target + q * (Vec3::from(view.camera.eye) - target)).into();
+            v
+        })
+        .collect()
+}
+
+struct References {
+    exact: Vec<(Vec<f32>, image::RgbaImage)>,
+    smooth: Vec<(Vec<f32>, image::RgbaImage)>,
+}
+
+fn summarize(
+    errs: &[(crate::reference::metrics::DepthError, f64, f64)],
+    scale: f64,
+) -> ErrorSummary {
+    let n = errs.len().max(1) as f64;
+    let mut s = ErrorSummary::default();
+    for (e, flip, p) in errs {
+        s.coverage_mismatch_pct += e.coverage_mismatch_pct / n;
+        s.depth_mean += e.mean / n;
+        s.depth_p99 += e.p99 / n;
+        s.depth_max = s.depth_max.max(e.max);
+        s.flip_mean += flip / n;
+        s.psnr_db += if p.is_finite() { p / n } else { 100.0 / n };
+    }
+    s.depth_mean_rel = s.depth_mean / scale.abs().max(1e-30);
+    s
+}
+
+fn scene_variant(
+    name: &str,
+    subdivisions: Option<u32>,
+    size: (u32, u32),
+    loose: bool,
+) -> anyhow::Result<Scene> {
+    let mut desc =
+        presets::preset_desc(name).ok_or_else(|| anyhow::anyhow!("unknown preset {name:?}"))?;
+    if let Some(n) = subdivisions {
+        desc.mesh.subdivisions = Some(match desc.mesh.kind {
+            MeshKind::Plane => Subdivisions::One(n),
+            _ => Subdivisions::Two([n, (n / 2).max(2)]),
+        });
+    }
+    desc.render.width = size.0;
+    desc.render.height = size.1;
+    desc.shell.loose = loose;
+    Ok(desc.build(name, std::path::Path::new("."))?)
+}
+
+/// Runs the sweep; `progress` is called once per finished configuration.
+pub fn run(
+    device: &Arc<Device>,
+    spec: &SweepSpec,
+    mut progress: impl FnMut(&ConfigResult),
+) -> anyhow::Result<Vec<ConfigResult>> {
+    let mut results = Vec::new();
+    let subdivisions: Vec<Option<u32>> = if spec.subdivisions.is_empty() {
+        vec![None]
+    } else {
+        spec.subdivisions.iter().map(|&n| Some(n)).collect()
+    };
+    for name in &spec.presets {
+        for &sub in &subdivisions {
+            for &size in &spec.sizes {
+                for &loose in &spec.loose {
+                    let scene = scene_variant(name, sub, size, loose)?;
+                    anyhow::ensure!(scene.heights.is_some(), "{name} has no displacement");
+                    let base = FrameView::from_scene(&scene);
+                    let views = orbit(&base, spec.views.max(1));
+                    let refs = if spec.errors {
+                        Some(references(device, &scene, &views)?)
+                    } else {
+                        None
+                    };
+                    let mut fl = FrameLoop::new(device, size.0, size.1)?;
+                    for &upload in &spec.uploads {
+                        for &n in &spec.samples {
+                            let mut scene_n = scene.clone();
+                            scene_n.desc.render.samples = n;
+                            let mut options = TetraOptions::for_device(device, n);
+                            options.upload = upload;
+                            let mut r =
+                                TetraRenderer::for_scene(device, &fl, &scene_n, options, false)?
+                                    .expect("has displacement");
+                            let (mut frames, mut tris, mut fs, mut covered) =
+                                (Vec::new(), Vec::new(), Vec::new(), 0usize);
+                            let (mut ex, mut sm) = (Vec::new(), Vec::new());
+                            for (vi, v) in views.iter().enumerate() {
+                                let mut v = *v;
+                                v.samples = n;
+                                frames.extend(fl.run(&mut r, &v, spec.warmup, spec.frames)?);
+                                let out = fl.render_one(&mut r, &v)?;
+                                tris.push(r.counts.triangles as f64);
+                                fs.push(
+                                    out.report
+                                        .pass_stats("draw")
+                                        .map_or(0, |s| s.fragment_shader_invocations)
+                                        as f64,
+                                );
+                                covered += out.color.pixels().filter(|p| p[3] > 0).count();
+                                if let Some(refs) = &refs {
+                                    let (d, c) = &refs.exact[vi];
+                                    ex.push((
+                                        depth_error(d, &out.depth),
+                                        flip_mean(c, &out.color) as f64,
+                                        psnr(c, &out.color),
+                                    ));
+                                    let (d, c) = &refs.smooth[vi];
+                                    sm.push((
+                                        depth_error(d, &out.depth),
+                                        flip_mean(c, &out.color) as f64,
+                                        psnr(c, &out.color),
+                                    ));
+                                }
+                            }
+                            let m =
+                                |f: &dyn Fn(&crate::gpu::timing::FrameReport) -> Option<f64>| {
+                                    median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
+                                };
+                            let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
+                            let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
+                            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                            let res = ConfigResult {
+                                preset: name.clone(),
+                                samples: n,
+                                subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
+                                width: size.0,
+                                height: size.1,
+                                shell: if loose { "loose" } else { "tight" },
+                                upload,
+                                tetrahedra: r.shell.tetrahedra.len(),
+                                pt_triangles_mean: mean(&tris),
+                                gpu_frame_ms_median: frame,
+                                gpu_frame_ms_p95: frame95,
+                                gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
+                                gpu_draw_ms_median: draw,
+                                gpu_draw_ms_p95: draw95,
+                                gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
+                                cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose")).0,
+                                fragment_invocations_mean: mean(&fs),
+                                fragments_per_covered_pixel: fs.iter().sum::<f64>()
+                                    / covered.max(1) as f64,
+                                vs_exact: refs
+                                    .as_ref()
+                                    .map(|_| summarize(&ex, scene.scale() as f64)),
+                                vs_smooth: refs
+                                    .as_ref()
+                                    .map(|_| summarize(&sm, scene.scale() as f64)),
+                            };
+                            progress(&res);
+                            results.push(res);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(results)
+}
+
+fn references(
+    device: &Arc<Device>,
+    scene: &Scene,
+    views: &[FrameView],
+) -> anyhow::Result<References> {
+    let heights = scene.heights.as_ref().unwrap();
+    let s = &scene.desc.shell;
+    let mut shell = Shell::build(
+        &scene.mesh,
+        heights,
+        scene.scale(),
+        ShellOptions {
+            loose: s.loose,
+            min_thickness: s.min_thickness,
+        },
+    );
+    shell.drop_empty_tetrahedra(heights, views[0].entry_tolerance);
+    let exact = ExactReference::new(&shell, heights, scene.texture.as_ref());
+    let exact: Vec<_> = views
+        .iter()
+        .map(|v| {
+            let img = exact.render(v);
+            (img.depth, img.color)
+        })
+        .collect();
+    let fine = smooth::tessellate(&scene.mesh, heights, scene.scale(), 0.5);
+    let mut fl = FrameLoop::new(device, views[0].width, views[0].height)?;
+    let mut mesh = MeshRenderer::new(device, &fl.ring, &fine)?;
+    let mut smooth = Vec::new();
+    for v in views {
+        let out = fl.render_one(&mut mesh, v)?;
+        smooth.push((out.depth, out.color));
+    }
+    Ok(References { exact, smooth })
+}
