@@ -4,11 +4,13 @@
 //! tetrahedral mapping's own distortion (zero on a flat plane, where that map is affine).
 //!
 //! How fine: each base triangle is cut into k² sub-triangles with k chosen so that a
-//! sub-triangle edge spans at most 1/2 texel of the height map. Within one bilinear cell the
-//! surface then deviates from its linear interpolation by at most |twist|·(1/2)²/4 of the
-//! cell's twist t00 − t10 − t01 + t11 (a bilinear patch's maximum deviation from a plane
-//! over a square of side a is |twist|·a²/4), i.e. a sixteenth of a texel's height step:
-//! well below the texel spacing the GPU renderer itself resolves.
+//! sub-triangle edge spans at most a = 1/2 texel of the height map. The bilinear map is
+//! smooth inside a cell (only its twist t00 − t10 − t01 + t11 curves it, by at most
+//! |twist|·a²/4 off a plane) and kinks across cell boundaries, where its slope jumps by the
+//! map's second difference J; a piece of size a straddling a kink deviates from its linear
+//! interpolation by at most J·a/4. So the tessellation errs by at most J/8 + |twist|/16 in
+//! height units — an eighth of the height change between neighbouring texels, below the
+//! texel spacing that the GPU renderer itself resolves.
 
 use glam::{Vec2, Vec3};
 
