@@ -171,6 +171,9 @@ struct BenchArgs {
     /// Shells: tight and/or loose.
     #[arg(long, default_value = "tight", value_delimiter = ',')]
     shell: Vec<String>,
+    /// Multipliers of each preset's displacement scale (thicker shells).
+    #[arg(long, default_value = "1", value_delimiter = ',')]
+    scale_factors: Vec<f32>,
     #[arg(long, default_value = "staged", value_delimiter = ',', value_enum)]
     upload: Vec<UploadMode>,
     /// Views on the camera orbit.
@@ -442,6 +445,7 @@ fn bench(cli: &Cli, a: &BenchArgs) -> anyhow::Result<()> {
         subdivisions: a.subdivisions.clone(),
         sizes: a.sizes.clone(),
         loose,
+        scale_factors: a.scale_factors.clone(),
         uploads: a.upload.clone(),
         views: a.views,
         warmup: a.warmup,

@@ -51,7 +51,7 @@ pub fn write_all(
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -68,8 +68,9 @@ fn csv(results: &[ConfigResult]) -> String {
         };
         writeln!(
             s,
-            "{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
+            r.scale,
             r.samples,
             r.subdivisions,
             r.width,
@@ -122,8 +123,8 @@ fn markdown(
     .unwrap();
     writeln!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, shells {:?}, uploads {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
-        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.uploads, spec.views, spec.warmup, spec.frames, wall_s
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
+        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.views, spec.warmup, spec.frames, wall_s
     )
     .unwrap();
     writeln!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n").unwrap();
@@ -131,8 +132,8 @@ fn markdown(
     presets.dedup();
     for p in presets {
         writeln!(s, "## {p}\n").unwrap();
-        writeln!(s, "| N | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | depth mean | p99 |").unwrap();
-        writeln!(s, "|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+        writeln!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | depth mean | p99 |").unwrap();
+        writeln!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
                 r.vs_exact.clone().unwrap_or_default(),
@@ -140,8 +141,9 @@ fn markdown(
             );
             writeln!(
                 s,
-                "| {} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {:.2e} | {:.2e} |",
+                "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {:.2e} | {:.2e} |",
                 r.samples,
+                r.scale,
                 r.subdivisions,
                 r.width,
                 r.height,
@@ -169,7 +171,44 @@ fn markdown(
         }
         writeln!(s).unwrap();
     }
-    writeln!(s, "![GPU time against error](plot.svg)").unwrap();
+    writeln!(s, "## Tetrahedral-mapping distortion (exact tetrahedral reference against the smooth shell)\n").unwrap();
+    writeln!(
+        s,
+        "| preset | s | subdiv | shell | coverage mismatch % | depth mean | p99 | max | mean / s |"
+    )
+    .unwrap();
+    writeln!(s, "|---|---:|---|---|---:|---:|---:|---:|---:|").unwrap();
+    let mut seen = Vec::new();
+    for r in results {
+        let key = (
+            r.preset.clone(),
+            r.scale.to_bits(),
+            r.subdivisions.clone(),
+            r.shell,
+            r.width,
+        );
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        if let Some(d) = &r.tetra_distortion {
+            writeln!(
+                s,
+                "| {} | {:.4} | {} | {} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                r.preset,
+                r.scale,
+                r.subdivisions,
+                r.shell,
+                d.coverage_mismatch_pct,
+                d.depth_mean,
+                d.depth_p99,
+                d.depth_max,
+                d.depth_mean_rel
+            )
+            .unwrap();
+        }
+    }
+    writeln!(s, "\n![GPU time against error](plot.svg)").unwrap();
     s
 }
 

@@ -27,6 +27,8 @@ pub struct SweepSpec {
     pub subdivisions: Vec<u32>,
     pub sizes: Vec<(u32, u32)>,
     pub loose: Vec<bool>,
+    /// Multipliers of each preset's displacement scale (shell thickness).
+    pub scale_factors: Vec<f32>,
     pub uploads: Vec<UploadMode>,
     pub views: usize,
     pub warmup: usize,
@@ -52,6 +54,8 @@ pub struct ErrorSummary {
 #[derive(Clone, Debug, Serialize)]
 pub struct ConfigResult {
     pub preset: String,
+    /// Displacement scale s used (the preset's times the sweep's factor).
+    pub scale: f32,
     pub samples: u32,
     pub subdivisions: String,
     pub width: u32,
@@ -71,6 +75,9 @@ pub struct ConfigResult {
     pub fragments_per_covered_pixel: f64,
     pub vs_exact: Option<ErrorSummary>,
     pub vs_smooth: Option<ErrorSummary>,
+    /// Exact tetrahedral reference against the smooth-shell reference: the tetrahedral
+    /// mapping's own distortion (independent of N; repeated per row).
+    pub tetra_distortion: Option<ErrorSummary>,
 }
 
 /// The camera orbit: the preset's eye turned about the up axis through the target, in
@@ -91,6 +98,7 @@ pub fn orbit(view: &FrameView, n: usize) -> Vec<FrameView> {
 struct References {
     exact: Vec<(Vec<f32>, image::RgbaImage)>,
     smooth: Vec<(Vec<f32>, image::RgbaImage)>,
+    distortion: ErrorSummary,
 }
 
 fn summarize(
@@ -116,6 +124,7 @@ fn scene_variant(
     subdivisions: Option<u32>,
     size: (u32, u32),
     loose: bool,
+    scale_factor: f32,
 ) -> anyhow::Result<Scene> {
     let mut desc =
         presets::preset_desc(name).ok_or_else(|| anyhow::anyhow!("unknown preset {name:?}"))?;
@@ -128,6 +137,9 @@ fn scene_variant(
     desc.render.width = size.0;
     desc.render.height = size.1;
     desc.shell.loose = loose;
+    if let Some(d) = desc.displacement.as_mut() {
+        d.scale *= scale_factor;
+    }
     Ok(desc.build(name, std::path::Path::new("."))?)
 }
 
@@ -146,8 +158,12 @@ pub fn run(
     for name in &spec.presets {
         for &sub in &subdivisions {
             for &size in &spec.sizes {
-                for &loose in &spec.loose {
-                    let scene = scene_variant(name, sub, size, loose)?;
+                for (&loose, &factor) in spec
+                    .loose
+                    .iter()
+                    .flat_map(|l| spec.scale_factors.iter().map(move |f| (l, f)))
+                {
+                    let scene = scene_variant(name, sub, size, loose, factor)?;
                     anyhow::ensure!(scene.heights.is_some(), "{name} has no displacement");
                     let base = FrameView::from_scene(&scene);
                     let views = orbit(&base, spec.views.max(1));
@@ -206,6 +222,7 @@ pub fn run(
                             let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
                             let res = ConfigResult {
                                 preset: name.clone(),
+                                scale: scene.scale(),
                                 samples: n,
                                 subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
                                 width: size.0,
@@ -230,6 +247,7 @@ pub fn run(
                                 vs_smooth: refs
                                     .as_ref()
                                     .map(|_| summarize(&sm, scene.scale() as f64)),
+                                tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
                             };
                             progress(&res);
                             results.push(res);
@@ -275,5 +293,15 @@ fn references(
         let out = fl.render_one(&mut mesh, v)?;
         smooth.push((out.depth, out.color));
     }
-    Ok(References { exact, smooth })
+    let d: Vec<_> = exact
+        .iter()
+        .zip(&smooth)
+        .map(|((de, ce), (ds, cs))| (depth_error(ds, de), flip_mean(cs, ce) as f64, psnr(cs, ce)))
+        .collect();
+    let distortion = summarize(&d, scene.scale() as f64);
+    Ok(References {
+        exact,
+        smooth,
+        distortion,
+    })
 }
