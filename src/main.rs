@@ -16,7 +16,7 @@ use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use tetradisp::render::{FrameView, Renderer};
 use tetradisp::scene::file::Subdivisions;
 use tetradisp::scene::{load_scene as load_scene_file, presets, Scene};
-use tetradisp::shell::{Shell, ShellOptions};
+use tetradisp::shell::Shell;
 
 #[derive(Parser)]
 #[command(
@@ -636,18 +636,8 @@ fn reference(
         );
         return Ok(());
     }
-    let s = &scene.desc.shell;
     let view = frame_view(&scene);
-    let mut shell = Shell::build(
-        &scene.mesh,
-        heights,
-        scene.scale(),
-        ShellOptions {
-            loose: s.loose,
-            min_thickness: s.min_thickness,
-        },
-    );
-    shell.drop_empty_tetrahedra(heights, view.entry_tolerance);
+    let shell = Shell::for_scene(&scene, Some(view.entry_tolerance)).expect("has displacement");
     let t0 = std::time::Instant::now();
     let r = ExactReference::new(&shell, heights, scene.texture.as_ref());
     let img = r.render(&view);
@@ -719,20 +709,8 @@ fn compare(
 
 fn shell(args: &SceneArgs) -> anyhow::Result<()> {
     let scene = load_scene(args, "crater")?;
-    let heights = scene
-        .heights
-        .as_ref()
+    let shell = Shell::for_scene(&scene, None)
         .ok_or_else(|| InputError(format!("scene {} has no displacement", scene.name)))?;
-    let s = &scene.desc.shell;
-    let shell = Shell::build(
-        &scene.mesh,
-        heights,
-        scene.scale(),
-        ShellOptions {
-            loose: s.loose,
-            min_thickness: s.min_thickness,
-        },
-    );
     let st = &shell.stats;
     println!(
         "{}: {} triangles, {} prisms, {} tetrahedra, shell volume {:.6} (bounds: {}), mean thickness {:.6}, built in {:.3} ms",
@@ -741,7 +719,7 @@ fn shell(args: &SceneArgs) -> anyhow::Result<()> {
         st.prisms,
         st.tetrahedra,
         st.volume,
-        if s.loose { "loose [0,1]" } else { "tight" },
+        if scene.desc.shell.loose { "loose [0,1]" } else { "tight" },
         st.mean_thickness,
         st.build_ms
     );

@@ -16,7 +16,7 @@ use crate::render::mesh::MeshRenderer;
 use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::{FrameView, Renderer};
 use crate::scene::Scene;
-use crate::shell::{Shell, ShellOptions};
+use crate::shell::Shell;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct DecomposeResult {
@@ -33,22 +33,13 @@ pub struct DecomposeResult {
 /// Times the per-frame decomposition (projection, classification, emission into a
 /// preallocated buffer) of `scene`'s shell from its camera, on a rayon pool of `threads`.
 pub fn decompose(scene: &Scene, threads: usize, reps: usize) -> anyhow::Result<DecomposeResult> {
-    let heights = scene
-        .heights
-        .as_ref()
-        .ok_or_else(|| anyhow::anyhow!("{} has no displacement", scene.name))?;
-    let s = &scene.desc.shell;
-    let mut shell = Shell::build(
-        &scene.mesh,
-        heights,
-        scene.scale(),
-        ShellOptions {
-            loose: s.loose,
-            min_thickness: s.min_thickness,
-        },
+    anyhow::ensure!(
+        scene.heights.is_some(),
+        "{} has no displacement",
+        scene.name
     );
     let view = FrameView::from_scene(scene);
-    shell.drop_empty_tetrahedra(heights, view.entry_tolerance);
+    let shell = Shell::for_scene(scene, Some(view.entry_tolerance)).expect("has displacement");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

@@ -17,7 +17,7 @@ use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
 use crate::scene::file::{MeshKind, Subdivisions};
 use crate::scene::{presets, Scene};
-use crate::shell::{Shell, ShellOptions};
+use crate::shell::Shell;
 
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
@@ -266,17 +266,7 @@ fn references(
     views: &[FrameView],
 ) -> anyhow::Result<References> {
     let heights = scene.heights.as_ref().unwrap();
-    let s = &scene.desc.shell;
-    let mut shell = Shell::build(
-        &scene.mesh,
-        heights,
-        scene.scale(),
-        ShellOptions {
-            loose: s.loose,
-            min_thickness: s.min_thickness,
-        },
-    );
-    shell.drop_empty_tetrahedra(heights, views[0].entry_tolerance);
+    let shell = Shell::for_scene(scene, Some(views[0].entry_tolerance)).expect("has displacement");
     let exact = ExactReference::new(&shell, heights, scene.texture.as_ref());
     let exact: Vec<_> = views
         .iter()

@@ -511,19 +511,9 @@ impl TetraRenderer {
         let Some(heights) = &scene.heights else {
             return Ok(None);
         };
-        let s = &scene.desc.shell;
-        let mut shell = Shell::build(
-            &scene.mesh,
-            heights,
-            scene.scale(),
-            crate::shell::ShellOptions {
-                loose: s.loose,
-                min_thickness: s.min_thickness,
-            },
-        );
-        if !keep_empty {
-            shell.drop_empty_tetrahedra(heights, FrameView::from_scene(scene).entry_tolerance);
-        }
+        let tol = FrameView::from_scene(scene).entry_tolerance;
+        let shell =
+            Shell::for_scene(scene, (!keep_empty).then_some(tol)).expect("has displacement");
         Ok(Some(Self::new(
             device,
             frames,

@@ -113,6 +113,27 @@ impl Shell {
         }
     }
 
+    /// The shell a scene describes (its [shell] options), None without displacement. With
+    /// `drop_empty = Some(tol)` the tetrahedra that cannot hold a hit are dropped (see
+    /// [`Shell::drop_empty_tetrahedra`]).
+    pub fn for_scene(scene: &crate::scene::Scene, drop_empty: Option<f32>) -> Option<Self> {
+        let heights = scene.heights.as_ref()?;
+        let s = &scene.desc.shell;
+        let mut shell = Self::build(
+            &scene.mesh,
+            heights,
+            scene.scale(),
+            ShellOptions {
+                loose: s.loose,
+                min_thickness: s.min_thickness,
+            },
+        );
+        if let Some(tol) = drop_empty {
+            shell.drop_empty_tetrahedra(heights, tol);
+        }
+        Some(shell)
+    }
+
     /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one base
     /// vertex per shell vertex, flat frames.
     pub fn from_parts(vertices: Vec<ShellVertex>, tetrahedra: Vec<[u32; 4]>) -> Self {
