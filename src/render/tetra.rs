@@ -181,12 +181,16 @@ impl TetraRenderer {
         let ring = &frames.ring;
         let (au, av) = wrap_modes(heights.wrap);
         let mips = heights.combined_texture_mips();
-        // Bilinear on the base level only: the ray cast must see the map the reference sees.
-        let base: &[u8] = bytemuck::cast_slice(&mips[0].2);
+        // The whole mip chain is uploaded (for renderers that filter it), but this sampler
+        // reads the base level, bilinear: the ray cast must see the map the reference sees.
+        let levels: Vec<(u32, u32, &[u8])> = mips
+            .iter()
+            .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 4], u8>(d)))
+            .collect();
         let height = Texture::new(
             device,
             vk::Format::R32G32B32A32_SFLOAT,
-            &[(mips[0].0, mips[0].1, base)],
+            &levels,
             SamplerDesc {
                 address_u: au,
                 address_v: av,
