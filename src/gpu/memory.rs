@@ -8,6 +8,27 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::{Device, GpuError};
 
+fn allocate(
+    device: &Device,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+    name: &str,
+) -> Result<Allocation, GpuError> {
+    device
+        .allocator
+        .lock()
+        .unwrap()
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))
+}
+
 pub struct Buffer {
     device: Arc<Device>,
     pub raw: vk::Buffer,
@@ -31,21 +52,10 @@ impl Buffer {
         let raw = unsafe { device.raw.create_buffer(&info, None) }?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
-        let allocation = device
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| {
+        let allocation =
+            allocate(device, requirements, location, true, name).inspect_err(|_| {
                 // SAFETY: `raw` has no memory bound and is not in use.
                 unsafe { device.raw.destroy_buffer(raw, None) };
-                GpuError::Allocation(format!("{name}: {e}"))
             })?;
         // SAFETY: the allocation satisfies `requirements` of `raw`.
         unsafe {
@@ -136,21 +146,10 @@ impl Image {
         let raw = unsafe { device.raw.create_image(&info, None) }?;
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = device
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| {
+        let allocation = allocate(device, requirements, MemoryLocation::GpuOnly, false, name)
+            .inspect_err(|_| {
                 // SAFETY: `raw` has no memory and is unused.
                 unsafe { device.raw.destroy_image(raw, None) };
-                GpuError::Allocation(format!("{name}: {e}"))
             })?;
         // SAFETY: the allocation satisfies `requirements` of `raw`.
         unsafe {

@@ -207,14 +207,11 @@ mod tests {
     fn tangents_follow_dp_du() {
         for m in [cylinder(0.5, 1.0, 0.5, 16, 2), sphere(1.0, 16, 8)] {
             for t in &m.triangles {
-                let [a, b, c] = t.map(|i| i as usize);
-                let (e1, e2) = (
-                    m.positions[b] - m.positions[a],
-                    m.positions[c] - m.positions[a],
-                );
-                let (d1, d2) = (m.uvs[b] - m.uvs[a], m.uvs[c] - m.uvs[a]);
-                let det = d1.x * d2.y - d2.x * d1.y;
-                let dpdu = ((e1 * d2.y - e2 * d1.y) / det).normalize();
+                let a = t[0] as usize;
+                let dpdu = crate::scene::mesh::uv_derivatives(&m, t)
+                    .unwrap()
+                    .0
+                    .normalize();
                 assert!(
                     dpdu.dot(m.tangents[a]) > 0.8,
                     "tangent disagrees with dP/du"

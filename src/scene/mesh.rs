@@ -184,24 +184,32 @@ pub fn angle_weighted_normals(
         .collect()
 }
 
+/// The parametrisation's derivatives (dP/du, dP/dv) over triangle `t`, None where its uvs
+/// are degenerate.
+pub fn uv_derivatives(m: &Mesh, t: &[u32; 3]) -> Option<(Vec3, Vec3)> {
+    let [a, b, c] = t.map(|i| i as usize);
+    let (e1, e2) = (
+        m.positions[b] - m.positions[a],
+        m.positions[c] - m.positions[a],
+    );
+    let (d1, d2) = (m.uvs[b] - m.uvs[a], m.uvs[c] - m.uvs[a]);
+    let det = d1.x * d2.y - d2.x * d1.y;
+    if det.abs() < 1e-20 {
+        return None;
+    }
+    Some(((e1 * d2.y - e2 * d1.y) / det, (e2 * d1.x - e1 * d2.x) / det))
+}
+
 /// Tangents along dP/du from the uv parametrisation, Gram–Schmidt against the normal; an
 /// arbitrary perpendicular where the uvs give no direction.
 pub fn tangents_from_uvs(m: &Mesh) -> Vec<Vec3> {
     let mut acc = vec![Vec3::ZERO; m.positions.len()];
     if !m.uvs.is_empty() {
         for t in &m.triangles {
-            let [a, b, c] = t.map(|i| i as usize);
-            let (e1, e2) = (
-                m.positions[b] - m.positions[a],
-                m.positions[c] - m.positions[a],
-            );
-            let (d1, d2) = (m.uvs[b] - m.uvs[a], m.uvs[c] - m.uvs[a]);
-            let det = d1.x * d2.y - d2.x * d1.y;
-            if det.abs() < 1e-20 {
+            let Some((dpdu, _)) = uv_derivatives(m, t) else {
                 continue;
-            }
-            let dpdu = (e1 * d2.y - e2 * d1.y) / det;
-            for i in [a, b, c] {
+            };
+            for i in t.map(|i| i as usize) {
                 acc[i] += dpdu;
             }
         }

@@ -6,6 +6,7 @@
 
 use glam::Vec3;
 
+use crate::scene::mesh::uv_derivatives;
 use crate::scene::Mesh;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,20 +29,15 @@ pub fn surface_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
     let mut pv = vec![Vec3::ZERO; ids];
     let mut weight = vec![0f32; ids];
     for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| i as usize);
-        let (e1, e2) = (
-            mesh.positions[b] - mesh.positions[a],
-            mesh.positions[c] - mesh.positions[a],
-        );
-        let (d1, d2) = (mesh.uvs[b] - mesh.uvs[a], mesh.uvs[c] - mesh.uvs[a]);
-        let det = d1.x * d2.y - d2.x * d1.y;
-        if det.abs() < 1e-20 {
+        let Some((dpdu, dpdv)) = uv_derivatives(mesh, t) else {
             continue;
-        }
+        };
+        let [a, b, c] = t.map(|i| i as usize);
         // Area weighting: larger triangles say more about the local parametrisation.
-        let area = 0.5 * e1.cross(e2).length();
-        let dpdu = (e1 * d2.y - e2 * d1.y) / det;
-        let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+        let area = 0.5
+            * (mesh.positions[b] - mesh.positions[a])
+                .cross(mesh.positions[c] - mesh.positions[a])
+                .length();
         for i in [a, b, c] {
             let w = mesh.weld[i] as usize;
             pu[w] += dpdu * area;
