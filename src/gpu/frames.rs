@@ -32,6 +32,28 @@ pub struct FrameSlot {
 
 impl FrameSlot {
     fn new(device: &Arc<Device>, index: usize, set: vk::DescriptorSet) -> Result<Self, GpuError> {
+        // Owned (RAII) parts first, so a failure below leaks nothing they hold.
+        let uniforms = Buffer::new(
+            device,
+            std::mem::size_of::<FrameUniforms>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+            &format!("frame {index} uniforms"),
+        )?;
+        let gpu = GpuTimer::new(device, &format!("frame {index}"))?;
+        let buffer_info = [vk::DescriptorBufferInfo {
+            buffer: uniforms.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&buffer_info)];
+        // SAFETY: `set` is unused by the GPU (fresh); the buffer is live.
+        unsafe { device.raw.update_descriptor_sets(&write, &[]) };
+        device.set_name(set, &format!("frame {index} descriptor set"));
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(device.queue_family)
             .flags(vk::CommandPoolCreateFlags::TRANSIENT);
@@ -51,32 +73,12 @@ impl FrameSlot {
         device.set_name(pool, &format!("frame {index} command pool"));
         device.set_name(cmd, &format!("frame {index} command buffer"));
         device.set_name(fence, &format!("frame {index} fence"));
-        let uniforms = Buffer::new(
-            device,
-            std::mem::size_of::<FrameUniforms>() as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            MemoryLocation::CpuToGpu,
-            &format!("frame {index} uniforms"),
-        )?;
-        let buffer_info = [vk::DescriptorBufferInfo {
-            buffer: uniforms.raw,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
-        let write = [vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer_info)];
-        // SAFETY: `set` is unused by the GPU (fresh); the buffer is live.
-        unsafe { device.raw.update_descriptor_sets(&write, &[]) };
-        device.set_name(set, &format!("frame {index} descriptor set"));
         Ok(Self {
             device: device.clone(),
             pool,
             cmd,
             fence,
-            gpu: GpuTimer::new(device, &format!("frame {index}"))?,
+            gpu,
             cpu: CpuTimer::default(),
             uniforms,
             frame_set: set,
