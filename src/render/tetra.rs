@@ -536,13 +536,13 @@ impl TetraRenderer {
         bytes: u64,
         usage: vk::BufferUsageFlags,
         location: MemoryLocation,
-        name: &str,
+        name: impl FnOnce() -> String,
     ) -> Result<(), GpuError> {
         if buffer.as_ref().is_some_and(|b| b.size >= bytes) {
             return Ok(());
         }
         let size = (bytes + bytes / 2).max(64 * 1024);
-        *buffer = Some(Buffer::new(device, size, usage, location, name)?);
+        *buffer = Some(Buffer::new(device, size, usage, location, &name())?);
         Ok(())
     }
 
@@ -585,7 +585,7 @@ impl Renderer for TetraRenderer {
             bytes,
             usage,
             MemoryLocation::CpuToGpu,
-            &format!("pt staging slot {i}"),
+            || format!("pt staging slot {i}"),
         )?;
         if staged {
             Self::ensure(
@@ -596,7 +596,7 @@ impl Renderer for TetraRenderer {
                     | vk::BufferUsageFlags::VERTEX_BUFFER
                     | vk::BufferUsageFlags::INDEX_BUFFER,
                 MemoryLocation::GpuOnly,
-                &format!("pt vertices slot {i}"),
+                || format!("pt vertices slot {i}"),
             )?;
         }
         Self::ensure(
@@ -605,7 +605,7 @@ impl Renderer for TetraRenderer {
             near_bytes,
             vk::BufferUsageFlags::VERTEX_BUFFER,
             MemoryLocation::CpuToGpu,
-            &format!("near faces slot {i}"),
+            || format!("near faces slot {i}"),
         )?;
         {
             let staging = slot
