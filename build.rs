@@ -54,7 +54,7 @@ fn main() {
                 let file_name = path.file_name().unwrap().to_string_lossy().into_owned();
                 let spv = out_dir.join(format!("{file_name}.spv"));
                 std::fs::write(&spv, &compiled.spirv).expect("write SPIR-V");
-                let const_name = file_name.replace('.', "_").replace('-', "_").to_uppercase();
+                let const_name = file_name.replace(['.', '-'], "_").to_uppercase();
                 writeln!(
                     table,
                     "/// SPIR-V of `glsl/{file_name}`.\npub const {const_name}: &[u8] = include_bytes!({:?});",

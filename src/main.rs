@@ -661,8 +661,8 @@ fn reference(
 }
 
 fn compare(
-    reference: &PathBuf,
-    test: &PathBuf,
+    reference: &std::path::Path,
+    test: &std::path::Path,
     images: Option<&[PathBuf]>,
     scale: Option<f64>,
     heatmap: Option<&PathBuf>,

@@ -190,6 +190,9 @@ impl CpuTimer {
     }
 }
 
+/// One frame's GPU results: scope times, begin timestamps (ms from the first), pass statistics.
+pub type Collected = (Vec<ScopeTime>, Vec<f64>, Vec<PassStats>);
+
 struct GpuScope {
     name: String,
     depth: u32,
@@ -341,7 +344,7 @@ impl GpuTimer {
 
     /// Reads this frame's results (call after its fence signalled), then resets the pools
     /// from the host for the next use of this frame slot.
-    pub fn collect(&mut self) -> Result<(Vec<ScopeTime>, Vec<f64>, Vec<PassStats>), GpuError> {
+    pub fn collect(&mut self) -> Result<Collected, GpuError> {
         assert!(self.stack.is_empty(), "GPU scopes left open");
         let mut times = Vec::new();
         let mut begins = Vec::new();

@@ -92,6 +92,8 @@ pub fn classify(t: &[u32; 4], clip: &[Vec4], ndc: &[Vec2], near: f32, far: f32) 
     {
         return TetClass::Culled;
     }
+    // Negated on purpose: a NaN w (broken input) takes the guarded per-fragment path too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if c.iter().any(|v| !(v.w >= near)) {
         return TetClass::Near;
     }
@@ -105,7 +107,7 @@ pub fn classify(t: &[u32; 4], clip: &[Vec4], ndc: &[Vec2], near: f32, far: f32) 
     let fronts = front.iter().filter(|&&f| f).count();
     match fronts {
         1 | 3 => {
-            let odd = if fronts == 1 { true } else { false };
+            let odd = fronts == 1;
             let m = front.iter().position(|&f| f == odd).unwrap();
             let f = FACES[m];
             TetClass::One {
