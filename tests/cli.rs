@@ -99,3 +99,122 @@ fn unknown_preset_is_exit_code_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope"));
 }
+
+#[test]
+fn wireframe_overlay_and_direct_upload_are_validation_clean() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-wire-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = tetradisp()
+        .args([
+            "--validate",
+            "render",
+            "--preset",
+            "earth",
+            "--size",
+            "64x64",
+            "--warmup",
+            "1",
+            "--wireframe",
+            "--upload",
+            "direct",
+            "-o",
+        ])
+        .arg(dir.join("e.png"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    assert!(image::open(dir.join("e.png")).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn reference_compare_and_bench_commands_produce_their_outputs() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        let out = tetradisp().args(args).current_dir(&dir).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {stderr}");
+        assert!(
+            !stderr.contains("vulkan:"),
+            "{args:?}: validation messages: {stderr}"
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    run(&[
+        "reference",
+        "--preset",
+        "crater",
+        "--size",
+        "48x48",
+        "-o",
+        "r.png",
+        "--depth-out",
+        "r.pfm",
+    ]);
+    run(&[
+        "render",
+        "--preset",
+        "crater",
+        "--size",
+        "48x48",
+        "--warmup",
+        "0",
+        "-o",
+        "g.png",
+        "--depth-out",
+        "g.pfm",
+    ]);
+    let cmp = run(&[
+        "compare",
+        "r.pfm",
+        "g.pfm",
+        "--images",
+        "r.png",
+        "g.png",
+        "--scale",
+        "0.12",
+        "--heatmap",
+        "h.png",
+    ]);
+    assert!(
+        cmp.contains("coverage mismatch") && cmp.contains("FLIP mean"),
+        "{cmp}"
+    );
+    assert!(dir.join("h.png").exists());
+    let report = run(&[
+        "--validate",
+        "bench",
+        "--presets",
+        "crater",
+        "--samples",
+        "2,4",
+        "--sizes",
+        "48x48",
+        "--views",
+        "2",
+        "--warmup",
+        "0",
+        "--frames",
+        "1",
+        "--quiet",
+        "--out",
+        "b",
+    ]);
+    assert!(
+        report.contains("## crater") && report.contains("Tetrahedral-mapping distortion"),
+        "{report}"
+    );
+    for f in ["results.json", "results.csv", "report.md", "plot.svg"] {
+        assert!(dir.join("b").join(f).exists(), "bench did not write {f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        3,
+        "header + one row per sample count: {csv}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
