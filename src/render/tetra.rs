@@ -415,6 +415,10 @@ impl TetraRenderer {
         near.set_layouts = vec![ring.frame_set_layout, texture_layout, tet_layout];
         near.fragment_constants = vec![(0, samples)];
         near.color_formats = vec![GBUFFER_FORMAT];
+        // Only the faces turned away from the eye: each pixel of the tetrahedron is covered
+        // by exactly one of them, also with the eye inside (culling the other set leaves
+        // holes there, which the closed-sphere test shows).
+        near.cull_mode = vk::CullModeFlags::FRONT;
         let near_pipeline = Pipeline::new(device, &near)?;
 
         let mut resolve = PipelineDesc::new(
