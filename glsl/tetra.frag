@@ -1,6 +1,6 @@
 #version 460
 // Misses terminate instead of demoting to helpers: nothing after the march needs
-// derivatives, and terminated lanes skip the shading that helpers would still run.
+// derivatives, and terminated lanes skip the normal and G-buffer work helpers would do.
 #extension GL_EXT_terminate_invocation : require
 #include "raycast.glsl"
 
@@ -9,7 +9,6 @@ layout(location = 1) in vec4 v_back;
 layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
-
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
