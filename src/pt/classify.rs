@@ -373,6 +373,18 @@ mod tests {
         a.abs() / 2.0
     }
 
+    /// Looks down −z from z = 5 at the origin (the random tetrahedra sit in [−1, 1]³).
+    fn test_camera() -> Camera {
+        Camera {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0, 0.0, 0.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 60.0,
+            near: 0.1,
+            far: 100.0,
+        }
+    }
+
     fn single_tet_shell(p: [Vec3; 4]) -> Shell {
         let vertices = p
             .iter()
@@ -397,14 +409,7 @@ mod tests {
     #[test]
     fn pieces_tile_the_projection() {
         let mut r = rng(42);
-        let cam = Camera {
-            eye: [0.0, 0.0, 5.0],
-            target: [0.0, 0.0, 0.0],
-            up: [0.0, 1.0, 0.0],
-            fov_y_deg: 60.0,
-            near: 0.1,
-            far: 100.0,
-        };
+        let cam = test_camera();
         let vp = cam.proj(1.0) * cam.view();
         let (mut ones, mut twos) = (0, 0);
         for _ in 0..5000 {
@@ -461,14 +466,7 @@ mod tests {
 
     #[test]
     fn degenerate_projections_never_give_nan() {
-        let cam = Camera {
-            eye: [0.0, 0.0, 5.0],
-            target: [0.0, 0.0, 0.0],
-            up: [0.0, 1.0, 0.0],
-            fov_y_deg: 60.0,
-            near: 0.1,
-            far: 100.0,
-        };
+        let cam = test_camera();
         let vp: Mat4 = cam.proj(1.0) * cam.view();
         let cases = [
             // A vertex straight behind another (coincident projections).

@@ -146,6 +146,11 @@ impl Mesh {
     }
 }
 
+/// Number of distinct welded ids (ids are dense from 0), the size of per-id tables.
+pub fn weld_count(weld: &[u32]) -> usize {
+    weld.iter().copied().max().map_or(0, |m| m as usize + 1)
+}
+
 /// Welded id per vertex: vertices at bit-identical positions share an id (ids are dense and
 /// ordered by first appearance).
 pub fn weld_by_position(positions: &[Vec3]) -> Vec<u32> {
@@ -166,8 +171,7 @@ pub fn angle_weighted_normals(
     triangles: &[[u32; 3]],
     weld: &[u32],
 ) -> Vec<Vec3> {
-    let ids = weld.iter().copied().max().map_or(0, |m| m as usize + 1);
-    let mut acc = vec![Vec3::ZERO; ids];
+    let mut acc = vec![Vec3::ZERO; weld_count(weld)];
     for t in triangles {
         let p = t.map(|i| positions[i as usize]);
         let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();

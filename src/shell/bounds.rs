@@ -12,12 +12,7 @@ use crate::scene::Mesh;
 /// hminᵢ is a minimum over a set that includes T's footprint (likewise for hmax).
 pub fn tight_bounds(mesh: &Mesh, heights: &HeightMap, min_thickness: f32) -> Vec<(f32, f32)> {
     let pyramid = heights.min_max_pyramid();
-    let ids = mesh
-        .weld
-        .iter()
-        .copied()
-        .max()
-        .map_or(0, |m| m as usize + 1);
+    let ids = crate::scene::mesh::weld_count(&mesh.weld);
     let mut per_id = vec![(f32::INFINITY, f32::NEG_INFINITY); ids];
     for t in &mesh.triangles {
         let uv = t.map(|i| mesh.uvs[i as usize]);

@@ -19,12 +19,7 @@ pub struct SurfaceFrame {
 
 /// Frames per vertex, accumulated per welded id so seam duplicates shade alike.
 pub fn surface_frames(mesh: &Mesh) -> Vec<SurfaceFrame> {
-    let ids = mesh
-        .weld
-        .iter()
-        .copied()
-        .max()
-        .map_or(0, |m| m as usize + 1);
+    let ids = crate::scene::mesh::weld_count(&mesh.weld);
     let mut pu = vec![Vec3::ZERO; ids];
     let mut pv = vec![Vec3::ZERO; ids];
     let mut weight = vec![0f32; ids];
