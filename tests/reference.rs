@@ -236,7 +236,7 @@ fn gpu_depth(t: &common::GpuTest, sc: &Scene, samples: u32) -> Vec<f32> {
         &t.device,
         &fl,
         &sc,
-        TetraOptions::for_device(&t.device, samples),
+        TetraOptions::for_device(&t.device),
         false,
     )
     .unwrap()
@@ -253,15 +253,15 @@ fn gpu_depth(t: &common::GpuTest, sc: &Scene, samples: u32) -> Vec<f32> {
 fn gpu_converges_to_the_exact_reference() {
     let t = common::gpu();
     for name in ["crater", "half-donut"] {
-        let mut sc = presets::preset(name).unwrap().unwrap();
+        let mut sc = presets::scene(name).unwrap();
         sc.desc.render.width = 128;
         sc.desc.render.height = 128;
         let mut shell = shell_of(&sc);
         let view = FrameView::from_scene(&sc);
         shell.drop_empty_tetrahedra(sc.heights.as_ref().unwrap(), view.entry_tolerance);
         let exact = ExactReference::new(&shell, sc.heights.as_ref().unwrap(), None).render(&view);
-        let e4 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 4));
-        let e64 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 64));
+        let e4 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 4), 128);
+        let e64 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 64), 128);
         let longest = shell
             .tetrahedra
             .iter()

@@ -194,7 +194,7 @@ fn obj_errors_name_the_problem() {
 #[test]
 fn presets_dump_to_toml_that_rebuilds_them() {
     for (name, _) in presets::PRESETS {
-        let desc = presets::preset_desc(name).unwrap();
+        let desc = presets::lookup(name).unwrap();
         let text = desc.to_toml();
         let back =
             SceneDesc::from_toml(&text, "dump").unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));

@@ -265,7 +265,7 @@ fn cylinder_and_sphere_seams_split_consistently() {
 #[test]
 fn presets_match_their_own_welding() {
     for name in ["head", "earth"] {
-        let scene = presets::preset(name).unwrap().unwrap();
+        let scene = presets::scene(name).unwrap();
         let shell = Shell::build(
             &scene.mesh,
             scene.heights.as_ref().unwrap(),
@@ -335,9 +335,7 @@ fn tight_bounds_are_conservative() {
 #[test]
 fn every_preset_builds_a_shell() {
     for (name, _) in presets::PRESETS {
-        let scene = presets::preset(name)
-            .unwrap()
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let scene = presets::scene(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         let Some(map) = &scene.heights else {
             assert_eq!(*name, "plane");
             continue;

@@ -25,7 +25,7 @@ fn render_views(
 ) -> Vec<RenderOutput> {
     let (w, h) = (views[0].width, views[0].height);
     let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
-    let mut options = TetraOptions::for_device(&t.device, scene.desc.render.samples);
+    let mut options = TetraOptions::for_device(&t.device);
     options.upload = upload;
     let mut r = TetraRenderer::for_scene(&t.device, &frames, scene, options, false)
         .unwrap()
@@ -344,7 +344,7 @@ fn presets_match_their_reference_images() {
     let t = common::gpu();
     {
         for name in ["half-donut", "crater", "head", "earth"] {
-            let mut sc = tetradisp::scene::presets::preset(name).unwrap().unwrap();
+            let mut sc = tetradisp::scene::presets::scene(name).unwrap();
             sc.desc.render.width = 128;
             sc.desc.render.height = 128;
             let view = FrameView::from_scene(&sc);

@@ -7,9 +7,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::bench::stats::median_p95;
-use crate::gpu::shaders::{NearVertex, PtVertex};
 use crate::gpu::timing::FrameReport;
 use crate::gpu::Device;
+use crate::layout::{NearVertex, PtVertex};
 use crate::pt::Decomposer;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
@@ -17,6 +17,7 @@ use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::{FrameView, Renderer};
 use crate::scene::Scene;
 use crate::shell::Shell;
+use crate::{Error, Result};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct DecomposeResult {
@@ -32,17 +33,14 @@ pub struct DecomposeResult {
 
 /// Times the per-frame decomposition (projection, classification, emission into a
 /// preallocated buffer) of `scene`'s shell from its camera, on a rayon pool of `threads`.
-pub fn decompose(scene: &Scene, threads: usize, reps: usize) -> anyhow::Result<DecomposeResult> {
-    anyhow::ensure!(
-        scene.heights.is_some(),
-        "{} has no displacement",
-        scene.name
-    );
+pub fn decompose(scene: &Scene, threads: usize, reps: usize) -> Result<DecomposeResult> {
     let view = FrameView::from_scene(scene);
-    let shell = Shell::for_scene(scene, Some(view.entry_tolerance)).expect("has displacement");
+    let shell = Shell::for_scene(scene, Some(view.entry_tolerance))
+        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .build()?;
+        .build()
+        .map_err(|e| Error::Runtime(format!("thread pool: {e}")))?;
     let vp = view.view_proj();
     // Mesh order, as the renderer uses on CPU devices (see TetraOptions::front_to_back).
     let mut d = Decomposer::new(false);
@@ -114,13 +112,13 @@ pub fn frames(
     upload: UploadMode,
     rounds: usize,
     per_round: usize,
-) -> anyhow::Result<FrameBreakdown> {
+) -> Result<FrameBreakdown> {
     let view = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
-    let mut options = TetraOptions::for_device(device, view.samples);
+    let mut options = TetraOptions::for_device(device);
     options.upload = upload;
     let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, false)?
-        .ok_or_else(|| anyhow::anyhow!("{} has no displacement", scene.name))?;
+        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
     fl.run(&mut tetra, &view, 0, 5)?;
     fl.run(&mut mesh, &view, 0, 5)?;

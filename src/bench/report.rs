@@ -4,10 +4,16 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Context;
-
 use crate::bench::sweep::{ConfigResult, SweepSpec};
 use crate::gpu::DeviceInfo;
+use crate::{Error, Result};
+
+/// Appends one formatted line (writing into a String cannot fail).
+macro_rules! out {
+    ($s:expr $(, $($t:tt)*)?) => {{
+        let _ = writeln!($s $(, $($t)*)?);
+    }};
+}
 
 /// Indices of the configurations on the Pareto front of (time, error) within `group`:
 /// no other point is at least as fast and at least as accurate, and strictly one of them.
@@ -34,16 +40,16 @@ pub fn write_all(
     device: &DeviceInfo,
     results: &[ConfigResult],
     wall_s: f64,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, format!("creating: {e}")))?;
     let w = |name: &str, text: String| {
-        std::fs::write(dir.join(name), text)
-            .with_context(|| format!("writing {}", dir.join(name).display()))
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| Error::file(&p, format!("writing: {e}")))
     };
-    w(
-        "results.json",
-        serde_json::to_string_pretty(&serde_json::json!({ "device": device, "results": results }))?,
-    )?;
+    let json =
+        serde_json::to_string_pretty(&serde_json::json!({ "device": device, "results": results }))
+            .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
+    w("results.json", json)?;
     w("results.csv", csv(results))?;
     w("report.md", markdown(spec, device, results, wall_s))?;
     w("plot.svg", svg(results))?;
@@ -66,7 +72,7 @@ fn csv(results: &[ConfigResult]) -> String {
             ),
             None => ",,,,,,".into(),
         };
-        writeln!(
+        out!(
             s,
             "{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
@@ -90,8 +96,7 @@ fn csv(results: &[ConfigResult]) -> String {
             r.fragments_per_covered_pixel,
             e(&r.vs_exact),
             e(&r.vs_smooth)
-        )
-        .unwrap();
+        );
     }
     s
 }
@@ -104,8 +109,8 @@ fn markdown(
 ) -> String {
     let mut s = String::new();
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
-    writeln!(s, "# tetradisp bench\n").unwrap();
-    writeln!(
+    out!(s, "# tetradisp bench\n");
+    out!(
         s,
         "- device: {} ({}, {}), Vulkan {}, timestampPeriod {} ns",
         device.name,
@@ -113,33 +118,30 @@ fn markdown(
         device.driver_info,
         device.api_version,
         device.timestamp_period
-    )
-    .unwrap();
-    writeln!(
+    );
+    out!(
         s,
         "- machine: {cpus} CPU threads visible; {}",
         std::env::consts::ARCH
-    )
-    .unwrap();
-    writeln!(
+    );
+    out!(
         s,
         "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
         spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.views, spec.warmup, spec.frames, wall_s
-    )
-    .unwrap();
-    writeln!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n").unwrap();
+    );
+    out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();
     for p in presets {
-        writeln!(s, "## {p}\n").unwrap();
-        writeln!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | depth mean | p99 |").unwrap();
-        writeln!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+        out!(s, "## {p}\n");
+        out!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | depth mean | p99 |");
+        out!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
                 r.vs_exact.clone().unwrap_or_default(),
                 r.vs_smooth.clone().unwrap_or_default(),
             );
-            writeln!(
+            out!(
                 s,
                 "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {:.2e} | {:.2e} |",
                 r.samples,
@@ -166,18 +168,16 @@ fn markdown(
                 m.coverage_mismatch_pct,
                 m.depth_mean,
                 m.depth_p99
-            )
-            .unwrap();
+            );
         }
-        writeln!(s).unwrap();
+        out!(s);
     }
-    writeln!(s, "## Tetrahedral-mapping distortion (exact tetrahedral reference against the smooth shell)\n").unwrap();
-    writeln!(
+    out!(s, "## Tetrahedral-mapping distortion (exact tetrahedral reference against the smooth shell)\n");
+    out!(
         s,
         "| preset | s | subdiv | shell | coverage mismatch % | depth mean | p99 | max | mean / s |"
-    )
-    .unwrap();
-    writeln!(s, "|---|---:|---|---|---:|---:|---:|---:|---:|").unwrap();
+    );
+    out!(s, "|---|---:|---|---|---:|---:|---:|---:|---:|");
     let mut seen = Vec::new();
     for r in results {
         let key = (
@@ -192,7 +192,7 @@ fn markdown(
         }
         seen.push(key);
         if let Some(d) = &r.tetra_distortion {
-            writeln!(
+            out!(
                 s,
                 "| {} | {:.4} | {} | {} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 r.preset,
@@ -204,11 +204,10 @@ fn markdown(
                 d.depth_p99,
                 d.depth_max,
                 d.depth_mean_rel
-            )
-            .unwrap();
+            );
         }
     }
-    writeln!(s, "\n![GPU time against error](plot.svg)").unwrap();
+    out!(s, "\n![GPU time against error](plot.svg)");
     s
 }
 
@@ -244,42 +243,38 @@ fn svg(results: &[ConfigResult]) -> String {
     let (ylo, yhi) = (ylo.floor(), yhi.ceil().max(ylo.floor() + 1.0));
     let px = |x: f64| m + (x / xmax) * (w - 2.0 * m);
     let py = |y: f64| h - m - ((y.log10() - ylo) / (yhi - ylo)) * (h - 2.0 * m);
-    writeln!(
+    out!(
         s,
         "<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>",
         h - m,
         w - m,
         h - m
-    )
-    .unwrap();
-    writeln!(
+    );
+    out!(
         s,
         "<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{}\" stroke=\"black\"/>",
         h - m
-    )
-    .unwrap();
+    );
     for k in 0..=5 {
         let x = xmax * k as f64 / 5.0;
-        writeln!(
+        out!(
             s,
             "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.1}</text>",
             px(x),
             h - m + 18.0
-        )
-        .unwrap();
+        );
     }
     for e in ylo as i32..=yhi as i32 {
         let y = 10f64.powi(e);
-        writeln!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{e}</text><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{}\" y2=\"{:.1}\" stroke=\"#ddd\"/>", m - 6.0, py(y) + 4.0, py(y), w - m, py(y)).unwrap();
+        out!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{e}</text><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{}\" y2=\"{:.1}\" stroke=\"#ddd\"/>", m - 6.0, py(y) + 4.0, py(y), w - m, py(y));
     }
-    writeln!(
+    out!(
         s,
         "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">GPU frame time, ms (median)</text>",
         w / 2.0,
         h - 15.0
-    )
-    .unwrap();
-    writeln!(s, "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">mean |Δdepth| / s vs exact reference</text>", h / 2.0, h / 2.0).unwrap();
+    );
+    out!(s, "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">mean |Δdepth| / s vs exact reference</text>", h / 2.0, h / 2.0);
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();
     for (ci, p) in presets.iter().enumerate() {
@@ -289,15 +284,15 @@ fn svg(results: &[ConfigResult]) -> String {
             .collect();
         let group: Vec<(f64, f64)> = idx.iter().map(|&i| pts[i]).collect();
         let mut front: Vec<usize> = pareto(&group).into_iter().map(|k| idx[k]).collect();
-        front.sort_by(|&a, &b| pts[a].0.partial_cmp(&pts[b].0).unwrap());
+        front.sort_by(|&a, &b| pts[a].0.total_cmp(&pts[b].0));
         let line: Vec<String> = front
             .iter()
             .map(|&i| format!("{:.1},{:.1}", px(pts[i].0), py(pts[i].1)))
             .collect();
-        writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2\" stroke-dasharray=\"6 3\"/>", line.join(" ")).unwrap();
+        out!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2\" stroke-dasharray=\"6 3\"/>", line.join(" "));
         for &i in &idx {
             let on = front.contains(&i);
-            writeln!(
+            out!(
                 s,
                 "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{}\" fill=\"{}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"{color}\">N={}</text>",
                 px(pts[i].0),
@@ -307,18 +302,16 @@ fn svg(results: &[ConfigResult]) -> String {
                 px(pts[i].0) + 7.0,
                 py(pts[i].1) - 6.0,
                 results[i].samples
-            )
-            .unwrap();
+            );
         }
-        writeln!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 110.0, m + 18.0 * ci as f64, w - m - 92.0, m + 18.0 * ci as f64 + 11.0).unwrap();
+        out!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 110.0, m + 18.0 * ci as f64, w - m - 92.0, m + 18.0 * ci as f64 + 11.0);
     }
-    writeln!(
+    out!(
         s,
         "<text x=\"{}\" y=\"{}\">filled, dashed: Pareto front</text>",
         w - m - 150.0,
         m + 18.0 * presets.len() as f64 + 14.0
-    )
-    .unwrap();
+    );
     s.push_str("</svg>\n");
     s
 }

@@ -6,7 +6,7 @@ pub fn median_p95(v: &[f64]) -> (f64, f64) {
         return (f64::NAN, f64::NAN);
     }
     let mut s = v.to_vec();
-    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    s.sort_by(f64::total_cmp);
     let rank = |q: f64| s[((s.len() - 1) as f64 * q).round() as usize];
     (rank(0.5), rank(0.95))
 }

@@ -12,12 +12,11 @@ use crate::reference::exact::ExactReference;
 use crate::reference::metrics::{depth_error, flip_mean, psnr};
 use crate::reference::smooth;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::mesh::MeshRenderer;
 use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
-use crate::scene::file::{MeshKind, Subdivisions};
 use crate::scene::{presets, Scene};
 use crate::shell::Shell;
+use crate::{Error, Result};
 
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
@@ -119,20 +118,29 @@ fn summarize(
     s
 }
 
+impl SweepSpec {
+    /// Configurations the sweep runs (the progress total).
+    pub fn configurations(&self) -> usize {
+        self.presets.len()
+            * self.subdivisions.len().max(1)
+            * self.sizes.len()
+            * self.loose.len()
+            * self.scale_factors.len()
+            * self.uploads.len()
+            * self.samples.len()
+    }
+}
+
 fn scene_variant(
     name: &str,
     subdivisions: Option<u32>,
     size: (u32, u32),
     loose: bool,
     scale_factor: f32,
-) -> anyhow::Result<Scene> {
-    let mut desc =
-        presets::preset_desc(name).ok_or_else(|| anyhow::anyhow!("unknown preset {name:?}"))?;
+) -> Result<Scene> {
+    let mut desc = presets::lookup(name)?;
     if let Some(n) = subdivisions {
-        desc.mesh.subdivisions = Some(match desc.mesh.kind {
-            MeshKind::Plane => Subdivisions::One(n),
-            _ => Subdivisions::Two([n, (n / 2).max(2)]),
-        });
+        desc = desc.with_subdivisions(n);
     }
     desc.render.width = size.0;
     desc.render.height = size.1;
@@ -143,12 +151,14 @@ fn scene_variant(
     Ok(desc.build(name, std::path::Path::new("."))?)
 }
 
-/// Runs the sweep; `progress` is called once per finished configuration.
+/// Runs the sweep; `progress` is called once per finished configuration. Per scene variant
+/// the shell, textures and renderer are built once; N and the upload mode change between
+/// configurations without rebuilding anything but a new pipeline variant.
 pub fn run(
     device: &Arc<Device>,
     spec: &SweepSpec,
     mut progress: impl FnMut(&ConfigResult),
-) -> anyhow::Result<Vec<ConfigResult>> {
+) -> Result<Vec<ConfigResult>> {
     let mut results = Vec::new();
     let subdivisions: Vec<Option<u32>> = if spec.subdivisions.is_empty() {
         vec![None]
@@ -164,7 +174,6 @@ pub fn run(
                     .flat_map(|l| spec.scale_factors.iter().map(move |f| (l, f)))
                 {
                     let scene = scene_variant(name, sub, size, loose, factor)?;
-                    anyhow::ensure!(scene.heights.is_some(), "{name} has no displacement");
                     let base = FrameView::from_scene(&scene);
                     let views = orbit(&base, spec.views.max(1));
                     let refs = if spec.errors {
@@ -173,15 +182,12 @@ pub fn run(
                         None
                     };
                     let mut fl = FrameLoop::new(device, size.0, size.1)?;
+                    let options = TetraOptions::for_device(device);
+                    let mut r = TetraRenderer::for_scene(device, &fl, &scene, options, false)?
+                        .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
                     for &upload in &spec.uploads {
+                        r.set_upload(upload);
                         for &n in &spec.samples {
-                            let mut scene_n = scene.clone();
-                            scene_n.desc.render.samples = n;
-                            let mut options = TetraOptions::for_device(device, n);
-                            options.upload = upload;
-                            let mut r =
-                                TetraRenderer::for_scene(device, &fl, &scene_n, options, false)?
-                                    .expect("has displacement");
                             let (mut frames, mut tris, mut fs, mut covered) =
                                 (Vec::new(), Vec::new(), Vec::new(), 0usize);
                             let (mut ex, mut sm) = (Vec::new(), Vec::new());
@@ -201,13 +207,13 @@ pub fn run(
                                 if let Some(refs) = &refs {
                                     let (d, c) = &refs.exact[vi];
                                     ex.push((
-                                        depth_error(d, &out.depth),
+                                        depth_error(d, &out.depth, size.0),
                                         flip_mean(c, &out.color) as f64,
                                         psnr(c, &out.color),
                                     ));
                                     let (d, c) = &refs.smooth[vi];
                                     sm.push((
-                                        depth_error(d, &out.depth),
+                                        depth_error(d, &out.depth, size.0),
                                         flip_mean(c, &out.color) as f64,
                                         psnr(c, &out.color),
                                     ));
@@ -260,13 +266,13 @@ pub fn run(
     Ok(results)
 }
 
-fn references(
-    device: &Arc<Device>,
-    scene: &Scene,
-    views: &[FrameView],
-) -> anyhow::Result<References> {
-    let heights = scene.heights.as_ref().unwrap();
-    let shell = Shell::for_scene(scene, Some(views[0].entry_tolerance)).expect("has displacement");
+fn references(device: &Arc<Device>, scene: &Scene, views: &[FrameView]) -> Result<References> {
+    let heights = scene
+        .heights
+        .as_ref()
+        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
+    let shell = Shell::for_scene(scene, Some(views[0].entry_tolerance))
+        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let exact = ExactReference::new(&shell, heights, scene.texture.as_ref());
     let exact: Vec<_> = views
         .iter()
@@ -275,18 +281,21 @@ fn references(
             (img.depth, img.color)
         })
         .collect();
-    let fine = smooth::tessellate(&scene.mesh, heights, scene.scale(), 0.5);
-    let mut fl = FrameLoop::new(device, views[0].width, views[0].height)?;
-    let mut mesh = MeshRenderer::new(device, &fl.ring, &fine)?;
-    let mut smooth = Vec::new();
-    for v in views {
-        let out = fl.render_one(&mut mesh, v)?;
-        smooth.push((out.depth, out.color));
-    }
+    let smooth: Vec<_> = smooth::render_views(device, scene, views)?
+        .into_iter()
+        .map(|o| (o.depth, o.color))
+        .collect();
+    let w = views[0].width;
     let d: Vec<_> = exact
         .iter()
         .zip(&smooth)
-        .map(|((de, ce), (ds, cs))| (depth_error(ds, de), flip_mean(cs, ce) as f64, psnr(cs, ce)))
+        .map(|((de, ce), (ds, cs))| {
+            (
+                depth_error(ds, de, w),
+                flip_mean(cs, ce) as f64,
+                psnr(cs, ce),
+            )
+        })
         .collect();
     let distortion = summarize(&d, scene.scale() as f64);
     Ok(References {

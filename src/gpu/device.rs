@@ -1,13 +1,16 @@
-//! Physical-device choice, the logical device, its queue and the memory allocator.
+//! Physical-device choice, the logical device, its queue, the memory allocator, deferred
+//! destruction and the fault-injection hook.
 
 use std::ffi::CStr;
 use std::mem::ManuallyDrop;
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use serde::Serialize;
 
+use crate::gpu::deferred::{DeferredQueue, Garbage};
 use crate::gpu::instance::{Instance, InstanceOptions};
 use crate::gpu::GpuError;
 
@@ -184,8 +187,19 @@ pub struct DeviceOptions {
     pub device_index: Option<usize>,
 }
 
-/// Owns the logical device, its queue and the allocator. Everything created from the
-/// device holds an `Arc<Device>`, so the device is destroyed last (then the instance).
+/// Counts every object creation and memory allocation (a "fault point") and can make the
+/// k-th one fail: the test hook that proves every constructor leak-free on its error paths.
+#[derive(Default)]
+pub struct FaultInjector {
+    calls: AtomicU64,
+    fail_at: AtomicU64,
+}
+
+/// Owns the logical device, its queue, the allocator and the deferred-destruction queue.
+/// Everything created from the device holds an `Arc<Device>`, so the device is destroyed
+/// last (then the instance). Teardown order (Drop): wait idle, destroy the deferred garbage
+/// (it may still hold allocations), drop the allocator (its memory blocks go back through
+/// this device), destroy the device.
 pub struct Device {
     pub instance: Arc<Instance>,
     pub physical: vk::PhysicalDevice,
@@ -196,6 +210,9 @@ pub struct Device {
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub debug_utils: Option<ash::ext::debug_utils::Device>,
     pub features: EnabledFeatures,
+    pub limits: DeviceLimits,
+    deferred: DeferredQueue,
+    faults: FaultInjector,
 }
 
 /// Optional features that were present and switched on.
@@ -206,6 +223,26 @@ pub struct EnabledFeatures {
     pub timestamps: bool,
 }
 
+/// Limits the project sizes things by.
+#[derive(Clone, Copy, Debug)]
+pub struct DeviceLimits {
+    pub max_image_dimension_2d: u32,
+    pub min_storage_buffer_offset_alignment: u64,
+    pub min_uniform_buffer_offset_alignment: u64,
+}
+
+/// Destroys a freshly created `ash::Device` unless construction completes.
+struct DeviceGuard(Option<ash::Device>);
+
+impl Drop for DeviceGuard {
+    fn drop(&mut self) {
+        if let Some(d) = self.0.take() {
+            // SAFETY: nothing was created from the device yet (construction failed).
+            unsafe { d.destroy_device(None) };
+        }
+    }
+}
+
 impl Device {
     pub fn new(options: &DeviceOptions) -> Result<Arc<Self>, GpuError> {
         let instance = Instance::new(&options.instance)?;
@@ -214,7 +251,14 @@ impl Device {
         let (physical, info) = devices[chosen].clone();
         let queue_family = info
             .graphics_queue_family
-            .expect("usable devices have a graphics queue");
+            .ok_or_else(|| GpuError::Unsuitable(info.name.clone()))?;
+        // SAFETY: a plain query on a physical device of this instance.
+        let props = unsafe { instance.raw.get_physical_device_properties(physical) };
+        let limits = DeviceLimits {
+            max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            min_storage_buffer_offset_alignment: props.limits.min_storage_buffer_offset_alignment,
+            min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
+        };
 
         let features = EnabledFeatures {
             pipeline_statistics: info.pipeline_statistics,
@@ -242,6 +286,7 @@ impl Device {
             .push_next(&mut v13);
         // SAFETY: `physical` comes from this instance; the create info outlives the call.
         let raw = unsafe { instance.raw.create_device(physical, &create, None) }?;
+        let mut guard = DeviceGuard(Some(raw.clone()));
         // SAFETY: queue 0 of a family we asked one queue of.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
@@ -254,6 +299,7 @@ impl Device {
             allocation_sizes: Default::default(),
         })
         .map_err(|e| GpuError::Allocation(e.to_string()))?;
+        guard.0 = None; // the Device below owns it now
         let debug_utils = instance
             .debug_utils
             .as_ref()
@@ -268,6 +314,9 @@ impl Device {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             debug_utils,
             features,
+            limits,
+            deferred: DeferredQueue::default(),
+            faults: FaultInjector::default(),
         });
         device.set_name(device.queue, "graphics queue");
         Ok(device)
@@ -309,14 +358,85 @@ impl Device {
         unsafe { self.raw.device_wait_idle() }?;
         Ok(())
     }
+
+    /// The allocator, also when a panic poisoned its lock (its state stays consistent:
+    /// gpu-allocator updates it before returning).
+    pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Live allocations of the allocator (leak checks in tests).
+    pub fn live_allocations(&self) -> usize {
+        self.allocator().generate_report().allocations.len()
+    }
+
+    /// Objects dropped but not yet destroyed (waiting for frames in flight).
+    pub fn pending_destruction(&self) -> usize {
+        self.deferred.pending()
+    }
+
+    /// Hands an owner's objects to the deferred queue (destroyed at once when nothing in
+    /// flight can use them).
+    pub(crate) fn retire(&self, garbage: Garbage) {
+        if let Some(g) = self.deferred.push(garbage) {
+            self.destroy(g);
+        }
+    }
+
+    /// A frame begins; its serial tags what is dropped while it may run.
+    pub(crate) fn frame_begun(&self) -> u64 {
+        self.deferred.begin_frame()
+    }
+
+    /// Frame `serial` retired (fence signalled or never submitted): destroys what waited on it.
+    pub(crate) fn frame_retired(&self, serial: u64) {
+        for g in self.deferred.end_frame(serial) {
+            self.destroy(g);
+        }
+    }
+
+    fn destroy(&self, garbage: Garbage) {
+        for o in garbage.objects {
+            // SAFETY: the deferred queue released it: no frame in flight uses it.
+            unsafe { (o.destroy)(&self.raw, o.raw) };
+        }
+        if let Some(a) = garbage.allocation {
+            // Freeing an allocation the allocator made cannot fail but for its own bugs;
+            // there is nothing a destructor could do about one.
+            let _ = self.allocator().free(a);
+        }
+    }
+
+    /// Passes a fault point: counts it, and fails if a test asked for this one.
+    pub fn fault_point(&self, what: &'static str) -> Result<(), GpuError> {
+        let n = self.faults.calls.fetch_add(1, Ordering::Relaxed) + 1;
+        if self.faults.fail_at.load(Ordering::Relaxed) == n {
+            return Err(GpuError::Injected { call: n, what });
+        }
+        Ok(())
+    }
+
+    /// Fault points passed so far.
+    pub fn fault_points(&self) -> u64 {
+        self.faults.calls.load(Ordering::Relaxed)
+    }
+
+    /// Makes fault point number `k` (counted from device creation, 1-based) fail; 0: none.
+    pub fn inject_failure_at(&self, k: u64) {
+        self.faults.fail_at.store(k, Ordering::Relaxed);
+    }
 }
 
 impl Drop for Device {
     fn drop(&mut self) {
-        // SAFETY: every child object holds an Arc<Device>, so all are gone; the allocator's
-        // memory must be freed before the device it was allocated from.
+        // SAFETY: every child object holds an Arc<Device>, so all owners are gone and their
+        // objects sit in the deferred queue; after the wait nothing uses them. The
+        // allocator's memory must be freed before the device it was allocated from.
         unsafe {
             let _ = self.raw.device_wait_idle();
+            for g in self.deferred.drain() {
+                self.destroy(g);
+            }
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
         }

@@ -1,48 +1,121 @@
-//! Frames in flight: per-frame command buffer, fence, query pools, uniform buffer and
-//! descriptor set. The CPU records frame k+1 while the GPU still runs frame k; a slot is
-//! reused only after its fence signalled, and its timing results are read at that point
-//! (never stalling on a frame that is still running).
+//! Frame contexts (Granite's PerFrame): everything one frame in flight needs — command pool
+//! and buffer, fence, query pools, uniforms and their descriptor set, a persistently mapped
+//! staging ring, a device-local scratch ring and a read-back ring — owned together and
+//! recycled when that frame's fence signals. The CPU records frame k+1 while the GPU still
+//! runs frame k; a context is reused only after its fence signalled, and its timing results
+//! and read-backs are collected at that point (never stalling on a frame that still runs).
+//! Renderers ask the frame for memory (`Frame::stage`, `Frame::scratch`) instead of keeping
+//! per-slot arrays of their own.
 
+use std::mem::{align_of, size_of};
 use std::sync::Arc;
 use std::time::Instant;
 
 use ash::vk;
+use bytemuck::Pod;
 use gpu_allocator::MemoryLocation;
 
+use crate::gpu::descriptors::DescriptorSets;
 use crate::gpu::memory::Buffer;
-use crate::gpu::shaders::FrameUniforms;
-use crate::gpu::timing::{CpuTimer, FrameReport, GpuTimer};
+use crate::gpu::owned::Owned;
+use crate::gpu::staging::{LinearRing, Region};
+use crate::gpu::target::{view_depth_from_reverse_z, OffscreenTarget};
+use crate::gpu::timing::{CpuTimer, FrameReport, GpuTimer, ScopeTime};
 use crate::gpu::{Device, GpuError};
+use crate::layout::{FrameUniforms, FRAME_SET};
 
-pub const FRAMES_IN_FLIGHT: usize = 2;
+/// Frames in flight unless a ring is asked for another number.
+pub const DEFAULT_FRAMES_IN_FLIGHT: usize = 2;
 
-pub struct FrameSlot {
-    device: Arc<Device>,
-    pool: vk::CommandPool,
-    pub cmd: vk::CommandBuffer,
-    fence: vk::Fence,
-    pub gpu: GpuTimer,
-    pub cpu: CpuTimer,
-    uniforms: Buffer,
-    pub frame_set: vk::DescriptorSet,
-    /// Frame number and submit time of the work in flight, if any.
-    submitted: Option<(u64, Instant)>,
-    cpu_done: Vec<crate::gpu::timing::ScopeTime>,
+/// Memory handed out by [`Frame::stage`]: where the GPU finds it, and the CPU's view of it.
+pub struct Staged<'a, T> {
+    pub region: Region,
+    pub data: &'a mut [T],
 }
 
-impl FrameSlot {
+/// A frame's read-back of its target, available when the frame retires.
+pub struct Readback {
+    pub color: image::RgbaImage,
+    /// View-axis distance per pixel, row 0 at the top, +inf where nothing was drawn.
+    pub depth: Vec<f32>,
+}
+
+/// What a frame gives back once its fence signalled.
+pub struct RetiredFrame {
+    pub report: FrameReport,
+    pub readback: Option<Readback>,
+}
+
+struct ReadbackRequest {
+    color: std::ptr::NonNull<u8>,
+    depth: std::ptr::NonNull<u8>,
+    width: u32,
+    height: u32,
+    near: f32,
+    far: f32,
+}
+
+/// The frame a context holds: its device-wide serial, frame number, and submit time (None:
+/// begun but never submitted, e.g. an error while recording).
+struct InFlight {
+    serial: u64,
+    number: u64,
+    submitted_at: Option<Instant>,
+}
+
+/// Usage of the staging ring: every way a renderer may read per-frame data in place.
+const UPLOAD_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
+    vk::BufferUsageFlags::TRANSFER_SRC.as_raw()
+        | vk::BufferUsageFlags::VERTEX_BUFFER.as_raw()
+        | vk::BufferUsageFlags::INDEX_BUFFER.as_raw()
+        | vk::BufferUsageFlags::STORAGE_BUFFER.as_raw()
+        | vk::BufferUsageFlags::UNIFORM_BUFFER.as_raw()
+        | vk::BufferUsageFlags::INDIRECT_BUFFER.as_raw(),
+);
+const SCRATCH_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
+    vk::BufferUsageFlags::TRANSFER_DST.as_raw()
+        | vk::BufferUsageFlags::VERTEX_BUFFER.as_raw()
+        | vk::BufferUsageFlags::INDEX_BUFFER.as_raw()
+        | vk::BufferUsageFlags::STORAGE_BUFFER.as_raw()
+        | vk::BufferUsageFlags::INDIRECT_BUFFER.as_raw(),
+);
+
+pub struct FrameContext {
+    device: Arc<Device>,
+    cmd: vk::CommandBuffer,
+    pool: Owned<vk::CommandPool>,
+    fence: Owned<vk::Fence>,
+    gpu: GpuTimer,
+    cpu: CpuTimer,
+    uniforms: Buffer,
+    frame_set: vk::DescriptorSet,
+    upload: LinearRing,
+    scratch: LinearRing,
+    readback_ring: LinearRing,
+    readback: Option<ReadbackRequest>,
+    in_flight: Option<InFlight>,
+    cpu_done: Vec<ScopeTime>,
+}
+
+impl FrameContext {
     fn new(device: &Arc<Device>, index: usize, set: vk::DescriptorSet) -> Result<Self, GpuError> {
-        // Owned (RAII) parts first, so a failure below leaks nothing they hold.
+        let label = format!("frame {index}");
         let uniforms = Buffer::new(
             device,
-            std::mem::size_of::<FrameUniforms>() as u64,
+            size_of::<FrameUniforms>() as u64,
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
-            &format!("frame {index} uniforms"),
+            &format!("{label} uniforms"),
         )?;
-        let gpu = GpuTimer::new(device, &format!("frame {index}"))?;
-        let buffer_info = [vk::DescriptorBufferInfo {
-            buffer: uniforms.raw,
+        let gpu = GpuTimer::new(device, &label)?;
+        let pool = device.create_command_pool(
+            vk::CommandPoolCreateFlags::TRANSIENT,
+            &format!("{label} command pool"),
+        )?;
+        let cmd = device.allocate_command_buffer(&pool, &format!("{label} command buffer"))?;
+        let fence = device.create_fence(&format!("{label} fence"))?;
+        let info = [vk::DescriptorBufferInfo {
+            buffer: uniforms.raw(),
             offset: 0,
             range: vk::WHOLE_SIZE,
         }];
@@ -50,249 +123,342 @@ impl FrameSlot {
             .dst_set(set)
             .dst_binding(0)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer_info)];
-        // SAFETY: `set` is unused by the GPU (fresh); the buffer is live.
+            .buffer_info(&info)];
+        // SAFETY: `set` is fresh (unused by the GPU); the buffer is live.
         unsafe { device.raw.update_descriptor_sets(&write, &[]) };
-        device.set_name(set, &format!("frame {index} descriptor set"));
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(device.queue_family)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        // SAFETY: valid create infos on a live device; the objects are destroyed in Drop.
-        let (pool, cmd, fence) = unsafe {
-            let pool = device.raw.create_command_pool(&pool_info, None)?;
-            let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            let cmd = device.raw.allocate_command_buffers(&alloc)?[0];
-            let fence = device
-                .raw
-                .create_fence(&vk::FenceCreateInfo::default(), None)?;
-            (pool, cmd, fence)
-        };
-        device.set_name(pool, &format!("frame {index} command pool"));
-        device.set_name(cmd, &format!("frame {index} command buffer"));
-        device.set_name(fence, &format!("frame {index} fence"));
         Ok(Self {
             device: device.clone(),
-            pool,
             cmd,
+            pool,
             fence,
             gpu,
             cpu: CpuTimer::default(),
             uniforms,
             frame_set: set,
-            submitted: None,
+            upload: LinearRing::new(
+                device,
+                &format!("{label} staging"),
+                UPLOAD_USAGE,
+                MemoryLocation::CpuToGpu,
+            ),
+            scratch: LinearRing::new(
+                device,
+                &format!("{label} scratch"),
+                SCRATCH_USAGE,
+                MemoryLocation::GpuOnly,
+            ),
+            readback_ring: LinearRing::new(
+                device,
+                &format!("{label} read-back"),
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            ),
+            readback: None,
+            in_flight: None,
             cpu_done: Vec::new(),
         })
     }
 
-    /// Waits for this slot's work, if any, and returns its report.
-    fn retire(&mut self) -> Result<Option<FrameReport>, GpuError> {
-        let Some((frame, submitted_at)) = self.submitted.take() else {
+    /// Waits for this context's frame, if any, collects its results and recycles the
+    /// context (rings rewound, queries reset, objects waiting on the frame released).
+    fn retire(&mut self) -> Result<Option<RetiredFrame>, GpuError> {
+        let Some(f) = self.in_flight.take() else {
             return Ok(None);
         };
-        // SAFETY: the fence belongs to this device and was submitted with this slot's work.
+        let Some(submitted_at) = f.submitted_at else {
+            // Never submitted: nothing ran, nothing to collect.
+            self.gpu.abandon();
+            self.cpu.abandon();
+            self.readback = None;
+            self.device.frame_retired(f.serial);
+            self.rewind()?;
+            return Ok(None);
+        };
+        // SAFETY: the fence belongs to this device and was submitted with this frame.
         unsafe {
             self.device
                 .raw
-                .wait_for_fences(&[self.fence], true, u64::MAX)?;
+                .wait_for_fences(&[self.fence.raw()], true, u64::MAX)?;
         }
         let fence_ms = submitted_at.elapsed().as_secs_f64() * 1e3;
         // SAFETY: the fence is signalled and no longer in use.
-        unsafe { self.device.raw.reset_fences(&[self.fence])? };
+        unsafe { self.device.raw.reset_fences(&[self.fence.raw()])? };
         let (gpu, gpu_begin_ms, stats) = self.gpu.collect()?;
-        Ok(Some(FrameReport {
-            frame,
-            cpu: std::mem::take(&mut self.cpu_done),
-            gpu,
-            gpu_begin_ms,
-            stats,
-            submit_to_fence_ms: fence_ms,
-            gpu_timing: self.device.features.timestamps,
+        let readback = self.readback.take().map(|r| {
+            let n = (r.width * r.height) as usize * 4;
+            // SAFETY: the fence signalled, so the copies into these host-visible regions
+            // (n bytes each, made visible to the host by the frame's final barrier) are
+            // done; the read-back ring is rewound only below.
+            let (color, depth) = unsafe {
+                (
+                    std::slice::from_raw_parts(r.color.as_ptr(), n).to_vec(),
+                    std::slice::from_raw_parts(r.depth.as_ptr(), n),
+                )
+            };
+            let depth: Vec<f32> = depth
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .map(|d| view_depth_from_reverse_z(d, r.near, r.far))
+                .collect();
+            Readback {
+                color: image::RgbaImage::from_raw(r.width, r.height, color)
+                    .unwrap_or_else(|| image::RgbaImage::new(r.width, r.height)),
+                depth,
+            }
+        });
+        self.device.frame_retired(f.serial);
+        self.rewind()?;
+        Ok(Some(RetiredFrame {
+            report: FrameReport {
+                frame: f.number,
+                cpu: std::mem::take(&mut self.cpu_done),
+                gpu,
+                gpu_begin_ms,
+                stats,
+                submit_to_fence_ms: fence_ms,
+                gpu_timing: self.device.features.timestamps,
+            },
+            readback,
         }))
     }
-}
 
-impl Drop for FrameSlot {
-    fn drop(&mut self) {
-        // SAFETY: wait for the slot's work, then destroy what it owns (buffers free themselves).
-        unsafe {
-            if self.submitted.is_some() {
-                let _ = self
-                    .device
-                    .raw
-                    .wait_for_fences(&[self.fence], true, u64::MAX);
-            }
-            self.device.raw.destroy_fence(self.fence, None);
-            self.device.raw.destroy_command_pool(self.pool, None);
-        }
+    fn rewind(&mut self) -> Result<(), GpuError> {
+        self.upload.rewind()?;
+        self.scratch.rewind()?;
+        self.readback_ring.rewind()
     }
 }
 
-/// The ring of frame slots plus the layout of the per-frame descriptor set (set 0) that
-/// every renderer's pipeline layout starts with.
+/// The frame contexts plus the layout of the per-frame descriptor set (set 0) that every
+/// renderer's pipeline layout starts with. Dropping the ring waits for its frames.
 pub struct FrameRing {
     device: Arc<Device>,
-    slots: Vec<FrameSlot>,
+    contexts: Vec<FrameContext>,
     next_frame: u64,
-    pub frame_set_layout: vk::DescriptorSetLayout,
-    descriptor_pool: vk::DescriptorPool,
+    _sets: DescriptorSets,
+    frame_set_layout: Owned<vk::DescriptorSetLayout>,
 }
 
 impl FrameRing {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let binding = [vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::ALL_GRAPHICS)];
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: FRAMES_IN_FLIGHT as u32,
-        }];
-        // SAFETY: valid create infos; destroyed in Drop after the slots.
-        let (layout, pool, sets) = unsafe {
-            let layout = device.raw.create_descriptor_set_layout(
-                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
-                None,
-            )?;
-            let pool = device.raw.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(FRAMES_IN_FLIGHT as u32)
-                    .pool_sizes(&sizes),
-                None,
-            )?;
-            let layouts = [layout; FRAMES_IN_FLIGHT];
-            let sets = device.raw.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(pool)
-                    .set_layouts(&layouts),
-            )?;
-            (layout, pool, sets)
-        };
-        device.set_name(layout, "frame set layout");
-        device.set_name(pool, "frame descriptor pool");
-        let slots = sets
-            .iter()
-            .enumerate()
-            .map(|(i, &s)| FrameSlot::new(device, i, s))
+    pub fn new(device: &Arc<Device>, frames_in_flight: usize) -> Result<Self, GpuError> {
+        let n = frames_in_flight.max(1);
+        let frame_set_layout =
+            device.create_descriptor_set_layout(FRAME_SET, "frame set layout")?;
+        let layouts: Vec<_> = (0..n).map(|_| (&frame_set_layout, FRAME_SET)).collect();
+        let names: Vec<String> = (0..n)
+            .map(|i| format!("frame {i} descriptor set"))
+            .collect();
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let sets = DescriptorSets::new(device, &layouts, &names, "frame descriptor pool")?;
+        let contexts = (0..n)
+            .map(|i| FrameContext::new(device, i, sets.set(i)))
             .collect::<Result<_, _>>()?;
         Ok(Self {
             device: device.clone(),
-            slots,
+            contexts,
             next_frame: 0,
-            frame_set_layout: layout,
-            descriptor_pool: pool,
+            _sets: sets,
+            frame_set_layout,
         })
     }
 
-    /// Starts the next frame: waits for the slot's previous use and returns that frame's
-    /// report alongside the new frame's context.
-    pub fn begin(&mut self) -> Result<(Frame<'_>, Option<FrameReport>), GpuError> {
-        let frame = self.next_frame;
-        self.next_frame += 1;
-        let device = self.device.clone();
-        let slot = &mut self.slots[frame as usize % FRAMES_IN_FLIGHT];
-        let report = slot.retire()?;
-        // SAFETY: the slot's previous work has completed (retired above).
+    pub fn frames_in_flight(&self) -> usize {
+        self.contexts.len()
+    }
+
+    /// The number the next frame will get.
+    pub fn next_frame(&self) -> u64 {
+        self.next_frame
+    }
+
+    pub fn frame_set_layout(&self) -> vk::DescriptorSetLayout {
+        self.frame_set_layout.raw()
+    }
+
+    /// Starts the next frame: waits for its context's previous frame and returns that
+    /// frame's results alongside the new frame.
+    pub fn begin(&mut self) -> Result<(Frame<'_>, Option<RetiredFrame>), GpuError> {
+        let number = self.next_frame;
+        let n = self.contexts.len();
+        let ctx = &mut self.contexts[number as usize % n];
+        let retired = ctx.retire()?;
+        // SAFETY: the context's previous frame has completed (retired above).
         unsafe {
-            device
+            self.device
                 .raw
-                .reset_command_pool(slot.pool, vk::CommandPoolResetFlags::empty())?;
-            device.raw.begin_command_buffer(
-                slot.cmd,
+                .reset_command_pool(ctx.pool.raw(), vk::CommandPoolResetFlags::empty())?;
+            self.device.raw.begin_command_buffer(
+                ctx.cmd,
                 &vk::CommandBufferBeginInfo::default()
                     .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
             )?;
         }
-        slot.cpu.begin("frame");
-        slot.gpu.begin(slot.cmd, "frame");
+        self.next_frame += 1;
+        let serial = self.device.frame_begun();
+        ctx.in_flight = Some(InFlight {
+            serial,
+            number,
+            submitted_at: None,
+        });
+        ctx.cpu.begin("frame");
+        ctx.gpu.begin(ctx.cmd, "frame");
         Ok((
             Frame {
-                device,
-                slot,
-                frame,
+                device: self.device.clone(),
+                ctx,
+                number,
             },
-            report,
+            retired,
         ))
     }
 
-    /// Waits for every frame still in flight and returns their reports in frame order.
-    pub fn finish(&mut self) -> Result<Vec<FrameReport>, GpuError> {
-        let mut reports = Vec::new();
-        for slot in &mut self.slots {
-            if let Some(r) = slot.retire()? {
-                reports.push(r);
+    /// Waits for every frame still in flight and returns their results in frame order.
+    pub fn finish(&mut self) -> Result<Vec<RetiredFrame>, GpuError> {
+        let mut out = Vec::new();
+        let mut first_error = None;
+        for ctx in &mut self.contexts {
+            match ctx.retire() {
+                Ok(Some(r)) => out.push(r),
+                Ok(None) => {}
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
             }
         }
-        reports.sort_by_key(|r| r.frame);
-        Ok(reports)
+        if let Some(e) = first_error {
+            return Err(e);
+        }
+        out.sort_by_key(|r| r.report.frame);
+        Ok(out)
+    }
+
+    /// Staging blocks created so far, over all contexts (growth events; tests and reports).
+    pub fn staging_blocks_created(&self) -> usize {
+        self.contexts.iter().map(|c| c.upload.blocks_created).sum()
     }
 }
 
 impl Drop for FrameRing {
     fn drop(&mut self) {
-        self.slots.clear();
-        // SAFETY: the slots (and their sets' users) are gone; the sets die with the pool.
-        unsafe {
-            self.device
-                .raw
-                .destroy_descriptor_pool(self.descriptor_pool, None);
-            self.device
-                .raw
-                .destroy_descriptor_set_layout(self.frame_set_layout, None);
-        }
+        // Frames still in flight must retire, or what waits on them is never released.
+        let _ = self.finish();
     }
 }
 
 /// One frame being recorded.
 pub struct Frame<'a> {
     pub device: Arc<Device>,
-    slot: &'a mut FrameSlot,
-    pub frame: u64,
+    ctx: &'a mut FrameContext,
+    /// Frame number within its ring.
+    pub number: u64,
 }
 
-impl Frame<'_> {
+impl<'a> Frame<'a> {
     pub fn cmd(&self) -> vk::CommandBuffer {
-        self.slot.cmd
-    }
-    pub fn frame_set(&self) -> vk::DescriptorSet {
-        self.slot.frame_set
-    }
-    pub fn set_uniforms(&mut self, u: &FrameUniforms) {
-        let bytes = self
-            .slot
-            .uniforms
-            .mapped_mut()
-            .expect("uniforms are host visible");
-        bytes.copy_from_slice(bytemuck::bytes_of(u));
-    }
-    pub fn cpu(&mut self) -> &mut CpuTimer {
-        &mut self.slot.cpu
-    }
-    pub fn gpu_begin(&mut self, name: &str) {
-        self.slot.gpu.begin(self.slot.cmd, name)
-    }
-    pub fn gpu_end(&mut self) {
-        self.slot.gpu.end(self.slot.cmd)
-    }
-    pub fn pass_begin(&mut self, name: &str) {
-        self.slot.gpu.begin_pass(self.slot.cmd, name)
-    }
-    pub fn pass_end(&mut self) {
-        self.slot.gpu.end_pass(self.slot.cmd)
-    }
-    /// Index of this frame's slot (per-slot resources such as staging areas).
-    pub fn slot_index(&self) -> usize {
-        self.frame as usize % FRAMES_IN_FLIGHT
+        self.ctx.cmd
     }
 
-    /// Ends recording and submits; the report comes back from a later `begin` or `finish`.
+    pub fn frame_set(&self) -> vk::DescriptorSet {
+        self.ctx.frame_set
+    }
+
+    pub fn set_uniforms(&mut self, u: &FrameUniforms) -> Result<(), GpuError> {
+        let bytes =
+            self.ctx.uniforms.mapped_mut().ok_or_else(|| {
+                GpuError::Allocation("frame uniforms are not host visible".into())
+            })?;
+        bytes.copy_from_slice(bytemuck::bytes_of(u));
+        Ok(())
+    }
+
+    /// `n` values of `T` in this frame's persistently mapped staging ring, aligned for any
+    /// use (vertex, index, storage, uniform, indirect); valid until the frame retires.
+    pub fn stage<T: Pod>(&mut self, n: usize) -> Result<Staged<'a, T>, GpuError> {
+        let bytes = (n * size_of::<T>()) as u64;
+        let (region, ptr) = self.ctx.upload.allocate(bytes, self.alignment::<T>())?;
+        let data: &'a mut [T] = match ptr {
+            // SAFETY: the region is `bytes` bytes of mapped memory aligned for T, handed out
+            // once per rewind (no other slice aliases it); the block lives until this frame's
+            // context rewinds, which needs the `&'a mut FrameContext` this frame borrows.
+            // Any bit pattern is a valid T (Pod).
+            Some(p) => unsafe { std::slice::from_raw_parts_mut(p.as_ptr().cast::<T>(), n) },
+            None if n == 0 => Default::default(),
+            None => {
+                return Err(GpuError::Allocation(
+                    "the staging ring is not host visible".into(),
+                ))
+            }
+        };
+        Ok(Staged { region, data })
+    }
+
+    /// `bytes` of device-local memory for this frame (copies of staged data).
+    pub fn scratch(&mut self, bytes: u64) -> Result<Region, GpuError> {
+        let align = 16u64.max(self.device.limits.min_storage_buffer_offset_alignment);
+        Ok(self.ctx.scratch.allocate(bytes, align)?.0)
+    }
+
+    fn alignment<T>(&self) -> u64 {
+        let l = &self.device.limits;
+        (align_of::<T>() as u64)
+            .max(16)
+            .max(l.min_storage_buffer_offset_alignment)
+            .max(l.min_uniform_buffer_offset_alignment)
+            .next_power_of_two()
+    }
+
+    /// Records a read-back of `target`'s colour and depth (after its last pass), returned
+    /// with this frame's results; depth is converted with the view's near and far planes.
+    pub fn read_back(
+        &mut self,
+        target: &OffscreenTarget,
+        near: f32,
+        far: f32,
+    ) -> Result<(), GpuError> {
+        let bytes = target.readback_bytes();
+        let (color, cp) = self.ctx.readback_ring.allocate(bytes, 16)?;
+        let (depth, dp) = self.ctx.readback_ring.allocate(bytes, 16)?;
+        let (Some(cp), Some(dp)) = (cp, dp) else {
+            return Err(GpuError::Allocation(
+                "the read-back ring is not host visible".into(),
+            ));
+        };
+        self.gpu_begin("readback");
+        target.record_readback(self.ctx.cmd, color, depth);
+        self.gpu_end();
+        self.ctx.readback = Some(ReadbackRequest {
+            color: cp,
+            depth: dp,
+            width: target.extent.width,
+            height: target.extent.height,
+            near,
+            far,
+        });
+        Ok(())
+    }
+
+    pub fn cpu(&mut self) -> &mut CpuTimer {
+        &mut self.ctx.cpu
+    }
+    pub fn gpu_begin(&mut self, name: &str) {
+        self.ctx.gpu.begin(self.ctx.cmd, name)
+    }
+    pub fn gpu_end(&mut self) {
+        self.ctx.gpu.end(self.ctx.cmd)
+    }
+    pub fn pass_begin(&mut self, name: &str) {
+        self.ctx.gpu.begin_pass(self.ctx.cmd, name)
+    }
+    pub fn pass_end(&mut self) {
+        self.ctx.gpu.end_pass(self.ctx.cmd)
+    }
+
+    /// Ends recording and submits; the results come back from a later `begin` or `finish`.
     pub fn submit(self) -> Result<(), GpuError> {
-        let cmd = self.slot.cmd;
-        self.slot.gpu.end(cmd);
-        self.slot.cpu.begin("submit");
+        let ctx = self.ctx;
+        let cmd = ctx.cmd;
+        ctx.gpu.end(cmd);
+        ctx.cpu.begin("submit");
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
         // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire).
@@ -300,12 +466,14 @@ impl Frame<'_> {
             self.device.raw.end_command_buffer(cmd)?;
             self.device
                 .raw
-                .queue_submit2(self.device.queue, &submit, self.slot.fence)?;
+                .queue_submit2(self.device.queue, &submit, ctx.fence.raw())?;
         }
-        self.slot.submitted = Some((self.frame, Instant::now()));
-        self.slot.cpu.end();
-        self.slot.cpu.end(); // "frame"
-        self.slot.cpu_done = self.slot.cpu.take();
+        if let Some(f) = ctx.in_flight.as_mut() {
+            f.submitted_at = Some(Instant::now());
+        }
+        ctx.cpu.end();
+        ctx.cpu.end(); // "frame"
+        ctx.cpu_done = ctx.cpu.take();
         Ok(())
     }
 }

@@ -1,6 +1,6 @@
 //! Vulkan instance, validation layers and the debug-message collector.
 
-use std::ffi::{c_void, CStr, CString};
+use std::ffi::{c_void, CStr};
 use std::sync::{Arc, Mutex};
 
 use ash::vk;
@@ -38,14 +38,18 @@ pub struct MessageLog {
 }
 
 impl MessageLog {
+    /// The messages, also after a panic elsewhere poisoned the lock (a push is atomic).
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<DebugMessage>> {
+        self.messages.lock().unwrap_or_else(|e| e.into_inner())
+    }
     pub fn messages(&self) -> Vec<DebugMessage> {
-        self.messages.lock().unwrap().clone()
+        self.lock().clone()
     }
     pub fn count(&self) -> usize {
-        self.messages.lock().unwrap().len()
+        self.lock().len()
     }
     pub fn take(&self) -> Vec<DebugMessage> {
-        std::mem::take(&mut *self.messages.lock().unwrap())
+        std::mem::take(&mut *self.lock())
     }
 }
 
@@ -76,7 +80,7 @@ unsafe extern "system" fn debug_callback(
         if log.echo {
             eprintln!("vulkan: {msg}");
         }
-        log.messages.lock().unwrap().push(msg);
+        log.lock().push(msg);
     }
     vk::FALSE
 }
@@ -120,11 +124,11 @@ impl Instance {
             .iter()
             .any(|e| e.extension_name_as_c_str().ok() == Some(ash::ext::debug_utils::NAME));
 
-        let app_name = CString::new("tetradisp").unwrap();
+        let app_name = c"tetradisp";
         let app = vk::ApplicationInfo::default()
-            .application_name(&app_name)
+            .application_name(app_name)
             .application_version(1)
-            .engine_name(&app_name)
+            .engine_name(app_name)
             .api_version(vk::API_VERSION_1_3);
         let layer_names: Vec<*const std::ffi::c_char> = if options.validation {
             vec![VALIDATION_LAYER.as_ptr()]
@@ -135,6 +139,27 @@ impl Instance {
         if has_debug_utils {
             ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
         }
+        // Synchronisation validation (hazards between commands, submissions and the host)
+        // comes with the layer's VK_EXT_validation_features.
+        let sync_validation = if options.validation {
+            // SAFETY: enumeration of the extensions a present layer provides.
+            let layer_exts =
+                unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }?;
+            layer_exts.iter().any(|e| {
+                e.extension_name_as_c_str().ok() == Some(ash::ext::validation_features::NAME)
+            })
+        } else {
+            false
+        };
+        if options.validation && !sync_validation {
+            return Err(GpuError::NoValidationLayer);
+        }
+        if sync_validation {
+            ext_names.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut validation_features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
 
         let log = Arc::new(MessageLog {
             messages: Mutex::new(Vec::new()),
@@ -160,6 +185,9 @@ impl Instance {
         if has_debug_utils {
             // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
             create = create.push_next(&mut messenger_info);
+        }
+        if sync_validation {
+            create = create.push_next(&mut validation_features);
         }
         // SAFETY: every pointer in `create` outlives the call.
         let raw = unsafe { entry.create_instance(&create, None) }.map_err(|e| match e {

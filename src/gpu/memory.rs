@@ -1,4 +1,5 @@
-//! Buffers and images with memory from gpu-allocator. Each owns its allocation and frees it.
+//! Buffers and images with memory from gpu-allocator. Each owns its handle(s) and allocation
+//! and hands them to the deferred-destruction queue when dropped.
 
 use std::sync::Arc;
 
@@ -6,6 +7,8 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
+use crate::gpu::deferred::Garbage;
+use crate::gpu::owned::raw_object;
 use crate::gpu::{Device, GpuError};
 
 fn allocate(
@@ -15,10 +18,9 @@ fn allocate(
     linear: bool,
     name: &str,
 ) -> Result<Allocation, GpuError> {
+    device.fault_point("memory allocation")?;
     device
-        .allocator
-        .lock()
-        .unwrap()
+        .allocator()
         .allocate(&AllocationCreateDesc {
             name,
             requirements,
@@ -29,11 +31,13 @@ fn allocate(
         .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))
 }
 
+/// A buffer with its own memory. Constructed owner-first: the struct exists from the moment
+/// the handle does, so an allocation or bind failure drops (and so frees) what was made.
 pub struct Buffer {
     device: Arc<Device>,
-    pub raw: vk::Buffer,
+    raw: vk::Buffer,
     allocation: Option<Allocation>,
-    pub size: u64,
+    size: u64,
 }
 
 impl Buffer {
@@ -44,32 +48,63 @@ impl Buffer {
         location: MemoryLocation,
         name: &str,
     ) -> Result<Self, GpuError> {
+        device.fault_point("buffer")?;
         let info = vk::BufferCreateInfo::default()
             .size(size.max(4))
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info on a live device.
         let raw = unsafe { device.raw.create_buffer(&info, None) }?;
+        let mut buffer = Self {
+            device: device.clone(),
+            raw,
+            allocation: None,
+            size,
+        };
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation =
-            allocate(device, requirements, location, true, name).inspect_err(|_| {
-                // SAFETY: `raw` has no memory bound and is not in use.
-                unsafe { device.raw.destroy_buffer(raw, None) };
-            })?;
-        // SAFETY: the allocation satisfies `requirements` of `raw`.
+            buffer
+                .allocation
+                .insert(allocate(device, requirements, location, true, name)?);
+        device.fault_point("bind buffer memory")?;
+        // SAFETY: the allocation satisfies `requirements` of `raw` and is bound once.
         unsafe {
             device
                 .raw
                 .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
         }?;
         device.set_name(raw, name);
-        Ok(Self {
-            device: device.clone(),
-            raw,
-            allocation: Some(allocation),
-            size,
-        })
+        Ok(buffer)
+    }
+
+    /// A host-visible buffer holding `bytes` (static data written once at load).
+    pub fn with_data(
+        device: &Arc<Device>,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+        name: &str,
+    ) -> Result<Self, GpuError> {
+        let mut b = Self::new(
+            device,
+            bytes.len().max(16) as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+            name,
+        )?;
+        let mapped = b
+            .mapped_mut()
+            .ok_or_else(|| GpuError::Allocation(format!("{name}: memory is not host visible")))?;
+        mapped[..bytes.len()].copy_from_slice(bytes);
+        Ok(b)
+    }
+
+    pub fn raw(&self) -> vk::Buffer {
+        self.raw
+    }
+
+    pub fn size(&self) -> u64 {
+        self.size
     }
 
     /// The mapped bytes, for host-visible buffers (None for device-only memory).
@@ -84,30 +119,29 @@ impl Buffer {
         a.mapped_slice_mut().map(|s| &mut s[..size])
     }
 
-    /// Pointer to the mapped bytes, for writers that fill disjoint ranges from many threads.
-    pub fn mapped_ptr(&self) -> Option<*mut u8> {
+    /// Pointer to the mapped bytes (persistently mapped host-visible memory).
+    pub fn mapped_ptr(&self) -> Option<std::ptr::NonNull<u8>> {
         self.allocation
             .as_ref()?
             .mapped_ptr()
-            .map(|p| p.as_ptr() as *mut u8)
+            .map(|p| p.cast::<u8>())
     }
 }
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        if let Some(a) = self.allocation.take() {
-            let _ = self.device.allocator.lock().unwrap().free(a);
-        }
-        // SAFETY: owners drop buffers only after the GPU finished with them (frame fences).
-        unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+        self.device.retire(Garbage {
+            objects: vec![raw_object(self.raw)],
+            allocation: self.allocation.take(),
+        });
     }
 }
 
 /// A 2D image with one view over all its mips.
 pub struct Image {
     device: Arc<Device>,
-    pub raw: vk::Image,
-    pub view: vk::ImageView,
+    raw: vk::Image,
+    view: vk::ImageView,
     allocation: Option<Allocation>,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
@@ -124,6 +158,13 @@ impl Image {
         mip_levels: u32,
         name: &str,
     ) -> Result<Self, GpuError> {
+        let max = device.limits.max_image_dimension_2d;
+        if extent.width > max || extent.height > max {
+            return Err(GpuError::Allocation(format!(
+                "{name}: {}×{} exceeds the device's maxImageDimension2D ({max})",
+                extent.width, extent.height
+            )));
+        }
         let aspect = match format {
             vk::Format::D32_SFLOAT | vk::Format::D16_UNORM => vk::ImageAspectFlags::DEPTH,
             _ => vk::ImageAspectFlags::COLOR,
@@ -142,16 +183,30 @@ impl Image {
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        device.fault_point("image")?;
         // SAFETY: valid create info on a live device.
         let raw = unsafe { device.raw.create_image(&info, None) }?;
+        let mut image = Self {
+            device: device.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            allocation: None,
+            format,
+            extent,
+            mip_levels,
+            aspect,
+        };
         // SAFETY: `raw` was just created on this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = allocate(device, requirements, MemoryLocation::GpuOnly, false, name)
-            .inspect_err(|_| {
-                // SAFETY: `raw` has no memory and is unused.
-                unsafe { device.raw.destroy_image(raw, None) };
-            })?;
-        // SAFETY: the allocation satisfies `requirements` of `raw`.
+        let allocation = image.allocation.insert(allocate(
+            device,
+            requirements,
+            MemoryLocation::GpuOnly,
+            false,
+            name,
+        )?);
+        device.fault_point("bind image memory")?;
+        // SAFETY: the allocation satisfies `requirements` of `raw` and is bound once.
         unsafe {
             device
                 .raw
@@ -161,27 +216,21 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
-            .subresource_range(vk::ImageSubresourceRange {
-                aspect_mask: aspect,
-                base_mip_level: 0,
-                level_count: mip_levels,
-                base_array_layer: 0,
-                layer_count: 1,
-            });
+            .subresource_range(image.full_range());
+        device.fault_point("image view")?;
         // SAFETY: `raw` is bound to memory; the view matches its format and mips.
-        let view = unsafe { device.raw.create_image_view(&view_info, None) }?;
+        image.view = unsafe { device.raw.create_image_view(&view_info, None) }?;
         device.set_name(raw, name);
-        device.set_name(view, &format!("{name} view"));
-        Ok(Self {
-            device: device.clone(),
-            raw,
-            view,
-            allocation: Some(allocation),
-            format,
-            extent,
-            mip_levels,
-            aspect,
-        })
+        device.set_name(image.view, &format!("{name} view"));
+        Ok(image)
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+
+    pub fn view(&self) -> vk::ImageView {
+        self.view
     }
 
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
@@ -197,14 +246,15 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: owners drop images only after the GPU finished with them.
-        unsafe {
-            self.device.raw.destroy_image_view(self.view, None);
-            self.device.raw.destroy_image(self.raw, None);
+        let mut objects = Vec::with_capacity(2);
+        if self.view != vk::ImageView::null() {
+            objects.push(raw_object(self.view));
         }
-        if let Some(a) = self.allocation.take() {
-            let _ = self.device.allocator.lock().unwrap().free(a);
-        }
+        objects.push(raw_object(self.raw));
+        self.device.retire(Garbage {
+            objects,
+            allocation: self.allocation.take(),
+        });
     }
 }
 

@@ -1,24 +1,37 @@
-//! Hand-written Vulkan: instance, device, memory, frames in flight, targets, pipelines and
-//! the timing layer. Every Vulkan object has exactly one Rust owner that destroys it.
+//! Hand-written Vulkan: instance, device, owned handles and deferred destruction, memory,
+//! frame contexts with their staging rings, targets, pipelines and the timing layer.
+//!
+//! Ownership map: the `Device` owns the allocator and the deferred-destruction queue; every
+//! other Vulkan object has exactly one Rust owner (`Owned<T>`, `Buffer`, `Image`, …) that
+//! hands it to that queue when dropped; the queue destroys it once every frame that was
+//! begun before the drop has retired (its fence signalled). A `FrameContext` owns what one
+//! frame in flight needs (command pool and buffer, fence, query pools, uniforms, staging,
+//! scratch and read-back rings) and recycles all of it when its fence signals.
 
+pub mod deferred;
+pub mod descriptors;
 pub mod device;
 pub mod frames;
 pub mod instance;
 pub mod memory;
+pub mod owned;
 pub mod pipeline;
 pub mod shaders;
 pub mod spirv;
+pub mod staging;
 pub mod target;
 pub mod texture;
 pub mod timing;
 
 pub use device::{Device, DeviceInfo, DeviceOptions};
 pub use instance::{DebugMessage, InstanceOptions, MessageLog};
+pub use owned::Owned;
 
 use ash::vk;
 
-/// Errors of the GPU layer. `NoLoader`, `NoDevice` and `NoValidationLayer` mean the machine
-/// lacks the Vulkan stack: the command line maps them to exit code 2.
+/// Errors of the GPU layer. `NoLoader`, `NoDevice`, `NoValidationLayer` and `BadDeviceIndex`
+/// mean the machine or the user's choice of device cannot work: the command line maps them
+/// to exit code 2.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
     #[error("no Vulkan loader (libvulkan.so.1) could be loaded: {0}. Install the Vulkan stack with `tools/setup` (Debian: libvulkan1 mesa-vulkan-drivers)")]
@@ -33,16 +46,25 @@ pub enum GpuError {
     Unsuitable(String),
     #[error("GPU memory allocation failed: {0}")]
     Allocation(String),
+    #[error("bad shader: {0}")]
+    Shader(String),
+    #[error("injected failure at fault point {call} ({what})")]
+    Injected { call: u64, what: &'static str },
     #[error("Vulkan call failed: {0}")]
     Vk(#[from] vk::Result),
 }
 
 impl GpuError {
-    /// True when the machine has no working Vulkan stack (exit code 2 on the command line).
+    /// True when the machine has no working Vulkan stack or the user named a device that
+    /// does not exist (exit code 2 on the command line).
     pub fn is_missing_vulkan(&self) -> bool {
         matches!(
             self,
-            GpuError::NoLoader(_) | GpuError::NoDevice | GpuError::NoValidationLayer
+            GpuError::NoLoader(_)
+                | GpuError::NoDevice
+                | GpuError::NoValidationLayer
+                | GpuError::BadDeviceIndex(..)
+                | GpuError::Unsuitable(_)
         )
     }
 }

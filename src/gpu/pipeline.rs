@@ -1,25 +1,15 @@
-//! Graphics pipelines for dynamic rendering into the offscreen target's formats.
+//! Graphics pipelines for dynamic rendering, and a cache of their specialisations.
 
+use std::collections::HashMap;
+use std::hash::Hash;
 use std::sync::Arc;
 
 use ash::vk;
 
+use crate::gpu::owned::Owned;
 use crate::gpu::target::{COLOR_FORMAT, DEPTH_FORMAT};
 use crate::gpu::{Device, GpuError};
-
-/// Creates a shader module from embedded SPIR-V; the caller destroys it after pipeline creation.
-fn shader_module(device: &Device, spirv: &[u8], name: &str) -> Result<vk::ShaderModule, GpuError> {
-    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-        .map_err(|_| vk::Result::ERROR_INVALID_SHADER_NV)?;
-    // SAFETY: `words` is SPIR-V produced by glslang at build time.
-    let module = unsafe {
-        device
-            .raw
-            .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
-    }?;
-    device.set_name(module, name);
-    Ok(module)
-}
+use crate::layout::VertexLayout;
 
 /// How a pipeline is built; defaults suit an opaque, depth-tested triangle list.
 pub struct PipelineDesc<'a> {
@@ -66,13 +56,19 @@ impl<'a> PipelineDesc<'a> {
             depth_format: Some(DEPTH_FORMAT),
         }
     }
+
+    /// Binding 0 reads vertices of type `V` (its attribute table in `layout`).
+    pub fn vertices<V: VertexLayout>(mut self) -> Self {
+        self.vertex_bindings = vec![V::binding()];
+        self.vertex_attributes = V::attributes();
+        self
+    }
 }
 
 /// Owns a pipeline and its layout.
 pub struct Pipeline {
-    device: Arc<Device>,
-    pub raw: vk::Pipeline,
-    pub layout: vk::PipelineLayout,
+    raw: Owned<vk::Pipeline>,
+    layout: Owned<vk::PipelineLayout>,
 }
 
 impl Pipeline {
@@ -82,17 +78,18 @@ impl Pipeline {
             offset: 0,
             size: desc.push_constant_bytes,
         }];
-        let mut layout_info =
-            vk::PipelineLayoutCreateInfo::default().set_layouts(&desc.set_layouts);
-        if desc.push_constant_bytes > 0 {
-            layout_info = layout_info.push_constant_ranges(&push);
-        }
-        // SAFETY: the set layouts are live for the call.
-        let layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }?;
-        device.set_name(layout, &format!("{} layout", desc.name));
-
-        let vs = shader_module(device, desc.vertex_spirv, &format!("{} vs", desc.name))?;
-        let fs = shader_module(device, desc.fragment_spirv, &format!("{} fs", desc.name))?;
+        let push: &[vk::PushConstantRange] = if desc.push_constant_bytes > 0 {
+            &push
+        } else {
+            &[]
+        };
+        let layout = device.create_pipeline_layout(
+            &desc.set_layouts,
+            push,
+            &format!("{} layout", desc.name),
+        )?;
+        let vs = device.create_shader_module(desc.vertex_spirv, &format!("{} vs", desc.name))?;
+        let fs = device.create_shader_module(desc.fragment_spirv, &format!("{} fs", desc.name))?;
         let spec_data: Vec<u32> = desc.fragment_constants.iter().map(|c| c.1).collect();
         let spec_entries: Vec<vk::SpecializationMapEntry> = desc
             .fragment_constants
@@ -110,11 +107,11 @@ impl Pipeline {
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vs)
+                .module(vs.raw())
                 .name(c"main"),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(fs)
+                .module(fs.raw())
                 .name(c"main")
                 .specialization_info(&spec),
         ];
@@ -165,42 +162,59 @@ impl Pipeline {
             .depth_stencil_state(&depth)
             .color_blend_state(&blend)
             .dynamic_state(&dynamic)
-            .layout(layout)
+            .layout(layout.raw())
             .push_next(&mut rendering);
-        // SAFETY: all state structs live until the call returns; modules are destroyed after.
-        let result = unsafe {
-            device
-                .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        };
-        // SAFETY: modules are no longer needed once pipeline creation returned.
-        unsafe {
-            device.raw.destroy_shader_module(vs, None);
-            device.raw.destroy_shader_module(fs, None);
-        }
-        let raw = match result {
-            Ok(p) => p[0],
-            Err((_, e)) => {
-                // SAFETY: the layout is unused.
-                unsafe { device.raw.destroy_pipeline_layout(layout, None) };
-                return Err(e.into());
-            }
-        };
-        device.set_name(raw, desc.name);
-        Ok(Self {
-            device: device.clone(),
-            raw,
-            layout,
-        })
+        // The shader modules are dropped (destroyed) after creation returns.
+        let raw = device.create_graphics_pipeline(&info, desc.name)?;
+        Ok(Self { raw, layout })
+    }
+
+    pub fn raw(&self) -> vk::Pipeline {
+        self.raw.raw()
+    }
+
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout.raw()
     }
 }
 
-impl Drop for Pipeline {
-    fn drop(&mut self) {
-        // SAFETY: owners drop pipelines after the frames using them retired.
-        unsafe {
-            self.device.raw.destroy_pipeline(self.raw, None);
-            self.device.raw.destroy_pipeline_layout(self.layout, None);
+/// Pipelines built on demand per specialisation key and kept: a sweep over a key (N, and
+/// whatever later modes add) builds each variant once and nothing else.
+pub struct PipelineCache<K> {
+    pipelines: HashMap<K, Pipeline>,
+}
+
+impl<K> Default for PipelineCache<K> {
+    fn default() -> Self {
+        Self {
+            pipelines: HashMap::new(),
         }
+    }
+}
+
+impl<K: Eq + Hash + Copy> PipelineCache<K> {
+    /// The pipeline for `key`, built with `build` the first time.
+    pub fn get_or_build(
+        &mut self,
+        key: K,
+        build: impl FnOnce(K) -> Result<Pipeline, GpuError>,
+    ) -> Result<&Pipeline, GpuError> {
+        Ok(match self.pipelines.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => e.insert(build(key)?),
+        })
+    }
+
+    /// The pipeline for `key` if it was built.
+    pub fn get(&self, key: &K) -> Option<&Pipeline> {
+        self.pipelines.get(key)
+    }
+
+    pub fn len(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pipelines.is_empty()
     }
 }

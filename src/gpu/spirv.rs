@@ -1,18 +1,86 @@
-//! A minimal SPIR-V reader: struct member offsets by name, so tests can check that the Rust
-//! mirror of a GLSL block has the layout glslang gave it.
+//! A minimal SPIR-V reader: struct member offsets, vertex inputs (Location and type) and
+//! descriptor resources (DescriptorSet, Binding and kind), so tests can check that the Rust
+//! tables in `layout` agree with what glslang compiled.
 
 use std::collections::HashMap;
 
-const OP_NAME: u32 = 5;
-const OP_MEMBER_NAME: u32 = 6;
-const OP_MEMBER_DECORATE: u32 = 72;
-const DECORATION_OFFSET: u32 = 35;
+use ash::vk;
 
-fn words(spirv: &[u8]) -> Vec<u32> {
-    spirv
-        .chunks_exact(4)
-        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect()
+use crate::layout::ScalarKind;
+
+const MAGIC: u32 = 0x0723_0203;
+
+mod op {
+    pub const NAME: u32 = 5;
+    pub const MEMBER_NAME: u32 = 6;
+    pub const TYPE_INT: u32 = 21;
+    pub const TYPE_FLOAT: u32 = 22;
+    pub const TYPE_VECTOR: u32 = 23;
+    pub const TYPE_IMAGE: u32 = 25;
+    pub const TYPE_SAMPLER: u32 = 26;
+    pub const TYPE_SAMPLED_IMAGE: u32 = 27;
+    pub const TYPE_ARRAY: u32 = 28;
+    pub const TYPE_RUNTIME_ARRAY: u32 = 29;
+    pub const TYPE_STRUCT: u32 = 30;
+    pub const TYPE_POINTER: u32 = 32;
+    pub const VARIABLE: u32 = 59;
+    pub const DECORATE: u32 = 71;
+    pub const MEMBER_DECORATE: u32 = 72;
+}
+
+mod decoration {
+    pub const BLOCK: u32 = 2;
+    pub const BUFFER_BLOCK: u32 = 3;
+    pub const BUILT_IN: u32 = 11;
+    pub const LOCATION: u32 = 30;
+    pub const BINDING: u32 = 33;
+    pub const DESCRIPTOR_SET: u32 = 34;
+    pub const OFFSET: u32 = 35;
+}
+
+mod storage {
+    pub const UNIFORM_CONSTANT: u32 = 0;
+    pub const INPUT: u32 = 1;
+    pub const UNIFORM: u32 = 2;
+    pub const STORAGE_BUFFER: u32 = 12;
+}
+
+#[derive(Clone, Debug)]
+enum Type {
+    Scalar(ScalarKind),
+    Vector(u32, u32),
+    Struct,
+    Pointer(u32),
+    Image,
+    Sampler,
+    SampledImage,
+    Array(u32),
+    Other,
+}
+
+/// A descriptor the shader declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resource {
+    pub set: u32,
+    pub binding: u32,
+    pub ty: vk::DescriptorType,
+}
+
+/// A vertex (or fragment) input with a Location.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Input {
+    pub location: u32,
+    pub components: u32,
+    pub kind: ScalarKind,
+}
+
+pub struct Module {
+    names: HashMap<u32, String>,
+    member_names: HashMap<(u32, u32), String>,
+    decorations: HashMap<u32, Vec<(u32, u32)>>,
+    member_offsets: HashMap<(u32, u32), u32>,
+    types: HashMap<u32, Type>,
+    variables: Vec<(u32, u32, u32)>,
 }
 
 fn string_at(words: &[u32]) -> String {
@@ -24,53 +92,219 @@ fn string_at(words: &[u32]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-/// Member name → byte offset for the struct type named `struct_name`, or None if the module
-/// has no such struct (or it was stripped of names).
-pub fn member_offsets(spirv: &[u8], struct_name: &str) -> Option<HashMap<String, u32>> {
-    let w = words(spirv);
-    if w.len() < 5 || w[0] != 0x0723_0203 {
-        return None;
-    }
-    let mut id = None;
-    let mut names: HashMap<u32, String> = HashMap::new();
-    let mut offsets: HashMap<u32, u32> = HashMap::new();
-    let mut i = 5;
-    // Two passes are not needed: names precede decorations in a valid module, but we collect
-    // everything for every struct and filter at the end.
-    let mut all_names: Vec<(u32, u32, String)> = Vec::new();
-    let mut all_offsets: Vec<(u32, u32, u32)> = Vec::new();
-    while i < w.len() {
-        let count = (w[i] >> 16) as usize;
-        let op = w[i] & 0xffff;
-        if count == 0 || i + count > w.len() {
+impl Module {
+    /// Parses the instructions this reader needs; None for anything that is not SPIR-V.
+    pub fn parse(spirv: &[u8]) -> Option<Self> {
+        if !spirv.len().is_multiple_of(4) {
             return None;
         }
-        let ins = &w[i..i + count];
-        match op {
-            OP_NAME if string_at(&ins[2..]) == struct_name => id = Some(ins[1]),
-            OP_MEMBER_NAME => all_names.push((ins[1], ins[2], string_at(&ins[3..]))),
-            OP_MEMBER_DECORATE if ins[3] == DECORATION_OFFSET => {
-                all_offsets.push((ins[1], ins[2], ins[4]))
+        let w: Vec<u32> = spirv
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        if w.len() < 5 || w[0] != MAGIC {
+            return None;
+        }
+        let mut m = Module {
+            names: HashMap::new(),
+            member_names: HashMap::new(),
+            decorations: HashMap::new(),
+            member_offsets: HashMap::new(),
+            types: HashMap::new(),
+            variables: Vec::new(),
+        };
+        let mut i = 5;
+        while i < w.len() {
+            let count = (w[i] >> 16) as usize;
+            if count == 0 || i + count > w.len() {
+                return None;
             }
-            _ => {}
+            let ins = &w[i..i + count];
+            let arg = |k: usize| ins.get(k).copied().unwrap_or(0);
+            match w[i] & 0xffff {
+                op::NAME => {
+                    m.names.insert(arg(1), string_at(&ins[2..]));
+                }
+                op::MEMBER_NAME => {
+                    m.member_names
+                        .insert((arg(1), arg(2)), string_at(&ins[3..]));
+                }
+                op::DECORATE => m
+                    .decorations
+                    .entry(arg(1))
+                    .or_default()
+                    .push((arg(2), arg(3))),
+                op::MEMBER_DECORATE if arg(3) == decoration::OFFSET => {
+                    m.member_offsets.insert((arg(1), arg(2)), arg(4));
+                }
+                op::TYPE_INT => {
+                    let kind = if arg(3) == 1 {
+                        ScalarKind::Int
+                    } else {
+                        ScalarKind::Uint
+                    };
+                    m.types.insert(arg(1), Type::Scalar(kind));
+                }
+                op::TYPE_FLOAT => {
+                    m.types.insert(arg(1), Type::Scalar(ScalarKind::Float));
+                }
+                op::TYPE_VECTOR => {
+                    m.types.insert(arg(1), Type::Vector(arg(2), arg(3)));
+                }
+                op::TYPE_IMAGE => {
+                    m.types.insert(arg(1), Type::Image);
+                }
+                op::TYPE_SAMPLER => {
+                    m.types.insert(arg(1), Type::Sampler);
+                }
+                op::TYPE_SAMPLED_IMAGE => {
+                    m.types.insert(arg(1), Type::SampledImage);
+                }
+                op::TYPE_ARRAY | op::TYPE_RUNTIME_ARRAY => {
+                    m.types.insert(arg(1), Type::Array(arg(2)));
+                }
+                op::TYPE_STRUCT => {
+                    m.types.insert(arg(1), Type::Struct);
+                }
+                op::TYPE_POINTER => {
+                    m.types.insert(arg(1), Type::Pointer(arg(3)));
+                }
+                op::VARIABLE => m.variables.push((arg(2), arg(1), arg(3))),
+                _ => {
+                    if (21..=39).contains(&(w[i] & 0xffff)) {
+                        m.types.entry(arg(1)).or_insert(Type::Other);
+                    }
+                }
+            }
+            i += count;
         }
-        i += count;
+        Some(m)
     }
-    let id = id?;
-    for (t, m, n) in all_names {
-        if t == id {
-            names.insert(m, n);
+
+    fn decoration(&self, id: u32, d: u32) -> Option<u32> {
+        self.decorations
+            .get(&id)?
+            .iter()
+            .find(|(k, _)| *k == d)
+            .map(|(_, v)| *v)
+    }
+
+    fn has_decoration(&self, id: u32, d: u32) -> bool {
+        self.decorations
+            .get(&id)
+            .is_some_and(|v| v.iter().any(|(k, _)| *k == d))
+    }
+
+    /// Member name → byte offset of the struct type named `name` (None when absent). A
+    /// shader that copies a block member into a local variable has a second, undecorated
+    /// struct of the same name; the decorated one is taken.
+    pub fn struct_offsets(&self, name: &str) -> Option<HashMap<String, u32>> {
+        let ids: Vec<u32> = self
+            .names
+            .iter()
+            .filter(|(id, n)| {
+                n.as_str() == name && matches!(self.types.get(id), Some(Type::Struct))
+            })
+            .map(|(id, _)| *id)
+            .collect();
+        if ids.is_empty() {
+            return None;
+        }
+        let offsets_of = |id: u32| -> HashMap<String, u32> {
+            self.member_names
+                .iter()
+                .filter(|((t, _), _)| *t == id)
+                .filter_map(|((t, m), n)| {
+                    self.member_offsets.get(&(*t, *m)).map(|&o| (n.clone(), o))
+                })
+                .collect()
+        };
+        Some(
+            ids.into_iter()
+                .map(offsets_of)
+                .max_by_key(|m| m.len())
+                .unwrap_or_default(),
+        )
+    }
+
+    fn shape(&self, ty: u32) -> Option<(u32, ScalarKind)> {
+        match self.types.get(&ty)? {
+            Type::Scalar(k) => Some((1, *k)),
+            Type::Vector(c, n) => match self.types.get(c)? {
+                Type::Scalar(k) => Some((*n, *k)),
+                _ => None,
+            },
+            _ => None,
         }
     }
-    for (t, m, o) in all_offsets {
-        if t == id {
-            offsets.insert(m, o);
-        }
+
+    /// Input variables with a Location (built-ins excluded), sorted by location.
+    pub fn inputs(&self) -> Vec<Input> {
+        let mut out: Vec<Input> = self
+            .variables
+            .iter()
+            .filter(|(_, _, sc)| *sc == storage::INPUT)
+            .filter(|(id, _, _)| !self.has_decoration(*id, decoration::BUILT_IN))
+            .filter_map(|&(id, ptr, _)| {
+                let location = self.decoration(id, decoration::LOCATION)?;
+                let Type::Pointer(pointee) = self.types.get(&ptr)? else {
+                    return None;
+                };
+                let (components, kind) = self.shape(*pointee)?;
+                Some(Input {
+                    location,
+                    components,
+                    kind,
+                })
+            })
+            .collect();
+        out.sort_by_key(|i| i.location);
+        out
     }
-    Some(
-        names
-            .into_iter()
-            .filter_map(|(m, n)| offsets.get(&m).map(|&o| (n, o)))
-            .collect(),
-    )
+
+    /// Descriptor resources (set, binding, Vulkan descriptor type), sorted.
+    pub fn resources(&self) -> Vec<Resource> {
+        let mut out: Vec<Resource> = self
+            .variables
+            .iter()
+            .filter_map(|&(id, ptr, sc)| {
+                let set = self.decoration(id, decoration::DESCRIPTOR_SET)?;
+                let binding = self.decoration(id, decoration::BINDING)?;
+                let Type::Pointer(mut pointee) = self.types.get(&ptr)?.clone() else {
+                    return None;
+                };
+                while let Some(Type::Array(e)) = self.types.get(&pointee) {
+                    pointee = *e;
+                }
+                let ty = match (sc, self.types.get(&pointee)?) {
+                    (storage::UNIFORM_CONSTANT, Type::SampledImage) => {
+                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+                    }
+                    (storage::UNIFORM_CONSTANT, Type::Image) => vk::DescriptorType::SAMPLED_IMAGE,
+                    (storage::UNIFORM_CONSTANT, Type::Sampler) => vk::DescriptorType::SAMPLER,
+                    (storage::STORAGE_BUFFER, Type::Struct) => vk::DescriptorType::STORAGE_BUFFER,
+                    (storage::UNIFORM, Type::Struct)
+                        if self.has_decoration(pointee, decoration::BUFFER_BLOCK) =>
+                    {
+                        vk::DescriptorType::STORAGE_BUFFER
+                    }
+                    (storage::UNIFORM, Type::Struct)
+                        if self.has_decoration(pointee, decoration::BLOCK) =>
+                    {
+                        vk::DescriptorType::UNIFORM_BUFFER
+                    }
+                    _ => return None,
+                };
+                Some(Resource { set, binding, ty })
+            })
+            .collect();
+        out.sort_by_key(|r| (r.set, r.binding));
+        out
+    }
+}
+
+/// Member name → byte offset for the struct type named `struct_name` (None when the module
+/// has no such struct or is not SPIR-V).
+pub fn member_offsets(spirv: &[u8], struct_name: &str) -> Option<HashMap<String, u32>> {
+    Module::parse(spirv)?.struct_offsets(struct_name)
 }

@@ -1,13 +1,13 @@
-//! Offscreen render target: RGBA8 sRGB colour and D32 reverse-Z depth, with read-back of
-//! colour (to an RGBA8 image) and depth (to view-axis distance, for PFM export).
+//! Offscreen render target: RGBA8 sRGB colour and D32 reverse-Z depth, and the copies that
+//! read them back into a frame's read-back ring (colour to an RGBA8 image, depth to
+//! view-axis distance for PFM export).
 
 use std::sync::Arc;
 
-use ash::vk;
-use gpu_allocator::MemoryLocation;
-
-use crate::gpu::memory::{image_barrier, memory_barrier, Buffer, Image};
+use crate::gpu::memory::{image_barrier, memory_barrier, Image};
+use crate::gpu::staging::Region;
 use crate::gpu::{Device, GpuError};
+use ash::vk;
 
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -18,8 +18,6 @@ pub struct OffscreenTarget {
     device: Arc<Device>,
     pub color: Image,
     pub depth: Image,
-    color_readback: Buffer,
-    depth_readback: Buffer,
     pub extent: vk::Extent2D,
     pub clear_color: [f32; 4],
 }
@@ -43,27 +41,10 @@ impl OffscreenTarget {
             1,
             "offscreen depth",
         )?;
-        let bytes = width as u64 * height as u64 * 4;
-        let color_readback = Buffer::new(
-            device,
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-            "colour read-back",
-        )?;
-        let depth_readback = Buffer::new(
-            device,
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-            "depth read-back",
-        )?;
         Ok(Self {
             device: device.clone(),
             color,
             depth,
-            color_readback,
-            depth_readback,
             extent,
             clear_color: [0.0, 0.0, 0.0, 0.0],
         })
@@ -98,14 +79,20 @@ impl OffscreenTarget {
         unsafe { self.device.raw.cmd_end_rendering(cmd) };
     }
 
-    /// Records copies of colour and depth into the read-back buffers (after `end_rendering`).
-    /// Read them with [`Self::read_color`] / [`Self::read_depth`] once the frame's fence signalled.
-    pub fn record_readback(&self, cmd: vk::CommandBuffer) {
+    /// Bytes of one read-back of colour (RGBA8) or depth (D32): w·h·4 each.
+    pub fn readback_bytes(&self) -> u64 {
+        self.extent.width as u64 * self.extent.height as u64 * 4
+    }
+
+    /// Records copies of colour and depth into `color` and `depth` (regions of at least
+    /// [`Self::readback_bytes`] in host-visible memory), after `end_rendering`, with the
+    /// barrier that makes them visible to the host once the frame's fence signalled.
+    pub fn record_readback(&self, cmd: vk::CommandBuffer, color: Region, depth: Region) {
         let d = &self.device;
         image_barrier(
             d,
             cmd,
-            self.color.raw,
+            self.color.raw(),
             self.color.full_range(),
             (
                 vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
@@ -121,7 +108,7 @@ impl OffscreenTarget {
         image_barrier(
             d,
             cmd,
-            self.depth.raw,
+            self.depth.raw(),
             self.depth.full_range(),
             (
                 vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
@@ -134,8 +121,9 @@ impl OffscreenTarget {
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             ),
         );
-        let region = |aspect| {
+        let region = |aspect, offset| {
             [vk::BufferImageCopy::default()
+                .buffer_offset(offset)
                 .image_subresource(vk::ImageSubresourceLayers {
                     aspect_mask: aspect,
                     mip_level: 0,
@@ -148,21 +136,21 @@ impl OffscreenTarget {
                     depth: 1,
                 })]
         };
-        // SAFETY: images are in TRANSFER_SRC_OPTIMAL; the buffers are large enough (w·h·4).
+        // SAFETY: images are in TRANSFER_SRC_OPTIMAL; the regions hold w·h·4 bytes each.
         unsafe {
             d.raw.cmd_copy_image_to_buffer(
                 cmd,
-                self.color.raw,
+                self.color.raw(),
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.color_readback.raw,
-                &region(vk::ImageAspectFlags::COLOR),
+                color.buffer,
+                &region(vk::ImageAspectFlags::COLOR, color.offset),
             );
             d.raw.cmd_copy_image_to_buffer(
                 cmd,
-                self.depth.raw,
+                self.depth.raw(),
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.depth_readback.raw,
-                &region(vk::ImageAspectFlags::DEPTH),
+                depth.buffer,
+                &region(vk::ImageAspectFlags::DEPTH, depth.offset),
             );
         }
         memory_barrier(
@@ -174,35 +162,6 @@ impl OffscreenTarget {
             ),
             (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
         );
-    }
-
-    /// Colour of the last read-back, row 0 at the top.
-    pub fn read_color(&self) -> image::RgbaImage {
-        let bytes = self
-            .color_readback
-            .mapped()
-            .expect("read-back is host visible")
-            .to_vec();
-        image::RgbaImage::from_raw(self.extent.width, self.extent.height, bytes)
-            .expect("w·h·4 bytes")
-    }
-
-    /// Raw reverse-Z depth values of the last read-back, row 0 at the top.
-    pub fn read_depth_raw(&self) -> Vec<f32> {
-        bytemuck::cast_slice(
-            self.depth_readback
-                .mapped()
-                .expect("read-back is host visible"),
-        )
-        .to_vec()
-    }
-
-    /// View-axis distance per pixel (+inf where nothing was drawn), row 0 at the top.
-    pub fn read_depth(&self, near: f32, far: f32) -> Vec<f32> {
-        self.read_depth_raw()
-            .into_iter()
-            .map(|d| view_depth_from_reverse_z(d, near, far))
-            .collect()
     }
 }
 
@@ -221,7 +180,7 @@ pub fn begin_attachments(
         image_barrier(
             device,
             cmd,
-            image.raw,
+            image.raw(),
             image.full_range(),
             (
                 vk::PipelineStageFlags2::ALL_COMMANDS,
@@ -239,7 +198,7 @@ pub fn begin_attachments(
         image_barrier(
             device,
             cmd,
-            depth.raw,
+            depth.raw(),
             depth.full_range(),
             (
                 vk::PipelineStageFlags2::ALL_COMMANDS,
@@ -259,7 +218,7 @@ pub fn begin_attachments(
         .iter()
         .map(|(image, clear)| {
             vk::RenderingAttachmentInfo::default()
-                .image_view(image.view)
+                .image_view(image.view())
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
                 .store_op(vk::AttachmentStoreOp::STORE)
@@ -270,7 +229,7 @@ pub fn begin_attachments(
         .collect();
     let depth_info = depth.map(|d| {
         vk::RenderingAttachmentInfo::default()
-            .image_view(d.view)
+            .image_view(d.view())
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)

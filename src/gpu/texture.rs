@@ -6,6 +6,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::gpu::memory::{image_barrier, Buffer, Image};
+use crate::gpu::owned::Owned;
 use crate::gpu::{Device, GpuError};
 
 /// Records `f` into a one-time command buffer, submits it and waits (load-time uploads only).
@@ -14,22 +15,15 @@ pub fn one_shot(
     name: &str,
     f: impl FnOnce(vk::CommandBuffer),
 ) -> Result<(), GpuError> {
-    let pool_info = vk::CommandPoolCreateInfo::default()
-        .queue_family_index(device.queue_family)
-        .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-    // SAFETY: objects are created, used once and destroyed here; we wait on the fence
-    // before destroying anything the GPU could still read.
+    let pool = device.create_command_pool(
+        vk::CommandPoolCreateFlags::TRANSIENT,
+        &format!("{name} command pool"),
+    )?;
+    let cmd = device.allocate_command_buffer(&pool, name)?;
+    let fence = device.create_fence(&format!("{name} fence"))?;
+    // SAFETY: `cmd` is fresh; it is recorded, submitted once and waited for below before
+    // its pool (or anything `f` recorded) can be destroyed.
     unsafe {
-        let pool = device.raw.create_command_pool(&pool_info, None)?;
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        let cmd = device.raw.allocate_command_buffers(&alloc)?[0];
-        device.set_name(cmd, name);
-        let fence = device
-            .raw
-            .create_fence(&vk::FenceCreateInfo::default(), None)?;
         device.raw.begin_command_buffer(
             cmd,
             &vk::CommandBufferBeginInfo::default()
@@ -41,13 +35,10 @@ pub fn one_shot(
         device.raw.end_command_buffer(cmd)?;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
-        let result = device
+        device
             .raw
-            .queue_submit2(device.queue, &submit, fence)
-            .and_then(|_| device.raw.wait_for_fences(&[fence], true, u64::MAX));
-        device.raw.destroy_fence(fence, None);
-        device.raw.destroy_command_pool(pool, None);
-        result?;
+            .queue_submit2(device.queue, &submit, fence.raw())?;
+        device.raw.wait_for_fences(&[fence.raw()], true, u64::MAX)?;
     }
     Ok(())
 }
@@ -62,9 +53,8 @@ pub struct SamplerDesc {
 
 /// An image with all its mips uploaded, in SHADER_READ_ONLY_OPTIMAL, and its sampler.
 pub struct Texture {
-    device: Arc<Device>,
     pub image: Image,
-    pub sampler: vk::Sampler,
+    sampler: Owned<vk::Sampler>,
 }
 
 impl Texture {
@@ -91,6 +81,9 @@ impl Texture {
                 "{name}: format {format:?} cannot be sampled with linear filtering on this device"
             )));
         }
+        let Some(&(w0, h0, _)) = levels.first() else {
+            return Err(GpuError::Allocation(format!("{name}: no texture data")));
+        };
         let total: usize = levels.iter().map(|l| l.2.len()).sum();
         let mut staging = Buffer::new(
             device,
@@ -101,7 +94,9 @@ impl Texture {
         )?;
         let mut regions = Vec::new();
         {
-            let bytes = staging.mapped_mut().expect("staging is host visible");
+            let bytes = staging.mapped_mut().ok_or_else(|| {
+                GpuError::Allocation(format!("{name}: staging memory is not host visible"))
+            })?;
             let mut offset = 0;
             for (mip, (w, h, data)) in levels.iter().enumerate() {
                 bytes[offset..offset + data.len()].copy_from_slice(data);
@@ -123,7 +118,6 @@ impl Texture {
                 offset += data.len();
             }
         }
-        let (w0, h0) = (levels[0].0, levels[0].1);
         let image = Image::new(
             device,
             vk::Extent2D {
@@ -139,7 +133,7 @@ impl Texture {
             image_barrier(
                 device,
                 cmd,
-                image.raw,
+                image.raw(),
                 image.full_range(),
                 (
                     vk::PipelineStageFlags2::NONE,
@@ -156,8 +150,8 @@ impl Texture {
             unsafe {
                 device.raw.cmd_copy_buffer_to_image(
                     cmd,
-                    staging.raw,
-                    image.raw,
+                    staging.raw(),
+                    image.raw(),
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                     &regions,
                 )
@@ -165,7 +159,7 @@ impl Texture {
             image_barrier(
                 device,
                 cmd,
-                image.raw,
+                image.raw(),
                 image.full_range(),
                 (
                     vk::PipelineStageFlags2::COPY,
@@ -196,29 +190,23 @@ impl Texture {
             } else {
                 0.0
             });
-        // SAFETY: valid create info on a live device.
-        let sampler = unsafe { device.raw.create_sampler(&info, None) }?;
-        device.set_name(sampler, &format!("{name} sampler"));
-        Ok(Self {
-            device: device.clone(),
-            image,
-            sampler,
-        })
+        let sampler = device.create_sampler(&info, &format!("{name} sampler"))?;
+        Ok(Self { image, sampler })
     }
-}
 
-impl Drop for Texture {
-    fn drop(&mut self) {
-        // SAFETY: owners drop textures after the frames sampling them retired.
-        unsafe { self.device.raw.destroy_sampler(self.sampler, None) };
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler.raw()
+    }
+
+    pub fn view(&self) -> vk::ImageView {
+        self.image.view()
     }
 }
 
 /// Box-filtered RGBA8 mip chain of a colour image (for trilinear sampling).
 pub fn rgba8_mips(img: &image::RgbaImage) -> Vec<(u32, u32, Vec<u8>)> {
     let mut levels = vec![(img.width(), img.height(), img.as_raw().clone())];
-    loop {
-        let (w, h, prev) = levels.last().unwrap();
+    while let Some((w, h, prev)) = levels.last() {
         if *w == 1 && *h == 1 {
             break;
         }

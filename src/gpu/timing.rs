@@ -14,6 +14,7 @@ use std::time::Instant;
 use ash::vk;
 use serde::Serialize;
 
+use crate::gpu::owned::Owned;
 use crate::gpu::{Device, GpuError};
 
 /// Most GPU scopes one frame may open (each costs 4 timestamps).
@@ -158,7 +159,10 @@ impl CpuTimer {
         self.opened += 1;
     }
     pub fn end(&mut self) {
-        let (name, start, order) = self.stack.pop().expect("CpuTimer::end without begin");
+        let Some((name, start, order)) = self.stack.pop() else {
+            debug_assert!(false, "CpuTimer::end without begin");
+            return;
+        };
         let depth = self.stack.len() as u32;
         self.done.push((
             order,
@@ -176,6 +180,13 @@ impl CpuTimer {
         self.end();
         t
     }
+    /// Forgets a frame that was never submitted.
+    pub fn abandon(&mut self) {
+        self.done.clear();
+        self.stack.clear();
+        self.opened = 0;
+    }
+
     /// Finished scopes in the order they were opened.
     pub fn take(&mut self) -> Vec<ScopeTime> {
         assert!(
@@ -204,8 +215,8 @@ struct GpuScope {
 /// Timestamp and pipeline-statistics query pools of one frame in flight.
 pub struct GpuTimer {
     device: Arc<Device>,
-    timestamps: vk::QueryPool,
-    stats: vk::QueryPool,
+    timestamps: Option<Owned<vk::QueryPool>>,
+    stats: Option<Owned<vk::QueryPool>>,
     scopes: Vec<GpuScope>,
     stack: Vec<usize>,
     stat_passes: Vec<String>,
@@ -216,32 +227,32 @@ pub struct GpuTimer {
 
 impl GpuTimer {
     pub fn new(device: &Arc<Device>, label: &str) -> Result<Self, GpuError> {
-        let ts_info = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(MAX_GPU_SCOPES * 4);
         let timestamps = if device.features.timestamps {
-            // SAFETY: valid create info on a live device.
-            let pool = unsafe { device.raw.create_query_pool(&ts_info, None) }?;
+            let info = vk::QueryPoolCreateInfo::default()
+                .query_type(vk::QueryType::TIMESTAMP)
+                .query_count(MAX_GPU_SCOPES * 4);
+            let pool = device.create_query_pool(&info, &format!("{label} timestamps"))?;
             // SAFETY: host query reset is enabled at device creation (Vulkan 1.2 core).
-            unsafe { device.raw.reset_query_pool(pool, 0, MAX_GPU_SCOPES * 4) };
-            device.set_name(pool, &format!("{label} timestamps"));
-            pool
+            unsafe {
+                device
+                    .raw
+                    .reset_query_pool(pool.raw(), 0, MAX_GPU_SCOPES * 4)
+            };
+            Some(pool)
         } else {
-            vk::QueryPool::null()
+            None
         };
         let stats = if device.features.pipeline_statistics {
             let info = vk::QueryPoolCreateInfo::default()
                 .query_type(vk::QueryType::PIPELINE_STATISTICS)
                 .query_count(MAX_STAT_PASSES)
                 .pipeline_statistics(STAT_FLAGS);
-            // SAFETY: the feature was enabled at device creation.
-            let pool = unsafe { device.raw.create_query_pool(&info, None) }?;
+            let pool = device.create_query_pool(&info, &format!("{label} pipeline statistics"))?;
             // SAFETY: as above.
-            unsafe { device.raw.reset_query_pool(pool, 0, MAX_STAT_PASSES) };
-            device.set_name(pool, &format!("{label} pipeline statistics"));
-            pool
+            unsafe { device.raw.reset_query_pool(pool.raw(), 0, MAX_STAT_PASSES) };
+            Some(pool)
         } else {
-            vk::QueryPool::null()
+            None
         };
         let bits = device.info.timestamp_valid_bits;
         Ok(Self {
@@ -262,16 +273,16 @@ impl GpuTimer {
     }
 
     fn write_pair(&self, cmd: vk::CommandBuffer, first: u32) {
-        if self.timestamps == vk::QueryPool::null() {
+        let Some(pool) = &self.timestamps else {
             return;
-        }
+        };
         for q in [first, first + 1] {
             // SAFETY: `cmd` is recording; the query was reset after its last use.
             unsafe {
                 self.device.raw.cmd_write_timestamp2(
                     cmd,
                     vk::PipelineStageFlags2::ALL_COMMANDS,
-                    self.timestamps,
+                    pool.raw(),
                     q,
                 )
             };
@@ -301,7 +312,10 @@ impl GpuTimer {
     }
 
     pub fn end(&mut self, cmd: vk::CommandBuffer) {
-        let i = self.stack.pop().expect("GpuTimer::end without begin");
+        let Some(i) = self.stack.pop() else {
+            debug_assert!(false, "GpuTimer::end without begin");
+            return;
+        };
         self.write_pair(cmd, self.scopes[i].query + 2);
         self.scopes[i].closed = true;
         self.device.end_label(cmd);
@@ -311,35 +325,47 @@ impl GpuTimer {
     /// (one active query per type), so a pass inside another pass is timed without them.
     pub fn begin_pass(&mut self, cmd: vk::CommandBuffer, name: &str) {
         self.begin(cmd, name);
-        if self.stats != vk::QueryPool::null()
-            && !self.stats_active
-            && (self.stat_passes.len() as u32) < MAX_STAT_PASSES
-        {
+        let Some(pool) = &self.stats else { return };
+        if !self.stats_active && (self.stat_passes.len() as u32) < MAX_STAT_PASSES {
             let q = self.stat_passes.len() as u32;
             // SAFETY: `cmd` is recording; the query was reset; no statistics query is active.
             unsafe {
                 self.device
                     .raw
-                    .cmd_begin_query(cmd, self.stats, q, vk::QueryControlFlags::empty())
+                    .cmd_begin_query(cmd, pool.raw(), q, vk::QueryControlFlags::empty())
             };
-            self.stat_passes
-                .push(self.scopes.last().unwrap().name.clone());
+            let name = self
+                .scopes
+                .last()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            self.stat_passes.push(name);
             self.stats_active = true;
         }
     }
 
     pub fn end_pass(&mut self, cmd: vk::CommandBuffer) {
-        let i = *self
-            .stack
-            .last()
-            .expect("GpuTimer::end_pass without begin_pass");
-        if self.stats_active && self.stat_passes.last() == Some(&self.scopes[i].name) {
-            let q = self.stat_passes.len() as u32 - 1;
-            // SAFETY: ends the query begun in `begin_pass` on the same command buffer.
-            unsafe { self.device.raw.cmd_end_query(cmd, self.stats, q) };
-            self.stats_active = false;
+        let Some(&i) = self.stack.last() else {
+            debug_assert!(false, "GpuTimer::end_pass without begin_pass");
+            return;
+        };
+        if let Some(pool) = &self.stats {
+            if self.stats_active && self.stat_passes.last() == Some(&self.scopes[i].name) {
+                let q = self.stat_passes.len() as u32 - 1;
+                // SAFETY: ends the query begun in `begin_pass` on the same command buffer.
+                unsafe { self.device.raw.cmd_end_query(cmd, pool.raw(), q) };
+                self.stats_active = false;
+            }
         }
         self.end(cmd);
+    }
+
+    /// Forgets a frame that was never submitted (its queries were never written).
+    pub fn abandon(&mut self) {
+        self.scopes.clear();
+        self.stack.clear();
+        self.stat_passes.clear();
+        self.stats_active = false;
     }
 
     /// Reads this frame's results (call after its fence signalled), then resets the pools
@@ -349,18 +375,18 @@ impl GpuTimer {
         let mut times = Vec::new();
         let mut begins = Vec::new();
         let used = self.scopes.len() as u32 * 4;
-        if self.timestamps != vk::QueryPool::null() && used > 0 {
+        if let (Some(pool), true) = (&self.timestamps, used > 0) {
             let mut raw = vec![[0u64; 2]; used as usize];
             // SAFETY: queries 0..used were written this frame; WITH_AVAILABILITY makes the
             // call non-blocking, and the fence has signalled so all should be available.
             unsafe {
                 let _ = self.device.raw.get_query_pool_results(
-                    self.timestamps,
+                    pool.raw(),
                     0,
                     &mut raw,
                     vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
                 );
-                self.device.raw.reset_query_pool(self.timestamps, 0, used);
+                self.device.raw.reset_query_pool(pool.raw(), 0, used);
             }
             let origin = raw[0][0];
             for s in &self.scopes {
@@ -380,18 +406,18 @@ impl GpuTimer {
             }
         }
         let mut stats = Vec::new();
-        if !self.stat_passes.is_empty() {
+        if let (Some(pool), false) = (&self.stats, self.stat_passes.is_empty()) {
             let n = self.stat_passes.len();
             let mut raw = vec![[0u64; STAT_WORDS]; n];
             // SAFETY: as for timestamps; each element holds the six counters and availability.
             unsafe {
                 let _ = self.device.raw.get_query_pool_results(
-                    self.stats,
+                    pool.raw(),
                     0,
                     &mut raw,
                     vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WITH_AVAILABILITY,
                 );
-                self.device.raw.reset_query_pool(self.stats, 0, n as u32);
+                self.device.raw.reset_query_pool(pool.raw(), 0, n as u32);
             }
             for (pass, r) in self.stat_passes.iter().zip(&raw) {
                 if r[6] == 0 {
@@ -413,19 +439,5 @@ impl GpuTimer {
         self.scopes.clear();
         self.stat_passes.clear();
         Ok((times, begins, stats))
-    }
-}
-
-impl Drop for GpuTimer {
-    fn drop(&mut self) {
-        // SAFETY: the owning frame slot waited for its fence before dropping the timer.
-        unsafe {
-            if self.timestamps != vk::QueryPool::null() {
-                self.device.raw.destroy_query_pool(self.timestamps, None);
-            }
-            if self.stats != vk::QueryPool::null() {
-                self.device.raw.destroy_query_pool(self.stats, None);
-            }
-        }
     }
 }

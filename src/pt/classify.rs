@@ -11,7 +11,8 @@
 
 use glam::{Vec2, Vec3, Vec4};
 
-use crate::gpu::shaders::PtVertex;
+use crate::layout::PtVertex;
+use crate::shell::tetra::FACES;
 use crate::shell::Shell;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,9 +50,6 @@ impl TetClass {
         }
     }
 }
-
-/// Outward faces of a positively oriented tetrahedron, indexed by the opposite vertex.
-pub const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
 
 fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
     let (bx, by) = (b.x as f64 - a.x as f64, b.y as f64 - a.y as f64);
@@ -108,7 +106,8 @@ pub fn classify(t: &[u32; 4], clip: &[Vec4], ndc: &[Vec2], near: f32, far: f32) 
     match fronts {
         1 | 3 => {
             let odd = fronts == 1;
-            let m = front.iter().position(|&f| f == odd).unwrap();
+            // One face differs from the other three (F = 1 or 3), so it exists.
+            let m = front.iter().position(|&f| f == odd).unwrap_or(0);
             let f = FACES[m];
             TetClass::One {
                 inside: m as u8,
@@ -149,13 +148,7 @@ struct Point {
 
 fn vertex_point(shell: &Shell, clip: &[Vec4], k: u32) -> Point {
     let v = &shell.vertices[k as usize];
-    // Top vertex n + i shares base vertex i's frame (a subtraction, not a division).
-    let n = shell.frames.len();
-    let f = &shell.frames[if (k as usize) < n {
-        k as usize
-    } else {
-        k as usize - n
-    }];
+    let f = shell.frame_of(k);
     Point {
         clip: clip[k as usize],
         tex: v.tex,
@@ -342,11 +335,7 @@ mod tests {
     }
 
     fn hull_area(mut pts: Vec<Vec2>) -> f64 {
-        pts.sort_by(|a, b| {
-            a.x.partial_cmp(&b.x)
-                .unwrap()
-                .then(a.y.partial_cmp(&b.y).unwrap())
-        });
+        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         let mut hull: Vec<Vec2> = Vec::new();
         for pass in 0..2 {
             let start = hull.len();
@@ -531,7 +520,7 @@ mod tests {
         let mut d = Decomposer::default();
         let counts = d.classify(&shell, vp, cam.near, cam.far);
         assert_eq!(counts.near, 1);
-        let mut near = vec![crate::gpu::shaders::NearVertex::default(); counts.near_vertices()];
+        let mut near = vec![crate::layout::NearVertex::default(); counts.near_vertices()];
         d.emit(&shell, &mut [], &mut [], &mut near);
         assert!(near.iter().all(|v| v.tet == 0));
     }

@@ -8,7 +8,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::gpu::shaders::{NearVertex, PtVertex};
+use crate::layout::{NearVertex, PtVertex};
 use crate::shell::Shell;
 pub use classify::{classify, TetClass};
 
@@ -212,8 +212,7 @@ impl Decomposer {
 /// The four faces of a near-plane tetrahedron as plain triangles; the fragment shader
 /// intersects the pixel's ray with the tetrahedron itself.
 fn emit_near(shell: &Shell, t: &[u32; 4], index: u32, out: &mut [NearVertex]) {
-    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-    for (f, face) in FACES.iter().enumerate() {
+    for (f, face) in crate::shell::tetra::FACES.iter().enumerate() {
         for (k, &v) in face.iter().enumerate() {
             let p: Vec3 = shell.vertices[t[v] as usize].position;
             out[3 * f + k] = NearVertex {

@@ -77,28 +77,16 @@ impl<'a> ExactReference<'a> {
             .tetrahedra
             .iter()
             .filter_map(|t| {
+                let g = tetra::geometry(&shell.vertices, t)?;
                 let p = t.map(|i| shell.vertices[i as usize].position.as_dvec3());
-                let mut planes = [DVec4::ZERO; 4];
-                for (m, f) in crate::pt::classify::FACES.iter().enumerate() {
-                    let n = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
-                    planes[m] = n.extend(n.dot(p[f[0]]));
-                }
-                let tex = tetra::world_to_texture(&shell.vertices, t)?;
-                let m = DMat4::from_cols(
-                    p[0].extend(1.0),
-                    p[1].extend(1.0),
-                    p[2].extend(1.0),
-                    p[3].extend(1.0),
-                );
-                let bary = m.inverse();
                 let lo = p.iter().fold(DVec3::splat(f64::INFINITY), |a, &b| a.min(b));
                 let hi = p
                     .iter()
                     .fold(DVec3::splat(f64::NEG_INFINITY), |a, &b| a.max(b));
                 Some(Tet {
-                    planes,
-                    tex,
-                    bary,
+                    planes: g.planes,
+                    tex: g.tex,
+                    bary: g.bary,
                     verts: *t,
                     lo,
                     hi,
@@ -142,7 +130,7 @@ impl<'a> ExactReference<'a> {
                 (tets[a].lo + tets[a].hi)[axis],
                 (tets[b].lo + tets[b].hi)[axis],
             );
-            ca.partial_cmp(&cb).unwrap()
+            ca.total_cmp(&cb)
         });
         let idx = self.nodes.len();
         self.nodes.push(Node::Leaf {
@@ -260,7 +248,7 @@ impl<'a> ExactReference<'a> {
                 }
             }
         }
-        cuts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        cuts.sort_by(f64::total_cmp);
         for w2 in cuts.windows(2) {
             let (s0, s1) = (w2[0], w2[1]);
             if s1 - s0 <= 0.0 {
@@ -345,7 +333,7 @@ impl<'a> ExactReference<'a> {
                         .as_dvec3();
                         hits.clear();
                         self.intersect(eye, d, &mut hits);
-                        hits.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
+                        hits.sort_by(|a, b| a.0.total_cmp(&b.0));
                         for &(zin, zout, ti) in &hits {
                             let za = zin.max(cam.near as f64);
                             if za >= zout {
@@ -382,21 +370,20 @@ impl<'a> ExactReference<'a> {
     fn shade(&self, t: &Tet, x: DVec3, d: DVec3, view: &FrameView) -> [u8; 4] {
         let b4 = t.bary * x.extend(1.0);
         let wts = [b4.x, b4.y, b4.z, 1.0 - b4.x - b4.y - b4.z];
-        let n = self.shell.base_vertex_count();
         let (mut gu, mut gv) = (DVec3::ZERO, DVec3::ZERO);
         for (k, &vi) in t.verts.iter().enumerate() {
-            let f = &self.shell.frames[vi as usize % n];
+            let f = self.shell.frame_of(vi);
             gu += f.grad_u.as_dvec3() * wts[k];
             gv += f.grad_v.as_dvec3() * wts[k];
         }
-        let sgn = self.shell.frames[t.verts[0] as usize % n].sign as f64;
+        let sgn = self.shell.frame_of(t.verts[0]).sign as f64;
         let tex = (t.tex * x.extend(1.0)).truncate();
         let (du, dv) = self.bilinear_gradient(tex.x, tex.y);
         let n0 = gu.cross(gv).normalize() * sgn;
         let nrm = (n0 - (gu * du + gv * dv) * view.scale as f64).normalize();
         let albedo = match self.texture {
             Some(img) if view.texture_uv.is_some() => {
-                let uvt = view.texture_uv.unwrap();
+                let uvt = view.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]);
                 sample_rgb(
                     img,
                     tex.x * uvt[0] as f64 + uvt[2] as f64,

@@ -59,6 +59,11 @@ pub fn psnr(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
 pub struct DepthError {
     /// Pixels hit in exactly one of the two, as a percentage of all pixels.
     pub coverage_mismatch_pct: f64,
+    /// Holes: pixels the reference hits and the test leaves background although all eight
+    /// neighbours are hit in the reference (interior pinholes, not silhouette pixels).
+    pub holes: usize,
+    /// Test pixels whose depth is NaN (counted as background above).
+    pub nan: usize,
     pub hit_both: usize,
     /// |Δ view depth| over pixels hit in both: mean, 99th percentile, max (world units).
     pub mean: f64,
@@ -73,9 +78,31 @@ impl DepthError {
     }
 }
 
-/// Compares per-pixel view depths (+inf = no hit).
-pub fn depth_error(reference: &[f32], test: &[f32]) -> DepthError {
-    assert_eq!(reference.len(), test.len());
+/// Pixels `reference` hits and `test` does not, with all eight neighbours hit in the
+/// reference: (x, y) list.
+pub fn interior_holes(reference: &[f32], test: &[f32], width: u32) -> Vec<(u32, u32)> {
+    let w = width as usize;
+    let h = reference.len() / w.max(1);
+    let hit = |x: usize, y: usize| reference[y * w + x].is_finite();
+    let mut out = Vec::new();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            if !hit(x, y) || test[y * w + x].is_finite() {
+                continue;
+            }
+            let all = (y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| hit(xx, yy)));
+            if all {
+                out.push((x as u32, y as u32));
+            }
+        }
+    }
+    out
+}
+
+/// Compares per-pixel view depths (+inf = no hit; NaN in `test` counts as no hit and is
+/// reported) of two `width`-wide images.
+pub fn depth_error(reference: &[f32], test: &[f32], width: u32) -> DepthError {
+    assert_eq!(reference.len(), test.len(), "depth images differ in size");
     let mut diffs = Vec::new();
     let mut mismatch = 0usize;
     for (&a, &b) in reference.iter().zip(test) {
@@ -87,14 +114,16 @@ pub fn depth_error(reference: &[f32], test: &[f32]) -> DepthError {
     }
     let mut e = DepthError {
         coverage_mismatch_pct: 100.0 * mismatch as f64 / reference.len().max(1) as f64,
+        holes: interior_holes(reference, test, width).len(),
+        nan: test.iter().filter(|v| v.is_nan()).count(),
         hit_both: diffs.len(),
         ..Default::default()
     };
-    if !diffs.is_empty() {
-        diffs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    diffs.sort_by(f64::total_cmp);
+    if let Some(&last) = diffs.last() {
         e.mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
         e.p99 = diffs[((diffs.len() - 1) as f64 * 0.99).round() as usize];
-        e.max = *diffs.last().unwrap();
+        e.max = last;
     }
     e
 }
@@ -140,9 +169,33 @@ mod tests {
         let d = depth_error(
             &[1.0, 2.0, f32::INFINITY, 4.0],
             &[1.5, 2.0, 3.0, f32::INFINITY],
+            2,
         );
         assert_eq!(d.hit_both, 2);
         assert_eq!(d.coverage_mismatch_pct, 50.0);
         assert!((d.mean - 0.25).abs() < 1e-12 && (d.max - 0.5).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod hole_tests {
+    use super::*;
+
+    #[test]
+    fn holes_are_interior_misses_only() {
+        // 4×4 all hit in the reference; the test misses (1,1) (interior: a hole), (0,0)
+        // (border: not one) and NaN at (2,2) (interior: a hole, and counted as NaN).
+        let reference = vec![1.0f32; 16];
+        let mut test = vec![1.0f32; 16];
+        test[5] = f32::INFINITY;
+        test[0] = f32::INFINITY;
+        test[10] = f32::NAN;
+        let e = depth_error(&reference, &test, 4);
+        assert_eq!(interior_holes(&reference, &test, 4), vec![(1, 1), (2, 2)]);
+        assert_eq!((e.holes, e.nan), (2, 1));
+        // A miss next to a reference miss is a silhouette pixel, not a hole.
+        let mut r2 = reference.clone();
+        r2[4] = f32::INFINITY;
+        assert_eq!(interior_holes(&r2, &test, 4), vec![(2, 2)]);
     }
 }

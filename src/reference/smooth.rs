@@ -72,3 +72,26 @@ pub fn tessellate(mesh: &Mesh, heights: &HeightMap, scale: f32, max_texel_span: 
     out.normals = angle_weighted_normals(&out.positions, &out.triangles, &out.weld);
     out
 }
+
+/// The smooth-shell reference of `scene` from each view: the displaced surface tessellated
+/// below half a texel and rasterised as a plain mesh (DESIGN §6: the target of `tess` and of
+/// the smooth mapping, and the "true surface" for every mode).
+pub fn render_views(
+    device: &std::sync::Arc<crate::gpu::Device>,
+    scene: &crate::scene::Scene,
+    views: &[crate::render::FrameView],
+) -> crate::Result<Vec<crate::render::frame_loop::RenderOutput>> {
+    let Some(heights) = scene.heights.as_ref() else {
+        return Err(crate::Error::input(format!(
+            "scene {} has no displacement",
+            scene.name
+        )));
+    };
+    let Some(first) = views.first() else {
+        return Ok(Vec::new());
+    };
+    let fine = tessellate(&scene.mesh, heights, scene.scale(), 0.5);
+    let mut frames = crate::render::frame_loop::FrameLoop::new(device, first.width, first.height)?;
+    let mut mesh = crate::render::mesh::MeshRenderer::new(device, &frames.ring, &fine)?;
+    frames.render_many(&mut mesh, views)
+}

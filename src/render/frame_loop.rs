@@ -2,11 +2,12 @@
 
 use std::sync::Arc;
 
-use crate::gpu::frames::FrameRing;
+use crate::gpu::frames::{FrameRing, RetiredFrame, DEFAULT_FRAMES_IN_FLIGHT};
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::timing::FrameReport;
-use crate::gpu::{Device, GpuError};
+use crate::gpu::Device;
 use crate::render::{FrameView, Renderer};
+use crate::{Error, Result};
 
 pub struct FrameLoop {
     pub device: Arc<Device>,
@@ -22,72 +23,129 @@ pub struct RenderOutput {
     pub report: FrameReport,
 }
 
+impl RenderOutput {
+    fn from_retired(r: RetiredFrame) -> Option<Self> {
+        let rb = r.readback?;
+        Some(Self {
+            color: rb.color,
+            depth: rb.depth,
+            report: r.report,
+        })
+    }
+}
+
 impl FrameLoop {
-    pub fn new(device: &Arc<Device>, width: u32, height: u32) -> Result<Self, GpuError> {
+    pub fn new(device: &Arc<Device>, width: u32, height: u32) -> Result<Self> {
+        Self::with_frames_in_flight(device, width, height, DEFAULT_FRAMES_IN_FLIGHT)
+    }
+
+    pub fn with_frames_in_flight(
+        device: &Arc<Device>,
+        width: u32,
+        height: u32,
+        frames_in_flight: usize,
+    ) -> Result<Self> {
         Ok(Self {
             device: device.clone(),
-            ring: FrameRing::new(device)?,
+            ring: FrameRing::new(device, frames_in_flight)?,
             target: OffscreenTarget::new(device, width, height)?,
         })
     }
 
-    /// Records and submits one frame; returns the report of an earlier frame that retired.
+    /// Records and submits one frame (with a read-back of its target when asked); returns
+    /// what an earlier frame of the same context gave back, if one retired.
     pub fn frame(
         &mut self,
         renderer: &mut dyn Renderer,
         view: &FrameView,
         readback: bool,
-    ) -> anyhow::Result<Option<FrameReport>> {
+    ) -> Result<Option<RetiredFrame>> {
         let (mut frame, retired) = self.ring.begin()?;
-        frame.set_uniforms(&view.uniforms());
+        frame.set_uniforms(&view.uniforms())?;
         frame.cpu().begin("prepare");
         let prepared = renderer.prepare(&mut frame, view);
         frame.cpu().end();
         prepared?;
         frame.cpu().begin("record");
-        let cmd = frame.cmd();
         renderer.record(&mut frame, &self.target, view);
         if readback {
-            frame.gpu_begin("readback");
-            self.target.record_readback(cmd);
-            frame.gpu_end();
+            frame.read_back(&self.target, view.camera.near, view.camera.far)?;
         }
         frame.cpu().end();
         frame.submit()?;
         Ok(retired)
     }
 
-    /// Renders `warmup + frames` frames through the ring (two in flight) and returns the
-    /// reports of the last `frames`, in order.
+    /// Renders `warmup + frames` frames through the ring and returns the reports of the
+    /// last `frames`, in order.
     pub fn run(
         &mut self,
         renderer: &mut dyn Renderer,
         view: &FrameView,
         warmup: usize,
         frames: usize,
-    ) -> anyhow::Result<Vec<FrameReport>> {
-        let mut reports = Vec::new();
+    ) -> Result<Vec<FrameReport>> {
+        let mut reports = Vec::with_capacity(frames);
+        let first_kept = self.ring_next() + warmup as u64;
         for _ in 0..warmup + frames {
-            reports.extend(self.frame(renderer, view, false)?);
+            if let Some(r) = self.frame(renderer, view, false)? {
+                if r.report.frame >= first_kept {
+                    reports.push(r.report);
+                }
+            }
         }
-        reports.extend(self.ring.finish()?);
-        Ok(reports.split_off(reports.len().saturating_sub(frames)))
+        reports.extend(
+            self.ring
+                .finish()?
+                .into_iter()
+                .map(|r| r.report)
+                .filter(|r| r.frame >= first_kept),
+        );
+        Ok(reports)
     }
 
-    /// Renders one frame and reads back colour and depth.
+    fn ring_next(&self) -> u64 {
+        self.ring.next_frame()
+    }
+
+    /// Renders one frame, reads back colour and depth, and waits for it.
     pub fn render_one(
         &mut self,
         renderer: &mut dyn Renderer,
         view: &FrameView,
-    ) -> anyhow::Result<RenderOutput> {
-        // Earlier frames in flight retire first, so the read-back is this frame's.
-        self.ring.finish()?;
-        self.frame(renderer, view, true)?;
-        let report = self.ring.finish()?.pop().expect("the frame just submitted");
-        Ok(RenderOutput {
-            color: self.target.read_color(),
-            depth: self.target.read_depth(view.camera.near, view.camera.far),
-            report,
-        })
+    ) -> Result<RenderOutput> {
+        let mut out = None;
+        if let Some(r) = self.frame(renderer, view, true)? {
+            out = RenderOutput::from_retired(r);
+        }
+        for r in self.ring.finish()? {
+            if let Some(o) = RenderOutput::from_retired(r) {
+                out = Some(o);
+            }
+        }
+        out.ok_or_else(|| Error::Runtime("the frame's read-back went missing".into()))
+    }
+
+    /// Renders one frame per view, up to the ring's depth in flight, each read back:
+    /// outputs in view order.
+    pub fn render_many(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        views: &[FrameView],
+    ) -> Result<Vec<RenderOutput>> {
+        let mut out = Vec::with_capacity(views.len());
+        for v in views {
+            if let Some(r) = self.frame(renderer, v, true)? {
+                out.extend(RenderOutput::from_retired(r));
+            }
+        }
+        out.extend(
+            self.ring
+                .finish()?
+                .into_iter()
+                .filter_map(RenderOutput::from_retired),
+        );
+        out.sort_by_key(|o| o.report.frame);
+        Ok(out)
     }
 }

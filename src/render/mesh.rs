@@ -3,14 +3,14 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use crate::gpu::frames::{Frame, FrameRing};
 use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::{Pipeline, PipelineDesc};
-use crate::gpu::shaders::{self, MeshVertex};
+use crate::gpu::shaders;
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::Device;
+use crate::layout::MeshVertex;
 use crate::render::{FrameView, Renderer};
 use crate::scene::Mesh;
 
@@ -23,32 +23,10 @@ pub struct MeshRenderer {
 }
 
 impl MeshRenderer {
-    pub fn new(device: &Arc<Device>, ring: &FrameRing, mesh: &Mesh) -> anyhow::Result<Self> {
-        let mut desc = PipelineDesc::new("plain mesh", shaders::MESH_VERT, shaders::MESH_FRAG);
-        desc.vertex_bindings = vec![vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: std::mem::size_of::<MeshVertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
-        let attr = |location, format, offset| vk::VertexInputAttributeDescription {
-            location,
-            binding: 0,
-            format,
-            offset,
-        };
-        desc.vertex_attributes = vec![
-            attr(
-                0,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(MeshVertex, position) as u32,
-            ),
-            attr(
-                1,
-                vk::Format::R32G32B32_SFLOAT,
-                std::mem::offset_of!(MeshVertex, normal) as u32,
-            ),
-        ];
-        desc.set_layouts = vec![ring.frame_set_layout];
+    pub fn new(device: &Arc<Device>, ring: &FrameRing, mesh: &Mesh) -> crate::Result<Self> {
+        let mut desc = PipelineDesc::new("plain mesh", shaders::MESH_VERT, shaders::MESH_FRAG)
+            .vertices::<MeshVertex>();
+        desc.set_layouts = vec![ring.frame_set_layout()];
         let pipeline = Pipeline::new(device, &desc)?;
 
         let verts: Vec<MeshVertex> = (0..mesh.vertex_count())
@@ -61,13 +39,13 @@ impl MeshRenderer {
         let idx: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
         // Written once at load: host-visible memory is device-local on UMA devices (lavapipe)
         // and a static mesh is read once per frame, so no staging copy is worth it here.
-        let vertices = upload(
+        let vertices = Buffer::with_data(
             device,
             bytemuck::cast_slice(&verts),
             vk::BufferUsageFlags::VERTEX_BUFFER,
             "plain mesh vertices",
         )?;
-        let indices = upload(
+        let indices = Buffer::with_data(
             device,
             bytemuck::cast_slice(&idx),
             vk::BufferUsageFlags::INDEX_BUFFER,
@@ -83,29 +61,12 @@ impl MeshRenderer {
     }
 }
 
-fn upload(
-    device: &Arc<Device>,
-    bytes: &[u8],
-    usage: vk::BufferUsageFlags,
-    name: &str,
-) -> anyhow::Result<Buffer> {
-    let mut b = Buffer::new(
-        device,
-        bytes.len() as u64,
-        usage,
-        MemoryLocation::CpuToGpu,
-        name,
-    )?;
-    b.mapped_mut().expect("host visible").copy_from_slice(bytes);
-    Ok(b)
-}
-
 impl Renderer for MeshRenderer {
     fn name(&self) -> &'static str {
         "mesh"
     }
 
-    fn prepare(&mut self, _frame: &mut Frame, _view: &FrameView) -> anyhow::Result<()> {
+    fn prepare(&mut self, _frame: &mut Frame, _view: &FrameView) -> crate::Result<()> {
         Ok(())
     }
 
@@ -114,20 +75,20 @@ impl Renderer for MeshRenderer {
         target.begin_rendering(cmd);
         let d = &self.device.raw;
         frame.pass_begin("draw");
-        // SAFETY: `cmd` is inside the target's render pass; buffers and set are live until
-        // this frame retires (the renderer outlives the frame loop).
+        // SAFETY: `cmd` is inside the target's rendering; the buffers and pipeline are owned
+        // by this renderer, and dropping it defers their destruction past this frame.
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline.layout,
+                self.pipeline.layout(),
                 0,
                 &[frame.frame_set()],
                 &[],
             );
-            d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw], &[0]);
-            d.cmd_bind_index_buffer(cmd, self.indices.raw, 0, vk::IndexType::UINT32);
+            d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw()], &[0]);
+            d.cmd_bind_index_buffer(cmd, self.indices.raw(), 0, vk::IndexType::UINT32);
             d.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
         }
         frame.pass_end();

@@ -1,5 +1,6 @@
 //! Renderers behind one small interface: the frame loop (`render::frame_loop`) owns the
-//! target, the frames in flight and the timing; a renderer only prepares and draws.
+//! target, the frame contexts and the timing; a renderer only prepares and draws, and asks
+//! the frame for its per-frame memory.
 
 pub mod frame_loop;
 pub mod mesh;
@@ -8,8 +9,8 @@ pub mod tetra;
 use glam::Mat4;
 
 use crate::gpu::frames::Frame;
-use crate::gpu::shaders::FrameUniforms;
 use crate::gpu::target::OffscreenTarget;
+use crate::layout::FrameUniforms;
 use crate::scene::{Camera, Light};
 
 /// What a frame is rendered from.
@@ -109,8 +110,9 @@ impl FrameView {
 pub trait Renderer {
     fn name(&self) -> &'static str;
     /// CPU work and transfers of this frame, recorded before the target's render pass
-    /// (decomposition, staging, uploads). The frame's uniforms are already written.
-    fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> anyhow::Result<()>;
+    /// (decomposition, staging, uploads, pipeline variants). The frame's uniforms are
+    /// already written.
+    fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()>;
     /// The frame's rendering into `target` (colour and depth), after `prepare`: the
     /// renderer opens and closes its own passes (a deferred one needs more than one).
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, view: &FrameView);

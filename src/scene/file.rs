@@ -94,6 +94,22 @@ pub struct RenderDesc {
     pub samples: u32,
 }
 
+/// Ray samples per fragment the renderers accept.
+pub const SAMPLES: std::ops::RangeInclusive<u32> = 1..=1024;
+
+/// The one check of a sample count (scene files, flags, sweeps).
+pub fn check_samples(n: u32) -> Result<u32, String> {
+    if SAMPLES.contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!(
+            "samples = {n} must be within {}..={}",
+            SAMPLES.start(),
+            SAMPLES.end()
+        ))
+    }
+}
+
 impl Default for RenderDesc {
     fn default() -> Self {
         Self {
@@ -197,6 +213,14 @@ impl SceneDesc {
         })
     }
 
+    /// The same scene re-meshed with `n` subdivisions: the one rule for sweeps (a plane gets
+    /// n × n quads; a cylinder or sphere n around and the scene file's rule along).
+    pub fn with_subdivisions(&self, n: u32) -> Self {
+        let mut d = self.clone();
+        d.mesh.subdivisions = Some(Subdivisions::One(n));
+        d
+    }
+
     /// TOML text of this description; floats are printed at f32 precision (1.3, not
     /// 1.2999999523162842) since that is what the scene holds.
     pub fn to_toml(&self) -> String {
@@ -227,12 +251,7 @@ impl SceneDesc {
                 format!("{}×{} must be within 1..=16384", r.width, r.height),
             ));
         }
-        if r.samples == 0 || r.samples > 1024 {
-            return Err(invalid(
-                "[render] samples",
-                format!("{} must be within 1..=1024", r.samples),
-            ));
-        }
+        check_samples(r.samples).map_err(|m| invalid("[render] samples", m))?;
         if !(self.shell.min_thickness > 0.0 && self.shell.min_thickness <= 1.0) {
             return Err(invalid(
                 "[shell] min_thickness",

@@ -52,7 +52,7 @@ fn map(name: &str, scale: f32, wrap: Wrap) -> Option<DisplacementDesc> {
 }
 
 /// The description of a preset.
-pub fn preset_desc(name: &str) -> Option<SceneDesc> {
+fn preset_desc(name: &str) -> Option<SceneDesc> {
     let base = |mesh, displacement, camera| SceneDesc {
         mesh,
         displacement,
@@ -133,6 +133,16 @@ pub fn preset_desc(name: &str) -> Option<SceneDesc> {
     })
 }
 
-pub fn preset(name: &str) -> Option<Result<Scene, SceneError>> {
-    preset_desc(name).map(|d| d.build(name, Path::new(".")))
+/// The description of preset `name`, or the error that lists where to find the names (the
+/// one preset lookup of the project).
+pub fn lookup(name: &str) -> Result<SceneDesc, SceneError> {
+    preset_desc(name).ok_or_else(|| SceneError::Invalid {
+        context: format!("preset {name:?}"),
+        message: "unknown; `tetradisp scenes` lists the built-in scenes".into(),
+    })
+}
+
+/// Preset `name`, built.
+pub fn scene(name: &str) -> Result<Scene, SceneError> {
+    lookup(name)?.build(name, Path::new("."))
 }

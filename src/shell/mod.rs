@@ -134,8 +134,8 @@ impl Shell {
         Some(shell)
     }
 
-    /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one base
-    /// vertex per shell vertex, flat frames.
+    /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one frame
+    /// per shell vertex, all flat.
     pub fn from_parts(vertices: Vec<ShellVertex>, tetrahedra: Vec<[u32; 4]>) -> Self {
         let frames = vec![
             frame::SurfaceFrame {
@@ -189,7 +189,34 @@ impl Shell {
         dropped
     }
 
+    /// Every tetrahedron edge once, as (lower, higher) shell vertex indices, sorted.
+    pub fn edges(&self) -> Vec<[u32; 2]> {
+        let mut edges: Vec<[u32; 2]> = self
+            .tetrahedra
+            .iter()
+            .flat_map(|t| {
+                [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                    .map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])])
+            })
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+
+    /// Base vertices (each has a bottom and a top shell vertex sharing its frame).
     pub fn base_vertex_count(&self) -> usize {
-        self.vertices.len() / 2
+        self.frames.len()
+    }
+
+    /// The base vertex whose frame shell vertex `k` uses: top vertex n + i shares base
+    /// vertex i's (n = base vertex count; a shell from parts has one frame per vertex).
+    pub fn base_vertex(&self, k: u32) -> usize {
+        k as usize % self.frames.len()
+    }
+
+    /// The shading frame of shell vertex `k`.
+    pub fn frame_of(&self, k: u32) -> &frame::SurfaceFrame {
+        &self.frames[self.base_vertex(k)]
     }
 }

@@ -5,7 +5,10 @@ use glam::{DMat4, DVec4, Vec3};
 use crate::scene::Mesh;
 use crate::shell::ShellVertex;
 
-/// Six times the signed volume of tetrahedron t.
+/// Outward faces of a positively oriented tetrahedron, indexed by the opposite vertex.
+pub const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+
+/// The signed volume of tetrahedron t.
 pub fn signed_volume(vertices: &[ShellVertex], t: &[u32; 4]) -> f32 {
     let p = t.map(|i| vertices[i as usize].position);
     (p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0
@@ -68,4 +71,34 @@ pub fn world_to_texture(vertices: &[ShellVertex], t: &[u32; 4]) -> Option<DMat4>
 
 pub fn apply(map: &DMat4, x: Vec3) -> glam::DVec3 {
     (*map * DVec4::new(x.x as f64, x.y as f64, x.z as f64, 1.0)).truncate()
+}
+
+/// One tetrahedron's geometry for ray casting, in f64: outward face planes (n, w) with
+/// n·x ≤ w inside, the affine maps world → texture (u, v, h) and world → barycentrics of
+/// vertices 0..2 (the 4th is 1 − their sum). None for a flat tetrahedron.
+pub struct TetGeometry {
+    pub planes: [DVec4; 4],
+    pub tex: DMat4,
+    pub bary: DMat4,
+}
+
+pub fn geometry(vertices: &[ShellVertex], t: &[u32; 4]) -> Option<TetGeometry> {
+    let p = t.map(|i| vertices[i as usize].position.as_dvec3());
+    let mut planes = [DVec4::ZERO; 4];
+    for (m, f) in FACES.iter().enumerate() {
+        let n = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
+        planes[m] = n.extend(n.dot(p[f[0]]));
+    }
+    let tex = world_to_texture(vertices, t)?;
+    let m = DMat4::from_cols(
+        p[0].extend(1.0),
+        p[1].extend(1.0),
+        p[2].extend(1.0),
+        p[3].extend(1.0),
+    );
+    Some(TetGeometry {
+        planes,
+        tex,
+        bary: m.inverse(),
+    })
 }

@@ -64,4 +64,23 @@ impl GpuTest {
                 .join("\n")
         );
     }
+
+    /// For leak tests: destroys the raw device although objects are still alive, never runs
+    /// the Rust owner's teardown (it would destroy the device twice), releases the test lock,
+    /// and returns what the layer said.
+    pub fn destroy_device_leaking(self) -> Vec<tetradisp::gpu::DebugMessage> {
+        let GpuTest {
+            device,
+            log,
+            _guard,
+        } = self;
+        // SAFETY: the test owns the device and nothing else uses it; destroying it with live
+        // children is the deliberate leak the layer must report.
+        unsafe {
+            let _ = device.raw.device_wait_idle();
+            device.raw.destroy_device(None);
+        }
+        std::mem::forget(device);
+        log.take()
+    }
 }

@@ -1,0 +1,162 @@
+//! `tetradisp bench`: the sweep, its report files and the report printed.
+
+use std::path::PathBuf;
+
+use crate::bench::{report, sweep};
+use crate::cli::{check_validation, parse_size, preset_scene, Cli};
+use crate::render::tetra::UploadMode;
+use crate::scene::file::check_samples;
+use crate::{Error, Result};
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    #[arg(
+        long,
+        default_value = "half-donut,crater,head,earth",
+        value_delimiter = ','
+    )]
+    pub presets: Vec<String>,
+    /// Ray samples per fragment.
+    #[arg(long, default_value = "2,4,8,16", value_delimiter = ',')]
+    pub samples: Vec<u32>,
+    /// Base-mesh subdivisions (plane: n × n quads; cylinder/sphere: n around × n/2 along);
+    /// default: each preset's own.
+    #[arg(long, value_delimiter = ',')]
+    pub subdivisions: Vec<u32>,
+    /// Image sizes WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x320", value_delimiter = ',', value_parser = parse_size)]
+    pub sizes: Vec<(u32, u32)>,
+    /// Shells: tight and/or loose.
+    #[arg(long, default_value = "tight", value_delimiter = ',')]
+    pub shell: Vec<String>,
+    /// Multipliers of each preset's displacement scale (thicker shells).
+    #[arg(long, default_value = "1", value_delimiter = ',')]
+    pub scale_factors: Vec<f32>,
+    #[arg(long, default_value = "staged", value_delimiter = ',', value_enum)]
+    pub upload: Vec<UploadMode>,
+    /// Views on the camera orbit.
+    #[arg(long, default_value_t = 4)]
+    pub views: usize,
+    /// Warm-up frames per view.
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
+    /// Timed frames per view (views × frames per configuration).
+    #[arg(long, default_value_t = 8)]
+    pub frames: usize,
+    /// Skip the references (timing only).
+    #[arg(long)]
+    pub no_errors: bool,
+    #[arg(long, default_value = "bench-out")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The sweep `a` describes, every value checked.
+pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
+    for p in &a.presets {
+        preset_scene(p)?;
+    }
+    let loose = a
+        .shell
+        .iter()
+        .map(|s| match s.as_str() {
+            "tight" => Ok(false),
+            "loose" => Ok(true),
+            other => Err(Error::input(format!(
+                "--shell {other:?}: expected tight or loose"
+            ))),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    for &n in &a.samples {
+        check_samples(n).map_err(|m| Error::input(format!("--{m}")))?;
+    }
+    if a.subdivisions.contains(&0) {
+        return Err(Error::input("--subdivisions must be positive"));
+    }
+    if let Some(f) = a
+        .scale_factors
+        .iter()
+        .find(|f| !(f.is_finite() && **f != 0.0))
+    {
+        return Err(Error::input(format!(
+            "--scale-factors {f}: factors must be finite and non-zero"
+        )));
+    }
+    if a.views == 0 {
+        return Err(Error::input("--views must be at least 1"));
+    }
+    if a.frames == 0 {
+        return Err(Error::input(
+            "--frames must be at least 1 (the timings are medians over the timed frames)",
+        ));
+    }
+    for (what, empty) in [
+        ("--presets", a.presets.is_empty()),
+        ("--samples", a.samples.is_empty()),
+        ("--sizes", a.sizes.is_empty()),
+        ("--shell", loose.is_empty()),
+        ("--scale-factors", a.scale_factors.is_empty()),
+        ("--upload", a.upload.is_empty()),
+    ] {
+        if empty {
+            return Err(Error::input(format!("{what} needs at least one value")));
+        }
+    }
+    Ok(sweep::SweepSpec {
+        presets: a.presets.clone(),
+        samples: a.samples.clone(),
+        subdivisions: a.subdivisions.clone(),
+        sizes: a.sizes.clone(),
+        loose,
+        scale_factors: a.scale_factors.clone(),
+        uploads: a.upload.clone(),
+        views: a.views,
+        warmup: a.warmup,
+        frames: a.frames,
+        errors: !a.no_errors,
+    })
+}
+
+pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
+    let spec = spec(a)?;
+    if a.out.exists() && !a.out.is_dir() {
+        return Err(Error::input(format!(
+            "--out {}: exists and is not a folder",
+            a.out.display()
+        )));
+    }
+    let device = cli.device()?;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(spec.configurations() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let t0 = std::time::Instant::now();
+    let results = sweep::run(&device, &spec, |r| {
+        bar.set_message(format!(
+            "{} N={} {:.1} ms",
+            r.preset, r.samples, r.gpu_frame_ms_median
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    check_validation(&device)?;
+    let wall = t0.elapsed().as_secs_f64();
+    report::write_all(&a.out, &spec, &device.info, &results, wall)?;
+    let md = a.out.join("report.md");
+    print!(
+        "{}",
+        std::fs::read_to_string(&md).map_err(|e| Error::file(&md, e))?
+    );
+    println!(
+        "\nwrote {}/results.json, results.csv, report.md, plot.svg in {wall:.0} s",
+        a.out.display()
+    );
+    Ok(())
+}

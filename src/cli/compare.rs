@@ -1,0 +1,89 @@
+//! `tetradisp compare`: coverage, depth and image error between two outputs.
+
+use std::path::PathBuf;
+
+use crate::cli::output::{self, Kind};
+use crate::image_io;
+use crate::reference::metrics;
+use crate::{Error, Result};
+
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// Reference depth (PFM).
+    pub reference: PathBuf,
+    /// Tested depth (PFM).
+    pub test: PathBuf,
+    /// Reference and tested colour images (PNG), for ꟻLIP and PSNR.
+    #[arg(long, num_args = 2, value_names = ["REF_PNG", "TEST_PNG"])]
+    pub images: Option<Vec<PathBuf>>,
+    /// Displacement scale s, to report depth errors relative to it.
+    #[arg(long)]
+    pub scale: Option<f64>,
+    /// Write a heat map of |Δ depth| (magenta: coverage differs).
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+}
+
+fn read_png(path: &std::path::Path) -> Result<image::RgbaImage> {
+    Ok(image::open(path)
+        .map_err(|e| Error::file(path, format!("not a readable image: {e}")))?
+        .to_rgba8())
+}
+
+pub fn run(args: &CompareArgs) -> Result<()> {
+    if let Some(s) = args.scale {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(Error::input(format!(
+                "--scale {s}: the displacement scale must be a positive finite number"
+            )));
+        }
+    }
+    if let Some(p) = &args.heatmap {
+        output::check(p, Kind::Png, "--heatmap")?;
+    }
+    let (w, h, a) = image_io::read_pfm(&args.reference)?;
+    let (w2, h2, b) = image_io::read_pfm(&args.test)?;
+    if (w, h) != (w2, h2) {
+        return Err(Error::input(format!(
+            "{} is {w}×{h} but {} is {w2}×{h2}",
+            args.reference.display(),
+            args.test.display()
+        )));
+    }
+    let e = metrics::depth_error(&a, &b, w);
+    println!(
+        "coverage mismatch {:.3} % | holes {} | depth over {} pixels hit in both: mean {:.3e}, p99 {:.3e}, max {:.3e}",
+        e.coverage_mismatch_pct, e.holes, e.hit_both, e.mean, e.p99, e.max
+    );
+    if let Some(s) = args.scale {
+        let (m, p, x) = e.relative_to(s);
+        println!("relative to s = {s}: mean {m:.3e}, p99 {p:.3e}, max {x:.3e}");
+    }
+    if let Some(paths) = &args.images {
+        let (ra, tb) = (&paths[0], &paths[1]);
+        let (ia, ib) = (read_png(ra)?, read_png(tb)?);
+        if ia.dimensions() != ib.dimensions() {
+            return Err(Error::input(format!(
+                "{} and {} differ in size",
+                ra.display(),
+                tb.display()
+            )));
+        }
+        println!(
+            "FLIP mean {:.5} | PSNR {:.2} dB",
+            metrics::flip_mean(&ia, &ib),
+            metrics::psnr(&ia, &ib)
+        );
+    }
+    if let Some(p) = &args.heatmap {
+        let max = if e.max > 0.0 {
+            e.p99.max(e.max * 0.1) as f32
+        } else {
+            1.0
+        };
+        metrics::depth_error_image(&a, &b, w, h, max)
+            .save_with_format(p, image::ImageFormat::Png)
+            .map_err(|e| Error::file(p, format!("writing PNG: {e}")))?;
+    }
+    Ok(())
+}

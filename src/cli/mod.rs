@@ -1,0 +1,185 @@
+//! The `tetradisp` command line: argument definitions and one module per command. Each
+//! command checks what it can before any work starts (scene, sizes, output paths), runs the
+//! library, and writes its outputs under temporary names renamed at the end, so a failed run
+//! leaves nothing half-written. Errors are `crate::Error`; user errors exit with code 2.
+
+pub mod bench;
+pub mod compare;
+pub mod devices;
+pub mod output;
+pub mod perf;
+pub mod reference;
+pub mod render;
+pub mod shell;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use clap::{Parser, Subcommand};
+
+use crate::gpu::{Device, DeviceOptions, InstanceOptions};
+use crate::scene::{load_scene as load_scene_file, presets, Scene};
+use crate::{Error, Result};
+
+#[derive(Parser)]
+#[command(
+    name = "tetradisp",
+    version,
+    about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan"
+)]
+pub struct Cli {
+    /// Enable the Khronos validation layer with synchronisation validation (messages are
+    /// printed to stderr; any message makes the command fail).
+    #[arg(long, global = true)]
+    pub validate: bool,
+    /// Physical device index (see `tetradisp devices`); overrides TETRADISP_DEVICE.
+    #[arg(long, global = true)]
+    pub device: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// List Vulkan devices and what this project depends on.
+    Devices {
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Render one frame to PNG (and optionally depth to PFM) and print its frame report.
+    Render(render::RenderArgs),
+    /// Sweep configurations (presets, samples, subdivisions, sizes, shells, uploads) over an
+    /// orbit of views: GPU time per pass and error against both references; writes
+    /// results.json, results.csv, report.md and plot.svg. With no arguments: about a minute.
+    Bench(bench::BenchArgs),
+    /// The renderer's own performance: decomposition throughput and per-preset frame breakdown.
+    Perf {
+        #[command(subcommand)]
+        what: perf::PerfCommand,
+    },
+    /// Render a reference: the exact tetrahedral surface solved on the CPU, or the smooth
+    /// displaced surface tessellated on the GPU, to PNG and PFM.
+    Reference(reference::ReferenceArgs),
+    /// Error metrics between two outputs: depth (PFM) and optionally colour (PNG).
+    Compare(compare::CompareArgs),
+    /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
+    Shell {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+}
+
+/// Which scene to use: a built-in preset or a TOML file.
+#[derive(clap::Args, Clone)]
+pub struct SceneArgs {
+    /// Built-in scene (see `tetradisp scenes`).
+    #[arg(long, conflicts_with = "scene")]
+    pub preset: Option<String>,
+    /// Scene file (TOML, see README.md).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Image size WIDTHxHEIGHT (overrides the scene).
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Ray samples per fragment (overrides the scene).
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// The paper's [0, 1] shell instead of tight per-vertex bounds.
+    #[arg(long)]
+    pub loose_shell: bool,
+}
+
+/// Parses WIDTHxHEIGHT within the renderer's limits.
+pub fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("size {s:?} must be between 1x1 and 16384x16384"));
+    }
+    Ok((w, h))
+}
+
+impl Cli {
+    pub fn device_options(&self) -> DeviceOptions {
+        DeviceOptions {
+            instance: InstanceOptions {
+                validation: self.validate,
+                echo_messages: self.validate,
+            },
+            device_index: self.device,
+        }
+    }
+
+    /// The device the command runs on.
+    pub fn device(&self) -> Result<Arc<Device>> {
+        Ok(Device::new(&self.device_options())?)
+    }
+}
+
+/// A built-in scene by name (the one preset lookup of the command line).
+pub fn preset_scene(name: &str) -> Result<Scene> {
+    Ok(presets::scene(name)?)
+}
+
+/// The scene `args` name (default preset `default_preset`) with its overrides applied.
+pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
+    let mut scene = match (&args.preset, &args.scene) {
+        (_, Some(path)) => load_scene_file(path)?,
+        (preset, None) => preset_scene(preset.as_deref().unwrap_or(default_preset))?,
+    };
+    if let Some((w, h)) = args.size {
+        scene.desc.render.width = w;
+        scene.desc.render.height = h;
+    }
+    if let Some(n) = args.samples {
+        scene.desc.render.samples =
+            crate::scene::file::check_samples(n).map_err(|m| Error::input(format!("--{m}")))?;
+    }
+    if args.loose_shell {
+        scene.desc.shell.loose = true;
+    }
+    Ok(scene)
+}
+
+/// After a command that used the device: under `--validate`, any validation message is a
+/// failure (the messages were printed as they came).
+pub fn check_validation(device: &Device) -> Result<()> {
+    let n = device.instance.log.count();
+    if device.instance.validation && n > 0 {
+        return Err(Error::Runtime(format!(
+            "{n} validation message(s) under --validate (printed above)"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs the parsed command.
+pub fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Devices { json } => devices::run(cli, *json),
+        Command::Scenes => {
+            for (name, what) in presets::PRESETS {
+                println!("{name:12} {what}");
+            }
+            Ok(())
+        }
+        Command::Render(args) => render::run(cli, args),
+        Command::Shell { scene } => shell::run(scene),
+        Command::Perf { what } => perf::run(cli, what),
+        Command::Bench(args) => bench::run(cli, args),
+        Command::Reference(args) => reference::run(cli, args),
+        Command::Compare(args) => compare::run(args),
+    }
+}

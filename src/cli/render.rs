@@ -1,0 +1,138 @@
+//! `tetradisp render`: one frame (after warm-up frames) to PNG/PFM and its frame report.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::cli::output::{self, Kind, Outputs};
+use crate::cli::{check_validation, load_scene, Cli, SceneArgs};
+use crate::gpu::Device;
+use crate::image_io;
+use crate::render::frame_loop::FrameLoop;
+use crate::render::mesh::MeshRenderer;
+use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::{FrameView, Renderer};
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Colour output (PNG); default `<scene>.png`.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Renderer.
+    #[arg(long, value_enum, default_value_t = Mode::Tetra)]
+    pub mode: Mode,
+    /// How the per-frame triangles reach the GPU.
+    #[arg(long, value_enum, default_value_t = UploadMode::Staged)]
+    pub upload: UploadMode,
+    /// Overlay the tetrahedra's edges.
+    #[arg(long)]
+    pub wireframe: bool,
+    /// Emission order of the tetrahedra (default: front-to-back on GPUs, mesh order on CPU
+    /// devices, where early depth is off anyway).
+    #[arg(long, value_enum)]
+    pub order: Option<Order>,
+    /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
+    #[arg(long)]
+    pub keep_empty: bool,
+    /// Depth output: view-axis distance per pixel, PFM.
+    #[arg(long)]
+    pub depth_out: Option<PathBuf>,
+    /// Frame report as JSON.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Frames rendered before the reported one (shader JIT and first-touch memory settle).
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
+    /// Print the scene as TOML (a file that reproduces it) and exit.
+    #[arg(long)]
+    pub dump_scene: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Order {
+    FrontToBack,
+    Mesh,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// The paper's §4: projected tetrahedra with a per-pixel ray cast.
+    Tetra,
+    /// The plain base mesh, Phong lit (no displacement).
+    Mesh,
+}
+
+/// The renderer `args` ask for (the plain mesh for a scene without displacement).
+pub fn make_renderer(
+    device: &Arc<Device>,
+    frames: &FrameLoop,
+    scene: &Scene,
+    args: &RenderArgs,
+) -> Result<Box<dyn Renderer>> {
+    if args.mode == Mode::Tetra {
+        let mut options = TetraOptions::for_device(device);
+        options.upload = args.upload;
+        options.wireframe = args.wireframe;
+        if let Some(order) = args.order {
+            options.front_to_back = order == Order::FrontToBack;
+        }
+        if let Some(r) = TetraRenderer::for_scene(device, frames, scene, options, args.keep_empty)?
+        {
+            return Ok(Box::new(r));
+        }
+        eprintln!(
+            "note: scene {} has no displacement; drawing the plain mesh",
+            scene.name
+        );
+    }
+    Ok(Box::new(MeshRenderer::new(
+        device,
+        &frames.ring,
+        &scene.mesh,
+    )?))
+}
+
+pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
+    let scene = load_scene(&args.scene, "crater")?;
+    if args.dump_scene {
+        print!("{}", scene.desc.to_toml());
+        return Ok(());
+    }
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", scene.name)));
+    output::check(&output, Kind::Png, "-o")?;
+    if let Some(p) = &args.depth_out {
+        output::check(p, Kind::Pfm, "--depth-out")?;
+    }
+    if let Some(p) = &args.report {
+        output::check(p, Kind::Json, "--report")?;
+    }
+    let view = FrameView::from_scene(&scene);
+    let device = cli.device()?;
+    let mut frames = FrameLoop::new(&device, view.width, view.height)?;
+    let mut renderer = make_renderer(&device, &frames, &scene, args)?;
+    frames.run(renderer.as_mut(), &view, 0, args.warmup)?;
+    let out = frames.render_one(renderer.as_mut(), &view)?;
+    let mut files = Outputs::default();
+    image_io::write_png(&files.temp(&output), &out.color)?;
+    if let Some(p) = &args.depth_out {
+        image_io::write_pfm(&files.temp(p), view.width, view.height, &out.depth)?;
+    }
+    if let Some(p) = &args.report {
+        let json = serde_json::to_string_pretty(&out.report)
+            .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
+        let tmp = files.temp(p);
+        std::fs::write(&tmp, json).map_err(|e| Error::file(p, format!("writing: {e}")))?;
+    }
+    drop(renderer);
+    drop(frames);
+    check_validation(&device)?;
+    files.commit()?;
+    println!("{}", out.report);
+    Ok(())
+}

@@ -1,0 +1,30 @@
+//! `tetradisp shell`: build a scene's shell and print its statistics.
+
+use crate::cli::{load_scene, SceneArgs};
+use crate::shell::Shell;
+use crate::{Error, Result};
+
+pub fn run(args: &SceneArgs) -> Result<()> {
+    let scene = load_scene(args, "crater")?;
+    let shell = Shell::for_scene(&scene, None)
+        .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
+    let st = &shell.stats;
+    println!(
+        "{}: {} triangles, {} prisms, {} tetrahedra, shell volume {:.6} (bounds: {}), mean thickness {:.6}, built in {:.3} ms",
+        scene.name,
+        st.triangles,
+        st.prisms,
+        st.tetrahedra,
+        st.volume,
+        if scene.desc.shell.loose { "loose [0,1]" } else { "tight" },
+        st.mean_thickness,
+        st.build_ms
+    );
+    if scene.mesh_fixes.degenerate_triangles_dropped > 0 {
+        println!(
+            "  dropped {} degenerate triangles",
+            scene.mesh_fixes.degenerate_triangles_dropped
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,304 @@
+//! Host ↔ GPU data layouts, in one place: every struct the CPU writes for a shader is a
+//! `#[repr(C)]` mirror of its GLSL declaration (`glsl/include/*.glsl` or a vertex shader's
+//! inputs), with compile-time size/offset assertions here and a test (`gpu::spirv`) that reads
+//! the SPIR-V decorations (Offset, Location, DescriptorSet, Binding) and compares them with
+//! the tables below. Nothing here depends on the GPU layer, so the CPU-side producers
+//! (`pt/`, `shell/`) can use it without depending on Vulkan objects.
+
+use std::mem::{offset_of, size_of};
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+/// Mirror of `FrameUniforms` in `glsl/include/frame.glsl` (std140: every member is a vec4 or
+/// mat4, so the `repr(C)` layout equals std140 without padding fields).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameUniforms {
+    pub view: [[f32; 4]; 4],
+    pub proj: [[f32; 4]; 4],
+    pub view_proj: [[f32; 4]; 4],
+    pub eye: [f32; 4],
+    pub light_dir: [f32; 4],
+    pub light_color: [f32; 4],
+    pub material: [f32; 4],
+    pub albedo: [f32; 4],
+    pub depth_params: [f32; 4],
+    pub displacement: [f32; 4],
+    pub texture_uv: [f32; 4],
+}
+
+const _: () = assert!(size_of::<FrameUniforms>() == 3 * 64 + 8 * 16);
+const _: () = assert!(offset_of!(FrameUniforms, eye) == 192);
+const _: () = assert!(offset_of!(FrameUniforms, texture_uv) == 192 + 7 * 16);
+
+/// (member, byte offset) of [`FrameUniforms`], compared with the SPIR-V's Offset decorations.
+pub const FRAME_UNIFORMS_MEMBERS: &[(&str, usize)] = &[
+    ("view", offset_of!(FrameUniforms, view)),
+    ("proj", offset_of!(FrameUniforms, proj)),
+    ("view_proj", offset_of!(FrameUniforms, view_proj)),
+    ("eye", offset_of!(FrameUniforms, eye)),
+    ("light_dir", offset_of!(FrameUniforms, light_dir)),
+    ("light_color", offset_of!(FrameUniforms, light_color)),
+    ("material", offset_of!(FrameUniforms, material)),
+    ("albedo", offset_of!(FrameUniforms, albedo)),
+    ("depth_params", offset_of!(FrameUniforms, depth_params)),
+    ("displacement", offset_of!(FrameUniforms, displacement)),
+    ("texture_uv", offset_of!(FrameUniforms, texture_uv)),
+];
+
+/// One vertex attribute as the pipeline declares it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Attribute {
+    pub location: u32,
+    pub format: vk::Format,
+    pub offset: u32,
+}
+
+const fn attr(location: u32, format: vk::Format, offset: usize) -> Attribute {
+    Attribute {
+        location,
+        format,
+        offset: offset as u32,
+    }
+}
+
+/// A vertex stream: its stride and attributes (binding 0, per vertex).
+pub trait VertexLayout: Pod {
+    const ATTRIBUTES: &'static [Attribute];
+    fn binding() -> vk::VertexInputBindingDescription {
+        vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: size_of::<Self>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }
+    }
+    fn attributes() -> Vec<vk::VertexInputAttributeDescription> {
+        Self::ATTRIBUTES
+            .iter()
+            .map(|a| vk::VertexInputAttributeDescription {
+                location: a.location,
+                binding: 0,
+                format: a.format,
+                offset: a.offset,
+            })
+            .collect()
+    }
+}
+
+/// Components and scalar kind a vertex format feeds to the shader (for the layout test).
+pub fn format_shape(format: vk::Format) -> Option<(u32, ScalarKind)> {
+    Some(match format {
+        vk::Format::R32_SFLOAT => (1, ScalarKind::Float),
+        vk::Format::R32G32_SFLOAT => (2, ScalarKind::Float),
+        vk::Format::R32G32B32_SFLOAT => (3, ScalarKind::Float),
+        vk::Format::R32G32B32A32_SFLOAT => (4, ScalarKind::Float),
+        vk::Format::R32_UINT => (1, ScalarKind::Uint),
+        _ => return None,
+    })
+}
+
+/// Bytes a vertex format reads.
+pub fn format_bytes(format: vk::Format) -> Option<u32> {
+    format_shape(format).map(|(n, _)| 4 * n)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScalarKind {
+    Float,
+    Uint,
+    Int,
+}
+
+/// Vertex of the plain base mesh (`glsl/mesh.vert`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MeshVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+}
+
+const _: () = assert!(size_of::<MeshVertex>() == 32);
+
+impl VertexLayout for MeshVertex {
+    const ATTRIBUTES: &'static [Attribute] = &[
+        attr(
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(MeshVertex, position),
+        ),
+        attr(
+            1,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(MeshVertex, normal),
+        ),
+    ];
+}
+
+/// One vertex of a projected-tetrahedron triangle (`glsl/tetra.vert`). Thin vertices have
+/// front = back; the thick vertex carries both points on its screen ray.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct PtVertex {
+    /// Clip position of the front point (w = its view depth).
+    pub clip: [f32; 4],
+    /// Texture coordinates (u, v, h) of the front point.
+    pub front_tex: [f32; 3],
+    /// View depth of the back point.
+    pub back_w: f32,
+    pub back_tex: [f32; 3],
+    /// Orientation of N relative to ∇u × ∇v (±1).
+    pub sign: f32,
+    /// Surface gradients of u and v at the front point (the shading frame).
+    pub grad_u: [f32; 3],
+    pub grad_v: [f32; 3],
+}
+
+const _: () = assert!(size_of::<PtVertex>() == 72);
+
+impl VertexLayout for PtVertex {
+    // front_tex + back_w and back_tex + sign each travel as one vec4.
+    const ATTRIBUTES: &'static [Attribute] = &[
+        attr(
+            0,
+            vk::Format::R32G32B32A32_SFLOAT,
+            offset_of!(PtVertex, clip),
+        ),
+        attr(
+            1,
+            vk::Format::R32G32B32A32_SFLOAT,
+            offset_of!(PtVertex, front_tex),
+        ),
+        attr(
+            2,
+            vk::Format::R32G32B32A32_SFLOAT,
+            offset_of!(PtVertex, back_tex),
+        ),
+        attr(
+            3,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_u),
+        ),
+        attr(
+            4,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_v),
+        ),
+    ];
+}
+
+const _: () = assert!(offset_of!(PtVertex, back_w) == offset_of!(PtVertex, front_tex) + 12);
+const _: () = assert!(offset_of!(PtVertex, sign) == offset_of!(PtVertex, back_tex) + 12);
+
+/// Vertex of a near-plane tetrahedron's face (`glsl/tetra_near.vert`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct NearVertex {
+    pub position: [f32; 3],
+    /// Index into the tetrahedron table ([`TetData`]).
+    pub tet: u32,
+}
+
+const _: () = assert!(size_of::<NearVertex>() == 16);
+
+impl VertexLayout for NearVertex {
+    const ATTRIBUTES: &'static [Attribute] = &[
+        attr(
+            0,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(NearVertex, position),
+        ),
+        attr(1, vk::Format::R32_UINT, offset_of!(NearVertex, tet)),
+    ];
+}
+
+/// Vertex of the wireframe overlay (`glsl/wire.vert`): a shell vertex position.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct WireVertex {
+    pub position: [f32; 3],
+}
+
+impl VertexLayout for WireVertex {
+    const ATTRIBUTES: &'static [Attribute] = &[attr(
+        0,
+        vk::Format::R32G32B32_SFLOAT,
+        offset_of!(WireVertex, position),
+    )];
+}
+
+/// Per-tetrahedron data of the per-fragment ray/tetrahedron path (std430, `TetData` in
+/// `glsl/include/tet.glsl`). Depends only on the shell, so it is built once.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct TetData {
+    /// Outward face planes: n·x = w.
+    pub planes: [[f32; 4]; 4],
+    /// Rows of the affine map world → (u, v, h).
+    pub tex_rows: [[f32; 4]; 3],
+    /// Rows of the affine map world → barycentrics of vertices 0..2 (the 4th is 1 − sum).
+    pub bary_rows: [[f32; 4]; 3],
+    /// Per vertex: ∇u (xyz), sign (w).
+    pub grad_u: [[f32; 4]; 4],
+    /// Per vertex: ∇v (xyz).
+    pub grad_v: [[f32; 4]; 4],
+}
+
+const _: () = assert!(size_of::<TetData>() == 18 * 16);
+
+pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
+    ("planes", offset_of!(TetData, planes)),
+    ("tex_rows", offset_of!(TetData, tex_rows)),
+    ("bary_rows", offset_of!(TetData, bary_rows)),
+    ("grad_u", offset_of!(TetData, grad_u)),
+    ("grad_v", offset_of!(TetData, grad_v)),
+];
+
+/// One descriptor binding as the Rust side creates it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SetBinding {
+    pub binding: u32,
+    pub ty: vk::DescriptorType,
+    pub stages: vk::ShaderStageFlags,
+}
+
+const fn binding(binding: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFlags) -> SetBinding {
+    SetBinding {
+        binding,
+        ty,
+        stages,
+    }
+}
+
+/// Set 0 of every pipeline: the frame's uniforms.
+pub const FRAME_SET: &[SetBinding] = &[binding(
+    0,
+    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::ShaderStageFlags::ALL_GRAPHICS,
+)];
+/// Set 1 of the displacement renderers: height + gradients (0), colour texture (1).
+pub const TEXTURE_SET: &[SetBinding] = &[
+    binding(
+        0,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        1,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+];
+/// Set 2 of the near-plane path: the tetrahedron table.
+pub const TET_SET: &[SetBinding] = &[binding(
+    0,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::ShaderStageFlags::FRAGMENT,
+)];
+/// Set 2 of the resolve pass: the G-buffer.
+pub const GBUFFER_SET: &[SetBinding] = &[binding(
+    0,
+    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+    vk::ShaderStageFlags::FRAGMENT,
+)];

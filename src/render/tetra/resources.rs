@@ -1,0 +1,149 @@
+//! The tetrahedral renderer's static resources: the height + gradient texture and the colour
+//! texture (set 1), the per-tetrahedron table of the near-plane path (set 2), their set
+//! layouts and descriptor sets. Built once per shell.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::gpu::descriptors::DescriptorSets;
+use crate::gpu::memory::Buffer;
+use crate::gpu::owned::Owned;
+use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
+use crate::gpu::{Device, GpuError};
+use crate::layout::{TetData, FRAME_SET, TET_SET, TEXTURE_SET};
+use crate::scene::heightmap::{HeightMap, Wrap};
+use crate::shell::{tetra, Shell};
+
+pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
+    let m = |r: bool| {
+        if r {
+            vk::SamplerAddressMode::REPEAT
+        } else {
+            vk::SamplerAddressMode::CLAMP_TO_EDGE
+        }
+    };
+    (m(w.repeats_u()), m(w.repeats_v()))
+}
+
+/// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
+/// the shading frames of its four vertices).
+pub fn tet_data(shell: &Shell, t: &[u32; 4]) -> TetData {
+    let mut d = TetData::default();
+    if let Some(g) = tetra::geometry(&shell.vertices, t) {
+        for (m, p) in g.planes.iter().enumerate() {
+            d.planes[m] = p.as_vec4().into();
+        }
+        let (tex, bary) = (g.tex.transpose(), g.bary.transpose());
+        for r in 0..3 {
+            d.tex_rows[r] = tex.col(r).as_vec4().into();
+            d.bary_rows[r] = bary.col(r).as_vec4().into();
+        }
+    }
+    for (k, &i) in t.iter().enumerate() {
+        let f = shell.frame_of(i);
+        d.grad_u[k] = f.grad_u.extend(f.sign).into();
+        d.grad_v[k] = f.grad_v.extend(0.0).into();
+    }
+    d
+}
+
+pub struct TetraResources {
+    /// The renderer's own copy of the frame set layout (identically defined, so compatible
+    /// with every frame ring's sets): pipelines built later never depend on a ring's life.
+    pub frame_layout: Owned<vk::DescriptorSetLayout>,
+    pub texture_layout: Owned<vk::DescriptorSetLayout>,
+    pub tet_layout: Owned<vk::DescriptorSetLayout>,
+    sets: DescriptorSets,
+    _height: Texture,
+    pub color: Texture,
+    _tet_table: Buffer,
+}
+
+impl TetraResources {
+    pub fn new(
+        device: &Arc<Device>,
+        shell: &Shell,
+        heights: &HeightMap,
+        color: Option<&image::RgbaImage>,
+    ) -> Result<Self, GpuError> {
+        let (au, av) = wrap_modes(heights.wrap);
+        let mips = heights.combined_texture_mips();
+        // The whole mip chain is uploaded (for renderers that filter it), but this sampler
+        // reads the base level, bilinear: the ray cast must see the map the reference sees.
+        let levels: Vec<(u32, u32, &[u8])> = mips
+            .iter()
+            .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 4], u8>(d)))
+            .collect();
+        let height = Texture::new(
+            device,
+            vk::Format::R32G32B32A32_SFLOAT,
+            &levels,
+            SamplerDesc {
+                address_u: au,
+                address_v: av,
+                trilinear: false,
+            },
+            "height + gradients",
+        )?;
+        let fallback = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+        let color_levels = rgba8_mips(color.unwrap_or(&fallback));
+        let levels: Vec<(u32, u32, &[u8])> = color_levels
+            .iter()
+            .map(|(w, h, d)| (*w, *h, d.as_slice()))
+            .collect();
+        let color = Texture::new(
+            device,
+            vk::Format::R8G8B8A8_SRGB,
+            &levels,
+            SamplerDesc {
+                address_u: au,
+                address_v: av,
+                trilinear: true,
+            },
+            "colour texture",
+        )?;
+        let table: Vec<TetData> = shell
+            .tetrahedra
+            .iter()
+            .map(|t| tet_data(shell, t))
+            .collect();
+        let tet_table = Buffer::with_data(
+            device,
+            bytemuck::cast_slice(&table),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "tetrahedron table",
+        )?;
+        let frame_layout =
+            device.create_descriptor_set_layout(FRAME_SET, "tetra frame set layout")?;
+        let texture_layout =
+            device.create_descriptor_set_layout(TEXTURE_SET, "tetra texture set layout")?;
+        let tet_layout = device.create_descriptor_set_layout(TET_SET, "tetra table set layout")?;
+        let sets = DescriptorSets::new(
+            device,
+            &[(&texture_layout, TEXTURE_SET), (&tet_layout, TET_SET)],
+            &["tetra texture set", "tetra table set"],
+            "tetra descriptor pool",
+        )?;
+        sets.write_image(0, 0, height.view(), height.sampler());
+        sets.write_image(0, 1, color.view(), color.sampler());
+        sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
+        Ok(Self {
+            frame_layout,
+            texture_layout,
+            tet_layout,
+            sets,
+            _height: height,
+            color,
+            _tet_table: tet_table,
+        })
+    }
+
+    pub fn texture_set(&self) -> vk::DescriptorSet {
+        self.sets.set(0)
+    }
+
+    pub fn tet_set(&self) -> vk::DescriptorSet {
+        self.sets.set(1)
+    }
+}

@@ -1,0 +1,236 @@
+//! Host ↔ GPU layouts: the Rust tables in `tetradisp::layout` against the decorations glslang
+//! wrote into the SPIR-V (struct Offsets, vertex input Locations and types, descriptor
+//! DescriptorSet/Binding and kind). No tolerance: layouts are equal or wrong.
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use tetradisp::gpu::shaders::*;
+use tetradisp::gpu::spirv::Module;
+use tetradisp::layout::*;
+
+fn module(spirv: &[u8]) -> Module {
+    Module::parse(spirv).expect("valid SPIR-V")
+}
+
+fn check_struct(spirv: &[u8], name: &str, members: &[(&str, usize)]) -> Result<usize, String> {
+    let found = module(spirv)
+        .struct_offsets(name)
+        .ok_or(format!("no struct {name}"))?;
+    if found.is_empty() {
+        return Err(format!("{name} has no member offsets"));
+    }
+    for (member, offset) in &found {
+        let rust = members
+            .iter()
+            .find(|(m, _)| m == member)
+            .ok_or(format!("{name}.{member} has no Rust mirror"))?;
+        if *offset as usize != rust.1 {
+            return Err(format!("{name}.{member}: SPIR-V {offset}, Rust {}", rust.1));
+        }
+    }
+    Ok(found.len())
+}
+
+#[test]
+fn uniform_and_storage_structs_match_the_rust_mirrors() {
+    for (shader, spirv) in [
+        ("mesh.vert", MESH_VERT),
+        ("tetra.frag", TETRA_FRAG),
+        ("tetra_near.vert", TETRA_NEAR_VERT),
+        ("tetra_near.frag", TETRA_NEAR_FRAG),
+        ("resolve.frag", RESOLVE_FRAG),
+        ("wire.vert", WIRE_VERT),
+    ] {
+        let n = check_struct(spirv, "FrameUniforms", FRAME_UNIFORMS_MEMBERS)
+            .unwrap_or_else(|e| panic!("{shader}: {e}"));
+        assert!(n >= 3, "{shader}: only {n} FrameUniforms members seen");
+    }
+    let n = check_struct(TETRA_NEAR_FRAG, "TetData", TET_DATA_MEMBERS).unwrap();
+    assert_eq!(
+        n,
+        TET_DATA_MEMBERS.len(),
+        "every TetData member is declared"
+    );
+}
+
+/// Every input the vertex shader reads is fed by an attribute of the same location, with as
+/// many components of the same scalar kind, lying inside the Rust vertex struct; and every
+/// Rust attribute feeds an input.
+fn check_vertex<V: VertexLayout>(spirv: &[u8]) -> Result<(), String> {
+    let inputs = module(spirv).inputs();
+    if inputs.is_empty() {
+        return Err("no vertex inputs".into());
+    }
+    for i in &inputs {
+        let a = V::ATTRIBUTES
+            .iter()
+            .find(|a| a.location == i.location)
+            .ok_or(format!("input location {} has no attribute", i.location))?;
+        let shape = format_shape(a.format).ok_or(format!("format {:?}", a.format))?;
+        if shape != (i.components, i.kind) {
+            return Err(format!(
+                "location {}: attribute {shape:?}, shader {:?}",
+                i.location,
+                (i.components, i.kind)
+            ));
+        }
+        let end = a.offset + format_bytes(a.format).unwrap_or(0);
+        if end as usize > std::mem::size_of::<V>() {
+            return Err(format!("location {} reads past the vertex", i.location));
+        }
+    }
+    for a in V::ATTRIBUTES {
+        if !inputs.iter().any(|i| i.location == a.location) {
+            return Err(format!(
+                "attribute at location {} feeds no input",
+                a.location
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn vertex_streams_match_the_shader_inputs() {
+    check_vertex::<MeshVertex>(MESH_VERT).unwrap();
+    check_vertex::<PtVertex>(TETRA_VERT).unwrap();
+    check_vertex::<NearVertex>(TETRA_NEAR_VERT).unwrap();
+    check_vertex::<WireVertex>(WIRE_VERT).unwrap();
+}
+
+/// Every descriptor a shader declares is in the Rust set layout the pipeline is built with,
+/// with the same descriptor type and a stage mask that includes the shader's stage.
+fn check_resources(
+    spirv: &[u8],
+    stage: vk::ShaderStageFlags,
+    sets: &[&[SetBinding]],
+) -> Result<(), String> {
+    // A shader may declare fewer resources than its pipeline layout has (the optimiser drops
+    // unreferenced ones, e.g. tetra.vert reads no uniforms); what it declares must match.
+    let resources = module(spirv).resources();
+    for r in &resources {
+        let set = sets
+            .get(r.set as usize)
+            .ok_or(format!("set {} is not in the pipeline layout", r.set))?;
+        let b = set
+            .iter()
+            .find(|b| b.binding == r.binding)
+            .ok_or(format!("set {} binding {} not declared", r.set, r.binding))?;
+        if b.ty != r.ty || !b.stages.contains(stage) {
+            return Err(format!(
+                "set {} binding {}: Rust {:?} {:?}, shader {:?}",
+                r.set, r.binding, b.ty, b.stages, r.ty
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn descriptor_bindings_match_the_set_layouts() {
+    let v = vk::ShaderStageFlags::VERTEX;
+    let f = vk::ShaderStageFlags::FRAGMENT;
+    type Case<'a> = (
+        &'a str,
+        &'a [u8],
+        vk::ShaderStageFlags,
+        &'a [&'a [SetBinding]],
+    );
+    let cases: [Case; 8] = [
+        ("mesh.vert", MESH_VERT, v, &[FRAME_SET]),
+        ("mesh.frag", MESH_FRAG, f, &[FRAME_SET]),
+        ("tetra.vert", TETRA_VERT, v, &[FRAME_SET, TEXTURE_SET]),
+        ("tetra.frag", TETRA_FRAG, f, &[FRAME_SET, TEXTURE_SET]),
+        (
+            "tetra_near.vert",
+            TETRA_NEAR_VERT,
+            v,
+            &[FRAME_SET, TEXTURE_SET, TET_SET],
+        ),
+        (
+            "tetra_near.frag",
+            TETRA_NEAR_FRAG,
+            f,
+            &[FRAME_SET, TEXTURE_SET, TET_SET],
+        ),
+        (
+            "resolve.frag",
+            RESOLVE_FRAG,
+            f,
+            &[FRAME_SET, TEXTURE_SET, GBUFFER_SET],
+        ),
+        ("wire.vert", WIRE_VERT, v, &[FRAME_SET]),
+    ];
+    for (shader, spirv, stage, sets) in cases {
+        check_resources(spirv, stage, sets).unwrap_or_else(|e| panic!("{shader}: {e}"));
+    }
+    // The reader sees all three kinds the project uses.
+    let kinds: Vec<vk::DescriptorType> = module(TETRA_NEAR_FRAG)
+        .resources()
+        .iter()
+        .map(|r| r.ty)
+        .collect();
+    for k in [
+        vk::DescriptorType::UNIFORM_BUFFER,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::DescriptorType::STORAGE_BUFFER,
+    ] {
+        assert!(
+            kinds.contains(&k),
+            "{k:?} not seen in tetra_near.frag: {kinds:?}"
+        );
+    }
+}
+
+/// A PtVertex table with grad_u declared as a vec4.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct WrongPtVertex(PtVertex);
+
+impl VertexLayout for WrongPtVertex {
+    const ATTRIBUTES: &'static [Attribute] = &[
+        Attribute {
+            location: 0,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 0,
+        },
+        Attribute {
+            location: 1,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 16,
+        },
+        Attribute {
+            location: 2,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 32,
+        },
+        Attribute {
+            location: 3,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 48,
+        },
+        Attribute {
+            location: 4,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 60,
+        },
+    ];
+}
+
+/// Negative controls: each check fails on a deliberately wrong Rust side.
+#[test]
+fn layout_checks_see_a_mismatch() {
+    let shifted: Vec<(&str, usize)> = FRAME_UNIFORMS_MEMBERS
+        .iter()
+        .map(|&(m, o)| (m, if m == "eye" { o + 4 } else { o }))
+        .collect();
+    assert!(check_struct(MESH_VERT, "FrameUniforms", &shifted).is_err());
+    assert!(check_vertex::<WrongPtVertex>(TETRA_VERT).is_err());
+    assert!(check_vertex::<NearVertex>(TETRA_VERT).is_err());
+    assert!(check_resources(
+        TETRA_NEAR_FRAG,
+        vk::ShaderStageFlags::FRAGMENT,
+        &[FRAME_SET, TEXTURE_SET, GBUFFER_SET]
+    )
+    .is_err());
+}
