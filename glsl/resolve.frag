@@ -5,6 +5,13 @@
 #include "frame.glsl"
 #include "shading.glsl"
 
+// Whether the scene has a colour texture: a specialisation constant, not a uniform branch.
+// Besides removing the sampling where no texture exists, it avoids a lavapipe (Mesa 22.3)
+// leak: a fragment shader that samples a texture inside a branch on a uniform value loses
+// ~1 MB of host memory per frame (measured: RSS over 1000 frames grows with the branch,
+// stays flat without it; README, "lavapipe notes").
+layout(constant_id = 0) const bool COLOR_TEXTURE = false;
+
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 2, binding = 0) uniform sampler2D g_buffer;
 
@@ -26,7 +33,7 @@ void main() {
         discard;  // no hit: keep the clear colour
     }
     vec3 albedo = frame.albedo.rgb;
-    if (frame.displacement.w > 0.5) {
+    if (COLOR_TEXTURE) {
         albedo = textureGrad(color_map, uv, duv_dx, duv_dy).rgb;
     }
     // The surface lies on the pixel's ray, so the direction to the eye is minus the ray's.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use glam::{Mat3, Vec3};
+use glam::{DVec3, Mat3, Vec3};
 use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::depth_error;
 use tetradisp::reference::smooth;
@@ -59,7 +59,7 @@ fn check(
     s: f32,
     camera: &str,
     size: u32,
-    analytic: impl Fn(Vec3, Vec3) -> Option<Option<f32>>,
+    analytic: impl Fn(DVec3, DVec3) -> Option<Option<f64>>,
 ) -> usize {
     let mut sc = scene(&format!("[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 3\n[displacement]\nprocedural = \"constant\"\nscale = {s}\n{camera}[render]\nwidth = {size}\nheight = {size}\n"));
     sc.heights = Some(map);
@@ -71,9 +71,11 @@ fn check(
     let mut checked = 0;
     for py in 0..size {
         for px in 0..size {
-            let d = pixel_ray(&cam, size, size, px, py);
-            let got = img.depth[(py * size + px) as usize];
-            match analytic(cam.eye(), d) {
+            // The reference's own f64 ray: the analytic depth must not carry the f32 ray's
+            // rounding, which grazing views amplify past the tolerance.
+            let (e, d) = cam.pixel_ray(px, py, size, size);
+            let got = img.depth[(py * size + px) as usize] as f64;
+            match analytic(e, d) {
                 Some(Some(z)) => {
                     assert!(
                         (got - z).abs() <= 1e-6 * z,
@@ -98,8 +100,8 @@ fn check(
 /// little below the surface, and within the entry tolerance that is a hit at the side by
 /// DESIGN's rule. The margin is the horizontal distance a ray travels while crossing the
 /// shell's thickness (0.01 in height units, the minimum thickness): s·0.01·|d_xz|/|d_y|.
-fn inside(p: Vec3, d: Vec3, s: f32) -> Option<bool> {
-    let margin = s * 0.01 * Vec3::new(d.x, 0.0, d.z).length() / d.y.abs() + 1e-3;
+fn inside(p: DVec3, d: DVec3, s: f64) -> Option<bool> {
+    let margin = s * 0.01 * DVec3::new(d.x, 0.0, d.z).length() / d.y.abs() + 1e-3;
     let m = p.x.abs().max(p.z.abs());
     if (m - 1.0).abs() < margin {
         None
@@ -109,9 +111,9 @@ fn inside(p: Vec3, d: Vec3, s: f32) -> Option<bool> {
 }
 
 /// The ray eye + z·d misses the box [−1, 1] × [0, s] × [−1, 1] that holds the whole shell.
-fn misses_box(e: Vec3, d: Vec3, s: f32) -> bool {
-    let (lo, hi) = (Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, s, 1.0));
-    let inv = Vec3::ONE / d;
+fn misses_box(e: DVec3, d: DVec3, s: f64) -> bool {
+    let (lo, hi) = (DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, s, 1.0));
+    let inv = DVec3::ONE / d;
     let (t0, t1) = ((lo - e) * inv, (hi - e) * inv);
     let (near, far) = (t0.min(t1).max_element(), t0.max(t1).min_element());
     near > far || far < 0.0
@@ -120,10 +122,10 @@ fn misses_box(e: Vec3, d: Vec3, s: f32) -> bool {
 #[test]
 fn exact_reference_matches_constant_and_ramp_planes() {
     for (camera, ramp_camera) in [(STEEP, STEEP), (GRAZING, GRAZING_LOW)] {
-        let (c, s) = (0.35f32, 0.3f32);
+        let (c, s) = (0.35f64, 0.3f64);
         let n = check(
-            HeightMap::from_fn(8, 8, Wrap::Clamp, |_, _| c),
-            s,
+            HeightMap::from_fn(8, 8, Wrap::Clamp, |_, _| c as f32),
+            s as f32,
             camera,
             64,
             |e, d| {
@@ -135,7 +137,7 @@ fn exact_reference_matches_constant_and_ramp_planes() {
         // D = u between the outermost texel centres (u in [1/32, 31/32] for 16 texels).
         let n = check(
             HeightMap::from_fn(16, 4, Wrap::Clamp, |u, _| u),
-            s,
+            s as f32,
             ramp_camera,
             64,
             |e, d| {
@@ -179,7 +181,6 @@ fn exact_reference_solves_a_single_bilinear_bump() {
             wrap: Wrap::Clamp,
         };
         let n = check(map, s as f32, camera, 128, |e, d| {
-            let (e, d) = (e.as_dvec3(), d.as_dvec3());
             // World (x, z) → uv = ((x + 1)/2, (z + 1)/2); cell coordinates fx = 2u − 1/2.
             let f = |z: f64| {
                 let p = e + d * z;
@@ -220,7 +221,7 @@ fn exact_reference_solves_a_single_bilinear_bump() {
             ((margin..1.0 - margin).contains(&fx)
                 && (margin..1.0 - margin).contains(&fy)
                 && f(z - 1e-3).0 > 0.0)
-                .then_some(Some(z as f32))
+                .then_some(Some(z))
         });
         assert!(n > 100, "{n} pixels checked");
     }

@@ -16,19 +16,27 @@ float height_at(vec2 uv) {
 
 // Parameter t in [0, 1] of the hit on the segment tf → tb (texture space), or −1 on a miss.
 // Samples sit at t = i / (N − 1) (N = 4: 0, 1/3, 2/3, 1 as in the paper); N < 2 counts as 2.
+// With σ = sign(s), f = σ·(h − D) is positive outside the solid (the +N side of the displaced
+// surface, for either sign of the scale). The surface is two-sided: the hit is the first sign
+// change of f in either direction — seen from outside the first point on or below it, from
+// below or inside the first point on or above it — or the entry itself when |f| is within
+// the tolerance there (shared faces leave no pinholes). A fragment behind a nearer hit loses
+// the depth test.
 float march(vec3 tf, vec3 tb) {
     int n = SAMPLES < 2 ? 2 : SAMPLES;
-    float d_prev = tf.z - height_at(tf.xy);
-    if (d_prev <= 0.0) {
-        // Entry already on or below the surface: a hit at the entry within the tolerance
-        // (shared faces leave no pinholes), else hidden by a nearer tetrahedron or solid.
-        return d_prev >= -frame.displacement.z ? 0.0 : -1.0;
+    float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
+    float d_prev = sigma * (tf.z - height_at(tf.xy));
+    if (d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
+        return 0.0;
     }
+    // The side the entry lies on; from here on d > 0 means "still on that side".
+    float side = d_prev > 0.0 ? sigma : -sigma;
+    d_prev = abs(d_prev);
     float t_prev = 0.0;
     for (int i = 1; i < n; ++i) {
         float t = float(i) / float(n - 1);
         vec3 p = mix(tf, tb, t);
-        float d = p.z - height_at(p.xy);
+        float d = side * (p.z - height_at(p.xy));
         if (d <= 0.0) {
             // Secant step: zero of the line through the two differences.
             return t_prev + (t - t_prev) * d_prev / (d_prev - d);

@@ -6,7 +6,7 @@
 //! quadratic, so h − D is one too and its first root is solved in closed form (f64).
 //! The difference to the GPU renderer is therefore its sampling error alone.
 
-use glam::{DMat4, DVec3, DVec4, Mat3, Vec3};
+use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
 
 use crate::render::FrameView;
@@ -232,10 +232,15 @@ impl<'a> ExactReference<'a> {
                 + self.texel(i + 1, j + 1) * fx * fy;
             p.z - dv
         };
-        let f0 = f_of(0.0);
-        if f0 <= 0.0 {
-            return (f0 >= -tol).then_some(za);
+        // f = σ·(h − D) > 0 outside the solid; two-sided: the first sign change in either
+        // direction (see glsl/include/raycast.glsl), so every value below is multiplied by
+        // the side the entry is on, and the search is for the first one ≤ 0.
+        let sigma = if self.shell.scale < 0.0 { -1.0 } else { 1.0 };
+        let f0 = sigma * f_of(0.0);
+        if f0 <= 0.0 && f0 >= -tol {
+            return Some(za);
         }
+        let side = if f0 > 0.0 { sigma } else { -sigma };
         // Breakpoints where the segment crosses a cell boundary.
         let mut cuts = vec![0.0, 1.0];
         for (a, b) in [(xa.x, xb.x), (xa.y, xb.y)] {
@@ -267,7 +272,7 @@ impl<'a> ExactReference<'a> {
                     + self.texel(i + 1, j) * fx * (1.0 - fy)
                     + self.texel(i, j + 1) * (1.0 - fx) * fy
                     + self.texel(i + 1, j + 1) * fx * fy;
-                p.z - dv
+                side * (p.z - dv)
             };
             let (g0, gm, g1) = (cell(s0), cell(mid), cell(s1));
             if g0 <= 0.0 {
@@ -310,13 +315,12 @@ impl<'a> ExactReference<'a> {
         None
     }
 
-    /// Renders one view (rows in parallel).
+    /// Renders one view (rows in parallel). Rays are built in f64 from the camera
+    /// (`Camera::pixel_ray`): at long range with a narrow field of view neighbouring pixels'
+    /// directions differ by less than f32 resolves.
     pub fn render(&self, view: &FrameView) -> ExactImage {
         let (w, h) = (view.width, view.height);
         let cam = view.camera;
-        let proj = cam.proj(view.aspect());
-        let inv_rot = Mat3::from_mat4(cam.view()).transpose();
-        let eye = cam.eye().as_dvec3();
         let tol = view.entry_tolerance as f64;
         let rows: Vec<Vec<(f32, [u8; 4])>> = (0..h)
             .into_par_iter()
@@ -324,13 +328,7 @@ impl<'a> ExactReference<'a> {
                 let mut hits = Vec::new();
                 (0..w)
                     .map(|px| {
-                        let ndc = (
-                            (px as f32 + 0.5) / w as f32 * 2.0 - 1.0,
-                            (py as f32 + 0.5) / h as f32 * 2.0 - 1.0,
-                        );
-                        let d = (inv_rot
-                            * Vec3::new(ndc.0 / proj.x_axis.x, ndc.1 / proj.y_axis.y, -1.0))
-                        .as_dvec3();
+                        let (eye, d) = cam.pixel_ray(px, py, w, h);
                         hits.clear();
                         self.intersect(eye, d, &mut hits);
                         hits.sort_by(|a, b| a.0.total_cmp(&b.0));

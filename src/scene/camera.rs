@@ -1,6 +1,6 @@
 //! Pinhole camera (eye, target, up, vertical fov) with a reverse-Z projection.
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,6 +50,25 @@ impl Camera {
         p
     }
 
+    /// The ray through the centre of pixel (px, py) of a w × h image, in f64: (eye, d) with
+    /// the point at view depth z being eye + z·d (the convention of the fragment shader's
+    /// `ray_direction_world`; row 0 at the top).
+    pub fn pixel_ray(&self, px: u32, py: u32, w: u32, h: u32) -> (DVec3, DVec3) {
+        let eye = DVec3::from(self.eye.map(f64::from));
+        let target = DVec3::from(self.target.map(f64::from));
+        let up = DVec3::from(self.up.map(f64::from));
+        let forward = (target - eye).normalize();
+        let right = forward.cross(up).normalize();
+        let true_up = right.cross(forward);
+        let f = 1.0 / (f64::from(self.fov_y_deg).to_radians() * 0.5).tan();
+        let aspect = w as f64 / h as f64;
+        let ndc_x = (px as f64 + 0.5) / w as f64 * 2.0 - 1.0;
+        let ndc_y = (py as f64 + 0.5) / h as f64 * 2.0 - 1.0;
+        // View space: x right, y up, looking down −z; NDC y points down (Vulkan).
+        let (vx, vy) = (ndc_x * aspect / f, -ndc_y / f);
+        (eye, right * vx + true_up * vy + forward)
+    }
+
     /// Distance along the view axis of a world point (what depth export stores).
     pub fn view_depth(&self, world: Vec3) -> f32 {
         -(self.view().transform_point3(world)).z
@@ -97,6 +116,39 @@ pub struct Light {
     pub shininess: f32,
     /// Surface colour where no colour texture is given.
     pub albedo: [f32; 3],
+}
+
+impl Light {
+    /// Checks the values a scene file may get wrong: a direction must point somewhere, and
+    /// every term must be finite (a NaN would otherwise be replaced silently).
+    pub fn validate(&self) -> Result<(), String> {
+        let d = Vec3::from(self.direction);
+        if !d.is_finite() || d.length() < 1e-12 {
+            return Err(format!(
+                "direction = {:?} must be finite and non-zero",
+                self.direction
+            ));
+        }
+        let terms = [self.ambient, self.diffuse, self.specular, self.shininess];
+        let finite = self
+            .color
+            .iter()
+            .chain(&self.albedo)
+            .chain(&terms)
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(
+                "color, albedo, ambient, diffuse, specular and shininess must be finite".into(),
+            );
+        }
+        if self.shininess < 0.0 {
+            return Err(format!(
+                "shininess = {} must not be negative",
+                self.shininess
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for Light {

@@ -37,11 +37,38 @@ pub enum MeshKind {
 
 /// Subdivision count: one number (n × n for a plane; n around × n/2 along otherwise) or
 /// `[around, along]`.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Serialize)]
 #[serde(untagged)]
 pub enum Subdivisions {
     One(u32),
     Two([u32; 2]),
+}
+
+impl<'de> Deserialize<'de> for Subdivisions {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            One(i64),
+            Two(Vec<i64>),
+        }
+        let bad = || {
+            serde::de::Error::custom(
+                "subdivisions must be a positive whole number or [around, along] of two positive whole numbers",
+            )
+        };
+        let count = |n: i64| u32::try_from(n).ok().filter(|&n| n > 0);
+        match Raw::deserialize(d).map_err(|_| bad())? {
+            Raw::One(n) => count(n).map(Subdivisions::One).ok_or_else(bad),
+            Raw::Two(v) => match v[..] {
+                [a, b] => match (count(a), count(b)) {
+                    (Some(a), Some(b)) => Ok(Subdivisions::Two([a, b])),
+                    _ => Err(bad()),
+                },
+                _ => Err(bad()),
+            },
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -164,6 +191,9 @@ pub enum SceneError {
     Io(String),
 }
 
+/// Most base triangles a scene may have (see the error message for why).
+pub const MAX_TRIANGLES: usize = 1 << 20;
+
 /// Files shipped in the binary, addressed as `@assets/NAME` in scene files.
 pub const BUILTIN_ASSETS: &[(&str, &[u8])] = &[
     (
@@ -274,6 +304,41 @@ impl SceneDesc {
         let fixes = mesh
             .validate(heights.is_some())
             .map_err(|e| invalid("[mesh]", e.to_string()))?;
+        if mesh.triangles.len() > MAX_TRIANGLES {
+            return Err(invalid(
+                "[mesh]",
+                format!(
+                    "{} triangles exceed the limit of {MAX_TRIANGLES}: each becomes a prism of three tetrahedra, and every frame stages ~1.1 kB per triangle ({:.1} GB here)",
+                    mesh.triangles.len(),
+                    mesh.triangles.len() as f64 * 1.1e3 / 1e9
+                ),
+            ));
+        }
+        if let Some(d) = &self.displacement {
+            let limit = crate::shell::MAX_SCALE_FACTOR * crate::shell::mesh_extent(&mesh);
+            if d.scale.abs() > limit {
+                return Err(invalid(
+                    "[displacement] scale",
+                    format!(
+                        "{} exceeds the limit of {} × the mesh's size ({limit:.3e}): the shell's f32 geometry loses its precision beyond",
+                        d.scale,
+                        crate::shell::MAX_SCALE_FACTOR
+                    ),
+                ));
+            }
+        }
+        self.light.validate().map_err(|m| invalid("[light]", m))?;
+        if let Some(t) = &self.texture {
+            if !t.uv_scale.iter().chain(&t.uv_offset).all(|v| v.is_finite()) {
+                return Err(invalid(
+                    "[texture]",
+                    format!(
+                        "uv_scale {:?} and uv_offset {:?} must be finite",
+                        t.uv_scale, t.uv_offset
+                    ),
+                ));
+            }
+        }
         let texture = match &self.texture {
             None => None,
             Some(t) => Some(
@@ -304,12 +369,22 @@ impl SceneDesc {
         let subdiv = |default: [u32; 2]| -> Result<[u32; 2], String> {
             let s = match m.subdivisions {
                 None => default,
+                Some(Subdivisions::One(0)) => {
+                    return Err("subdivisions = 0 must be positive".into());
+                }
                 Some(Subdivisions::One(n)) => [n, (n / 2).max(1)],
                 Some(Subdivisions::Two(s)) => s,
             };
-            if s[0] == 0 || s[1] == 0 || s[0] as u64 * s[1] as u64 > 4_000_000 {
+            if s[0] == 0 || s[1] == 0 {
                 return Err(format!(
-                    "subdivisions = {s:?} must be positive and at most 4M cells"
+                    "subdivisions = {s:?}: both counts must be positive"
+                ));
+            }
+            if s[0] as u64 * s[1] as u64 > (MAX_TRIANGLES / 2) as u64 {
+                return Err(format!(
+                    "subdivisions = {s:?} give {} cells; at most {} (2 triangles each) are allowed",
+                    s[0] as u64 * s[1] as u64,
+                    MAX_TRIANGLES / 2
                 ));
             }
             Ok(s)

@@ -63,6 +63,24 @@ fn wrap_index(i: i64, n: u32, repeat: bool) -> usize {
     }
 }
 
+/// A colour type in words (palette PNGs decode to RGB, so they are named as such).
+fn describe(c: image::ColorType) -> String {
+    let (kind, bits) = match c {
+        image::ColorType::L8 => ("grey", 8),
+        image::ColorType::La8 => ("grey + alpha", 8),
+        image::ColorType::Rgb8 => ("RGB or palette", 8),
+        image::ColorType::Rgba8 => ("RGBA", 8),
+        image::ColorType::L16 => ("grey", 16),
+        image::ColorType::La16 => ("grey + alpha", 16),
+        image::ColorType::Rgb16 => ("RGB", 16),
+        image::ColorType::Rgba16 => ("RGBA", 16),
+        image::ColorType::Rgb32F => ("RGB float", 32),
+        image::ColorType::Rgba32F => ("RGBA float", 32),
+        _ => ("unusual", 0),
+    };
+    format!("{kind}, {bits}-bit")
+}
+
 impl HeightMap {
     pub fn from_fn(width: u32, height: u32, wrap: Wrap, f: impl Fn(f32, f32) -> f32) -> Self {
         let mut data = Vec::with_capacity((width * height) as usize);
@@ -115,6 +133,12 @@ impl HeightMap {
                 | image::ColorType::La8
                 | image::ColorType::La16
         );
+        if channel == Some(Channel::A) && !color.has_alpha() {
+            return Err(format!(
+                "channel = \"a\" but the image ({}) has no alpha channel",
+                describe(color)
+            ));
+        }
         // 8-bit values widen exactly to 16 bits (v · 257), so /65535 equals v/255.
         let data: Vec<f32> = match (gray, channel) {
             (true, None) | (true, Some(Channel::Luma)) => img.to_luma16().into_raw().into_iter().map(|v| v as f32 / 65535.0).collect(),
@@ -134,7 +158,8 @@ impl HeightMap {
                 .collect(),
             (false, None) => {
                 return Err(format!(
-                    "height map has colour type {color:?}; say which channel holds the height with `channel = \"r\"` (or g, b, a, luma) in [displacement]"
+                    "height map is a colour image ({}); say which channel holds the height with `channel = \"r\"` (or g, b, a, luma) in [displacement]",
+                    describe(color)
                 ))
             }
         };

@@ -113,14 +113,21 @@ impl Mesh {
         }
         let before = self.triangles.len();
         let (pos, weld) = (&self.positions, &self.weld);
+        // Degenerate means flat for its own size: twice the area against the squared
+        // longest edge (a needle or a collapsed triangle), never an absolute size, so a
+        // 1e-6-sized mesh is only small. 1e-10 is far below any triangle a mesher makes
+        // (an equilateral one has 0.87) and above f32 cancellation of a collinear triple.
         self.triangles.retain(|t| {
             let distinct = weld[t[0] as usize] != weld[t[1] as usize]
                 && weld[t[1] as usize] != weld[t[2] as usize]
                 && weld[t[0] as usize] != weld[t[2] as usize];
-            let area = (pos[t[1] as usize] - pos[t[0] as usize])
-                .cross(pos[t[2] as usize] - pos[t[0] as usize])
-                .length();
-            distinct && area > 1e-12
+            let [a, b, c] = t.map(|i| pos[i as usize].as_dvec3());
+            let twice_area = (b - a).cross(c - a).length();
+            let longest = (b - a)
+                .length_squared()
+                .max((c - b).length_squared())
+                .max((a - c).length_squared());
+            distinct && twice_area > 1e-10 * longest
         });
         fixes.degenerate_triangles_dropped = before - self.triangles.len();
         if self.triangles.is_empty() {

@@ -8,11 +8,8 @@ use crate::scene::mesh::Mesh;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ObjError {
-    #[error("{path}: {source}")]
-    Load {
-        path: String,
-        source: tobj::LoadError,
-    },
+    #[error("{path}: {message}")]
+    Load { path: String, message: String },
     #[error("{path}: no triangles in any object")]
     Empty { path: String },
     #[error("{path}: object {object:?} has {normals} normals for {positions} positions")]
@@ -33,10 +30,28 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|source| ObjError::Load {
+    // tobj reads lines as UTF-8 and reports anything else as a bare "read error"; read the
+    // file first so that a missing or binary file gets a message that says so.
+    let bytes = std::fs::read(path).map_err(|e| ObjError::Load {
         path: p.clone(),
-        source,
+        message: e.to_string(),
     })?;
+    if std::str::from_utf8(&bytes).is_err() || bytes.contains(&0) {
+        return Err(ObjError::Load {
+            path: p,
+            message: "not a text OBJ file (binary data; OBJ is plain text: v, vt, vn, f lines)"
+                .into(),
+        });
+    }
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &options, |_| {
+            // Materials are not used; a missing .mtl is no error.
+            Ok(Default::default())
+        })
+        .map_err(|source| ObjError::Load {
+            path: p.clone(),
+            message: format!("{source} (in the OBJ text)"),
+        })?;
     let mut m = Mesh::default();
     let mut all_have_normals = true;
     let mut all_have_uvs = true;

@@ -5,11 +5,24 @@
 use crate::scene::heightmap::HeightMap;
 use crate::scene::Mesh;
 
+/// How far every bound lies beyond the surface it bounds, in height units. The bounds are
+/// exact for the surface the GPU samples (the bilinear filter returns a convex combination
+/// of the four texels around the sample, whatever its weight quantisation, and those texels
+/// lie in the footprint's support), but a bound that equals the surface leaves its
+/// intersection to rounding: where the map is flat at a triangle's minimum (the crater DEM's
+/// lake, D = hmin over a whole region) the bottom face of the shell *is* the surface, and
+/// the rasteriser's f32 interpolation of h (relative error ~10 ulp ≈ 1e-6 of values ≤ 1,
+/// perspective division included) puts the last sample a few ulp above D: the ray leaves
+/// through the bottom with no sign change, a hole. 1e-4 is 100× that rounding and, at the
+/// presets' scales (s ≤ 0.3), ≤ 3e-5 world units of extra shell: no visible cost.
+pub const BOUND_MARGIN: f32 = 1e-4;
+
 /// (hmin, hmax) per mesh vertex.
 ///
 /// Conservative for the linear interpolation used inside a prism: for a point with
 /// barycentrics b in triangle T, Σ bᵢ·hminᵢ ≤ min over T's footprint ≤ D, because every
-/// hminᵢ is a minimum over a set that includes T's footprint (likewise for hmax).
+/// hminᵢ is a minimum over a set that includes T's footprint (likewise for hmax); and
+/// strictly so, by [`BOUND_MARGIN`].
 pub fn tight_bounds(mesh: &Mesh, heights: &HeightMap, min_thickness: f32) -> Vec<(f32, f32)> {
     let pyramid = heights.min_max_pyramid();
     let ids = crate::scene::mesh::weld_count(&mesh.weld);
@@ -39,7 +52,8 @@ pub fn tight_bounds(mesh: &Mesh, heights: &HeightMap, min_thickness: f32) -> Vec
             if !lo.is_finite() {
                 return (0.0, 1.0); // vertex on no triangle: irrelevant, keep it harmless
             }
-            thicken(lo, hi, min_thickness)
+            let (lo, hi) = thicken(lo, hi, min_thickness);
+            (lo - BOUND_MARGIN, hi + BOUND_MARGIN)
         })
         .collect()
 }

@@ -60,16 +60,55 @@ pub struct Shell {
     /// Four indices into `vertices`, positively oriented.
     pub tetrahedra: Vec<[u32; 4]>,
     pub bounds: Vec<(f32, f32)>,
+    /// The requested displacement scale s (shading, and σ = sign(s) of the hit rule).
     pub scale: f32,
+    /// The scale the vertices were built with (= s unless |s| is below the f32 floor).
+    pub geometric_scale: f32,
     pub stats: ShellStats,
+}
+
+/// Smallest |s| the shell is built with, as a fraction of the base mesh's bounding-box
+/// diagonal L. With s = 0 (or a scale so small that f32 cannot separate P from P + s·N·h)
+/// every tetrahedron would be flat: the near-plane path and the exact reference need their
+/// face planes and affine maps. So the shell's geometry uses s_g = ±max(|s|, 2^-14·L): its
+/// faces then lie ≥ 2^-14·L·min_thickness apart (≥ 14 f32 ulps of coordinates of size L at
+/// the default min_thickness 0.01), and the rendered surface P + s_g·N·D sits within
+/// 2^-14·L (0.04 px at the presets' views) of the requested one. Shading keeps the real s.
+pub const MIN_SCALE_FRACTION: f32 = 1.0 / 16384.0;
+
+/// Largest |s| accepted, as a multiple of L: the near-plane table stores face planes whose
+/// offsets grow like (s·Δh)³ in f32 (max 3.4e38); 1e4·L keeps every term below 1e20 for
+/// meshes up to 1e4 units, and no view of such a shell resembles a displaced mesh anyway.
+pub const MAX_SCALE_FACTOR: f32 = 1e4;
+
+/// Diagonal of the mesh's bounding box.
+pub fn mesh_extent(mesh: &Mesh) -> f32 {
+    let (lo, hi) = mesh.positions.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    (hi - lo).length().max(f32::MIN_POSITIVE)
+}
+
+/// The scale the shell's geometry uses for a requested scale (see [`MIN_SCALE_FRACTION`]).
+pub fn geometric_scale(scale: f32, mesh: &Mesh) -> f32 {
+    let min = MIN_SCALE_FRACTION * mesh_extent(mesh);
+    if scale.abs() >= min {
+        scale
+    } else if scale < 0.0 {
+        -min
+    } else {
+        min
+    }
 }
 
 impl Shell {
     pub fn build(mesh: &Mesh, heights: &HeightMap, scale: f32, options: ShellOptions) -> Self {
         let start = Instant::now();
         let n = mesh.vertex_count();
+        let geometric = geometric_scale(scale, mesh);
         let bounds = if options.loose {
-            vec![(0.0, 1.0); n]
+            vec![(-bounds::BOUND_MARGIN, 1.0 + bounds::BOUND_MARGIN); n]
         } else {
             bounds::tight_bounds(mesh, heights, options.min_thickness)
         };
@@ -79,7 +118,7 @@ impl Shell {
                 let h = if top { bounds[i].1 } else { bounds[i].0 };
                 let uv = mesh.uvs[i];
                 vertices.push(ShellVertex {
-                    position: mesh.positions[i] + mesh.normals[i] * (scale * h),
+                    position: mesh.positions[i] + mesh.normals[i] * (geometric * h),
                     tex: Vec3::new(uv.x, uv.y, h),
                 });
             }
@@ -91,7 +130,7 @@ impl Shell {
             .sum();
         let mean_thickness = bounds
             .iter()
-            .map(|(a, b)| ((b - a) * scale.abs()) as f64)
+            .map(|(a, b)| ((b - a) * geometric.abs()) as f64)
             .sum::<f64>()
             / n.max(1) as f64;
         let stats = ShellStats {
@@ -109,6 +148,7 @@ impl Shell {
             tetrahedra,
             bounds,
             scale,
+            geometric_scale: geometric,
             stats,
         }
     }
@@ -160,20 +200,24 @@ impl Shell {
             frames,
             tetrahedra,
             scale: 1.0,
+            geometric_scale: 1.0,
             stats,
         }
     }
 
-    /// Drops the tetrahedra that can never produce a hit: those entirely above the height
-    /// map over their uv footprint (min h > max D: every sample misses) and those entirely
-    /// below it by more than the entry tolerance (max h < min D − tol: every entry is
-    /// discarded). h is affine in a tetrahedron, so its range is its vertices' range; D's
-    /// range comes from the min–max pyramid over the uv box, which is conservative. The
+    /// Drops the tetrahedra that can never produce a hit. With σ = sign(s), a point is
+    /// outside the solid where f = σ·(h − D) > 0; a hit is the first sign change of f along
+    /// the ray in either direction (the surface is two-sided), or an entry within the
+    /// tolerance. So a tetrahedron whose f is positive everywhere (entirely outside: every
+    /// sample misses) or below −tol everywhere (entirely inside, deeper than the entry
+    /// tolerance) holds none. h is affine in a tetrahedron, so its range is its vertices';
+    /// D's range comes from the min–max pyramid over the uv box, which is conservative. The
     /// image is unchanged; only fragments that would be discarded are not rasterised.
     pub fn drop_empty_tetrahedra(&mut self, heights: &HeightMap, entry_tolerance: f32) -> usize {
         let pyramid = heights.min_max_pyramid();
         let before = self.tetrahedra.len();
         let vertices = &self.vertices;
+        let positive = self.geometric_scale >= 0.0;
         self.tetrahedra.retain(|t| {
             let tex = t.map(|i| vertices[i as usize].tex);
             let (mut lo, mut hi) = (tex[0], tex[0]);
@@ -182,7 +226,12 @@ impl Shell {
                 hi = hi.max(*x);
             }
             let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
-            !(lo.z > dmax || hi.z < dmin - entry_tolerance)
+            let (outside, deep_inside) = if positive {
+                (lo.z > dmax, hi.z < dmin - entry_tolerance)
+            } else {
+                (hi.z < dmin, lo.z > dmax + entry_tolerance)
+            };
+            !(outside || deep_inside)
         });
         let dropped = before - self.tetrahedra.len();
         self.stats.empty_dropped = dropped;

@@ -27,12 +27,14 @@ pub struct GBuffer {
 }
 
 impl GBuffer {
-    /// `frame_layout` and `texture_layout` are sets 0 and 1 of the resolve pipeline.
+    /// `frame_layout` and `texture_layout` are sets 0 and 1 of the resolve pipeline;
+    /// `color_texture` says whether the scene has one (a specialisation of the resolve).
     pub fn new(
         device: &Arc<Device>,
         extent: vk::Extent2D,
         frame_layout: vk::DescriptorSetLayout,
         texture_layout: vk::DescriptorSetLayout,
+        color_texture: bool,
     ) -> Result<Self, GpuError> {
         let image = Image::new(
             device,
@@ -65,6 +67,7 @@ impl GBuffer {
             shaders::RESOLVE_FRAG,
         );
         desc.set_layouts = vec![frame_layout, texture_layout, layout.raw()];
+        desc.fragment_constants = vec![(0, color_texture as u32)];
         desc.depth_test = false;
         desc.depth_write = false;
         desc.depth_format = None;

@@ -101,6 +101,7 @@ impl TetraRenderer {
             frames.target.extent,
             frame_layout,
             resources.texture_layout.raw(),
+            color.is_some(),
         )?;
         let wireframe = if options.wireframe {
             Some(Wireframe::new(device, &shell, frame_layout)?)
