@@ -57,12 +57,13 @@ pub fn write_all(
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
-                "{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{}",
                 e.coverage_mismatch_pct,
+                e.holes,
                 e.depth_mean,
                 e.depth_p99,
                 e.depth_max,
@@ -70,7 +71,7 @@ fn csv(results: &[ConfigResult]) -> String {
                 e.flip_mean,
                 e.psnr_db
             ),
-            None => ",,,,,,".into(),
+            None => ",,,,,,,".into(),
         };
         out!(
             s,
@@ -134,8 +135,8 @@ fn markdown(
     presets.dedup();
     for p in presets {
         out!(s, "## {p}\n");
-        out!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | depth mean | p99 |");
-        out!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        out!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 |");
+        out!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
                 r.vs_exact.clone().unwrap_or_default(),
@@ -143,7 +144,7 @@ fn markdown(
             );
             out!(
                 s,
-                "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {:.2e} | {:.2e} |",
+                "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} |",
                 r.samples,
                 r.scale,
                 r.subdivisions,
@@ -159,6 +160,7 @@ fn markdown(
                 r.cpu_decompose_ms_median,
                 r.fragments_per_covered_pixel,
                 e.coverage_mismatch_pct,
+                e.holes,
                 e.depth_mean,
                 e.depth_p99,
                 e.depth_max,
@@ -166,6 +168,7 @@ fn markdown(
                 e.flip_mean,
                 e.psnr_db,
                 m.coverage_mismatch_pct,
+                m.holes,
                 m.depth_mean,
                 m.depth_p99
             );

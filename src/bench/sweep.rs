@@ -41,6 +41,9 @@ pub struct SweepSpec {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ErrorSummary {
     pub coverage_mismatch_pct: f64,
+    /// Interior holes (reference hit, test background, all eight neighbours hit), summed
+    /// over the views.
+    pub holes: usize,
     pub depth_mean: f64,
     pub depth_p99: f64,
     pub depth_max: f64,
@@ -108,6 +111,7 @@ fn summarize(
     let mut s = ErrorSummary::default();
     for (e, flip, p) in errs {
         s.coverage_mismatch_pct += e.coverage_mismatch_pct / n;
+        s.holes += e.holes;
         s.depth_mean += e.mean / n;
         s.depth_p99 += e.p99 / n;
         s.depth_max = s.depth_max.max(e.max);

@@ -227,6 +227,9 @@ pub struct EnabledFeatures {
 #[derive(Clone, Copy, Debug)]
 pub struct DeviceLimits {
     pub max_image_dimension_2d: u32,
+    /// Bytes of the device-local heaps, and of one allocation at most.
+    pub device_local_bytes: u64,
+    pub max_allocation_bytes: u64,
     pub min_storage_buffer_offset_alignment: u64,
     pub min_uniform_buffer_offset_alignment: u64,
 }
@@ -254,8 +257,27 @@ impl Device {
             .ok_or_else(|| GpuError::Unsuitable(info.name.clone()))?;
         // SAFETY: a plain query on a physical device of this instance.
         let props = unsafe { instance.raw.get_physical_device_properties(physical) };
+        // SAFETY: plain queries on a physical device of this instance.
+        let (memory, max_allocation_bytes) = unsafe {
+            let mut v11 = vk::PhysicalDeviceVulkan11Properties::default();
+            let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut v11);
+            instance
+                .raw
+                .get_physical_device_properties2(physical, &mut p2);
+            (
+                instance.raw.get_physical_device_memory_properties(physical),
+                v11.max_memory_allocation_size,
+            )
+        };
+        let device_local_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .sum();
         let limits = DeviceLimits {
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            device_local_bytes,
+            max_allocation_bytes,
             min_storage_buffer_offset_alignment: props.limits.min_storage_buffer_offset_alignment,
             min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
         };
@@ -363,6 +385,21 @@ impl Device {
     /// gpu-allocator updates it before returning).
     pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
         self.allocator.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Refuses a plan that needs more than 90 % of the device-local memory (the rest is
+    /// headroom for the allocator's blocks and the driver): a user error with the figures.
+    pub fn check_budget(&self, bytes: u64, what: &str) -> Result<(), GpuError> {
+        let budget = self.limits.device_local_bytes / 10 * 9;
+        if bytes > budget {
+            return Err(GpuError::Limit(format!(
+                "{what} needs {:.1} MB of GPU memory, more than this device offers ({:.1} MB of {:.1} MB device-local); use a smaller size or mesh",
+                bytes as f64 / 1e6,
+                budget as f64 / 1e6,
+                self.limits.device_local_bytes as f64 / 1e6
+            )));
+        }
+        Ok(())
     }
 
     /// Live allocations of the allocator (leak checks in tests).

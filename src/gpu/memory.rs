@@ -160,7 +160,7 @@ impl Image {
     ) -> Result<Self, GpuError> {
         let max = device.limits.max_image_dimension_2d;
         if extent.width > max || extent.height > max {
-            return Err(GpuError::Allocation(format!(
+            return Err(GpuError::Limit(format!(
                 "{name}: {}×{} exceeds the device's maxImageDimension2D ({max})",
                 extent.width, extent.height
             )));

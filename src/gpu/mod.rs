@@ -46,6 +46,10 @@ pub enum GpuError {
     Unsuitable(String),
     #[error("GPU memory allocation failed: {0}")]
     Allocation(String),
+    /// What was asked for exceeds what the device offers (image size, memory): the user's
+    /// choice of size, not a failure.
+    #[error("{0}")]
+    Limit(String),
     #[error("bad shader: {0}")]
     Shader(String),
     #[error("injected failure at fault point {call} ({what})")]
@@ -55,8 +59,8 @@ pub enum GpuError {
 }
 
 impl GpuError {
-    /// True when the machine has no working Vulkan stack or the user named a device that
-    /// does not exist (exit code 2 on the command line).
+    /// True when the machine has no working Vulkan stack, the user named a device that does
+    /// not exist, or asked for more than the device offers (exit code 2 on the command line).
     pub fn is_missing_vulkan(&self) -> bool {
         matches!(
             self,
@@ -65,6 +69,7 @@ impl GpuError {
                 | GpuError::NoValidationLayer
                 | GpuError::BadDeviceIndex(..)
                 | GpuError::Unsuitable(_)
+                | GpuError::Limit(_)
         )
     }
 }

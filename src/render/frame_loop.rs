@@ -45,6 +45,13 @@ impl FrameLoop {
         height: u32,
         frames_in_flight: usize,
     ) -> Result<Self> {
+        // Colour and depth (4 + 4 bytes), a renderer's G-buffer (16) and a read-back of
+        // colour and depth per frame in flight (8 each): checked before anything is made.
+        let pixels = width as u64 * height as u64;
+        device.check_budget(
+            pixels * (4 + 4 + 16 + 8 * frames_in_flight.max(1) as u64),
+            &format!("a {width}×{height} frame"),
+        )?;
         Ok(Self {
             device: device.clone(),
             ring: FrameRing::new(device, frames_in_flight)?,

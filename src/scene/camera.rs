@@ -54,6 +54,11 @@ impl Camera {
     /// the point at view depth z being eye + z·d (the convention of the fragment shader's
     /// `ray_direction_world`; row 0 at the top).
     pub fn pixel_ray(&self, px: u32, py: u32, w: u32, h: u32) -> (DVec3, DVec3) {
+        self.ray_through(px as f64 + 0.5, py as f64 + 0.5, w, h)
+    }
+
+    /// The ray through framebuffer position (x, y) (pixel centres at +0.5), in f64.
+    pub fn ray_through(&self, x: f64, y: f64, w: u32, h: u32) -> (DVec3, DVec3) {
         let eye = DVec3::from(self.eye.map(f64::from));
         let target = DVec3::from(self.target.map(f64::from));
         let up = DVec3::from(self.up.map(f64::from));
@@ -62,8 +67,8 @@ impl Camera {
         let true_up = right.cross(forward);
         let f = 1.0 / (f64::from(self.fov_y_deg).to_radians() * 0.5).tan();
         let aspect = w as f64 / h as f64;
-        let ndc_x = (px as f64 + 0.5) / w as f64 * 2.0 - 1.0;
-        let ndc_y = (py as f64 + 0.5) / h as f64 * 2.0 - 1.0;
+        let ndc_x = x / w as f64 * 2.0 - 1.0;
+        let ndc_y = y / h as f64 * 2.0 - 1.0;
         // View space: x right, y up, looking down −z; NDC y points down (Vulkan).
         let (vx, vy) = (ndc_x * aspect / f, -ndc_y / f);
         (eye, right * vx + true_up * vy + forward)

@@ -11,11 +11,14 @@ use crate::scene::Mesh;
 /// lie in the footprint's support), but a bound that equals the surface leaves its
 /// intersection to rounding: where the map is flat at a triangle's minimum (the crater DEM's
 /// lake, D = hmin over a whole region) the bottom face of the shell *is* the surface, and
-/// the rasteriser's f32 interpolation of h (relative error ~10 ulp ≈ 1e-6 of values ≤ 1,
-/// perspective division included) puts the last sample a few ulp above D: the ray leaves
-/// through the bottom with no sign change, a hole. 1e-4 is 100× that rounding and, at the
-/// presets' scales (s ≤ 0.3), ≤ 3e-5 world units of extra shell: no visible cost.
-pub const BOUND_MARGIN: f32 = 1e-4;
+/// the rasteriser's f32 interpolation of h puts the last sample a little above D: the ray
+/// leaves through the bottom with no sign change, a hole. The interpolation error is not
+/// ulps of h: on projected-tetrahedron triangles next to a silhouette (a thick vertex close
+/// to an edge) the attribute gradients are large, and with a margin of 1e-4 two crossings
+/// 1e-4 below the last sample were still missed in 50 views × 500² (tests/pinholes.rs).
+/// 1e-3, the entry tolerance, gives both ends of a segment the same slack; at the presets'
+/// scales (s ≤ 0.3) it adds ≤ 3e-4 world units of shell, no visible cost.
+pub const BOUND_MARGIN: f32 = 1e-3;
 
 /// (hmin, hmax) per mesh vertex.
 ///

@@ -87,6 +87,16 @@ impl TetraRenderer {
         samples: u32,
         options: TetraOptions,
     ) -> crate::Result<Self> {
+        // Static: the tetrahedron table (288 B each), the height map (16 B a texel, with its
+        // mips 4/3 of that); per frame in flight: at most 5 vertices of 72 B and 12 indices
+        // of 4 B per tetrahedron, staged and copied (twice).
+        let tets = shell.tetrahedra.len() as u64;
+        let texels = heights.width as u64 * heights.height as u64;
+        let frames_in_flight = frames.ring.frames_in_flight() as u64;
+        device.check_budget(
+            tets * 288 + texels * 16 * 4 / 3 + frames_in_flight * 2 * tets * (5 * 72 + 12 * 4),
+            &format!("a shell of {tets} tetrahedra"),
+        )?;
         let resources = TetraResources::new(device, &shell, heights, color)?;
         let frame_layout = resources.frame_layout.raw();
         let mut pipelines = TetraPipelines::new(

@@ -1,0 +1,218 @@
+//! No leaks: every preset at 500² from 50 orbit views (grazing ones included) against the
+//! exact reference. A leak is an interior pixel (the exact reference hits it and its eight
+//! neighbours) that the renderer leaves background although its own sampling rule, applied
+//! exactly along the pixel's ray and along the rays ±1/256 px around it, must hit it
+//! (`ExactReference::must_hit_jittered`: 1/256 px is twice the rasteriser's vertex snapping
+//! error with 8 sub-pixel bits, the precision Vulkan's lavapipe uses; a crossing only a
+//! sliver of a tetrahedron holds within that distance of a projected edge may go to the
+//! neighbouring tetrahedron). Pixels the rule itself misses are undersampling (a ridge
+//! thinner than the sample spacing), which only more or adaptive samples fix; they are
+//! counted and reported, not failed. With a bound lowered below the surface the test must
+//! see leaks (the negative control).
+
+mod common;
+
+use glam::{Quat, Vec3};
+use tetradisp::reference::exact::{ExactReference, SampledRule};
+use tetradisp::reference::metrics::{depth_error, interior_holes};
+use tetradisp::render::frame_loop::FrameLoop;
+use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+use tetradisp::render::FrameView;
+use tetradisp::scene::{presets, Scene};
+use tetradisp::shell::Shell;
+
+const SIZE: u32 = 500;
+
+/// 50 views: 10 azimuths × 5 elevations above the plane through the target (2° and 6° are
+/// grazing), at the preset's own eye distance.
+fn orbit(view: &FrameView) -> Vec<FrameView> {
+    let target = Vec3::from(view.camera.target);
+    let dist = (Vec3::from(view.camera.eye) - target).length();
+    let mut out = Vec::new();
+    for elevation in [2.0f32, 6.0, 20.0, 40.0, 65.0] {
+        for k in 0..10 {
+            let az = std::f32::consts::TAU * k as f32 / 10.0 + 0.3;
+            let dir = Quat::from_rotation_y(az)
+                * Vec3::new(
+                    0.0,
+                    elevation.to_radians().sin(),
+                    elevation.to_radians().cos(),
+                );
+            let mut v = *view;
+            v.camera.eye = (target + dir * dist).into();
+            out.push(v);
+        }
+    }
+    out
+}
+
+struct Counts {
+    leaks: usize,
+    undersampled: usize,
+    interior_holes: usize,
+    checked_depth: usize,
+    /// Worst p99 |Δdepth| over the views against the exact reference and against the
+    /// renderer's own rule, as fractions of the sample-spacing bound.
+    worst_p99_exact: f64,
+    worst_p99_rule: f64,
+    worst_coverage_rule_pct: f64,
+}
+
+/// Renders `views` with `shell` on the GPU and counts leaks against the references of
+/// `truth` (the correct shell of the same scene).
+fn count(
+    t: &common::GpuTest,
+    scene: &Scene,
+    shell: Shell,
+    truth: &Shell,
+    views: &[FrameView],
+) -> Counts {
+    let heights = scene.heights.as_ref().unwrap();
+    let mut fl = FrameLoop::new(&t.device, SIZE, SIZE).unwrap();
+    let samples = scene.desc.render.samples;
+    let mut r = TetraRenderer::new(
+        &t.device,
+        &fl,
+        shell,
+        heights,
+        scene.texture.as_ref(),
+        samples,
+        TetraOptions::for_device(&t.device),
+    )
+    .unwrap();
+    let outs = fl.render_many(&mut r, views).unwrap();
+    let exact = ExactReference::new(truth, heights, None);
+    let rule = SampledRule {
+        samples,
+        sub_texel_bits: t.device.info.sub_texel_precision_bits,
+    };
+    // The depth bound: where the renderer and the exact reference find the same crossing,
+    // the secant root lies in the bracketing sample interval, whose depth extent is at most
+    // the longest tetrahedron edge over N − 1.
+    let longest = truth
+        .tetrahedra
+        .iter()
+        .flat_map(|tt| {
+            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| {
+                (truth.vertices[tt[a] as usize].position - truth.vertices[tt[b] as usize].position)
+                    .length()
+            })
+        })
+        .fold(0.0f32, f32::max) as f64;
+    let bound = longest / (samples.max(2) - 1) as f64;
+    let mut c = Counts {
+        leaks: 0,
+        undersampled: 0,
+        interior_holes: 0,
+        checked_depth: 0,
+        worst_p99_exact: 0.0,
+        worst_p99_rule: 0.0,
+        worst_coverage_rule_pct: 0.0,
+    };
+    for (v, out) in views.iter().zip(&outs) {
+        assert!(out.depth.iter().all(|d| !d.is_nan()), "NaN depth");
+        let reference = exact.render(v);
+        let holes = interior_holes(&reference.depth, &out.depth, SIZE);
+        c.interior_holes += holes.len();
+        for (x, y) in holes {
+            if exact.must_hit_jittered(v, x, y, rule, 1.0 / 256.0) {
+                c.leaks += 1;
+            } else {
+                c.undersampled += 1;
+            }
+        }
+        let e = depth_error(&reference.depth, &out.depth, SIZE);
+        let rule_depth = exact.render_sampled(v, rule).depth;
+        let er = depth_error(&rule_depth, &out.depth, SIZE);
+        if e.hit_both > 0 {
+            c.checked_depth += 1;
+            c.worst_p99_exact = c.worst_p99_exact.max(e.p99 / bound);
+            c.worst_p99_rule = c.worst_p99_rule.max(er.p99 / bound);
+            c.worst_coverage_rule_pct = c.worst_coverage_rule_pct.max(er.coverage_mismatch_pct);
+        }
+    }
+    c
+}
+
+#[test]
+fn presets_have_no_leaks_from_fifty_views() {
+    let t = common::gpu();
+    for name in ["half-donut", "crater", "head", "earth"] {
+        let mut scene = presets::scene(name).unwrap();
+        scene.desc.render.width = SIZE;
+        scene.desc.render.height = SIZE;
+        let view = FrameView::from_scene(&scene);
+        let views = orbit(&view);
+        let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
+        let shell = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
+        let c = count(&t, &scene, shell, &truth, &views);
+        eprintln!(
+            "{name}: {} views, interior holes {} = leaks {} + undersampled {}; worst p99 |Δdepth| / sample-spacing bound: {:.3} against the exact reference, {:.2e} against the rule (coverage {:.3} %)",
+            views.len(), c.interior_holes, c.leaks, c.undersampled, c.worst_p99_exact, c.worst_p99_rule, c.worst_coverage_rule_pct
+        );
+        assert_eq!(c.leaks, 0, "{name}: {} leaks", c.leaks);
+        assert!(
+            c.checked_depth >= 45,
+            "{name}: only {} views see the surface",
+            c.checked_depth
+        );
+        // Against its own rule the renderer differs by rounding: the bilinear weights'
+        // quantisation (2^-8 of a cell's relief) moves a secant root by about that fraction of
+        // its sample interval; 1 % of the interval (the bound) covers it 2.5 times, and
+        // coverage may differ only where a sample sits within that rounding of the surface.
+        assert!(
+            c.worst_p99_rule <= 0.01,
+            "{name}: depth p99 against the rule {}",
+            c.worst_p99_rule
+        );
+        assert!(
+            c.worst_coverage_rule_pct <= 0.01,
+            "{name}: coverage against the rule {} %",
+            c.worst_coverage_rule_pct
+        );
+    }
+    t.finish();
+}
+
+/// The negative control: crater with the top bound of the vertex under its highest point
+/// lowered by half its thickness: the surface pokes out of the shell there, rays enter it
+/// below the surface, and the renderer (whose shell it is) leaves pixels that the correct
+/// shell's rule must hit.
+#[test]
+fn a_lowered_bound_is_caught() {
+    let t = common::gpu();
+    let mut scene = presets::scene("crater").unwrap();
+    scene.desc.render.width = SIZE;
+    scene.desc.render.height = SIZE;
+    let view = FrameView::from_scene(&scene);
+    let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
+    let mut broken = Shell::for_scene(&scene, None).unwrap();
+    let n = broken.base_vertex_count();
+    let i = (0..n)
+        .max_by(|&a, &b| broken.bounds[a].1.total_cmp(&broken.bounds[b].1))
+        .unwrap();
+    let (lo, hi) = broken.bounds[i];
+    let lowered = lo + 0.5 * (hi - lo);
+    let base = scene.mesh.positions[i];
+    let normal = scene.mesh.normals[i];
+    // Every top vertex of that base vertex's welded position (seam duplicates alike).
+    for k in 0..n {
+        if scene.mesh.weld[k] == scene.mesh.weld[i] {
+            let top = &mut broken.vertices[n + k];
+            top.tex.z = lowered;
+            top.position = base + normal * (broken.geometric_scale * lowered);
+        }
+    }
+    let views: Vec<FrameView> = orbit(&view).into_iter().step_by(5).collect();
+    let c = count(&t, &scene, broken, &truth, &views);
+    eprintln!(
+        "lowered bound: {} leaks over {} views",
+        c.leaks,
+        views.len()
+    );
+    assert!(
+        c.leaks > 0,
+        "a surface poking out of its shell went unnoticed"
+    );
+    t.finish();
+}
