@@ -3,5 +3,7 @@
 
 pub mod perf;
 pub mod report;
+pub mod soak;
 pub mod stats;
+pub mod stress;
 pub mod sweep;

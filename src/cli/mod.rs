@@ -11,6 +11,8 @@ pub mod perf;
 pub mod reference;
 pub mod render;
 pub mod shell;
+pub mod soak;
+pub mod stress;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -65,6 +67,12 @@ pub enum Command {
     Reference(reference::ReferenceArgs),
     /// Error metrics between two outputs: depth (PFM) and optionally colour (PNG).
     Compare(compare::CompareArgs),
+    /// Thousands of frames with an orbiting camera under validation (synchronisation
+    /// included): resident memory must stay flat and the layers silent.
+    Soak(soak::SoakArgs),
+    /// The stress suite: adversarial scenes (grazing, inside, thin, thick, negative, tiny,
+    /// huge, bad input) and the outcome each must have, at full size.
+    Stress(stress::StressArgs),
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
     Shell {
         #[command(flatten)]
@@ -181,5 +189,7 @@ pub fn run(cli: &Cli) -> Result<()> {
         Command::Bench(args) => bench::run(cli, args),
         Command::Reference(args) => reference::run(cli, args),
         Command::Compare(args) => compare::run(args),
+        Command::Soak(args) => soak::run(cli, args),
+        Command::Stress(args) => stress::run(cli, args),
     }
 }

@@ -86,8 +86,11 @@ impl Camera {
         if !eye.is_finite() || !dir.is_finite() || !Vec3::from(self.up).is_finite() {
             return Err("camera vectors must be finite".into());
         }
-        if dir.length() < 1e-6 {
-            return Err("camera eye and target coincide".into());
+        // Relative to the coordinates' size: a scene 1e-6 across has eye and target close
+        // together, which is only small; f32 must still separate them by ~16 ulps.
+        let scale = eye.length().max(Vec3::from(self.target).length());
+        if dir.length() <= 16.0 * f32::EPSILON * scale || dir.length() == 0.0 {
+            return Err("camera eye and target coincide (closer than f32 resolves at their distance from the origin)".into());
         }
         if dir.normalize().cross(Vec3::from(self.up)).length() < 1e-6 {
             return Err("camera up is parallel to the view direction".into());

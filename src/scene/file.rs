@@ -269,8 +269,14 @@ impl SceneDesc {
 
     /// Builds meshes and maps; `base` resolves relative paths (the scene file's folder).
     pub fn build(&self, name: &str, base: &Path) -> Result<Scene, SceneError> {
+        self.build_from(name, name, base)
+    }
+
+    /// [`Self::build`], with errors naming `origin` (the scene file's path) instead of the
+    /// scene's name.
+    pub fn build_from(&self, name: &str, origin: &str, base: &Path) -> Result<Scene, SceneError> {
         let invalid = |context: &str, message: String| SceneError::Invalid {
-            context: format!("{name}: {context}"),
+            context: format!("{origin}: {context}"),
             message,
         };
         self.camera.validate().map_err(|m| invalid("[camera]", m))?;
@@ -304,6 +310,23 @@ impl SceneDesc {
         let fixes = mesh
             .validate(heights.is_some())
             .map_err(|e| invalid("[mesh]", e.to_string()))?;
+        let extent = crate::shell::mesh_extent(&mesh);
+        let reach = mesh
+            .positions
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0f32, f32::max);
+        // f32 positions resolve reach·2^-24; a mesh spanning fewer than ~500 of those steps
+        // (2^-15 of its distance from the origin) is quantised into visible facets.
+        if extent < reach * (1.0 / 32768.0) {
+            return Err(invalid(
+                "[mesh]",
+                format!(
+                    "the mesh spans {extent:.3e} but lies {reach:.3e} from the origin, where f32 coordinates resolve only {:.1e}: move it towards the origin",
+                    reach * f32::EPSILON
+                ),
+            ));
+        }
         if mesh.triangles.len() > MAX_TRIANGLES {
             return Err(invalid(
                 "[mesh]",
@@ -493,5 +516,5 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
     let name = path
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-    desc.build(&name, base)
+    desc.build_from(&name, &path.display().to_string(), base)
 }

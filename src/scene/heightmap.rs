@@ -63,6 +63,9 @@ fn wrap_index(i: i64, n: u32, repeat: bool) -> usize {
     }
 }
 
+/// Largest height-map side accepted (maxImageDimension2D of lavapipe and most GPUs).
+pub const MAX_MAP_SIDE: u32 = 16384;
+
 /// A colour type in words (palette PNGs decode to RGB, so they are named as such).
 fn describe(c: image::ColorType) -> String {
     let (kind, bits) = match c {
@@ -124,6 +127,11 @@ impl HeightMap {
         let (width, height) = (img.width(), img.height());
         if width < 2 || height < 2 {
             return Err(format!("height map is {width}×{height}; need at least 2×2"));
+        }
+        if width > MAX_MAP_SIDE || height > MAX_MAP_SIDE {
+            return Err(format!(
+                "height map is {width}×{height}; at most {MAX_MAP_SIDE} per side (the GPU texture's limit on most devices)"
+            ));
         }
         let color = img.color();
         let gray = matches!(

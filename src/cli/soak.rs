@@ -1,0 +1,81 @@
+//! `tetradisp soak`: thousands of frames with validation (synchronisation included) on,
+//! resident memory sampled along the way; fails on growth or on any validation message.
+
+use crate::bench::soak;
+use crate::cli::{load_scene, Cli, SceneArgs};
+use crate::gpu::{Device, DeviceOptions, InstanceOptions};
+use crate::{Error, Result};
+
+#[derive(clap::Args)]
+pub struct SoakArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Frames after the warm-up.
+    #[arg(long, default_value_t = 10_000)]
+    pub frames: usize,
+    /// RSS samples along the run.
+    #[arg(long, default_value_t = 20)]
+    pub points: usize,
+    /// Largest growth accepted, bytes per frame (the leak this guards against grew by
+    /// ~700,000).
+    #[arg(long, default_value_t = 1024.0)]
+    pub max_growth: f64,
+}
+
+pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
+    let mut scene = load_scene(&args.scene, "crater")?;
+    if args.scene.size.is_none() {
+        scene.desc.render.width = 64;
+        scene.desc.render.height = 64;
+    }
+    if args.frames == 0 {
+        return Err(Error::input("--frames must be at least 1"));
+    }
+    // Validation is the point of a soak: always on, with synchronisation validation.
+    let device = Device::new(&DeviceOptions {
+        instance: InstanceOptions {
+            validation: true,
+            echo_messages: true,
+        },
+        device_index: cli.device,
+    })?;
+    eprintln!(
+        "soak: {} at {}×{}, {} frames after {} warm-up, validation + synchronisation validation on",
+        scene.name,
+        scene.desc.render.width,
+        scene.desc.render.height,
+        args.frames,
+        soak::WARMUP_FRAMES
+    );
+    let r = soak::run(&device, &scene, args.frames, args.points, |k| {
+        eprint!("\r{k}/{} frames", args.frames);
+    })?;
+    eprintln!();
+    println!("| frame | RSS MB |");
+    println!("|---:|---:|");
+    for s in &r.samples {
+        println!("| {} | {:.1} |", s.frame, s.rss_kb as f64 / 1024.0);
+    }
+    println!(
+        "{} frames in {:.0} s: RSS {:.1} MB after warm-up, {:.1} MB at the end, {:+.1} bytes/frame; {} validation messages",
+        r.frames,
+        r.wall_s,
+        r.baseline_kb as f64 / 1024.0,
+        r.last_kb as f64 / 1024.0,
+        r.growth_bytes_per_frame,
+        r.validation_messages
+    );
+    if r.validation_messages > 0 {
+        return Err(Error::Runtime(format!(
+            "{} validation messages (printed above)",
+            r.validation_messages
+        )));
+    }
+    if r.growth_bytes_per_frame > args.max_growth {
+        return Err(Error::Runtime(format!(
+            "resident memory grew {:.0} bytes per frame (limit {})",
+            r.growth_bytes_per_frame, args.max_growth
+        )));
+    }
+    Ok(())
+}
