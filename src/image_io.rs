@@ -54,6 +54,9 @@ pub fn parse_pfm(bytes: &[u8]) -> std::result::Result<(u32, u32, Vec<f32>), Stri
             .map(str::to_string)
             .map_err(|_| format!("not a PFM file: its {what} is not text"))
     };
+    if bytes.starts_with(b"\x89PNG") {
+        return Err("a PNG image, not a PFM depth file (depth files come first; colour PNGs go after --images)".into());
+    }
     let magic = token("magic")?;
     if magic != "Pf" {
         let hint = if magic == "PF" {
