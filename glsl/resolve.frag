@@ -13,30 +13,30 @@
 layout(constant_id = 0) const bool COLOR_TEXTURE = false;
 
 layout(set = 1, binding = 1) uniform sampler2D color_map;
-layout(set = 2, binding = 0) uniform sampler2D g_buffer;
+layout(set = 2, binding = 0) uniform usampler2D g_buffer;
 
 layout(location = 0) out vec4 out_color;
 
+// Only covered pixels run: the pass tests the ray cast's depth (read-only, a full-screen
+// triangle at depth 0 passes where a hit was written), so no discard is needed and early
+// depth rejection skips the background.
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 g = texelFetch(g_buffer, p, 0);
-    // The texture coordinate's screen derivatives, taken before any divergence; where the
-    // neighbour is another surface or background they overestimate, which only blurs the
+    uvec2 g = texelFetch(g_buffer, p, 0).xy;
+    // The texture coordinate's screen derivatives; where the neighbour is another surface or
+    // background (its G-buffer texel cleared to 0) they overestimate, which only blurs the
     // colour texture at silhouettes.
-    vec2 uv = unpackUnorm2x16(floatBitsToUint(g.w)) * frame.texture_uv.xy + frame.texture_uv.zw;
+    vec2 uv = unpackUnorm2x16(g.y) * frame.texture_uv.xy + frame.texture_uv.zw;
     vec2 duv_dx = dFdx(uv);
     vec2 duv_dy = dFdy(uv);
     // Across the u = 0/1 seam the packed uv jumps by one whole period: not a derivative.
     duv_dx -= round(duv_dx);
     duv_dy -= round(duv_dy);
-    if (g.z <= 0.0) {
-        discard;  // no hit: keep the clear colour
-    }
     vec3 albedo = frame.albedo.rgb;
     if (COLOR_TEXTURE) {
         albedo = textureGrad(color_map, uv, duv_dx, duv_dy).rgb;
     }
     // The surface lies on the pixel's ray, so the direction to the eye is minus the ray's.
     vec3 v = -normalize(ray_direction_world(gl_FragCoord.xy));
-    out_color = vec4(phong(oct_decode(g.xy), v, albedo), 1.0);
+    out_color = vec4(phong(oct_decode(unpackSnorm2x16(g.x)), v, albedo), 1.0);
 }

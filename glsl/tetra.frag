@@ -9,14 +9,20 @@ layout(location = 1) in vec4 v_back;
 layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
+layout(location = 5) flat in float v_flat;
 
 void main() {
+    // gl_FragCoord.z is the front point's depth (gl_Position is the front point).
+    if (behind_nearest_hit(gl_FragCoord.z)) {
+        terminateInvocation;
+    }
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
     vec3 tf = v_front.xyz;
     float zf = 1.0 / gl_FragCoord.w;
     vec3 tb = v_back.xyz / v_back.w;
     float zb = zf / v_back.w;
-    float t = march(tf, tb);
+    // Where the map is flat over the tetrahedron the surface is the plane h = v_flat.
+    float t = v_flat >= 0.0 ? march_plane(tf, tb, v_flat) : march(tf, tb);
     if (t < 0.0) {
         terminateInvocation;
     }

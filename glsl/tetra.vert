@@ -15,12 +15,14 @@ layout(location = 1) in vec4 in_front_tex_back_w;
 layout(location = 2) in vec4 in_back_tex_sign;
 layout(location = 3) in vec3 in_grad_u;
 layout(location = 4) in vec3 in_grad_v;
+layout(location = 5) in float in_flat;
 
 layout(location = 0) out vec4 v_front;  // (u, v, h) of the front point, 1
 layout(location = 1) out vec4 v_back;   // (u, v, h, 1) of the back point · w_front / w_back
 layout(location = 2) out vec3 v_grad_u;
 layout(location = 3) out vec3 v_grad_v;
 layout(location = 4) out float v_sign;
+layout(location = 5) flat out float v_flat;  // the tetrahedron's constant D, or −1
 
 void main() {
     gl_Position = in_clip;
@@ -29,4 +31,5 @@ void main() {
     v_grad_u = in_grad_u;
     v_grad_v = in_grad_v;
     v_sign = in_back_tex_sign.w;
+    v_flat = in_flat;
 }

@@ -26,7 +26,7 @@ void main() {
             terminateInvocation;  // parallel to the face and outside it
         }
     }
-    if (z_in >= z_out) {
+    if (z_in >= z_out || behind_nearest_hit(depth_from_view_z(z_in))) {
         terminateInvocation;
     }
     vec3 xf = eye + z_in * d;

@@ -26,11 +26,17 @@ pub struct FrameUniforms {
     pub depth_params: [f32; 4],
     pub displacement: [f32; 4],
     pub texture_uv: [f32; 4],
+    /// The view ray's world direction at framebuffer position (0, 0), and its change per
+    /// framebuffer unit in x and y (scaled so that eye + z·d lies at view depth z).
+    pub ray_origin: [f32; 4],
+    pub ray_dx: [f32; 4],
+    pub ray_dy: [f32; 4],
 }
 
-const _: () = assert!(size_of::<FrameUniforms>() == 3 * 64 + 8 * 16);
+const _: () = assert!(size_of::<FrameUniforms>() == 3 * 64 + 11 * 16);
 const _: () = assert!(offset_of!(FrameUniforms, eye) == 192);
 const _: () = assert!(offset_of!(FrameUniforms, texture_uv) == 192 + 7 * 16);
+const _: () = assert!(offset_of!(FrameUniforms, ray_dy) == 192 + 10 * 16);
 
 /// (member, byte offset) of [`FrameUniforms`], compared with the SPIR-V's Offset decorations.
 pub const FRAME_UNIFORMS_MEMBERS: &[(&str, usize)] = &[
@@ -45,6 +51,9 @@ pub const FRAME_UNIFORMS_MEMBERS: &[(&str, usize)] = &[
     ("depth_params", offset_of!(FrameUniforms, depth_params)),
     ("displacement", offset_of!(FrameUniforms, displacement)),
     ("texture_uv", offset_of!(FrameUniforms, texture_uv)),
+    ("ray_origin", offset_of!(FrameUniforms, ray_origin)),
+    ("ray_dx", offset_of!(FrameUniforms, ray_dx)),
+    ("ray_dy", offset_of!(FrameUniforms, ray_dy)),
 ];
 
 /// One vertex attribute as the pipeline declares it.
@@ -153,9 +162,12 @@ pub struct PtVertex {
     /// Surface gradients of u and v at the front point (the shading frame).
     pub grad_u: [f32; 3],
     pub grad_v: [f32; 3],
+    /// The tetrahedron's constant height D where the map is flat over its footprint (the
+    /// ray cast then intersects the plane h = D analytically), −1 elsewhere.
+    pub flat: f32,
 }
 
-const _: () = assert!(size_of::<PtVertex>() == 72);
+const _: () = assert!(size_of::<PtVertex>() == 76);
 
 impl VertexLayout for PtVertex {
     // front_tex + back_w and back_tex + sign each travel as one vec4.
@@ -185,6 +197,7 @@ impl VertexLayout for PtVertex {
             vk::Format::R32G32B32_SFLOAT,
             offset_of!(PtVertex, grad_v),
         ),
+        attr(5, vk::Format::R32_SFLOAT, offset_of!(PtVertex, flat)),
     ];
 }
 
@@ -277,7 +290,8 @@ pub const FRAME_SET: &[SetBinding] = &[binding(
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::ShaderStageFlags::ALL_GRAPHICS,
 )];
-/// Set 1 of the displacement renderers: height + gradients (0), colour texture (1).
+/// Set 1 of the displacement renderers: height + gradients (0), colour texture (1), the
+/// height alone for the march (2: a quarter of the bytes a sample reads).
 pub const TEXTURE_SET: &[SetBinding] = &[
     binding(
         0,
@@ -289,13 +303,26 @@ pub const TEXTURE_SET: &[SetBinding] = &[
         vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
+    binding(
+        2,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
 ];
-/// Set 2 of the near-plane path: the tetrahedron table.
-pub const TET_SET: &[SetBinding] = &[binding(
-    0,
-    vk::DescriptorType::STORAGE_BUFFER,
-    vk::ShaderStageFlags::FRAGMENT,
-)];
+/// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0) and
+/// the per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments).
+pub const RAYCAST_SET: &[SetBinding] = &[
+    binding(
+        0,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        1,
+        vk::DescriptorType::STORAGE_IMAGE,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+];
 /// Set 2 of the resolve pass: the G-buffer.
 pub const GBUFFER_SET: &[SetBinding] = &[binding(
     0,

@@ -36,7 +36,9 @@ fn top_view() -> FrameView {
         width: SIZE,
         height: SIZE,
         scale: 0.0,
-        samples: 4,
+        samples: tetradisp::scene::Samples::Fixed(4),
+        max_step: 1.0,
+        max_samples: 64,
         entry_tolerance: 1e-3,
         texture_uv: None,
     }

@@ -230,17 +230,16 @@ fn every_constructor_is_leak_free_on_every_error_path() {
         let n_tetra = inject_every_fault(&t, "tetra renderer", || {
             TetraRenderer::for_scene(&t.device, &fl, &sc, wire, false).map(|r| r.is_some())
         });
-        // A first frame creates the staging, scratch and read-back blocks.
-        let mut r = TetraRenderer::for_scene(&t.device, &fl, &sc, wire, false)
-            .unwrap()
-            .unwrap();
-        let mut fresh = FrameLoop::new(&t.device, 48, 48).unwrap();
-        let n_frame = inject_every_fault(&t, "first frame", || {
+        // A first frame creates the staging, scratch and read-back blocks and the pipeline
+        // variants built on first use; a fresh loop and renderer each time, so every run
+        // passes the same fault points.
+        let n_frame = inject_every_fault(&t, "loop + renderer + first frame", || {
             let mut fl = FrameLoop::new(&t.device, 48, 48)?;
+            let mut r = TetraRenderer::for_scene(&t.device, &fl, &sc, wire, false)?
+                .ok_or_else(|| tetradisp::Error::input("no displacement"))?;
             fl.render_one(&mut r, &view).map(|o| o.depth.len())
         });
-        fresh.render_one(&mut r, &view).unwrap();
-        eprintln!("fault points: frame loop {n_loop}, tetra renderer {n_tetra}, loop + first frame {n_frame}");
+        eprintln!("fault points: frame loop {n_loop}, tetra renderer {n_tetra}, loop + renderer + first frame {n_frame}");
         assert!(
             n_tetra >= 20,
             "the tetra renderer passes {n_tetra} fault points"

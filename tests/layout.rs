@@ -140,18 +140,23 @@ fn descriptor_bindings_match_the_set_layouts() {
         ("mesh.vert", MESH_VERT, v, &[FRAME_SET]),
         ("mesh.frag", MESH_FRAG, f, &[FRAME_SET]),
         ("tetra.vert", TETRA_VERT, v, &[FRAME_SET, TEXTURE_SET]),
-        ("tetra.frag", TETRA_FRAG, f, &[FRAME_SET, TEXTURE_SET]),
+        (
+            "tetra.frag",
+            TETRA_FRAG,
+            f,
+            &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
+        ),
         (
             "tetra_near.vert",
             TETRA_NEAR_VERT,
             v,
-            &[FRAME_SET, TEXTURE_SET, TET_SET],
+            &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
         ),
         (
             "tetra_near.frag",
             TETRA_NEAR_FRAG,
             f,
-            &[FRAME_SET, TEXTURE_SET, TET_SET],
+            &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
         ),
         (
             "resolve.frag",

@@ -18,7 +18,7 @@ use tetradisp::reference::metrics::{depth_error, interior_holes};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
-use tetradisp::scene::{presets, Scene};
+use tetradisp::scene::{presets, Samples, Scene};
 use tetradisp::shell::Shell;
 
 const SIZE: u32 = 500;
@@ -69,23 +69,24 @@ fn count(
 ) -> Counts {
     let heights = scene.heights.as_ref().unwrap();
     let mut fl = FrameLoop::new(&t.device, SIZE, SIZE).unwrap();
-    let samples = scene.desc.render.samples;
+    let first = FrameView::from_scene(scene);
+    let samples = match first.samples {
+        Samples::Fixed(n) => n,
+        Samples::Auto => panic!("the pinhole test uses the presets' fixed N"),
+    };
     let mut r = TetraRenderer::new(
         &t.device,
         &fl,
         shell,
         heights,
         scene.texture.as_ref(),
-        samples,
+        &first,
         TetraOptions::for_device(&t.device),
     )
     .unwrap();
     let outs = fl.render_many(&mut r, views).unwrap();
     let exact = ExactReference::new(truth, heights, None);
-    let rule = SampledRule {
-        samples,
-        sub_texel_bits: t.device.info.sub_texel_precision_bits,
-    };
+    let rule = SampledRule::for_view(&first, t.device.info.sub_texel_precision_bits);
     // The depth bound: where the renderer and the exact reference find the same crossing,
     // the secant root lies in the bracketing sample interval, whose depth extent is at most
     // the longest tetrahedron edge over N − 1.

@@ -12,7 +12,7 @@ use tetradisp::render::mesh::MeshRenderer;
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
-use tetradisp::scene::{presets, Camera, Scene, SceneDesc};
+use tetradisp::scene::{presets, Camera, Samples, Scene, SceneDesc};
 use tetradisp::shell::{Shell, ShellOptions};
 
 fn scene(toml: &str) -> Scene {
@@ -229,10 +229,10 @@ fn exact_reference_solves_a_single_bilinear_bump() {
 
 fn gpu_depth(t: &common::GpuTest, sc: &Scene, samples: u32) -> Vec<f32> {
     let mut view = FrameView::from_scene(sc);
-    view.samples = samples;
+    view.samples = Samples::Fixed(samples);
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
     let mut sc = sc.clone();
-    sc.desc.render.samples = samples;
+    sc.desc.render.samples = Samples::Fixed(samples);
     let mut r = TetraRenderer::for_scene(
         &t.device,
         &fl,

@@ -17,6 +17,9 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     vec4 displacement;  // x: scale s, y: ray samples N, z: entry tolerance (height units),
                         // w: 1 when a colour texture is bound
     vec4 texture_uv;    // colour texture's own uv set: uv * xy + zw
+    vec4 ray_origin;    // xyz: view ray direction (world) at framebuffer position (0, 0)
+    vec4 ray_dx;        // xyz: its change per framebuffer unit in x
+    vec4 ray_dy;        // xyz: and in y
 } frame;
 
 // Reverse-Z depth of a point at view depth z (distance along the view axis), the same
@@ -49,10 +52,10 @@ vec3 oct_decode(vec2 e) {
 // point at view depth z is eye + z · d: a view-space point at depth z is
 // z · (ndc.x / P00, ndc.y / P11, −1), and the view matrix is rigid, so its inverse rotation is
 // the transpose.
+// The CPU writes that affine map as three vectors (render::FrameView::uniforms), so a pixel's
+// ray costs two multiply-adds per component.
 vec3 ray_direction_world(vec2 frag_coord) {
-    vec2 ndc = frag_coord / frame.depth_params.zw * 2.0 - 1.0;
-    vec3 d_view = vec3(ndc.x / frame.proj[0][0], ndc.y / frame.proj[1][1], -1.0);
-    return transpose(mat3(frame.view)) * d_view;
+    return frame.ray_origin.xyz + frag_coord.x * frame.ray_dx.xyz + frag_coord.y * frame.ray_dy.xyz;
 }
 
 #endif

@@ -4,26 +4,40 @@
 #define RAYCAST_GLSL
 #include "frame.glsl"
 
+// Samples per segment: N > 0 fixed (the paper's rule); 0 adaptive: one sample per MAX_STEP
+// texels of the segment's length in the height map's uv, between 2 and MAX_SAMPLES, so no
+// step is longer than MAX_STEP texels and short segments (the usual case) take few.
 layout(constant_id = 0) const int SAMPLES = 4;
+layout(constant_id = 2) const float MAX_STEP = 1.0;
+layout(constant_id = 3) const int MAX_SAMPLES = 64;
 
 // (dD/du, dD/dv, 0, D): the paper's combined texture. Sampled bilinear, base level.
 layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 1) uniform sampler2D color_map;
+layout(set = 1, binding = 2) uniform sampler2D height_only;
 
 float height_at(vec2 uv) {
-    return textureLod(height_map, uv, 0.0).a;
+    return textureLod(height_only, uv, 0.0).r;
 }
 
 // Parameter t in [0, 1] of the hit on the segment tf → tb (texture space), or −1 on a miss.
-// Samples sit at t = i / (N − 1) (N = 4: 0, 1/3, 2/3, 1 as in the paper); N < 2 counts as 2.
+// Samples sit at t = i / (n − 1) (N = 4: 0, 1/3, 2/3, 1 as in the paper).
 // With σ = sign(s), f = σ·(h − D) is positive outside the solid (the +N side of the displaced
 // surface, for either sign of the scale). The surface is two-sided: the hit is the first sign
 // change of f in either direction — seen from outside the first point on or below it, from
 // below or inside the first point on or above it — or the entry itself when |f| is within
 // the tolerance there (shared faces leave no pinholes). A fragment behind a nearer hit loses
 // the depth test.
+int sample_count(vec3 tf, vec3 tb) {
+    if (SAMPLES > 0) {
+        return SAMPLES < 2 ? 2 : SAMPLES;
+    }
+    float texels = length((tb.xy - tf.xy) * vec2(textureSize(height_map, 0)));
+    return clamp(int(ceil(texels / MAX_STEP)) + 1, 2, MAX_SAMPLES);
+}
+
 float march(vec3 tf, vec3 tb) {
-    int n = SAMPLES < 2 ? 2 : SAMPLES;
+    int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     float d_prev = sigma * (tf.z - height_at(tf.xy));
     if (d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
@@ -47,6 +61,23 @@ float march(vec3 tf, vec3 tb) {
     return -1.0;
 }
 
+// march() where D is the constant c over the segment: f = σ(h − c) is linear in t, so the
+// sign change is found exactly with no texture sample, with the same entry rule and sides.
+float march_plane(vec3 tf, vec3 tb, float c) {
+    float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
+    float d0 = sigma * (tf.z - c);
+    if (d0 <= 0.0 && d0 >= -frame.displacement.z) {
+        return 0.0;
+    }
+    float d1 = sigma * (tb.z - c);
+    // A crossing lies on the segment where the two ends are on either side of the plane
+    // (d1 exactly 0 counts as reached: "on or below").
+    if ((d0 > 0.0) == (d1 > 0.0) && d1 != 0.0) {
+        return -1.0;
+    }
+    return clamp(d0 / (d0 - d1), 0.0, 1.0);
+}
+
 // Bump-mapped normal at texture point `tex`: N − s (D_u ∇u + D_v ∇v) with
 // N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs), for the current scale s.
 vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
@@ -55,19 +86,38 @@ vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
     return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
 }
 
-// The hit's G-buffer texel (shaded once per pixel by glsl/resolve.frag): octahedral world
-// normal, view depth, and the height-map uv packed as two 16-bit unorms (1/65536 of the
-// texture: finer than any texel the colour map has).
-layout(location = 0) out vec4 g_buffer;
+// Per pixel the nearest hit so far, as the bits of its reverse-Z depth (non-negative floats
+// order like their bits): a fragment whose front point lies behind it cannot win the depth
+// test, so it skips its march. Speed only: a stale value (a hit not yet visible to this
+// invocation) means less skipping, never a wrong pixel, since the value is always the depth
+// of a hit that was really written.
+// Off where the device lacks fragmentStoresAndAtomics (or to measure its effect).
+layout(constant_id = 1) const bool EARLY_OUT = true;
+layout(set = 2, binding = 1, r32ui) uniform coherent uimage2D nearest_hit;
+
+bool behind_nearest_hit(float front_depth) {
+    return EARLY_OUT
+        && front_depth < uintBitsToFloat(imageLoad(nearest_hit, ivec2(gl_FragCoord.xy)).x);
+}
+
+// The hit's G-buffer texel (shaded once per pixel by glsl/resolve.frag), 8 bytes: the
+// octahedral world normal as two 16-bit snorms (~1e-4 rad) and the height-map uv as two
+// 16-bit unorms (1/65536 of the texture: finer than any texel the colour map has). The hit's
+// depth is in the depth buffer, which also tells the resolve which pixels are covered.
+layout(location = 0) out uvec2 g_buffer;
 
 // The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
 // "less", so this is DESIGN's depth_greater in this project's depth convention.
 layout(depth_less) out float gl_FragDepth;
 
 void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn) {
-    gl_FragDepth = depth_from_view_z(z);
+    float depth = depth_from_view_z(z);
+    gl_FragDepth = depth;
+    if (EARLY_OUT) {
+        imageAtomicMax(nearest_hit, ivec2(gl_FragCoord.xy), floatBitsToUint(depth));
+    }
     vec2 uv = fract(tex.xy);
-    g_buffer = vec4(oct_encode(surface_normal(tex, grad_u, grad_v, sgn)), z, uintBitsToFloat(packUnorm2x16(uv)));
+    g_buffer = uvec2(packSnorm2x16(oct_encode(surface_normal(tex, grad_u, grad_v, sgn))), packUnorm2x16(uv));
 }
 
 #endif

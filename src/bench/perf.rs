@@ -13,7 +13,7 @@ use crate::layout::{NearVertex, PtVertex};
 use crate::pt::Decomposer;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
-use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::tetra::{TetraOptions, TetraRenderer};
 use crate::render::{FrameView, Renderer};
 use crate::scene::Scene;
 use crate::shell::Shell;
@@ -77,7 +77,7 @@ pub struct FrameBreakdown {
     pub preset: String,
     pub width: u32,
     pub height: u32,
-    pub samples: u32,
+    pub samples: String,
     pub base_triangles: usize,
     pub tetrahedra: usize,
     pub pt_triangles: usize,
@@ -98,31 +98,36 @@ pub struct FrameBreakdown {
     pub mesh_wall_fps: f64,
     /// Tetra GPU frame time over the plain mesh's, measured interleaved.
     pub ratio_to_mesh: f64,
+    /// The ceiling probe (the same ray cast over one full-screen layer, then the same
+    /// resolve): its frame, draw and resolve, and tetra's frame over its frame.
+    pub ceiling_gpu_frame_ms: f64,
+    pub ceiling_gpu_draw_ms: f64,
+    pub ceiling_gpu_resolve_ms: f64,
+    pub ratio_to_ceiling: f64,
 }
 
 fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> (f64, f64) {
     median_p95(&reports.iter().filter_map(f).collect::<Vec<_>>())
 }
 
-/// Runs `rounds` × (`per_round` tetra frames, then `per_round` plain-mesh frames) after a
-/// warm-up of each, and returns medians of the per-pass figures.
+/// Runs `rounds` × (`per_round` tetra frames, `per_round` plain-mesh frames, `per_round`
+/// ceiling-probe frames) after a warm-up of each, and returns medians of the per-pass
+/// figures.
 pub fn frames(
     device: &std::sync::Arc<Device>,
     scene: &Scene,
-    upload: UploadMode,
+    options: TetraOptions,
     rounds: usize,
     per_round: usize,
 ) -> Result<FrameBreakdown> {
     let view = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
-    let mut options = TetraOptions::for_device(device);
-    options.upload = upload;
     let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, false)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
     fl.run(&mut tetra, &view, 0, 5)?;
     fl.run(&mut mesh, &view, 0, 5)?;
-    let (mut tr, mut mr) = (Vec::new(), Vec::new());
+    let (mut tr, mut mr, mut cr) = (Vec::new(), Vec::new(), Vec::new());
     let (mut t_wall, mut m_wall) = (0.0, 0.0);
     for _ in 0..rounds {
         for (r, reports, wall) in [
@@ -133,6 +138,9 @@ pub fn frames(
             reports.extend(fl.run(r, &view, 0, per_round)?);
             *wall += t0.elapsed().as_secs_f64();
         }
+        tetra.set_probe(true);
+        cr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
+        tetra.set_probe(false);
     }
     let last = fl.render_one(&mut tetra, &view)?;
     let covered = last.color.pixels().filter(|p| p[3] > 0).count();
@@ -142,12 +150,13 @@ pub fn frames(
         .map_or(0, |s| s.fragment_shader_invocations);
     let (frame, frame_p95) = medians(&tr, |r| r.gpu_ms("frame"));
     let (mesh_frame, _) = medians(&mr, |r| r.gpu_ms("frame"));
+    let (ceiling_frame, _) = medians(&cr, |r| r.gpu_ms("frame"));
     let n = (rounds * per_round) as f64;
     Ok(FrameBreakdown {
         preset: scene.name.clone(),
         width: view.width,
         height: view.height,
-        samples: view.samples,
+        samples: view.samples.to_string(),
         base_triangles: scene.mesh.triangles.len(),
         tetrahedra: tetra.shell.tetrahedra.len(),
         pt_triangles: tetra.counts.triangles,
@@ -165,5 +174,9 @@ pub fn frames(
         mesh_gpu_frame_ms: mesh_frame,
         mesh_wall_fps: n / m_wall,
         ratio_to_mesh: frame / mesh_frame,
+        ceiling_gpu_frame_ms: ceiling_frame,
+        ceiling_gpu_draw_ms: medians(&cr, |r| r.gpu_ms("draw")).0,
+        ceiling_gpu_resolve_ms: medians(&cr, |r| r.gpu_ms("resolve")).0,
+        ratio_to_ceiling: frame / ceiling_frame,
     })
 }

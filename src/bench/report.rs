@@ -78,7 +78,7 @@ fn csv(results: &[ConfigResult]) -> String {
             "{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
             r.scale,
-            r.samples,
+            r.sampling(),
             r.subdivisions,
             r.width,
             r.height,
@@ -145,7 +145,7 @@ fn markdown(
             out!(
                 s,
                 "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} |",
-                r.samples,
+                r.sampling(),
                 r.scale,
                 r.subdivisions,
                 r.width,
@@ -297,14 +297,14 @@ fn svg(results: &[ConfigResult]) -> String {
             let on = front.contains(&i);
             out!(
                 s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{}\" fill=\"{}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"{color}\">N={}</text>",
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{}\" fill=\"{}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"{color}\">{}</text>",
                 px(pts[i].0),
                 py(pts[i].1),
                 if on { 5 } else { 4 },
                 if on { color } else { "white" },
                 px(pts[i].0) + 7.0,
                 py(pts[i].1) - 6.0,
-                results[i].samples
+                results[i].sampling()
             );
         }
         out!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 110.0, m + 18.0 * ci as f64, w - m - 92.0, m + 18.0 * ci as f64 + 11.0);

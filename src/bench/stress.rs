@@ -291,10 +291,7 @@ fn render_checked(device: &Arc<Device>, scene: &Scene, res: &mut CaseResult) -> 
     }
     let exact = ExactReference::new(&shell, heights, None);
     let reference = exact.render(&view);
-    let rule = SampledRule {
-        samples: view.samples,
-        sub_texel_bits: device.info.sub_texel_precision_bits,
-    };
+    let rule = SampledRule::for_view(&view, device.info.sub_texel_precision_bits);
     let holes = interior_holes(&reference.depth, &out.depth, view.width);
     res.interior_holes = holes.len();
     res.leaks = holes

@@ -14,14 +14,16 @@ use crate::reference::smooth;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
-use crate::scene::{presets, Scene};
+use crate::scene::{presets, Samples, Scene};
 use crate::shell::Shell;
 use crate::{Error, Result};
 
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
     pub presets: Vec<String>,
-    pub samples: Vec<u32>,
+    pub samples: Vec<Samples>,
+    /// Longest steps (texels) the adaptive entries of `samples` sweep over.
+    pub max_steps: Vec<f32>,
     /// Base-mesh subdivisions; empty = each preset's own.
     pub subdivisions: Vec<u32>,
     pub sizes: Vec<(u32, u32)>,
@@ -58,7 +60,9 @@ pub struct ConfigResult {
     pub preset: String,
     /// Displacement scale s used (the preset's times the sweep's factor).
     pub scale: f32,
-    pub samples: u32,
+    pub samples: Samples,
+    /// The adaptive rule's longest step (texels), when `samples` is auto.
+    pub max_step: f32,
     pub subdivisions: String,
     pub width: u32,
     pub height: u32,
@@ -80,6 +84,16 @@ pub struct ConfigResult {
     /// Exact tetrahedral reference against the smooth-shell reference: the tetrahedral
     /// mapping's own distortion (independent of N; repeated per row).
     pub tetra_distortion: Option<ErrorSummary>,
+}
+
+impl ConfigResult {
+    /// The sampling rule in words: "4" (fixed N) or "auto/1" (adaptive, max step in texels).
+    pub fn sampling(&self) -> String {
+        match self.samples {
+            Samples::Fixed(n) => n.to_string(),
+            Samples::Auto => format!("auto/{}", self.max_step),
+        }
+    }
 }
 
 /// The camera orbit: the preset's eye turned about the up axis through the target, in
@@ -131,7 +145,20 @@ impl SweepSpec {
             * self.loose.len()
             * self.scale_factors.len()
             * self.uploads.len()
-            * self.samples.len()
+            * self.sample_rules().len()
+    }
+
+    /// (samples, max step) of every sampling configuration: each fixed N once, "auto" once
+    /// per max step.
+    pub fn sample_rules(&self) -> Vec<(Samples, f32)> {
+        let mut out = Vec::new();
+        for &s in &self.samples {
+            match s {
+                Samples::Fixed(_) => out.push((s, crate::scene::file::DEFAULT_MAX_STEP)),
+                Samples::Auto => out.extend(self.max_steps.iter().map(|&m| (s, m))),
+            }
+        }
+        out
     }
 }
 
@@ -191,13 +218,14 @@ pub fn run(
                         .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
                     for &upload in &spec.uploads {
                         r.set_upload(upload);
-                        for &n in &spec.samples {
+                        for (n, max_step) in spec.sample_rules() {
                             let (mut frames, mut tris, mut fs, mut covered) =
                                 (Vec::new(), Vec::new(), Vec::new(), 0usize);
                             let (mut ex, mut sm) = (Vec::new(), Vec::new());
                             for (vi, v) in views.iter().enumerate() {
                                 let mut v = *v;
                                 v.samples = n;
+                                v.max_step = max_step;
                                 frames.extend(fl.run(&mut r, &v, spec.warmup, spec.frames)?);
                                 let out = fl.render_one(&mut r, &v)?;
                                 tris.push(r.counts.triangles as f64);
@@ -234,6 +262,7 @@ pub fn run(
                                 preset: name.clone(),
                                 scale: scene.scale(),
                                 samples: n,
+                                max_step,
                                 subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
                                 width: size.0,
                                 height: size.1,

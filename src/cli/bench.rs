@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use crate::bench::{report, sweep};
 use crate::cli::{check_validation, parse_size, preset_scene, Cli};
 use crate::render::tetra::UploadMode;
-use crate::scene::file::check_samples;
 use crate::{Error, Result};
 
 #[derive(clap::Args)]
@@ -16,9 +15,12 @@ pub struct BenchArgs {
         value_delimiter = ','
     )]
     pub presets: Vec<String>,
-    /// Ray samples per fragment.
+    /// Ray samples per fragment: N values and/or "auto" (adaptive, see --max-step).
     #[arg(long, default_value = "2,4,8,16", value_delimiter = ',')]
-    pub samples: Vec<u32>,
+    pub samples: Vec<crate::scene::Samples>,
+    /// With "auto" in --samples: the longest steps between samples (texels) to sweep.
+    #[arg(long, default_value = "1", value_delimiter = ',')]
+    pub max_steps: Vec<f32>,
     /// Base-mesh subdivisions (plane: n × n quads; cylinder/sphere: n around × n/2 along);
     /// default: each preset's own.
     #[arg(long, value_delimiter = ',')]
@@ -69,8 +71,9 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             ))),
         })
         .collect::<Result<Vec<_>>>()?;
-    for &n in &a.samples {
-        check_samples(n).map_err(|m| Error::input(format!("--{m}")))?;
+    for &m in &a.max_steps {
+        crate::scene::file::check_adaptive(m, crate::scene::file::DEFAULT_MAX_SAMPLES)
+            .map_err(|e| Error::input(format!("--max-steps: {e}")))?;
     }
     if a.subdivisions.contains(&0) {
         return Err(Error::input("--subdivisions must be positive"));
@@ -107,6 +110,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
     Ok(sweep::SweepSpec {
         presets: a.presets.clone(),
         samples: a.samples.clone(),
+        max_steps: a.max_steps.clone(),
         subdivisions: a.subdivisions.clone(),
         sizes: a.sizes.clone(),
         loose,

@@ -92,9 +92,16 @@ pub struct SceneArgs {
     /// Image size WIDTHxHEIGHT (overrides the scene).
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// Ray samples per fragment (overrides the scene).
+    /// Ray samples per fragment: N, or "auto" (from the segment's length in texels;
+    /// overrides the scene).
     #[arg(long)]
-    pub samples: Option<u32>,
+    pub samples: Option<crate::scene::Samples>,
+    /// With --samples auto: the longest step between samples, in texels (default 1).
+    #[arg(long)]
+    pub max_step: Option<f32>,
+    /// With --samples auto: the most samples a fragment takes (default 64).
+    #[arg(long)]
+    pub max_samples: Option<u32>,
     /// The paper's [0, 1] shell instead of tight per-vertex bounds.
     #[arg(long)]
     pub loose_shell: bool,
@@ -152,9 +159,13 @@ pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
         scene.desc.render.height = h;
     }
     if let Some(n) = args.samples {
-        scene.desc.render.samples =
-            crate::scene::file::check_samples(n).map_err(|m| Error::input(format!("--{m}")))?;
+        scene.desc.render.samples = n;
     }
+    let r = &mut scene.desc.render;
+    r.max_step = args.max_step.unwrap_or(r.max_step);
+    r.max_samples = args.max_samples.unwrap_or(r.max_samples);
+    crate::scene::file::check_adaptive(r.max_step, r.max_samples)
+        .map_err(|m| Error::input(format!("--{}", m.replace('_', "-"))))?;
     if args.loose_shell {
         scene.desc.shell.loose = true;
     }

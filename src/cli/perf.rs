@@ -23,30 +23,43 @@ pub enum PerfCommand {
         #[arg(long, value_delimiter = ',')]
         subdivisions: Vec<u32>,
     },
-    /// Frame breakdown per preset (CPU decomposition, upload, draw, resolve, fragments) and
-    /// the ratio to the plain base mesh, interleaved in one run.
-    Frames {
-        #[arg(
-            long,
-            default_value = "half-donut,crater,head,earth",
-            value_delimiter = ','
-        )]
-        presets: Vec<String>,
-        /// Rounds of interleaving (tetra frames, then mesh frames).
-        #[arg(long, default_value_t = 6)]
-        rounds: usize,
-        /// Frames per renderer per round.
-        #[arg(long, default_value_t = 10)]
-        frames: usize,
-        #[arg(long, value_enum, default_value_t = UploadMode::Staged)]
-        upload: UploadMode,
-        /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
-        #[arg(long, value_parser = parse_size)]
-        size: Option<(u32, u32)>,
-        /// Also write the results as JSON.
-        #[arg(long)]
-        json: Option<PathBuf>,
-    },
+    /// Frame breakdown per preset (CPU decomposition, upload, draw, resolve, fragments),
+    /// interleaved in one run with the plain base mesh and the ceiling probe.
+    Frames(FramesArgs),
+}
+
+#[derive(clap::Args)]
+pub struct FramesArgs {
+    #[arg(
+        long,
+        default_value = "half-donut,crater,head,earth",
+        value_delimiter = ','
+    )]
+    presets: Vec<String>,
+    /// Rounds of interleaving (tetra frames, mesh frames, ceiling frames).
+    #[arg(long, default_value_t = 6)]
+    rounds: usize,
+    /// Frames per renderer per round.
+    #[arg(long, default_value_t = 10)]
+    frames: usize,
+    /// How triangles reach the GPU (default: direct on unified memory, else staged).
+    #[arg(long, value_enum)]
+    upload: Option<UploadMode>,
+    /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
+    #[arg(long, value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+    /// Ray samples per fragment, N or "auto" (default: each preset's own, 4).
+    #[arg(long)]
+    samples: Option<crate::scene::Samples>,
+    /// With --samples auto: the longest step between samples, in texels.
+    #[arg(long)]
+    max_step: Option<f32>,
+    /// Re-mesh each preset with this many subdivisions.
+    #[arg(long)]
+    subdivisions: Option<u32>,
+    /// Also write the results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 pub fn run(cli: &Cli, what: &PerfCommand) -> Result<()> {
@@ -56,22 +69,7 @@ pub fn run(cli: &Cli, what: &PerfCommand) -> Result<()> {
             reps,
             subdivisions,
         } => decompose(presets, *reps, subdivisions),
-        PerfCommand::Frames {
-            presets,
-            rounds,
-            frames,
-            upload,
-            size,
-            json,
-        } => frames_table(
-            cli,
-            presets,
-            *rounds,
-            *frames,
-            *upload,
-            *size,
-            json.as_ref(),
-        ),
+        PerfCommand::Frames(args) => frames_table(cli, args),
     }
 }
 
@@ -109,30 +107,34 @@ fn decompose(names: &[String], reps: usize, subdivisions: &[u32]) -> Result<()> 
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn frames_table(
-    cli: &Cli,
-    names: &[String],
-    rounds: usize,
-    frames: usize,
-    upload: UploadMode,
-    size: Option<(u32, u32)>,
-    json: Option<&PathBuf>,
-) -> Result<()> {
-    if rounds == 0 || frames == 0 {
+fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
+    if a.rounds == 0 || a.frames == 0 {
         return Err(Error::input("--rounds and --frames must be at least 1"));
     }
-    if let Some(p) = json {
+    if let Some(p) = &a.json {
         output::check(p, Kind::Json, "--json")?;
     }
     let mut scenes = Vec::new();
-    for name in names {
-        let mut scene = preset_scene(name)?;
-        if let Some((w, h)) = size {
-            scene.desc.render.width = w;
-            scene.desc.render.height = h;
+    for name in &a.presets {
+        let mut desc = presets::lookup(name)?;
+        if let Some(n) = a.subdivisions {
+            desc = desc.with_subdivisions(n);
         }
-        scenes.push(scene);
+        if let Some((w, h)) = a.size {
+            desc.render.width = w;
+            desc.render.height = h;
+        }
+        if let Some(n) = a.samples {
+            desc.render.samples = n;
+        }
+        if let Some(m) = a.max_step {
+            desc.render.max_step = m;
+        }
+        let label = match a.subdivisions {
+            Some(n) => format!("{name}@{n}"),
+            None => name.clone(),
+        };
+        scenes.push(desc.build(&label, std::path::Path::new("."))?);
     }
     let device = cli.device()?;
     println!(
@@ -145,13 +147,19 @@ fn frames_table(
             "validation off"
         }
     );
-    println!("| preset | size | N | tetrahedra | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh |");
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| preset | size | N | tetrahedra | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling |");
+    println!(
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     let mut all = Vec::new();
     for scene in &scenes {
-        let r = perf::frames(&device, scene, upload, rounds, frames)?;
+        let mut options = crate::render::tetra::TetraOptions::for_device(&device);
+        if let Some(u) = a.upload {
+            options.upload = u;
+        }
+        let r = perf::frames(&device, scene, options, a.rounds, a.frames)?;
         println!(
-            "| {} | {}×{} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} |",
+            "| {} | {}×{} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} |",
             r.preset,
             r.width,
             r.height,
@@ -168,12 +176,16 @@ fn frames_table(
             r.fragment_invocations,
             r.fragments_per_covered_pixel,
             r.mesh_gpu_frame_ms,
-            r.ratio_to_mesh
+            r.ratio_to_mesh,
+            r.ceiling_gpu_frame_ms,
+            r.ceiling_gpu_draw_ms,
+            r.ceiling_gpu_resolve_ms,
+            r.ratio_to_ceiling
         );
         all.push(r);
     }
     check_validation(&device)?;
-    if let Some(p) = json {
+    if let Some(p) = &a.json {
         let text = serde_json::to_string_pretty(&all)
             .map_err(|e| Error::Runtime(format!("perf results: {e}")))?;
         std::fs::write(p, text).map_err(|e| Error::file(p, format!("writing: {e}")))?;

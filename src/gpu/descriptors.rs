@@ -72,6 +72,22 @@ impl DescriptorSets {
         unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
     }
 
+    /// Points binding `binding` of set `i` at a storage image in GENERAL layout.
+    pub fn write_storage_image(&self, i: usize, binding: u32, view: vk::ImageView) {
+        let info = [vk::DescriptorImageInfo {
+            sampler: vk::Sampler::null(),
+            image_view: view,
+            image_layout: vk::ImageLayout::GENERAL,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(self.sets[i])
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+            .image_info(&info)];
+        // SAFETY: as for `write_image`.
+        unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
+    }
+
     /// Points binding `binding` of set `i` at a whole buffer.
     pub fn write_buffer(&self, i: usize, binding: u32, ty: vk::DescriptorType, buffer: vk::Buffer) {
         let info = [vk::DescriptorBufferInfo {

@@ -33,6 +33,8 @@ pub struct DeviceInfo {
     pub geometry_shader: bool,
     pub tessellation_shader: bool,
     pub fill_mode_non_solid: bool,
+    /// Stores and atomics in fragment shaders (the ray cast's nearest-hit early-out).
+    pub fragment_stores_and_atomics: bool,
     pub max_fragment_input_components: u32,
     pub max_push_constants_size: u32,
     /// Fractional bits of texel coordinates in filtering (bilinear weight precision).
@@ -129,6 +131,7 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
             geometry_shader: features.geometry_shader == vk::TRUE,
             tessellation_shader: features.tessellation_shader == vk::TRUE,
             fill_mode_non_solid: features.fill_mode_non_solid == vk::TRUE,
+            fragment_stores_and_atomics: features.fragment_stores_and_atomics == vk::TRUE,
             max_fragment_input_components: props.limits.max_fragment_input_components,
             max_push_constants_size: props.limits.max_push_constants_size,
             sub_texel_precision_bits: props.limits.sub_texel_precision_bits,
@@ -220,6 +223,7 @@ pub struct Device {
 pub struct EnabledFeatures {
     pub pipeline_statistics: bool,
     pub fill_mode_non_solid: bool,
+    pub fragment_stores_and_atomics: bool,
     pub timestamps: bool,
 }
 
@@ -285,11 +289,13 @@ impl Device {
         let features = EnabledFeatures {
             pipeline_statistics: info.pipeline_statistics,
             fill_mode_non_solid: info.fill_mode_non_solid,
+            fragment_stores_and_atomics: info.fragment_stores_and_atomics,
             timestamps: info.timestamp_valid_bits > 0,
         };
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(features.pipeline_statistics)
-            .fill_mode_non_solid(features.fill_mode_non_solid);
+            .fill_mode_non_solid(features.fill_mode_non_solid)
+            .fragment_stores_and_atomics(features.fragment_stores_and_atomics);
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)

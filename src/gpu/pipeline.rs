@@ -25,6 +25,8 @@ pub struct PipelineDesc<'a> {
     pub cull_mode: vk::CullModeFlags,
     pub depth_test: bool,
     pub depth_write: bool,
+    /// Reverse-Z: nearer is greater, so GREATER by default.
+    pub depth_compare: vk::CompareOp,
     /// Specialisation constants of the fragment stage: (constant id, value).
     pub fragment_constants: Vec<(u32, u32)>,
     /// Depth bias (slope, constant) for overlays that must win against coplanar surfaces.
@@ -50,6 +52,7 @@ impl<'a> PipelineDesc<'a> {
             cull_mode: vk::CullModeFlags::NONE,
             depth_test: true,
             depth_write: true,
+            depth_compare: vk::CompareOp::GREATER,
             fragment_constants: Vec::new(),
             depth_bias: None,
             color_formats: vec![COLOR_FORMAT],
@@ -140,7 +143,7 @@ impl Pipeline {
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_test)
             .depth_write_enable(desc.depth_write)
-            .depth_compare_op(vk::CompareOp::GREATER);
+            .depth_compare_op(desc.depth_compare);
         let blend_attachment = vec![
             vk::PipelineColorBlendAttachmentState::default()
                 .color_write_mask(vk::ColorComponentFlags::RGBA);

@@ -51,7 +51,10 @@ enum Type {
     Vector(u32, u32),
     Struct,
     Pointer(u32),
-    Image,
+    /// `storage`: the image's Sampled operand is 2 (read/written without a sampler).
+    Image {
+        storage: bool,
+    },
     Sampler,
     SampledImage,
     Array(u32),
@@ -152,7 +155,13 @@ impl Module {
                     m.types.insert(arg(1), Type::Vector(arg(2), arg(3)));
                 }
                 op::TYPE_IMAGE => {
-                    m.types.insert(arg(1), Type::Image);
+                    // OpTypeImage: result, sampled type, dim, depth, arrayed, MS, Sampled.
+                    m.types.insert(
+                        arg(1),
+                        Type::Image {
+                            storage: arg(7) == 2,
+                        },
+                    );
                 }
                 op::TYPE_SAMPLER => {
                     m.types.insert(arg(1), Type::Sampler);
@@ -280,7 +289,12 @@ impl Module {
                     (storage::UNIFORM_CONSTANT, Type::SampledImage) => {
                         vk::DescriptorType::COMBINED_IMAGE_SAMPLER
                     }
-                    (storage::UNIFORM_CONSTANT, Type::Image) => vk::DescriptorType::SAMPLED_IMAGE,
+                    (storage::UNIFORM_CONSTANT, Type::Image { storage: true }) => {
+                        vk::DescriptorType::STORAGE_IMAGE
+                    }
+                    (storage::UNIFORM_CONSTANT, Type::Image { storage: false }) => {
+                        vk::DescriptorType::SAMPLED_IMAGE
+                    }
                     (storage::UNIFORM_CONSTANT, Type::Sampler) => vk::DescriptorType::SAMPLER,
                     (storage::STORAGE_BUFFER, Type::Struct) => vk::DescriptorType::STORAGE_BUFFER,
                     (storage::UNIFORM, Type::Struct)

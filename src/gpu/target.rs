@@ -62,15 +62,33 @@ impl OffscreenTarget {
         );
     }
 
-    /// Begins rendering into the colour target alone, cleared, keeping the depth buffer
-    /// as the previous pass left it (a deferred renderer's resolve).
-    pub fn begin_color_only(&self, cmd: vk::CommandBuffer) {
-        begin_attachments(
+    /// Begins rendering into the colour target, cleared, with the depth buffer as the
+    /// previous pass left it, for depth tests without writes (a deferred renderer's resolve,
+    /// which shades only the pixels a hit was written to).
+    pub fn begin_color_keep_depth(&self, cmd: vk::CommandBuffer) {
+        image_barrier(
+            &self.device,
+            cmd,
+            self.depth.raw(),
+            self.depth.full_range(),
+            (
+                vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
+            (
+                vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            ),
+        );
+        begin_attachments_with(
             &self.device,
             cmd,
             self.extent,
             &[(&self.color, self.clear_color)],
-            None,
+            Some((&self.depth, vk::AttachmentLoadOp::LOAD)),
         );
     }
 
@@ -176,24 +194,6 @@ pub fn begin_attachments(
     colors: &[(&Image, [f32; 4])],
     depth: Option<&Image>,
 ) {
-    for (image, _) in colors {
-        image_barrier(
-            device,
-            cmd,
-            image.raw(),
-            image.full_range(),
-            (
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                vk::AccessFlags2::empty(),
-                vk::ImageLayout::UNDEFINED,
-            ),
-            (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
-        );
-    }
     if let Some(depth) = depth {
         image_barrier(
             device,
@@ -214,6 +214,42 @@ pub fn begin_attachments(
             ),
         );
     }
+    begin_attachments_with(
+        device,
+        cmd,
+        extent,
+        colors,
+        depth.map(|d| (d, vk::AttachmentLoadOp::CLEAR)),
+    );
+}
+
+/// [`begin_attachments`] with the depth attachment's load op given (its layout barrier is
+/// the caller's).
+fn begin_attachments_with(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    colors: &[(&Image, [f32; 4])],
+    depth: Option<(&Image, vk::AttachmentLoadOp)>,
+) {
+    for (image, _) in colors {
+        image_barrier(
+            device,
+            cmd,
+            image.raw(),
+            image.full_range(),
+            (
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                vk::AccessFlags2::empty(),
+                vk::ImageLayout::UNDEFINED,
+            ),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+        );
+    }
     let color_infos: Vec<vk::RenderingAttachmentInfo> = colors
         .iter()
         .map(|(image, clear)| {
@@ -227,11 +263,11 @@ pub fn begin_attachments(
                 })
         })
         .collect();
-    let depth_info = depth.map(|d| {
+    let depth_info = depth.map(|(d, load)| {
         vk::RenderingAttachmentInfo::default()
             .image_view(d.view())
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .load_op(load)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue {
                 depth_stencil: vk::ClearDepthStencilValue {

@@ -189,6 +189,7 @@ fn thin(p: &Point) -> PtVertex {
         sign: p.sign,
         grad_u: p.grad_u.into(),
         grad_v: p.grad_v.into(),
+        flat: -1.0,
     }
 }
 
@@ -215,7 +216,7 @@ fn to_3d(s: f64, wa: f32, wb: f32) -> f32 {
 /// (offset by `base`, the index of `out[0]` in the whole draw) into `indices`.
 pub fn emit(
     shell: &Shell,
-    t: &[u32; 4],
+    ti: u32,
     class: TetClass,
     clip: &[Vec4],
     ndc: &[Vec2],
@@ -223,8 +224,24 @@ pub fn emit(
     indices: &mut [u32],
     base: u32,
 ) {
+    let t = &shell.tetrahedra[ti as usize];
+    let flat = shell.flat.get(ti as usize).copied().unwrap_or(-1.0);
     let pts = t.map(|k| vertex_point(shell, clip, k));
     let p = t.map(|k| ndc[k as usize]);
+    emit_class(class, &pts, &p, out, indices, base);
+    for v in out.iter_mut().take(class.vertices()) {
+        v.flat = flat;
+    }
+}
+
+fn emit_class(
+    class: TetClass,
+    pts: &[Point; 4],
+    p: &[Vec2; 4],
+    out: &mut [PtVertex],
+    indices: &mut [u32],
+    base: u32,
+) {
     match class {
         TetClass::One {
             inside,

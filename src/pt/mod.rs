@@ -192,7 +192,7 @@ impl Decomposer {
                             let (k, ki) = (class.vertices(), 3 * class.triangles());
                             classify::emit(
                                 shell,
-                                t,
+                                ti,
                                 *class,
                                 clip,
                                 ndc,

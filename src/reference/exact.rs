@@ -43,10 +43,25 @@ enum Node {
 /// The GPU's sampling rule, for [`ExactReference::render_sampled`].
 #[derive(Clone, Copy, Debug)]
 pub struct SampledRule {
-    /// Ray samples N per tetrahedron segment.
-    pub samples: u32,
+    /// Ray samples per tetrahedron segment: fixed N, or adaptive with `max_step` texels
+    /// between samples and at most `max_samples` (glsl/include/raycast.glsl, `sample_count`).
+    pub samples: crate::scene::Samples,
+    pub max_step: f32,
+    pub max_samples: u32,
     /// Fractional bits of the device's bilinear weights (subTexelPrecisionBits).
     pub sub_texel_bits: u32,
+}
+
+impl SampledRule {
+    /// The rule of `view` on a device with `sub_texel_bits` weight bits.
+    pub fn for_view(view: &FrameView, sub_texel_bits: u32) -> Self {
+        Self {
+            samples: view.samples,
+            max_step: view.max_step,
+            max_samples: view.max_samples,
+            sub_texel_bits,
+        }
+    }
 }
 
 /// What the GPU's rule gives per pixel.
@@ -276,7 +291,14 @@ impl<'a> ExactReference<'a> {
             let (dv, range) = self.bilinear(p.x * w - 0.5, p.y * h - 0.5);
             (sigma * (p.z - dv), slack(range))
         };
-        let n = rule.samples.max(2);
+        let n = match rule.samples {
+            crate::scene::Samples::Fixed(n) => n.max(2),
+            crate::scene::Samples::Auto => {
+                // The shader's rule, on the segment's length in texels of the map.
+                let len = ((tb.x - ta.x) * w).hypot((tb.y - ta.y) * h);
+                ((len / rule.max_step as f64).ceil() as u32 + 1).clamp(2, rule.max_samples.max(2))
+            }
+        };
         let (f0, e0) = f_at(0.0);
         if f0 <= 0.0 && f0 >= -tol {
             return (Some(za), f0 <= -e0 && f0 >= -tol + e0);

@@ -11,7 +11,7 @@ use glam::Mat4;
 use crate::gpu::frames::Frame;
 use crate::gpu::target::OffscreenTarget;
 use crate::layout::FrameUniforms;
-use crate::scene::{Camera, Light};
+use crate::scene::{Camera, Light, Samples};
 
 /// What a frame is rendered from.
 #[derive(Clone, Copy, Debug)]
@@ -22,8 +22,11 @@ pub struct FrameView {
     pub height: u32,
     /// Displacement scale s (world units at height 1.0).
     pub scale: f32,
-    /// Ray samples N per fragment.
-    pub samples: u32,
+    /// Ray samples per fragment: fixed N or adaptive.
+    pub samples: Samples,
+    /// Adaptive sampling: the longest step (texels) and the most samples.
+    pub max_step: f32,
+    pub max_samples: u32,
     /// Entry tolerance in height units (DESIGN §1): an entry at most this far below the
     /// surface is a hit at the entry. 1e-3 covers the GPU's bilinear weight quantisation
     /// (Vulkan allows 4 sub-texel bits; a neighbour difference of 0.01 then errs ≤ 6e-4)
@@ -44,6 +47,8 @@ impl FrameView {
             height: r.height,
             scale: scene.scale(),
             samples: r.samples,
+            max_step: r.max_step,
+            max_samples: r.max_samples,
             entry_tolerance: 1e-3,
             texture_uv: scene
                 .desc
@@ -65,6 +70,15 @@ impl FrameView {
         let proj = self.camera.proj(self.aspect());
         let l = glam::Vec3::from(self.light.direction).normalize_or(glam::Vec3::Y);
         let e = self.camera.eye;
+        // A view-space point at depth z is z · (ndc.x / P00, ndc.y / P11, −1), with ndc
+        // affine in the framebuffer position; the view matrix is rigid, so its inverse
+        // rotation is the transpose.
+        let inv_rot = glam::Mat3::from_mat4(view).transpose();
+        let (w, h) = (self.width as f32, self.height as f32);
+        let ray_at = |x: f32, y: f32| {
+            let ndc = glam::Vec2::new(x / w * 2.0 - 1.0, y / h * 2.0 - 1.0);
+            inv_rot * glam::Vec3::new(ndc.x / proj.x_axis.x, ndc.y / proj.y_axis.y, -1.0)
+        };
         FrameUniforms {
             view: view.to_cols_array_2d(),
             proj: proj.to_cols_array_2d(),
@@ -97,11 +111,17 @@ impl FrameView {
             ],
             displacement: [
                 self.scale,
-                self.samples as f32,
+                match self.samples {
+                    Samples::Fixed(n) => n as f32,
+                    Samples::Auto => 0.0,
+                },
                 self.entry_tolerance,
                 self.texture_uv.map_or(0.0, |_| 1.0),
             ],
             texture_uv: self.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]),
+            ray_origin: ray_at(0.0, 0.0).extend(0.0).into(),
+            ray_dx: (ray_at(1.0, 0.0) - ray_at(0.0, 0.0)).extend(0.0).into(),
+            ray_dy: (ray_at(0.0, 1.0) - ray_at(0.0, 0.0)).extend(0.0).into(),
         }
     }
 }

@@ -117,8 +117,88 @@ pub struct DisplacementDesc {
 pub struct RenderDesc {
     pub width: u32,
     pub height: u32,
-    /// Ray samples N per fragment.
-    pub samples: u32,
+    /// Ray samples per fragment: N (the paper's fixed count) or "auto".
+    pub samples: Samples,
+    /// auto: the longest step between samples, in texels of the height map.
+    #[serde(skip_serializing_if = "is_default_max_step")]
+    pub max_step: f32,
+    /// auto: the most samples a fragment takes.
+    #[serde(skip_serializing_if = "is_default_max_samples")]
+    pub max_samples: u32,
+}
+
+fn is_default_max_step(v: &f32) -> bool {
+    *v == DEFAULT_MAX_STEP
+}
+fn is_default_max_samples(v: &u32) -> bool {
+    *v == DEFAULT_MAX_SAMPLES
+}
+
+pub const DEFAULT_MAX_STEP: f32 = 1.0;
+pub const DEFAULT_MAX_SAMPLES: u32 = 64;
+
+/// How many ray samples a fragment takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Samples {
+    /// The paper's fixed N per tetrahedron segment.
+    Fixed(u32),
+    /// From the segment's length in texels of the height map: one sample per `max_step`
+    /// texels, between 2 and `max_samples`.
+    Auto,
+}
+
+impl std::fmt::Display for Samples {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Samples::Fixed(n) => write!(f, "{n}"),
+            Samples::Auto => write!(f, "auto"),
+        }
+    }
+}
+
+impl std::str::FromStr for Samples {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s.trim() == "auto" {
+            return Ok(Samples::Auto);
+        }
+        let n: u32 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("samples = {s:?}: a whole number or \"auto\""))?;
+        check_samples(n).map(Samples::Fixed)
+    }
+}
+
+impl Serialize for Samples {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Samples::Fixed(n) => s.serialize_u32(*n),
+            Samples::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Samples {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            N(i64),
+            S(String),
+        }
+        let bad = |m: String| serde::de::Error::custom(m);
+        match Raw::deserialize(d)
+            .map_err(|_| bad("samples must be a whole number or \"auto\"".into()))?
+        {
+            Raw::N(n) => u32::try_from(n)
+                .map_err(|_| format!("samples = {n} must be within 1..=1024"))
+                .and_then(check_samples)
+                .map(Samples::Fixed)
+                .map_err(bad),
+            Raw::S(s) => s.parse().map_err(bad),
+        }
+    }
 }
 
 /// Ray samples per fragment the renderers accept.
@@ -137,12 +217,29 @@ pub fn check_samples(n: u32) -> Result<u32, String> {
     }
 }
 
+/// The one check of the adaptive sampling's parameters.
+pub fn check_adaptive(max_step: f32, max_samples: u32) -> Result<(), String> {
+    if !(max_step.is_finite() && max_step >= 1.0 / 64.0 && max_step <= 1e4) {
+        return Err(format!(
+            "max_step = {max_step} must lie within 1/64..=1e4 texels"
+        ));
+    }
+    if !(2..=1024).contains(&max_samples) {
+        return Err(format!(
+            "max_samples = {max_samples} must be within 2..=1024"
+        ));
+    }
+    Ok(())
+}
+
 impl Default for RenderDesc {
     fn default() -> Self {
         Self {
             width: 500,
             height: 500,
-            samples: 4,
+            samples: Samples::Fixed(4),
+            max_step: DEFAULT_MAX_STEP,
+            max_samples: DEFAULT_MAX_SAMPLES,
         }
     }
 }
@@ -287,7 +384,10 @@ impl SceneDesc {
                 format!("{}×{} must be within 1..=16384", r.width, r.height),
             ));
         }
-        check_samples(r.samples).map_err(|m| invalid("[render] samples", m))?;
+        if let Samples::Fixed(n) = r.samples {
+            check_samples(n).map_err(|m| invalid("[render] samples", m))?;
+        }
+        check_adaptive(r.max_step, r.max_samples).map_err(|m| invalid("[render]", m))?;
         if !(self.shell.min_thickness > 0.0 && self.shell.min_thickness <= 1.0) {
             return Err(invalid(
                 "[shell] min_thickness",

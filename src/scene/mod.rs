@@ -9,6 +9,6 @@ pub mod obj;
 pub mod presets;
 
 pub use camera::{Camera, Light};
-pub use file::{load_scene, Scene, SceneDesc};
+pub use file::{load_scene, Samples, Scene, SceneDesc};
 pub use heightmap::HeightMap;
 pub use mesh::Mesh;

@@ -59,6 +59,10 @@ pub struct Shell {
     pub frames: Vec<frame::SurfaceFrame>,
     /// Four indices into `vertices`, positively oriented.
     pub tetrahedra: Vec<[u32; 4]>,
+    /// Per tetrahedron: the map's constant value over its footprint where the map is flat
+    /// there (every texel its bilinear support touches equal), else −1. The ray cast then
+    /// solves h = D as a plane.
+    pub flat: Vec<f32>,
     pub bounds: Vec<(f32, f32)>,
     /// The requested displacement scale s (shading, and σ = sign(s) of the hit rule).
     pub scale: f32,
@@ -80,6 +84,33 @@ pub const MIN_SCALE_FRACTION: f32 = 1.0 / 16384.0;
 /// offsets grow like (s·Δh)³ in f32 (max 3.4e38); 1e4·L keeps every term below 1e20 for
 /// meshes up to 1e4 units, and no view of such a shell resembles a displaced mesh anyway.
 pub const MAX_SCALE_FACTOR: f32 = 1e4;
+
+/// Per tetrahedron: D where the map is constant over the tetrahedron's uv box (its bilinear
+/// support, as the bounds see it), else −1.
+fn flat_heights(
+    vertices: &[ShellVertex],
+    tetrahedra: &[[u32; 4]],
+    heights: &HeightMap,
+) -> Vec<f32> {
+    let pyramid = heights.min_max_pyramid();
+    tetrahedra
+        .iter()
+        .map(|t| {
+            let tex = t.map(|i| vertices[i as usize].tex);
+            let (mut lo, mut hi) = (tex[0], tex[0]);
+            for x in &tex[1..] {
+                lo = lo.min(*x);
+                hi = hi.max(*x);
+            }
+            let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
+            if dmin == dmax {
+                dmin
+            } else {
+                -1.0
+            }
+        })
+        .collect()
+}
 
 /// Diagonal of the mesh's bounding box.
 pub fn mesh_extent(mesh: &Mesh) -> f32 {
@@ -124,6 +155,7 @@ impl Shell {
             }
         }
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
+        let flat = flat_heights(&vertices, &tetrahedra, heights);
         let volume = tetrahedra
             .iter()
             .map(|t| tetra::signed_volume(&vertices, t) as f64)
@@ -146,6 +178,7 @@ impl Shell {
             vertices,
             frames: frame::surface_frames(mesh),
             tetrahedra,
+            flat,
             bounds,
             scale,
             geometric_scale: geometric,
@@ -198,6 +231,7 @@ impl Shell {
             bounds: vec![(0.0, 1.0); vertices.len()],
             vertices,
             frames,
+            flat: vec![-1.0; tetrahedra.len()],
             tetrahedra,
             scale: 1.0,
             geometric_scale: 1.0,
@@ -218,21 +252,29 @@ impl Shell {
         let before = self.tetrahedra.len();
         let vertices = &self.vertices;
         let positive = self.geometric_scale >= 0.0;
-        self.tetrahedra.retain(|t| {
-            let tex = t.map(|i| vertices[i as usize].tex);
-            let (mut lo, mut hi) = (tex[0], tex[0]);
-            for x in &tex[1..] {
-                lo = lo.min(*x);
-                hi = hi.max(*x);
-            }
-            let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
-            let (outside, deep_inside) = if positive {
-                (lo.z > dmax, hi.z < dmin - entry_tolerance)
-            } else {
-                (hi.z < dmin, lo.z > dmax + entry_tolerance)
-            };
-            !(outside || deep_inside)
-        });
+        let keep: Vec<bool> = self
+            .tetrahedra
+            .iter()
+            .map(|t| {
+                let tex = t.map(|i| vertices[i as usize].tex);
+                let (mut lo, mut hi) = (tex[0], tex[0]);
+                for x in &tex[1..] {
+                    lo = lo.min(*x);
+                    hi = hi.max(*x);
+                }
+                let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
+                let (outside, deep_inside) = if positive {
+                    (lo.z > dmax, hi.z < dmin - entry_tolerance)
+                } else {
+                    (hi.z < dmin, lo.z > dmax + entry_tolerance)
+                };
+                !(outside || deep_inside)
+            })
+            .collect();
+        let mut k = keep.iter();
+        self.tetrahedra.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.flat.retain(|_| *k.next().unwrap_or(&true));
         let dropped = before - self.tetrahedra.len();
         self.stats.empty_dropped = dropped;
         dropped

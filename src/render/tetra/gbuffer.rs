@@ -9,32 +9,56 @@ use crate::gpu::descriptors::DescriptorSets;
 use crate::gpu::frames::Frame;
 use crate::gpu::memory::{image_barrier, Image};
 use crate::gpu::owned::Owned;
-use crate::gpu::pipeline::{Pipeline, PipelineDesc};
+use crate::gpu::pipeline::{Pipeline, PipelineCache, PipelineDesc};
 use crate::gpu::target::{begin_attachments, OffscreenTarget};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::layout::GBUFFER_SET;
 
-/// G-buffer format: f32 keeps the view depth and uv exact for export and texturing.
-pub const GBUFFER_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// G-buffer format: 8 bytes a pixel (packed normal and uv, glsl/include/raycast.glsl). The
+/// depth buffer holds the hit's depth; the resolve reads it as its coverage.
+pub const GBUFFER_FORMAT: vk::Format = vk::Format::R32G32_UINT;
+
+/// SHININESS_INT of glsl/include/shading.glsl: the shininess when it is a whole number in
+/// 1..=1024 (exact powers by squaring), else 0 (pow).
+pub fn shininess_constant(shininess: f32) -> u32 {
+    if shininess.fract() == 0.0 && (1.0..=1024.0).contains(&shininess) {
+        shininess as u32
+    } else {
+        0
+    }
+}
+
+/// What the resolve is specialised on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ResolveVariant {
+    pub color_texture: bool,
+    /// See [`shininess_constant`].
+    pub shininess_int: u32,
+}
 
 pub struct GBuffer {
     device: Arc<Device>,
     image: Image,
+    /// Per pixel the nearest hit written so far (reverse-Z depth bits, R32_UINT): fragments
+    /// whose front point lies behind it cannot win the depth test and skip their march.
+    nearest: Image,
     _sampler: Owned<vk::Sampler>,
-    _layout: Owned<vk::DescriptorSetLayout>,
+    layout: Owned<vk::DescriptorSetLayout>,
     sets: DescriptorSets,
-    resolve: Pipeline,
+    /// Set layouts 0 and 1 of the resolve pipelines (owned by the renderer's resources).
+    frame_layout: vk::DescriptorSetLayout,
+    texture_layout: vk::DescriptorSetLayout,
+    resolve: PipelineCache<ResolveVariant>,
 }
 
 impl GBuffer {
-    /// `frame_layout` and `texture_layout` are sets 0 and 1 of the resolve pipeline;
-    /// `color_texture` says whether the scene has one (a specialisation of the resolve).
+    /// `frame_layout` and `texture_layout` are sets 0 and 1 of the resolve pipelines, and
+    /// must outlive this object (the renderer owns both).
     pub fn new(
         device: &Arc<Device>,
         extent: vk::Extent2D,
         frame_layout: vk::DescriptorSetLayout,
         texture_layout: vk::DescriptorSetLayout,
-        color_texture: bool,
     ) -> Result<Self, GpuError> {
         let image = Image::new(
             device,
@@ -44,6 +68,34 @@ impl GBuffer {
             1,
             "g-buffer",
         )?;
+        let nearest = Image::new(
+            device,
+            extent,
+            vk::Format::R32_UINT,
+            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
+            1,
+            "nearest hit",
+        )?;
+        // GENERAL from the start and for good: the ray-cast set binds it whether or not the
+        // early-out runs, and a layout is part of what a bound descriptor promises.
+        crate::gpu::texture::one_shot(device, "nearest-hit layout", |cmd| {
+            image_barrier(
+                device,
+                cmd,
+                nearest.raw(),
+                nearest.full_range(),
+                (
+                    vk::PipelineStageFlags2::NONE,
+                    vk::AccessFlags2::NONE,
+                    vk::ImageLayout::UNDEFINED,
+                ),
+                (
+                    vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                    vk::AccessFlags2::SHADER_STORAGE_READ,
+                    vk::ImageLayout::GENERAL,
+                ),
+            );
+        })?;
         let sampler = device.create_sampler(
             &vk::SamplerCreateInfo::default()
                 .mag_filter(vk::Filter::NEAREST)
@@ -61,35 +113,112 @@ impl GBuffer {
             "g-buffer descriptor pool",
         )?;
         sets.write_image(0, 0, image.view(), sampler.raw());
-        let mut desc = PipelineDesc::new(
-            "tetra resolve",
-            shaders::FULLSCREEN_VERT,
-            shaders::RESOLVE_FRAG,
-        );
-        desc.set_layouts = vec![frame_layout, texture_layout, layout.raw()];
-        desc.fragment_constants = vec![(0, color_texture as u32)];
-        desc.depth_test = false;
-        desc.depth_write = false;
-        desc.depth_format = None;
-        let resolve = Pipeline::new(device, &desc)?;
         Ok(Self {
             device: device.clone(),
             image,
+            nearest,
             _sampler: sampler,
-            _layout: layout,
+            layout,
             sets,
-            resolve,
+            frame_layout,
+            texture_layout,
+            resolve: PipelineCache::default(),
         })
     }
 
-    /// Begins the ray-cast pass: G-buffer (cleared) and the target's depth (cleared).
-    pub fn begin_raycast(&self, cmd: vk::CommandBuffer, target: &OffscreenTarget) {
+    /// The resolve pipeline of `variant` (built on first use): (pipeline, layout).
+    pub fn resolve_pipeline(
+        &mut self,
+        variant: ResolveVariant,
+    ) -> Result<(vk::Pipeline, vk::PipelineLayout), GpuError> {
+        let (device, layouts) = (
+            &self.device,
+            [self.frame_layout, self.texture_layout, self.layout.raw()],
+        );
+        let p = self.resolve.get_or_build(variant, |v| {
+            let mut desc = PipelineDesc::new(
+                "tetra resolve",
+                shaders::FULLSCREEN_VERT,
+                shaders::RESOLVE_FRAG,
+            );
+            desc.set_layouts = layouts.to_vec();
+            desc.fragment_constants = vec![(0, v.color_texture as u32), (8, v.shininess_int)];
+            // Read-only depth test against the ray cast's hits: the full-screen triangle lies
+            // at depth 0 (the cleared "nothing"), so LESS passes exactly where a hit was
+            // written, and early depth rejection skips the background.
+            desc.depth_test = true;
+            desc.depth_write = false;
+            desc.depth_compare = vk::CompareOp::LESS;
+            Pipeline::new(device, &desc)
+        })?;
+        Ok((p.raw(), p.layout()))
+    }
+
+    /// The nearest-hit image's view (for the ray-cast set).
+    pub fn nearest_view(&self) -> vk::ImageView {
+        self.nearest.view()
+    }
+
+    /// Begins the ray-cast pass: G-buffer (cleared) and the target's depth (cleared); with
+    /// the early-out, first clears the nearest-hit image (to 0: depth 0 is "nothing").
+    pub fn begin_raycast(&self, cmd: vk::CommandBuffer, target: &OffscreenTarget, early_out: bool) {
+        if early_out {
+            self.clear_nearest(cmd);
+        }
         begin_attachments(
             &self.device,
             cmd,
             target.extent,
             &[(&self.image, [0.0; 4])],
             Some(&target.depth),
+        );
+    }
+
+    fn clear_nearest(&self, cmd: vk::CommandBuffer) {
+        let range = self.nearest.full_range();
+        // The previous frame's fragments (storage reads and atomics) come first: this
+        // frame's clear overwrites what they used.
+        image_barrier(
+            &self.device,
+            cmd,
+            self.nearest.raw(),
+            range,
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                vk::ImageLayout::GENERAL,
+            ),
+            (
+                vk::PipelineStageFlags2::CLEAR,
+                vk::AccessFlags2::TRANSFER_WRITE,
+                vk::ImageLayout::GENERAL,
+            ),
+        );
+        // SAFETY: the image is in GENERAL, which clears accept; `cmd` is outside rendering.
+        unsafe {
+            self.device.raw.cmd_clear_color_image(
+                cmd,
+                self.nearest.raw(),
+                vk::ImageLayout::GENERAL,
+                &vk::ClearColorValue { uint32: [0; 4] },
+                &[range],
+            );
+        }
+        image_barrier(
+            &self.device,
+            cmd,
+            self.nearest.raw(),
+            range,
+            (
+                vk::PipelineStageFlags2::CLEAR,
+                vk::AccessFlags2::TRANSFER_WRITE,
+                vk::ImageLayout::GENERAL,
+            ),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                vk::ImageLayout::GENERAL,
+            ),
         );
     }
 
@@ -100,6 +229,7 @@ impl GBuffer {
         frame: &mut Frame,
         target: &OffscreenTarget,
         texture_set: vk::DescriptorSet,
+        (pipeline, layout): (vk::Pipeline, vk::PipelineLayout),
     ) {
         let cmd = frame.cmd();
         target.end_rendering(cmd);
@@ -119,17 +249,17 @@ impl GBuffer {
                 vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             ),
         );
-        target.begin_color_only(cmd);
+        target.begin_color_keep_depth(cmd);
         frame.pass_begin("resolve");
         let d = &self.device.raw;
         // SAFETY: inside the resolve rendering; the G-buffer is in SHADER_READ_ONLY_OPTIMAL;
         // pipeline and sets are owned by the renderer (destruction deferred past this frame).
         unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.resolve.raw());
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.resolve.layout(),
+                layout,
                 0,
                 &[frame.frame_set(), texture_set, self.sets.set(0)],
                 &[],

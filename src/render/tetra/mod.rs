@@ -34,7 +34,7 @@ use crate::shell::Shell;
 
 pub use emission::UploadMode;
 use emission::{Emission, Emitted};
-use gbuffer::GBuffer;
+use gbuffer::{GBuffer, ResolveVariant};
 use pipelines::{ActivePipelines, RaycastVariant, TetraPipelines};
 use resources::TetraResources;
 use wireframe::Wireframe;
@@ -43,19 +43,29 @@ use wireframe::Wireframe;
 pub struct TetraOptions {
     pub upload: UploadMode,
     pub wireframe: bool,
-    /// Emit tetrahedra nearest first. It pays where early depth rejection survives a
-    /// conservative gl_FragDepth (GPUs); lavapipe turns early depth off for any shader that
-    /// writes depth, so there the sort (~50 ns per tetrahedron) buys nothing.
+    /// Emit tetrahedra nearest first, so that the nearest hit of a pixel tends to be found
+    /// first and the fragments behind it take the early-out (glsl/include/raycast.glsl).
     pub front_to_back: bool,
+    /// Fragments behind the pixel's nearest hit so far skip their march (where the device
+    /// has fragment stores and atomics). Speed only; the image is the same.
+    pub early_out: bool,
 }
 
 impl TetraOptions {
-    /// Defaults for `device`: staged upload, front-to-back except on CPU devices.
+    /// Defaults for `device`: direct drawing from the staging ring where all memory is
+    /// device-local and host-visible (lavapipe, integrated GPUs: the copy buys nothing),
+    /// a staged copy elsewhere; front-to-back order everywhere (with the nearest-hit
+    /// early-out it pays also where early depth rejection is off).
     pub fn for_device(device: &Device) -> Self {
         Self {
-            upload: UploadMode::Staged,
+            upload: if device.info.unified_memory {
+                UploadMode::Direct
+            } else {
+                UploadMode::Staged
+            },
             wireframe: false,
-            front_to_back: device.info.device_type != "cpu",
+            front_to_back: true,
+            early_out: false,
         }
     }
 }
@@ -69,22 +79,26 @@ pub struct TetraRenderer {
     wireframe: Option<Wireframe>,
     resources: TetraResources,
     emission: Emission,
-    /// This frame's draw, between `prepare` and `record`.
-    current: Option<(Emitted, ActivePipelines)>,
+    /// This frame's draw and resolve pipelines, between `prepare` and `record`.
+    current: Option<(Emitted, ActivePipelines, (vk::Pipeline, vk::PipelineLayout))>,
+    color_texture: bool,
     /// What the last prepared frame decomposed.
     pub counts: DecomposeCounts,
+    early_out: bool,
+    probe: bool,
+    map_width: u32,
 }
 
 impl TetraRenderer {
-    /// The renderer for `shell`; pipelines for `samples` are built now, other sample counts
-    /// on first use (a frame whose view asks for them).
+    /// The renderer for `shell`; the pipelines of `first` (a view it will render) are built
+    /// now, other sampling rules on first use (a frame whose view asks for them).
     pub fn new(
         device: &Arc<Device>,
         frames: &FrameLoop,
         shell: Shell,
         heights: &HeightMap,
         color: Option<&image::RgbaImage>,
-        samples: u32,
+        first: &FrameView,
         options: TetraOptions,
     ) -> crate::Result<Self> {
         // Static: the tetrahedron table (288 B each), the height map (16 B a texel, with its
@@ -103,16 +117,17 @@ impl TetraRenderer {
             device,
             frame_layout,
             resources.texture_layout.raw(),
-            resources.tet_layout.raw(),
+            resources.raycast_layout.raw(),
         );
-        pipelines.get(RaycastVariant { samples })?;
+        let early_out = options.early_out && device.features.fragment_stores_and_atomics;
+        pipelines.get(RaycastVariant::for_view(first, early_out))?;
         let gbuffer = GBuffer::new(
             device,
             frames.target.extent,
             frame_layout,
             resources.texture_layout.raw(),
-            color.is_some(),
         )?;
+        resources.bind_nearest_hit(gbuffer.nearest_view());
         let wireframe = if options.wireframe {
             Some(Wireframe::new(device, &shell, frame_layout)?)
         } else {
@@ -128,6 +143,10 @@ impl TetraRenderer {
             emission: Emission::new(options.upload, options.front_to_back),
             current: None,
             counts: DecomposeCounts::default(),
+            early_out,
+            color_texture: color.is_some(),
+            probe: false,
+            map_width: heights.width,
         })
     }
 
@@ -153,7 +172,7 @@ impl TetraRenderer {
             shell,
             heights,
             scene.texture.as_ref(),
-            scene.desc.render.samples,
+            &FrameView::from_scene(scene),
             options,
         )?))
     }
@@ -161,6 +180,12 @@ impl TetraRenderer {
     /// Bytes staged per frame for the last decomposition.
     pub fn staged_bytes(&self) -> usize {
         emission::staged_bytes(&self.counts)
+    }
+
+    /// Renders the ceiling probe (one full-screen layer of the same ray cast, see
+    /// `Emission::emit_probe`) instead of the shell, from the next frame on.
+    pub fn set_probe(&mut self, on: bool) {
+        self.probe = on;
     }
 
     /// Switches how the triangles reach the GPU (from the next frame on).
@@ -181,21 +206,30 @@ impl Renderer for TetraRenderer {
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()> {
         self.current = None;
-        let pipelines = self.pipelines.get(RaycastVariant {
-            samples: view.samples,
-        })?;
-        let emitted = self.emission.emit(frame, &self.shell, view)?;
+        let pipelines = self
+            .pipelines
+            .get(RaycastVariant::for_view(view, self.early_out))?;
+        let emitted = if self.probe {
+            self.emission.emit_probe(frame, self.map_width)?
+        } else {
+            self.emission.emit(frame, &self.shell, view)?
+        };
         self.counts = emitted.counts;
-        self.current = Some((emitted, pipelines));
+        let resolve = self.gbuffer.resolve_pipeline(ResolveVariant {
+            color_texture: self.color_texture,
+            shininess_int: gbuffer::shininess_constant(view.light.shininess),
+        })?;
+        self.current = Some((emitted, pipelines, resolve));
         Ok(())
     }
 
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
         let d = &self.device.raw;
-        self.gbuffer.begin_raycast(cmd, target);
+        self.gbuffer.begin_raycast(cmd, target, self.early_out);
         frame.pass_begin("draw");
-        if let Some((e, p)) = self.current.take() {
+        let current = self.current.take();
+        if let Some((e, p, _)) = current {
             let texture_set = self.resources.texture_set();
             // SAFETY: inside the ray-cast rendering; the regions are this frame's staging or
             // scratch memory (valid until it retires); pipelines and sets are owned by this
@@ -208,7 +242,7 @@ impl Renderer for TetraRenderer {
                         vk::PipelineBindPoint::GRAPHICS,
                         p.raycast.1,
                         0,
-                        &[frame.frame_set(), texture_set],
+                        &[frame.frame_set(), texture_set, self.resources.raycast_set()],
                         &[],
                     );
                     d.cmd_bind_vertex_buffers(cmd, 0, &[e.vertices.buffer], &[e.vertices.offset]);
@@ -227,7 +261,7 @@ impl Renderer for TetraRenderer {
                         vk::PipelineBindPoint::GRAPHICS,
                         p.near.1,
                         0,
-                        &[frame.frame_set(), texture_set, self.resources.tet_set()],
+                        &[frame.frame_set(), texture_set, self.resources.raycast_set()],
                         &[],
                     );
                     d.cmd_bind_vertex_buffers(cmd, 0, &[e.near.buffer], &[e.near.offset]);
@@ -236,8 +270,10 @@ impl Renderer for TetraRenderer {
             }
         }
         frame.pass_end();
-        self.gbuffer
-            .resolve(frame, target, self.resources.texture_set());
+        if let Some((_, _, resolve)) = current {
+            self.gbuffer
+                .resolve(frame, target, self.resources.texture_set(), resolve);
+        }
         if let Some(w) = &self.wireframe {
             w.record(frame);
         }

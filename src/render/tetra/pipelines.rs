@@ -14,8 +14,45 @@ use crate::render::tetra::gbuffer::GBUFFER_FORMAT;
 /// What the ray cast is specialised on (specialisation constants of the fragment shaders).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct RaycastVariant {
-    /// Ray samples N per fragment (N < 2 acts as 2).
+    /// Ray samples N per fragment (N < 2 acts as 2); 0: adaptive.
     pub samples: u32,
+    /// Adaptive: the longest step in 1/1024 texels, and the most samples.
+    pub max_step_1024: u32,
+    pub max_samples: u32,
+    /// Skip fragments behind the pixel's nearest hit so far (needs fragment atomics).
+    pub early_out: bool,
+}
+
+impl RaycastVariant {
+    /// The variant a frame's view asks for.
+    pub fn for_view(view: &crate::render::FrameView, early_out: bool) -> Self {
+        let (samples, max_step_1024, max_samples) = match view.samples {
+            crate::scene::Samples::Fixed(n) => (n.max(1), 0, 0),
+            crate::scene::Samples::Auto => (
+                0,
+                (view.max_step * 1024.0).round().max(1.0) as u32,
+                view.max_samples,
+            ),
+        };
+        Self {
+            samples,
+            max_step_1024,
+            max_samples,
+            early_out,
+        }
+    }
+
+    fn label(&self) -> String {
+        if self.samples == 0 {
+            format!(
+                "auto (step {} texels, ≤ {} samples)",
+                self.max_step_1024 as f32 / 1024.0,
+                self.max_samples
+            )
+        } else {
+            format!("N={}", self.samples)
+        }
+    }
 }
 
 /// Handles of one variant, for recording (the cache owns the pipelines).
@@ -27,10 +64,10 @@ pub struct ActivePipelines {
 
 pub struct TetraPipelines {
     device: Arc<Device>,
-    /// Set layouts of the pipeline layouts: frame, textures, tetrahedron table.
+    /// Set layouts of the pipeline layouts: frame, textures, ray-cast set (table, nearest hit).
     frame_layout: vk::DescriptorSetLayout,
     texture_layout: vk::DescriptorSetLayout,
-    tet_layout: vk::DescriptorSetLayout,
+    raycast_layout: vk::DescriptorSetLayout,
     raycast: PipelineCache<RaycastVariant>,
     near: PipelineCache<RaycastVariant>,
 }
@@ -41,13 +78,13 @@ impl TetraPipelines {
         device: &Arc<Device>,
         frame_layout: vk::DescriptorSetLayout,
         texture_layout: vk::DescriptorSetLayout,
-        tet_layout: vk::DescriptorSetLayout,
+        raycast_layout: vk::DescriptorSetLayout,
     ) -> Self {
         Self {
             device: device.clone(),
             frame_layout,
             texture_layout,
-            tet_layout,
+            raycast_layout,
             raycast: PipelineCache::default(),
             near: PipelineCache::default(),
         }
@@ -55,25 +92,30 @@ impl TetraPipelines {
 
     /// The pipelines of `variant`, built on first use.
     pub fn get(&mut self, variant: RaycastVariant) -> Result<ActivePipelines, GpuError> {
-        let constants = vec![(0, variant.samples.max(1))];
+        let constants = vec![
+            (0, variant.samples),
+            (1, variant.early_out as u32),
+            (2, (variant.max_step_1024 as f32 / 1024.0).to_bits()),
+            (3, variant.max_samples),
+        ];
         let (device, frame, texture, tet) = (
             &self.device,
             self.frame_layout,
             self.texture_layout,
-            self.tet_layout,
+            self.raycast_layout,
         );
         let raycast = self.raycast.get_or_build(variant, |v| {
-            let name = format!("tetra ray cast N={}", v.samples);
+            let name = format!("tetra ray cast {}", v.label());
             let mut desc = PipelineDesc::new(&name, shaders::TETRA_VERT, shaders::TETRA_FRAG)
                 .vertices::<PtVertex>();
-            desc.set_layouts = vec![frame, texture];
+            desc.set_layouts = vec![frame, texture, tet];
             desc.fragment_constants = constants.clone();
             desc.color_formats = vec![GBUFFER_FORMAT];
             Pipeline::new(device, &desc)
         })?;
         let raycast = (raycast.raw(), raycast.layout());
         let near = self.near.get_or_build(variant, |v| {
-            let name = format!("tetra near-plane N={}", v.samples);
+            let name = format!("tetra near-plane {}", v.label());
             let mut desc =
                 PipelineDesc::new(&name, shaders::TETRA_NEAR_VERT, shaders::TETRA_NEAR_FRAG)
                     .vertices::<NearVertex>();

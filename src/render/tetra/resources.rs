@@ -11,7 +11,7 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
-use crate::layout::{TetData, FRAME_SET, TET_SET, TEXTURE_SET};
+use crate::layout::{TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::heightmap::{HeightMap, Wrap};
 use crate::shell::{tetra, Shell};
 
@@ -53,9 +53,10 @@ pub struct TetraResources {
     /// with every frame ring's sets): pipelines built later never depend on a ring's life.
     pub frame_layout: Owned<vk::DescriptorSetLayout>,
     pub texture_layout: Owned<vk::DescriptorSetLayout>,
-    pub tet_layout: Owned<vk::DescriptorSetLayout>,
+    pub raycast_layout: Owned<vk::DescriptorSetLayout>,
     sets: DescriptorSets,
     _height: Texture,
+    _height_only: Texture,
     pub color: Texture,
     _tet_table: Buffer,
 }
@@ -85,6 +86,25 @@ impl TetraResources {
                 trilinear: false,
             },
             "height + gradients",
+        )?;
+        // The march reads the height alone: R32F (4 bytes a texel instead of the combined
+        // texture's 16) measured 17 % off the ray cast on lavapipe (crater 21.6 → 17.7 ms,
+        // earth 60.6 → 50.5, medians of 5 interleaved runs); R16_UNORM was slower (its
+        // filtering path), so f32 it is.
+        let height_only = Texture::new(
+            device,
+            vk::Format::R32_SFLOAT,
+            &[(
+                heights.width,
+                heights.height,
+                bytemuck::cast_slice(&heights.data),
+            )],
+            SamplerDesc {
+                address_u: au,
+                address_v: av,
+                trilinear: false,
+            },
+            "height",
         )?;
         let fallback = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
         let color_levels = rgba8_mips(color.unwrap_or(&fallback));
@@ -118,22 +138,28 @@ impl TetraResources {
             device.create_descriptor_set_layout(FRAME_SET, "tetra frame set layout")?;
         let texture_layout =
             device.create_descriptor_set_layout(TEXTURE_SET, "tetra texture set layout")?;
-        let tet_layout = device.create_descriptor_set_layout(TET_SET, "tetra table set layout")?;
+        let raycast_layout =
+            device.create_descriptor_set_layout(RAYCAST_SET, "tetra ray-cast set layout")?;
         let sets = DescriptorSets::new(
             device,
-            &[(&texture_layout, TEXTURE_SET), (&tet_layout, TET_SET)],
-            &["tetra texture set", "tetra table set"],
+            &[
+                (&texture_layout, TEXTURE_SET),
+                (&raycast_layout, RAYCAST_SET),
+            ],
+            &["tetra texture set", "tetra ray-cast set"],
             "tetra descriptor pool",
         )?;
         sets.write_image(0, 0, height.view(), height.sampler());
         sets.write_image(0, 1, color.view(), color.sampler());
+        sets.write_image(0, 2, height_only.view(), height_only.sampler());
         sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
         Ok(Self {
             frame_layout,
             texture_layout,
-            tet_layout,
+            raycast_layout,
             sets,
             _height: height,
+            _height_only: height_only,
             color,
             _tet_table: tet_table,
         })
@@ -143,7 +169,12 @@ impl TetraResources {
         self.sets.set(0)
     }
 
-    pub fn tet_set(&self) -> vk::DescriptorSet {
+    /// Points the ray-cast set's nearest-hit binding at `view` (a storage image in GENERAL).
+    pub fn bind_nearest_hit(&self, view: vk::ImageView) {
+        self.sets.write_storage_image(1, 1, view);
+    }
+
+    pub fn raycast_set(&self) -> vk::DescriptorSet {
         self.sets.set(1)
     }
 }

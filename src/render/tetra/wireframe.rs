@@ -32,7 +32,6 @@ impl Wireframe {
         desc.topology = vk::PrimitiveTopology::LINE_LIST;
         desc.depth_test = false;
         desc.depth_write = false;
-        desc.depth_format = None;
         let pipeline = Pipeline::new(device, &desc)?;
         let edges = shell.edges();
         let positions: Vec<WireVertex> = shell
