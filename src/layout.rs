@@ -291,7 +291,8 @@ pub const FRAME_SET: &[SetBinding] = &[binding(
     vk::ShaderStageFlags::ALL_GRAPHICS,
 )];
 /// Set 1 of the displacement renderers: height + gradients (0), colour texture (1), the
-/// height alone for the march (2: a quarter of the bytes a sample reads).
+/// height alone for the march (2: a quarter of the bytes a sample reads), the cell min–max
+/// pyramid of the exact intersection (3, `scene::cell_pyramid`).
 pub const TEXTURE_SET: &[SetBinding] = &[
     binding(
         0,
@@ -305,6 +306,11 @@ pub const TEXTURE_SET: &[SetBinding] = &[
     ),
     binding(
         2,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        3,
         vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         vk::ShaderStageFlags::FRAGMENT,
     ),

@@ -72,7 +72,7 @@ fn count(
     let first = FrameView::from_scene(scene);
     let samples = match first.samples {
         Samples::Fixed(n) => n,
-        Samples::Auto => panic!("the pinhole test uses the presets' fixed N"),
+        Samples::Auto | Samples::Exact => panic!("the pinhole test uses the presets' fixed N"),
     };
     let mut r = TetraRenderer::new(
         &t.device,

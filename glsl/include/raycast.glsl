@@ -16,6 +16,8 @@ layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 1, binding = 2) uniform sampler2D height_only;
 
+#include "exact.glsl"
+
 float height_at(vec2 uv) {
     return textureLod(height_only, uv, 0.0).r;
 }
@@ -37,6 +39,9 @@ int sample_count(vec3 tf, vec3 tb) {
 }
 
 float march(vec3 tf, vec3 tb) {
+    if (INTERSECT_EXACT) {
+        return march_exact(tf, tb);
+    }
     int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     float d_prev = sigma * (tf.z - height_at(tf.xy));
@@ -80,9 +85,15 @@ float march_plane(vec3 tf, vec3 tb, float c) {
 
 // Bump-mapped normal at texture point `tex`: N − s (D_u ∇u + D_v ∇v) with
 // N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs), for the current scale s.
+// Off where the map is constant (its gradients are 0): the base normal, without the fetch.
+layout(constant_id = 7) const bool BUMP = true;
+
 vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
-    vec4 g = textureLod(height_map, tex.xy, 0.0);
     vec3 n0 = normalize(cross(grad_u, grad_v)) * sgn;
+    if (!BUMP) {
+        return n0;
+    }
+    vec4 g = textureLod(height_map, tex.xy, 0.0);
     return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
 }
 

@@ -80,9 +80,12 @@ pub struct FrameBreakdown {
     pub samples: String,
     pub base_triangles: usize,
     pub tetrahedra: usize,
+    /// Tetrahedra skipped by the cluster frustum test (never classified).
+    pub frustum_culled: usize,
     pub pt_triangles: usize,
     pub near_tetrahedra: usize,
-    /// Medians over the timed frames.
+    /// Medians over the timed frames; a frame without the scope (reused decomposition,
+    /// direct upload) counts as 0.
     pub cpu_decompose_ms: f64,
     pub gpu_upload_ms: f64,
     pub gpu_draw_ms: f64,
@@ -159,10 +162,11 @@ pub fn frames(
         samples: view.samples.to_string(),
         base_triangles: scene.mesh.triangles.len(),
         tetrahedra: tetra.shell.tetrahedra.len(),
+        frustum_culled: tetra.counts.frustum_culled,
         pt_triangles: tetra.counts.triangles,
         near_tetrahedra: tetra.counts.near,
-        cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose")).0,
-        gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload")).0,
+        cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
+        gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,
         gpu_draw_ms: medians(&tr, |r| r.gpu_ms("draw")).0,
         gpu_resolve_ms: medians(&tr, |r| r.gpu_ms("resolve")).0,
         gpu_frame_ms: frame,

@@ -92,6 +92,7 @@ impl ConfigResult {
         match self.samples {
             Samples::Fixed(n) => n.to_string(),
             Samples::Auto => format!("auto/{}", self.max_step),
+            Samples::Exact => "exact".into(),
         }
     }
 }
@@ -154,7 +155,9 @@ impl SweepSpec {
         let mut out = Vec::new();
         for &s in &self.samples {
             match s {
-                Samples::Fixed(_) => out.push((s, crate::scene::file::DEFAULT_MAX_STEP)),
+                Samples::Fixed(_) | Samples::Exact => {
+                    out.push((s, crate::scene::file::DEFAULT_MAX_STEP))
+                }
                 Samples::Auto => out.extend(self.max_steps.iter().map(|&m| (s, m))),
             }
         }
@@ -213,7 +216,12 @@ pub fn run(
                         None
                     };
                     let mut fl = FrameLoop::new(device, size.0, size.1)?;
-                    let options = TetraOptions::for_device(device);
+                    // The bench times the whole frame, decomposition included, also where
+                    // a view repeats over its frames.
+                    let options = TetraOptions {
+                        reuse: false,
+                        ..TetraOptions::for_device(device)
+                    };
                     let mut r = TetraRenderer::for_scene(device, &fl, &scene, options, false)?
                         .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
                     for &upload in &spec.uploads {

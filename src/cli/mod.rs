@@ -96,6 +96,11 @@ pub struct SceneArgs {
     /// overrides the scene).
     #[arg(long)]
     pub samples: Option<crate::scene::Samples>,
+    /// How the ray meets the height map: "sampled" (the --samples rule) or "exact" (the
+    /// segment walked through the texel cells, closed-form root per cell; the same as
+    /// --samples exact).
+    #[arg(long, value_enum)]
+    pub intersect: Option<Intersect>,
     /// With --samples auto: the longest step between samples, in texels (default 1).
     #[arg(long)]
     pub max_step: Option<f32>,
@@ -105,6 +110,12 @@ pub struct SceneArgs {
     /// The paper's [0, 1] shell instead of tight per-vertex bounds.
     #[arg(long)]
     pub loose_shell: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Intersect {
+    Sampled,
+    Exact,
 }
 
 /// Parses WIDTHxHEIGHT within the renderer's limits.
@@ -160,6 +171,20 @@ pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
     }
     if let Some(n) = args.samples {
         scene.desc.render.samples = n;
+    }
+    match (args.intersect, args.samples) {
+        (Some(Intersect::Exact), Some(n)) if n != crate::scene::Samples::Exact => {
+            return Err(Error::input(format!(
+                "--intersect exact takes no samples, but --samples {n} was given"
+            )));
+        }
+        (Some(Intersect::Exact), _) => scene.desc.render.samples = crate::scene::Samples::Exact,
+        (Some(Intersect::Sampled), None)
+            if scene.desc.render.samples == crate::scene::Samples::Exact =>
+        {
+            scene.desc.render.samples = crate::scene::file::RenderDesc::default().samples;
+        }
+        _ => {}
     }
     let r = &mut scene.desc.render;
     r.max_step = args.max_step.unwrap_or(r.max_step);

@@ -28,6 +28,13 @@ pub enum PerfCommand {
     Frames(FramesArgs),
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PerfView {
+    Preset,
+    Closeup,
+    Grazing,
+}
+
 #[derive(clap::Args)]
 pub struct FramesArgs {
     #[arg(
@@ -48,7 +55,7 @@ pub struct FramesArgs {
     /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
-    /// Ray samples per fragment, N or "auto" (default: each preset's own, 4).
+    /// Ray samples per fragment, N, "auto" or "exact" (closed-form intersection per texel cell) (default: each preset's own, 4).
     #[arg(long)]
     samples: Option<crate::scene::Samples>,
     /// With --samples auto: the longest step between samples, in texels.
@@ -57,6 +64,17 @@ pub struct FramesArgs {
     /// Re-mesh each preset with this many subdivisions.
     #[arg(long)]
     subdivisions: Option<u32>,
+    /// The presets' own views, a close-up (field of view narrowed 6×) or a grazing one (the
+    /// eye lowered to 8° over the base plane).
+    #[arg(long, value_enum, default_value_t = PerfView::Preset)]
+    view: PerfView,
+    /// Draw the retained decomposition on repeated frames (the frames of a run share one
+    /// view, so this measures frames that decompose nothing; off: every frame decomposes).
+    #[arg(long)]
+    reuse: bool,
+    /// Classify every tetrahedron, without culling clusters outside the frustum first.
+    #[arg(long)]
+    no_frustum_cull: bool,
     /// Also write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -130,10 +148,18 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         if let Some(m) = a.max_step {
             desc.render.max_step = m;
         }
-        let label = match a.subdivisions {
+        desc.camera = match a.view {
+            PerfView::Preset => desc.camera,
+            PerfView::Closeup => desc.camera.zoomed(6.0),
+            PerfView::Grazing => desc.camera.grazing(8.0),
+        };
+        let mut label = match a.subdivisions {
             Some(n) => format!("{name}@{n}"),
             None => name.clone(),
         };
+        if a.view != PerfView::Preset {
+            label = format!("{label} {:?}", a.view).to_lowercase();
+        }
         scenes.push(desc.build(&label, std::path::Path::new("."))?);
     }
     let device = cli.device()?;
@@ -147,9 +173,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
-    println!("| preset | size | N | tetrahedra | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling |");
+    println!("| preset | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling |");
     println!(
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
     for scene in &scenes {
@@ -157,14 +183,17 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         if let Some(u) = a.upload {
             options.upload = u;
         }
+        options.reuse = a.reuse;
+        options.frustum_cull = !a.no_frustum_cull;
         let r = perf::frames(&device, scene, options, a.rounds, a.frames)?;
         println!(
-            "| {} | {}×{} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} |",
+            "| {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} |",
             r.preset,
             r.width,
             r.height,
             r.samples,
             r.tetrahedra,
+            r.frustum_culled,
             r.pt_triangles,
             r.cpu_decompose_ms,
             r.gpu_upload_ms,

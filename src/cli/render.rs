@@ -37,6 +37,13 @@ pub struct RenderArgs {
     /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
     #[arg(long)]
     pub keep_empty: bool,
+    /// Decompose every frame, also when the view did not change (by default an unchanged
+    /// view draws the retained decomposition: no decomposition, no upload).
+    #[arg(long)]
+    pub no_reuse: bool,
+    /// Classify every tetrahedron, without culling clusters outside the frustum first.
+    #[arg(long)]
+    pub no_frustum_cull: bool,
     /// Depth output: view-axis distance per pixel, PFM.
     #[arg(long)]
     pub depth_out: Option<PathBuf>,
@@ -76,6 +83,8 @@ pub fn make_renderer(
         let mut options = TetraOptions::for_device(device);
         options.upload = args.upload;
         options.wireframe = args.wireframe;
+        options.reuse = !args.no_reuse;
+        options.frustum_cull = !args.no_frustum_cull;
         if let Some(order) = args.order {
             options.front_to_back = order == Order::FrontToBack;
         }

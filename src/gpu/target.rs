@@ -57,7 +57,7 @@ impl OffscreenTarget {
             &self.device,
             cmd,
             self.extent,
-            &[(&self.color, self.clear_color)],
+            &[(&self.color, Some(self.clear_color))],
             Some(&self.depth),
         );
     }
@@ -87,7 +87,7 @@ impl OffscreenTarget {
             &self.device,
             cmd,
             self.extent,
-            &[(&self.color, self.clear_color)],
+            &[(&self.color, Some(self.clear_color))],
             Some((&self.depth, vk::AttachmentLoadOp::LOAD)),
         );
     }
@@ -185,13 +185,14 @@ impl OffscreenTarget {
 
 /// Transitions `colors` and `depth` from UNDEFINED (contents discarded; the source stage
 /// ALL_COMMANDS orders this after every earlier use, also by frames still in flight) to
-/// attachment layouts, begins dynamic rendering with all of them cleared, and sets the
-/// viewport and scissor to `extent`.
+/// attachment layouts, begins dynamic rendering with the depth and the colours that have a
+/// clear value cleared (None: every pixel that is read will be written, so no clear), and
+/// sets the viewport and scissor to `extent`.
 pub fn begin_attachments(
     device: &Device,
     cmd: vk::CommandBuffer,
     extent: vk::Extent2D,
-    colors: &[(&Image, [f32; 4])],
+    colors: &[(&Image, Option<[f32; 4]>)],
     depth: Option<&Image>,
 ) {
     if let Some(depth) = depth {
@@ -229,7 +230,7 @@ fn begin_attachments_with(
     device: &Device,
     cmd: vk::CommandBuffer,
     extent: vk::Extent2D,
-    colors: &[(&Image, [f32; 4])],
+    colors: &[(&Image, Option<[f32; 4]>)],
     depth: Option<(&Image, vk::AttachmentLoadOp)>,
 ) {
     for (image, _) in colors {
@@ -256,10 +257,16 @@ fn begin_attachments_with(
             vk::RenderingAttachmentInfo::default()
                 .image_view(image.view())
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .load_op(if clear.is_some() {
+                    vk::AttachmentLoadOp::CLEAR
+                } else {
+                    vk::AttachmentLoadOp::DONT_CARE
+                })
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(vk::ClearValue {
-                    color: vk::ClearColorValue { float32: *clear },
+                    color: vk::ClearColorValue {
+                        float32: clear.unwrap_or_default(),
+                    },
                 })
         })
         .collect();

@@ -3,6 +3,7 @@
 //! straight into the caller's (mapped) output, in parallel with a deterministic order.
 
 pub mod classify;
+pub mod cull;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
@@ -11,6 +12,7 @@ use serde::Serialize;
 use crate::layout::{NearVertex, PtVertex};
 use crate::shell::Shell;
 pub use classify::{classify, TetClass};
+pub use cull::Clusters;
 
 /// Tetrahedra per parallel work item: large enough to amortise scheduling, small enough
 /// to balance two cores.
@@ -19,6 +21,9 @@ const CHUNK: usize = 2048;
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 pub struct DecomposeCounts {
     pub tetrahedra: usize,
+    /// Skipped whole by the cluster frustum test (never projected nor classified).
+    pub frustum_culled: usize,
+    /// Culled one by one by classify (outside the frustum or without projected area).
     pub culled: usize,
     pub class1: usize,
     pub class2: usize,
@@ -41,6 +46,7 @@ impl DecomposeCounts {
     }
     fn add(mut self, o: Self) -> Self {
         self.tetrahedra += o.tetrahedra;
+        self.frustum_culled += o.frustum_culled;
         self.culled += o.culled;
         self.class1 += o.class1;
         self.class2 += o.class2;
@@ -61,6 +67,10 @@ pub struct Decomposer {
     keys: Vec<(u32, u32)>,
     classes: Vec<TetClass>,
     chunks: Vec<DecomposeCounts>,
+    /// Cluster bounds of the shell for frustum culling (None: every tetrahedron is
+    /// classified), and this frame's spans of vertices to project.
+    clusters: Option<Clusters>,
+    vertex_spans: Vec<std::ops::Range<u32>>,
     /// Emit nearest tetrahedra first (by their nearest vertex), so that a renderer relying
     /// on early depth rejection shades hidden tetrahedra as little as possible.
     pub front_to_back: bool,
@@ -72,6 +82,13 @@ impl Decomposer {
             front_to_back,
             ..Default::default()
         }
+    }
+
+    /// Culls clusters of `shell`'s tetrahedra against the frustum before classifying them
+    /// (`cull::Clusters`); the shell passed to `classify` and `emit` must be this one.
+    pub fn with_clusters(mut self, clusters: Clusters) -> Self {
+        self.clusters = Some(clusters);
+        self
     }
 
     /// Pass 1: projects the shell vertices and classifies every tetrahedron. Returns how
@@ -86,36 +103,53 @@ impl Decomposer {
         let n = shell.vertices.len();
         self.clip.resize(n, Vec4::ZERO);
         self.ndc.resize(n, Vec2::ZERO);
-        self.clip
-            .par_iter_mut()
-            .zip(self.ndc.par_iter_mut())
-            .zip(&shell.vertices)
-            .for_each(|((c, s), v)| {
-                *c = view_proj * v.position.extend(1.0);
-                // Only meaningful for w > 0; tetrahedra with a vertex behind the near plane
-                // never use it.
-                *s = Vec2::new(c.x / c.w, c.y / c.w);
-            });
         let count = shell.tetrahedra.len();
         self.order.clear();
+        let frustum_culled = match &self.clusters {
+            Some(c) => c.visible(
+                view_proj,
+                near,
+                far,
+                &mut self.order,
+                &mut self.vertex_spans,
+            ),
+            None => {
+                self.order.extend(0..count as u32);
+                self.vertex_spans.clear();
+                self.vertex_spans.push(0..n as u32);
+                0
+            }
+        };
+        for span in &self.vertex_spans {
+            let r = span.start as usize..span.end as usize;
+            self.clip[r.clone()]
+                .par_iter_mut()
+                .zip(self.ndc[r.clone()].par_iter_mut())
+                .zip(&shell.vertices[r])
+                .for_each(|((c, s), v)| {
+                    *c = view_proj * v.position.extend(1.0);
+                    // Only meaningful for w > 0; tetrahedra with a vertex behind the near
+                    // plane never use it.
+                    *s = Vec2::new(c.x / c.w, c.y / c.w);
+                });
+        }
         if self.front_to_back {
             let clip = &self.clip;
             self.keys.clear();
-            self.keys
-                .par_extend(shell.tetrahedra.par_iter().enumerate().map(|(i, t)| {
-                    let w = t
-                        .iter()
-                        .map(|&k| clip[k as usize].w)
-                        .fold(f32::INFINITY, f32::min);
-                    // Non-negative floats order like their bit patterns; negatives (behind the
-                    // eye) clamp to 0 and go first, where the near path handles them.
-                    (w.max(0.0).to_bits(), i as u32)
-                }));
+            self.keys.par_extend(self.order.par_iter().map(|&i| {
+                let w = shell.tetrahedra[i as usize]
+                    .iter()
+                    .map(|&k| clip[k as usize].w)
+                    .fold(f32::INFINITY, f32::min);
+                // Non-negative floats order like their bit patterns; negatives (behind the
+                // eye) clamp to 0 and go first, where the near path handles them.
+                (w.max(0.0).to_bits(), i)
+            }));
             self.keys.par_sort_unstable();
+            self.order.clear();
             self.order.extend(self.keys.iter().map(|k| k.1));
-        } else {
-            self.order.extend(0..count as u32);
         }
+        let count = self.order.len();
         self.classes.resize(count, TetClass::Culled);
         let (clip, ndc) = (&self.clip, &self.ndc);
         let tets = &shell.tetrahedra;
@@ -143,9 +177,15 @@ impl Decomposer {
                     c
                 }),
         );
-        self.chunks
+        let classified = self
+            .chunks
             .iter()
-            .fold(DecomposeCounts::default(), |a, &b| a.add(b))
+            .fold(DecomposeCounts::default(), |a, &b| a.add(b));
+        DecomposeCounts {
+            tetrahedra: classified.tetrahedra + frustum_culled,
+            frustum_culled,
+            ..classified
+        }
     }
 
     /// Pass 2: writes `vertices` vertices and `3 × triangles` indices into `out` and

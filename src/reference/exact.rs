@@ -298,6 +298,11 @@ impl<'a> ExactReference<'a> {
                 let len = ((tb.x - ta.x) * w).hypot((tb.y - ta.y) * h);
                 ((len / rule.max_step as f64).ceil() as u32 + 1).clamp(2, rule.max_samples.max(2))
             }
+            // The GPU solves the same roots in f32: no sample decides anything, so no claim
+            // of a robust hit is made (the comparison is the depth's, to float precision).
+            crate::scene::Samples::Exact => {
+                return (self.root_in_tet(t, eye, d, za, zb, tol), false);
+            }
         };
         let (f0, e0) = f_at(0.0);
         if f0 <= 0.0 && f0 >= -tol {

@@ -113,7 +113,7 @@ impl FrameView {
                 self.scale,
                 match self.samples {
                     Samples::Fixed(n) => n as f32,
-                    Samples::Auto => 0.0,
+                    Samples::Auto | Samples::Exact => 0.0,
                 },
                 self.entry_tolerance,
                 self.texture_uv.map_or(0.0, |_| 1.0),

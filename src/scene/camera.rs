@@ -74,6 +74,33 @@ impl Camera {
         (eye, right * vx + true_up * vy + forward)
     }
 
+    /// A close-up of the same scene: the field of view narrowed `zoom` times around the
+    /// same target, so most of the scene lies off screen (what frustum culling is for).
+    pub fn zoomed(&self, zoom: f32) -> Camera {
+        Camera {
+            fov_y_deg: self.fov_y_deg / zoom,
+            ..*self
+        }
+    }
+
+    /// The eye lowered, at the same distance from the target, to `deg` of elevation over the
+    /// plane through the target normal to `up` (long, grazing rays through the shell).
+    pub fn grazing(&self, deg: f32) -> Camera {
+        let (eye, target, up) = (
+            self.eye(),
+            Vec3::from(self.target),
+            Vec3::from(self.up).normalize(),
+        );
+        let offset = eye - target;
+        let flat = (offset - up * offset.dot(up)).normalize_or(up.any_orthonormal_vector());
+        let (s, c) = deg.to_radians().sin_cos();
+        let eye = target + (flat * c + up * s) * offset.length();
+        Camera {
+            eye: eye.into(),
+            ..*self
+        }
+    }
+
     /// Distance along the view axis of a world point (what depth export stores).
     pub fn view_depth(&self, world: Vec3) -> f32 {
         -(self.view().transform_point3(world)).z

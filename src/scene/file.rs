@@ -117,7 +117,8 @@ pub struct DisplacementDesc {
 pub struct RenderDesc {
     pub width: u32,
     pub height: u32,
-    /// Ray samples per fragment: N (the paper's fixed count) or "auto".
+    /// Ray samples per fragment: N (the paper's fixed count), "auto", or "exact" (no
+    /// samples: the closed-form intersection per texel cell).
     pub samples: Samples,
     /// auto: the longest step between samples, in texels of the height map.
     #[serde(skip_serializing_if = "is_default_max_step")]
@@ -145,6 +146,10 @@ pub enum Samples {
     /// From the segment's length in texels of the height map: one sample per `max_step`
     /// texels, between 2 and `max_samples`.
     Auto,
+    /// No samples: the segment is walked through the height map's texel cells (skipping
+    /// what the cell min–max pyramid proves empty) and the ray/bilinear-patch root is solved
+    /// in closed form per cell, the exact reference's math (`--intersect exact`).
+    Exact,
 }
 
 impl std::fmt::Display for Samples {
@@ -152,6 +157,7 @@ impl std::fmt::Display for Samples {
         match self {
             Samples::Fixed(n) => write!(f, "{n}"),
             Samples::Auto => write!(f, "auto"),
+            Samples::Exact => write!(f, "exact"),
         }
     }
 }
@@ -159,13 +165,15 @@ impl std::fmt::Display for Samples {
 impl std::str::FromStr for Samples {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        if s.trim() == "auto" {
-            return Ok(Samples::Auto);
+        match s.trim() {
+            "auto" => return Ok(Samples::Auto),
+            "exact" => return Ok(Samples::Exact),
+            _ => {}
         }
         let n: u32 = s
             .trim()
             .parse()
-            .map_err(|_| format!("samples = {s:?}: a whole number or \"auto\""))?;
+            .map_err(|_| format!("samples = {s:?}: a whole number, \"auto\" or \"exact\""))?;
         check_samples(n).map(Samples::Fixed)
     }
 }
@@ -175,6 +183,7 @@ impl Serialize for Samples {
         match self {
             Samples::Fixed(n) => s.serialize_u32(*n),
             Samples::Auto => s.serialize_str("auto"),
+            Samples::Exact => s.serialize_str("exact"),
         }
     }
 }
@@ -189,7 +198,7 @@ impl<'de> Deserialize<'de> for Samples {
         }
         let bad = |m: String| serde::de::Error::custom(m);
         match Raw::deserialize(d)
-            .map_err(|_| bad("samples must be a whole number or \"auto\"".into()))?
+            .map_err(|_| bad("samples must be a whole number, \"auto\" or \"exact\"".into()))?
         {
             Raw::N(n) => u32::try_from(n)
                 .map_err(|_| format!("samples = {n} must be within 1..=1024"))

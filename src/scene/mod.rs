@@ -1,6 +1,7 @@
 //! Scene input: meshes, generators, OBJ, height maps, textures, cameras and scene files.
 
 pub mod camera;
+pub mod cell_pyramid;
 pub mod file;
 pub mod generators;
 pub mod heightmap;

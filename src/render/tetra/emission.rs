@@ -11,7 +11,7 @@ use crate::gpu::memory::memory_barrier;
 use crate::gpu::staging::Region;
 use crate::gpu::GpuError;
 use crate::layout::{NearVertex, PtVertex};
-use crate::pt::{DecomposeCounts, Decomposer};
+use crate::pt::{Clusters, DecomposeCounts, Decomposer};
 use crate::render::FrameView;
 use crate::shell::Shell;
 
@@ -39,15 +39,30 @@ pub struct Emission {
 }
 
 impl Emission {
-    pub fn new(upload: UploadMode, front_to_back: bool) -> Self {
+    pub fn new(upload: UploadMode, front_to_back: bool, clusters: Option<Clusters>) -> Self {
+        let decomposer = Decomposer::new(front_to_back);
         Self {
-            decomposer: Decomposer::new(front_to_back),
+            decomposer: match clusters {
+                Some(c) => decomposer.with_clusters(c),
+                None => decomposer,
+            },
             upload,
         }
     }
 
     /// Decomposes `shell` for `view` into `frame`'s memory and records the upload.
     pub fn emit(
+        &mut self,
+        frame: &mut Frame,
+        shell: &Shell,
+        view: &FrameView,
+    ) -> Result<Emitted, GpuError> {
+        let staged = self.decompose(frame, shell, view)?;
+        self.upload(frame, staged)
+    }
+
+    /// Decomposes `shell` for `view` into `frame`'s staging ring (no upload recorded).
+    pub fn decompose(
         &mut self,
         frame: &mut Frame,
         shell: &Shell,
@@ -66,7 +81,24 @@ impl Emission {
             Ok::<_, GpuError>((vertices.region, indices.region, near.region))
         })();
         frame.cpu().end();
-        let (mut vertices, mut indices, near) = staged?;
+        let (vertices, indices, near) = staged?;
+        Ok(Emitted {
+            counts,
+            vertices,
+            indices,
+            near,
+        })
+    }
+
+    /// The upload of a staged decomposition: none when drawing from the staging ring, else
+    /// a copy into the frame's device-local scratch.
+    fn upload(&mut self, frame: &mut Frame, staged: Emitted) -> Result<Emitted, GpuError> {
+        let Emitted {
+            counts,
+            mut vertices,
+            mut indices,
+            near,
+        } = staged;
         if self.upload == UploadMode::Staged && vertices.size > 0 {
             let dst_v = frame.scratch(vertices.size)?;
             let dst_i = frame.scratch(indices.size)?;

@@ -159,9 +159,18 @@ impl GBuffer {
         self.nearest.view()
     }
 
-    /// Begins the ray-cast pass: G-buffer (cleared) and the target's depth (cleared); with
-    /// the early-out, first clears the nearest-hit image (to 0: depth 0 is "nothing").
-    pub fn begin_raycast(&self, cmd: vk::CommandBuffer, target: &OffscreenTarget, early_out: bool) {
+    /// Begins the ray-cast pass: the target's depth (cleared) and the G-buffer, cleared only
+    /// when the resolve takes screen derivatives of it (`clear_gbuffer`: a colour texture's
+    /// uv); otherwise the resolve reads only texels a hit wrote, which the depth test
+    /// guarantees. With the early-out, first clears the nearest-hit image (to 0: depth 0 is
+    /// "nothing").
+    pub fn begin_raycast(
+        &self,
+        cmd: vk::CommandBuffer,
+        target: &OffscreenTarget,
+        early_out: bool,
+        clear_gbuffer: bool,
+    ) {
         if early_out {
             self.clear_nearest(cmd);
         }
@@ -169,7 +178,7 @@ impl GBuffer {
             &self.device,
             cmd,
             target.extent,
-            &[(&self.image, [0.0; 4])],
+            &[(&self.image, clear_gbuffer.then_some([0.0; 4]))],
             Some(&target.depth),
         );
     }

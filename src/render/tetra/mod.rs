@@ -5,7 +5,9 @@
 //!
 //! Parts: `resources` (textures, tetrahedron table, descriptor sets), `pipelines` (ray-cast
 //! pipelines cached per specialisation), `gbuffer` (G-buffer and resolve), `emission`
-//! (per-frame decomposition and upload), `wireframe` (the edge overlay).
+//! (per-frame decomposition and upload), `retained` (the last decomposition, drawn again
+//! while the view does not change), `wireframe` (the edge overlay). Clusters of tetrahedra
+//! outside the frustum are skipped before the decomposition (`pt::cull`).
 //!
 //! Near plane: a tetrahedron with a vertex in front of the near plane (or behind the eye)
 //! cannot be projected. Those few are drawn as their four faces (clipped by the rasteriser)
@@ -17,6 +19,7 @@ pub mod emission;
 pub mod gbuffer;
 pub mod pipelines;
 pub mod resources;
+pub mod retained;
 pub mod wireframe;
 
 use std::sync::Arc;
@@ -25,7 +28,7 @@ use ash::vk;
 
 use crate::gpu::frames::Frame;
 use crate::gpu::target::OffscreenTarget;
-use crate::gpu::Device;
+use crate::gpu::{Device, GpuError};
 use crate::pt::DecomposeCounts;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::{FrameView, Renderer};
@@ -37,6 +40,7 @@ use emission::{Emission, Emitted};
 use gbuffer::{GBuffer, ResolveVariant};
 use pipelines::{ActivePipelines, RaycastVariant, TetraPipelines};
 use resources::TetraResources;
+use retained::{Retained, ViewKey};
 use wireframe::Wireframe;
 
 #[derive(Clone, Copy, Debug)]
@@ -49,6 +53,15 @@ pub struct TetraOptions {
     /// Fragments behind the pixel's nearest hit so far skip their march (where the device
     /// has fragment stores and atomics). Speed only; the image is the same.
     pub early_out: bool,
+    /// Skip clusters of tetrahedra outside the view frustum before projecting and
+    /// classifying them (`pt::cull`). Speed only; the image is the same.
+    pub frustum_cull: bool,
+    /// Keep the last decomposition on the device and draw it again while the view does not
+    /// change (`retained`): one copy per changed frame, none for an unchanged one.
+    pub reuse: bool,
+    /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
+    /// them to show that a wrong box changes the image).
+    pub cluster_inflate: f32,
 }
 
 impl TetraOptions {
@@ -66,6 +79,9 @@ impl TetraOptions {
             wireframe: false,
             front_to_back: true,
             early_out: false,
+            frustum_cull: true,
+            reuse: true,
+            cluster_inflate: 0.0,
         }
     }
 }
@@ -82,11 +98,19 @@ pub struct TetraRenderer {
     /// This frame's draw and resolve pipelines, between `prepare` and `record`.
     current: Option<(Emitted, ActivePipelines, (vk::Pipeline, vk::PipelineLayout))>,
     color_texture: bool,
-    /// What the last prepared frame decomposed.
+    /// What the last prepared frame decomposed (or reused).
     pub counts: DecomposeCounts,
+    /// The last decomposition, for frames whose view is unchanged (None: reuse off).
+    retained: Option<Retained>,
+    /// Whether the last prepared frame drew the retained decomposition (no decomposition,
+    /// no upload).
+    pub reused: bool,
     early_out: bool,
     probe: bool,
     map_width: u32,
+    wrap: crate::scene::heightmap::Wrap,
+    /// The map varies (a constant one needs no bump mapping).
+    bump: bool,
 }
 
 impl TetraRenderer {
@@ -120,7 +144,14 @@ impl TetraRenderer {
             resources.raycast_layout.raw(),
         );
         let early_out = options.early_out && device.features.fragment_stores_and_atomics;
-        pipelines.get(RaycastVariant::for_view(first, early_out))?;
+        Self::check_exact(&resources, first)?;
+        let bump = heights.data.iter().any(|&d| d != heights.data[0]);
+        pipelines.get(RaycastVariant::for_view(
+            first,
+            early_out,
+            heights.wrap,
+            bump,
+        ))?;
         let gbuffer = GBuffer::new(
             device,
             frames.target.extent,
@@ -133,6 +164,13 @@ impl TetraRenderer {
         } else {
             None
         };
+        let emission = Emission::new(
+            options.upload,
+            options.front_to_back,
+            options
+                .frustum_cull
+                .then(|| crate::pt::Clusters::new(&shell, options.cluster_inflate)),
+        );
         Ok(Self {
             device: device.clone(),
             shell,
@@ -140,14 +178,26 @@ impl TetraRenderer {
             gbuffer,
             wireframe,
             resources,
-            emission: Emission::new(options.upload, options.front_to_back),
+            emission,
             current: None,
             counts: DecomposeCounts::default(),
+            retained: options.reuse.then(|| Retained::new(device)),
+            reused: false,
             early_out,
             color_texture: color.is_some(),
             probe: false,
             map_width: heights.width,
+            wrap: heights.wrap,
+            bump,
         })
+    }
+
+    /// The exact intersection needs the cell pyramid, which very wide clamped maps lack.
+    fn check_exact(resources: &TetraResources, view: &FrameView) -> Result<(), GpuError> {
+        match (&resources.exact_unavailable, view.samples) {
+            (Some(why), crate::scene::Samples::Exact) => Err(GpuError::Limit(why.clone())),
+            _ => Ok(()),
+        }
     }
 
     /// Builds the scene's shell (dropping empty tetrahedra unless `keep_empty`) and the
@@ -206,11 +256,33 @@ impl Renderer for TetraRenderer {
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()> {
         self.current = None;
-        let pipelines = self
-            .pipelines
-            .get(RaycastVariant::for_view(view, self.early_out))?;
+        Self::check_exact(&self.resources, view)?;
+        let pipelines = self.pipelines.get(RaycastVariant::for_view(
+            view,
+            self.early_out,
+            self.wrap,
+            self.bump,
+        ))?;
+        self.reused = false;
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
+        } else if let Some(retained) = &mut self.retained {
+            // The check is a scope of its own, so a reused frame's report says so (and
+            // lists no decompose and no upload).
+            frame.cpu().begin("reuse check");
+            let key = ViewKey::of(view);
+            let kept = retained.get(key);
+            frame.cpu().end();
+            match kept {
+                Some(e) => {
+                    self.reused = true;
+                    e
+                }
+                None => {
+                    let staged = self.emission.decompose(frame, &self.shell, view)?;
+                    retained.store(frame, key, staged)?
+                }
+            }
         } else {
             self.emission.emit(frame, &self.shell, view)?
         };
@@ -226,7 +298,8 @@ impl Renderer for TetraRenderer {
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
         let d = &self.device.raw;
-        self.gbuffer.begin_raycast(cmd, target, self.early_out);
+        self.gbuffer
+            .begin_raycast(cmd, target, self.early_out, self.color_texture);
         frame.pass_begin("draw");
         let current = self.current.take();
         if let Some((e, p, _)) = current {

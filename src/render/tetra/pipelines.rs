@@ -21,13 +21,25 @@ pub struct RaycastVariant {
     pub max_samples: u32,
     /// Skip fragments behind the pixel's nearest hit so far (needs fragment atomics).
     pub early_out: bool,
+    /// The closed-form intersection per texel cell instead of samples, and the map's address
+    /// modes (its texel and cell indices wrap or clamp as the sampler does).
+    pub exact: bool,
+    pub repeat: (bool, bool),
+    /// Bump-mapped normals; off for a constant map, whose gradients are all 0.
+    pub bump: bool,
 }
 
 impl RaycastVariant {
     /// The variant a frame's view asks for.
-    pub fn for_view(view: &crate::render::FrameView, early_out: bool) -> Self {
+    pub fn for_view(
+        view: &crate::render::FrameView,
+        early_out: bool,
+        wrap: crate::scene::heightmap::Wrap,
+        bump: bool,
+    ) -> Self {
         let (samples, max_step_1024, max_samples) = match view.samples {
             crate::scene::Samples::Fixed(n) => (n.max(1), 0, 0),
+            crate::scene::Samples::Exact => (0, 0, 0),
             crate::scene::Samples::Auto => (
                 0,
                 (view.max_step * 1024.0).round().max(1.0) as u32,
@@ -39,11 +51,16 @@ impl RaycastVariant {
             max_step_1024,
             max_samples,
             early_out,
+            exact: view.samples == crate::scene::Samples::Exact,
+            repeat: (wrap.repeats_u(), wrap.repeats_v()),
+            bump,
         }
     }
 
     fn label(&self) -> String {
-        if self.samples == 0 {
+        if self.exact {
+            "exact".into()
+        } else if self.samples == 0 {
             format!(
                 "auto (step {} texels, ≤ {} samples)",
                 self.max_step_1024 as f32 / 1024.0,
@@ -97,6 +114,10 @@ impl TetraPipelines {
             (1, variant.early_out as u32),
             (2, (variant.max_step_1024 as f32 / 1024.0).to_bits()),
             (3, variant.max_samples),
+            (4, variant.exact as u32),
+            (5, variant.repeat.0 as u32),
+            (6, variant.repeat.1 as u32),
+            (7, variant.bump as u32),
         ];
         let (device, frame, texture, tet) = (
             &self.device,

@@ -1,5 +1,5 @@
-//! The tetrahedral renderer's static resources: the height + gradient texture and the colour
-//! texture (set 1), the per-tetrahedron table of the near-plane path (set 2), their set
+//! The tetrahedral renderer's static resources: the height + gradient texture, the colour
+//! texture, the height alone and the cell min–max pyramid (set 1), the per-tetrahedron table of the near-plane path (set 2), their set
 //! layouts and descriptor sets. Built once per shell.
 
 use std::sync::Arc;
@@ -12,6 +12,7 @@ use crate::gpu::owned::Owned;
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
 use crate::layout::{TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
+use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
 use crate::shell::{tetra, Shell};
 
@@ -57,6 +58,9 @@ pub struct TetraResources {
     sets: DescriptorSets,
     _height: Texture,
     _height_only: Texture,
+    _cell_pyramid: Texture,
+    /// Why the exact intersection is not available for this map (its cell grid too large).
+    pub exact_unavailable: Option<String>,
     pub color: Texture,
     _tet_table: Buffer,
 }
@@ -106,6 +110,33 @@ impl TetraResources {
             },
             "height",
         )?;
+        // The exact intersection's skipping structure; read with texelFetch (no filtering).
+        let (pyramid, exact_unavailable) = match CellPyramid::new(heights) {
+            Ok(p) => (p, None),
+            // Bound anyway (the binding is statically used): one cell that never skips.
+            Err(why) => (
+                CellPyramid {
+                    levels: vec![(1, 1, vec![[f32::NEG_INFINITY, f32::INFINITY]])],
+                },
+                Some(why),
+            ),
+        };
+        let levels: Vec<(u32, u32, &[u8])> = pyramid
+            .levels
+            .iter()
+            .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 2], u8>(d)))
+            .collect();
+        let cell_pyramid = Texture::new(
+            device,
+            vk::Format::R32G32_SFLOAT,
+            &levels,
+            SamplerDesc {
+                address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                trilinear: false,
+            },
+            "cell min-max pyramid",
+        )?;
         let fallback = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
         let color_levels = rgba8_mips(color.unwrap_or(&fallback));
         let levels: Vec<(u32, u32, &[u8])> = color_levels
@@ -152,6 +183,7 @@ impl TetraResources {
         sets.write_image(0, 0, height.view(), height.sampler());
         sets.write_image(0, 1, color.view(), color.sampler());
         sets.write_image(0, 2, height_only.view(), height_only.sampler());
+        sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
         sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
         Ok(Self {
             frame_layout,
@@ -160,6 +192,8 @@ impl TetraResources {
             sets,
             _height: height,
             _height_only: height_only,
+            _cell_pyramid: cell_pyramid,
+            exact_unavailable,
             color,
             _tet_table: tet_table,
         })

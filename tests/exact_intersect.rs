@@ -1,0 +1,190 @@
+//! The exact intersection (`--intersect exact`) against the exact CPU reference: the same
+//! roots, solved in f32 on the GPU and in f64 on the CPU, on flat analytic planes, bumpy maps
+//! (clamped and repeating, which exercise the cell pyramid's padding and wrapping) and two
+//! presets, from steep and grazing views.
+//!
+//! Tolerance: p99 |Δdepth| ≤ 1e-4·s (the issue's float-precision goal), argued as follows.
+//! The GPU's inputs are the fragment's front and back points in texture space, interpolated
+//! in f32 (relative ~1e-6 of coordinates ≤ 1, i.e. ≤ 1e-6·W ≈ 5e-4 texels here); the texels
+//! are the reference's own f32 values; the quadratic per cell is solved in f32 (a few ulps
+//! of values ≤ 1). A uv error δ shifts the surface height by |∇D|·δ ≤ 0.1 height units per
+//! texel × 5e-4 texel = 5e-5 height units, i.e. 5e-5·s in world, and the depth by that over
+//! the ray's slope through the relief, which the p99 keeps away from the tangent rays where
+//! it diverges. Coverage: a pixel whose neighbours are all covered alike in the reference
+//! is away from a silhouette; there the two must agree exactly (the roots are the same, so
+//! only a tangent ray could flip, and it would sit on a silhouette).
+//!
+//! Negative control: the paper's sampled rule at N = 4 on the bumpy maps is off by more than
+//! the bound, so the comparison can tell a different intersection from the exact one.
+
+mod common;
+
+use tetradisp::reference::exact::ExactReference;
+use tetradisp::reference::metrics::depth_error;
+use tetradisp::render::frame_loop::FrameLoop;
+use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+use tetradisp::render::FrameView;
+use tetradisp::scene::heightmap::{HeightMap, Wrap};
+use tetradisp::scene::{presets, Samples, Scene, SceneDesc};
+use tetradisp::shell::Shell;
+
+const SIZE: u32 = 128;
+const STEEP: &str = "[camera]\neye = [0.3, 2.5, 0.4]\ntarget = [0.0, 0.0, 0.0]\n";
+const OBLIQUE: &str = "[camera]\neye = [1.4, 1.5, 1.9]\ntarget = [0.0, 0.0, 0.0]\n";
+const GRAZING: &str = "[camera]\neye = [2.6, 0.35, 0.9]\ntarget = [0.0, 0.1, 0.0]\n";
+
+fn plane(map: HeightMap, s: f32, camera: &str) -> Scene {
+    let mut sc = SceneDesc::from_toml(
+        &format!(
+            "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 4\n[displacement]\n\
+             procedural = \"constant\"\nscale = {s}\n{camera}[render]\nwidth = {SIZE}\nheight = {SIZE}\n"
+        ),
+        "test",
+    )
+    .unwrap()
+    .build("test", std::path::Path::new("."))
+    .unwrap();
+    sc.heights = Some(map);
+    sc
+}
+
+/// A deterministic bumpy map: hashed texel values smoothed once, so neighbouring texels
+/// differ by up to ~0.1 (relief in every cell, no flat tetrahedra).
+fn bumpy(w: u32, h: u32, wrap: Wrap) -> HeightMap {
+    let hash = |i: u32, j: u32| {
+        let x =
+            (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).wrapping_mul(2_654_435_761);
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    };
+    HeightMap::from_fn(w, h, wrap, |u, v| {
+        let (i, j) = ((u * w as f32) as u32, (v * h as f32) as u32);
+        0.2 + 0.3 * (u * 5.0).sin().abs() + 0.1 * hash(i, j)
+    })
+}
+
+struct Outcome {
+    p99_over_s: f64,
+    mean_over_s: f64,
+    /// Pixels covered in one image only, away from the reference's silhouettes.
+    interior_mismatch: usize,
+    hit_both: usize,
+}
+
+fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
+    let heights = sc.heights.as_ref().unwrap();
+    let mut view = FrameView::from_scene(sc);
+    view.samples = samples;
+    // The renderer's own shell (empty tetrahedra dropped with its entry tolerance).
+    let shell = Shell::for_scene(sc, Some(view.entry_tolerance)).unwrap();
+    let exact = ExactReference::new(&shell, heights, None).render(&view);
+    let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
+    let mut r = TetraRenderer::for_scene(
+        &t.device,
+        &fl,
+        sc,
+        TetraOptions::for_device(&t.device),
+        false,
+    )
+    .unwrap()
+    .unwrap();
+    let gpu = fl.render_one(&mut r, &view).unwrap().depth;
+    let e = depth_error(&exact.depth, &gpu, view.width);
+    let (w, h) = (view.width as i64, view.height as i64);
+    let covered = |x: i64, y: i64| exact.depth[(y * w + x) as usize].is_finite();
+    let mut interior_mismatch = 0;
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let c = covered(x, y);
+            let edge = (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c));
+            if !edge && c != gpu[(y * w + x) as usize].is_finite() {
+                interior_mismatch += 1;
+            }
+        }
+    }
+    let s = sc.scale().abs() as f64;
+    Outcome {
+        p99_over_s: e.p99 / s,
+        mean_over_s: e.mean / s,
+        interior_mismatch,
+        hit_both: e.hit_both,
+    }
+}
+
+const BOUND: f64 = 1e-4;
+
+fn assert_exact(name: &str, o: &Outcome) {
+    eprintln!(
+        "{name}: p99 {:.2e}·s mean {:.2e}·s, {} interior coverage mismatches over {} hits",
+        o.p99_over_s, o.mean_over_s, o.interior_mismatch, o.hit_both
+    );
+    // Grazing views of the planes cover a few hundred pixels; fewer would check little.
+    assert!(o.hit_both > 200, "{name}: only {} pixels hit", o.hit_both);
+    assert!(
+        o.p99_over_s <= BOUND,
+        "{name}: p99 {:.3e}·s above {BOUND}·s",
+        o.p99_over_s
+    );
+    assert_eq!(
+        o.interior_mismatch, 0,
+        "{name}: coverage differs away from silhouettes"
+    );
+}
+
+#[test]
+fn exact_mode_equals_the_exact_reference_on_planes() {
+    let t = common::gpu();
+    let ramp = HeightMap::from_fn(40, 24, Wrap::Clamp, |u, v| 0.1 + 0.6 * u + 0.2 * v);
+    let constant = HeightMap::from_fn(8, 8, Wrap::Clamp, |_, _| 0.4);
+    for (name, map) in [("ramp", ramp), ("constant", constant)] {
+        for (cam_name, cam) in [("steep", STEEP), ("oblique", OBLIQUE), ("grazing", GRAZING)] {
+            for s in [0.2, -0.2] {
+                let sc = plane(map.clone(), s, cam);
+                let o = compare(&t, &sc, Samples::Exact);
+                assert_exact(&format!("{name} s={s} {cam_name}"), &o);
+            }
+        }
+    }
+    t.finish();
+}
+
+#[test]
+fn exact_mode_equals_the_exact_reference_on_bumpy_maps() {
+    let t = common::gpu();
+    // 37 × 29 clamped: padded cells; 64 × 32 repeating: wrapped pyramid levels; 48 × 20
+    // repeating in u only (three levels of 2^k dividing 48 and 20: 1, 2, 4).
+    for (map_name, map) in [
+        ("clamp 37x29", bumpy(37, 29, Wrap::Clamp)),
+        ("repeat 64x32", bumpy(64, 32, Wrap::Repeat)),
+        ("repeat-u 48x20", bumpy(48, 20, Wrap::RepeatU)),
+    ] {
+        for (cam_name, cam) in [("steep", STEEP), ("oblique", OBLIQUE), ("grazing", GRAZING)] {
+            let sc = plane(map.clone(), 0.25, cam);
+            let name = format!("{map_name} {cam_name}");
+            assert_exact(&name, &compare(&t, &sc, Samples::Exact));
+            if cam_name == "oblique" {
+                let sampled = compare(&t, &sc, Samples::Fixed(4));
+                eprintln!(
+                    "{name}: N=4 p99 {:.2e}·s (negative control)",
+                    sampled.p99_over_s
+                );
+                assert!(
+                    sampled.p99_over_s > BOUND,
+                    "{name}: N=4 within the exact bound: the comparison cannot tell them apart"
+                );
+            }
+        }
+    }
+    t.finish();
+}
+
+#[test]
+fn exact_mode_equals_the_exact_reference_on_presets() {
+    let t = common::gpu();
+    for name in ["crater", "head"] {
+        let mut sc = presets::scene(name).unwrap();
+        sc.desc.render.width = SIZE;
+        sc.desc.render.height = SIZE;
+        assert_exact(name, &compare(&t, &sc, Samples::Exact));
+    }
+    t.finish();
+}
