@@ -16,6 +16,7 @@ layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 2, binding = 0) uniform usampler2D g_buffer;
 
 layout(location = 0) out vec4 out_color;
+layout(early_fragment_tests) in;
 
 // Only covered pixels run: the pass tests the ray cast's depth (read-only, a full-screen
 // triangle at depth 0 passes where a hit was written), so no discard is needed and early

@@ -95,6 +95,9 @@ pub struct FrameBreakdown {
     /// Frames per second of the pipelined loop (two in flight), wall clock.
     pub wall_fps: f64,
     pub fragment_invocations: u64,
+    /// The resolve's fragment invocations (depth-tested: the covered pixels, plus the
+    /// helper lanes of their quads).
+    pub resolve_fragment_invocations: u64,
     pub covered_pixels: usize,
     pub fragments_per_covered_pixel: f64,
     pub mesh_gpu_frame_ms: f64,
@@ -107,6 +110,10 @@ pub struct FrameBreakdown {
     pub ceiling_gpu_draw_ms: f64,
     pub ceiling_gpu_resolve_ms: f64,
     pub ratio_to_ceiling: f64,
+    /// A constant-colour full-screen pass in place of the ceiling probe's resolve (every
+    /// pixel covered), and the resolve over it: the resolve's cost beyond a plain pass.
+    pub plain_pass_ms: f64,
+    pub resolve_over_plain: f64,
 }
 
 fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> (f64, f64) {
@@ -120,17 +127,18 @@ pub fn frames(
     device: &std::sync::Arc<Device>,
     scene: &Scene,
     options: TetraOptions,
+    keep_empty: bool,
     rounds: usize,
     per_round: usize,
 ) -> Result<FrameBreakdown> {
     let view = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
-    let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, false)?
+    let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, keep_empty)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
     fl.run(&mut tetra, &view, 0, 5)?;
     fl.run(&mut mesh, &view, 0, 5)?;
-    let (mut tr, mut mr, mut cr) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut t_wall, mut m_wall) = (0.0, 0.0);
     for _ in 0..rounds {
         for (r, reports, wall) in [
@@ -143,6 +151,9 @@ pub fn frames(
         }
         tetra.set_probe(true);
         cr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
+        tetra.set_plain_resolve(true);
+        pr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
+        tetra.set_plain_resolve(false);
         tetra.set_probe(false);
     }
     let last = fl.render_one(&mut tetra, &view)?;
@@ -154,6 +165,8 @@ pub fn frames(
     let (frame, frame_p95) = medians(&tr, |r| r.gpu_ms("frame"));
     let (mesh_frame, _) = medians(&mr, |r| r.gpu_ms("frame"));
     let (ceiling_frame, _) = medians(&cr, |r| r.gpu_ms("frame"));
+    let ceiling_resolve = medians(&cr, |r| r.gpu_ms("resolve")).0;
+    let plain = medians(&pr, |r| r.gpu_ms("resolve")).0;
     let n = (rounds * per_round) as f64;
     Ok(FrameBreakdown {
         preset: scene.name.clone(),
@@ -173,6 +186,10 @@ pub fn frames(
         gpu_frame_p95_ms: frame_p95,
         wall_fps: n / t_wall,
         fragment_invocations: fs,
+        resolve_fragment_invocations: last
+            .report
+            .pass_stats("resolve")
+            .map_or(0, |s| s.fragment_shader_invocations),
         covered_pixels: covered,
         fragments_per_covered_pixel: fs as f64 / covered.max(1) as f64,
         mesh_gpu_frame_ms: mesh_frame,
@@ -180,7 +197,9 @@ pub fn frames(
         ratio_to_mesh: frame / mesh_frame,
         ceiling_gpu_frame_ms: ceiling_frame,
         ceiling_gpu_draw_ms: medians(&cr, |r| r.gpu_ms("draw")).0,
-        ceiling_gpu_resolve_ms: medians(&cr, |r| r.gpu_ms("resolve")).0,
+        ceiling_gpu_resolve_ms: ceiling_resolve,
         ratio_to_ceiling: frame / ceiling_frame,
+        plain_pass_ms: plain,
+        resolve_over_plain: ceiling_resolve / plain,
     })
 }

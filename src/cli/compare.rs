@@ -70,9 +70,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             )));
         }
         println!(
-            "FLIP mean {:.5} | PSNR {:.2} dB",
+            "FLIP mean {:.5} | PSNR {:.2} dB | darker by > 0.25 luminance: {} pixels",
             metrics::flip_mean(&ia, &ib),
-            metrics::psnr(&ia, &ib)
+            metrics::psnr(&ia, &ib),
+            metrics::darker_pixels(&ia, &ib, 0.25)
         );
     }
     if let Some(p) = &args.heatmap {

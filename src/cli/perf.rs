@@ -75,6 +75,9 @@ pub struct FramesArgs {
     /// Classify every tetrahedron, without culling clusters outside the frustum first.
     #[arg(long)]
     no_frustum_cull: bool,
+    /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
+    #[arg(long)]
+    keep_empty: bool,
     /// Also write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -173,9 +176,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
-    println!("| preset | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling |");
+    println!("| preset | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
     println!(
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
     for scene in &scenes {
@@ -185,9 +188,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
         options.reuse = a.reuse;
         options.frustum_cull = !a.no_frustum_cull;
-        let r = perf::frames(&device, scene, options, a.rounds, a.frames)?;
+        let r = perf::frames(&device, scene, options, a.keep_empty, a.rounds, a.frames)?;
         println!(
-            "| {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} |",
+            "| {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",
             r.preset,
             r.width,
             r.height,
@@ -204,12 +207,15 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             r.wall_fps,
             r.fragment_invocations,
             r.fragments_per_covered_pixel,
+            r.resolve_fragment_invocations,
             r.mesh_gpu_frame_ms,
             r.ratio_to_mesh,
             r.ceiling_gpu_frame_ms,
             r.ceiling_gpu_draw_ms,
             r.ceiling_gpu_resolve_ms,
-            r.ratio_to_ceiling
+            r.ratio_to_ceiling,
+            r.plain_pass_ms,
+            r.resolve_over_plain
         );
         all.push(r);
     }

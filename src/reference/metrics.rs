@@ -38,6 +38,25 @@ pub fn flip_mean(reference: &image::RgbaImage, test: &image::RgbaImage) -> f32 {
     flip(reference, test).0
 }
 
+/// Pixels covered in both images where the test is darker than the reference by more than
+/// `threshold` in luminance (Rec. 709 weights on the stored 8-bit values, 0..1): the isolated
+/// dark pixels that undersampling leaves on ridges, where a sample steps over the crest and
+/// the hit lands on the far, shadowed flank.
+pub fn darker_pixels(
+    reference: &image::RgbaImage,
+    test: &image::RgbaImage,
+    threshold: f32,
+) -> usize {
+    let luma = |p: &image::Rgba<u8>| {
+        (0.2126 * p[0] as f32 + 0.7152 * p[1] as f32 + 0.0722 * p[2] as f32) / 255.0
+    };
+    reference
+        .pixels()
+        .zip(test.pixels())
+        .filter(|(a, b)| a[3] > 0 && b[3] > 0 && luma(b) < luma(a) - threshold)
+        .count()
+}
+
 /// Peak signal-to-noise ratio in dB of the composited 8-bit images (inf when identical).
 pub fn psnr(reference: &image::RgbaImage, test: &image::RgbaImage) -> f64 {
     let (a, b) = (composite_rgb8(reference), composite_rgb8(test));
@@ -174,6 +193,19 @@ mod tests {
         assert_eq!(d.hit_both, 2);
         assert_eq!(d.coverage_mismatch_pct, 50.0);
         assert!((d.mean - 0.25).abs() < 1e-12 && (d.max - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn darker_pixels_counts_only_covered_pixels_past_the_threshold() {
+        let grey = |v: u8, a: u8| image::Rgba([v, v, v, a]);
+        let a = image::RgbaImage::from_pixel(4, 1, grey(200, 255));
+        let mut b = a.clone();
+        b.put_pixel(0, 0, grey(100, 255)); // 0.39 darker: counted
+        b.put_pixel(1, 0, grey(150, 255)); // 0.20 darker: not
+        b.put_pixel(2, 0, grey(0, 0)); // not covered: coverage, not shading
+        b.put_pixel(3, 0, grey(255, 255)); // brighter: not
+        assert_eq!(darker_pixels(&a, &b, 0.25), 1);
+        assert_eq!(darker_pixels(&a, &a, 0.25), 0);
     }
 }
 

@@ -31,6 +31,8 @@ pub fn shininess_constant(shininess: f32) -> u32 {
 /// What the resolve is specialised on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ResolveVariant {
+    /// A constant colour instead of the shading (glsl/plain.frag): the cost floor of the pass.
+    pub plain: bool,
     pub color_texture: bool,
     /// See [`shininess_constant`].
     pub shininess_int: u32,
@@ -136,11 +138,12 @@ impl GBuffer {
             [self.frame_layout, self.texture_layout, self.layout.raw()],
         );
         let p = self.resolve.get_or_build(variant, |v| {
-            let mut desc = PipelineDesc::new(
-                "tetra resolve",
-                shaders::FULLSCREEN_VERT,
-                shaders::RESOLVE_FRAG,
-            );
+            let (name, frag) = if v.plain {
+                ("tetra resolve (plain probe)", shaders::PLAIN_FRAG)
+            } else {
+                ("tetra resolve", shaders::RESOLVE_FRAG)
+            };
+            let mut desc = PipelineDesc::new(name, shaders::FULLSCREEN_VERT, frag);
             desc.set_layouts = layouts.to_vec();
             desc.fragment_constants = vec![(0, v.color_texture as u32), (8, v.shininess_int)];
             // Read-only depth test against the ray cast's hits: the full-screen triangle lies

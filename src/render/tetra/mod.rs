@@ -107,6 +107,9 @@ pub struct TetraRenderer {
     pub reused: bool,
     early_out: bool,
     probe: bool,
+    /// A constant-colour pass in place of the resolve (perf frames' floor of a full-screen
+    /// pass).
+    plain_resolve: bool,
     map_width: u32,
     wrap: crate::scene::heightmap::Wrap,
     /// The map varies (a constant one needs no bump mapping).
@@ -186,6 +189,7 @@ impl TetraRenderer {
             early_out,
             color_texture: color.is_some(),
             probe: false,
+            plain_resolve: false,
             map_width: heights.width,
             wrap: heights.wrap,
             bump,
@@ -238,6 +242,12 @@ impl TetraRenderer {
         self.probe = on;
     }
 
+    /// Draws a constant colour in place of the resolve (same triangle, depth test and
+    /// target), from the next frame on: what a plain full-screen pass costs.
+    pub fn set_plain_resolve(&mut self, on: bool) {
+        self.plain_resolve = on;
+    }
+
     /// Switches how the triangles reach the GPU (from the next frame on).
     pub fn set_upload(&mut self, upload: UploadMode) {
         self.emission.upload = upload;
@@ -288,6 +298,7 @@ impl Renderer for TetraRenderer {
         };
         self.counts = emitted.counts;
         let resolve = self.gbuffer.resolve_pipeline(ResolveVariant {
+            plain: self.plain_resolve,
             color_texture: self.color_texture,
             shininess_int: gbuffer::shininess_constant(view.light.shininess),
         })?;
