@@ -10,6 +10,7 @@ layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
+layout(location = 6) flat in uint v_prism;
 
 void main() {
     // gl_FragCoord.z is the front point's depth (gl_Position is the front point).
@@ -21,12 +22,22 @@ void main() {
     float zf = 1.0 / gl_FragCoord.w;
     vec3 tb = v_back.xyz / v_back.w;
     float zb = zf / v_back.w;
-    // Where the map is flat over the tetrahedron the surface is the plane h = v_flat.
-    float t = v_flat >= 0.0 ? march_plane(tf, tb, v_flat) : march(tf, tb);
+    // Where the map is flat over the tetrahedron the surface is the plane h = v_flat (the
+    // shell sets it only where the smooth map is the affine one, i.e. over flat prisms).
+    vec3 tex;
+    float t;
+    if (v_flat >= 0.0) {
+        t = march_plane(tf, tb, v_flat);
+        tex = mix(tf, tb, t);
+    } else if (MAPPING_SMOOTH) {
+        t = march_smooth(tf, tb, zf, zb, v_prism, tex);
+    } else {
+        t = march(tf, tb);
+        tex = mix(tf, tb, t);
+    }
     if (t < 0.0) {
         terminateInvocation;
     }
-    vec3 tex = mix(tf, tb, t);
     float z = mix(zf, zb, t);
     write_hit(tex, z, v_grad_u, v_grad_v, v_sign);
 }

@@ -33,7 +33,14 @@ void main() {
     vec3 xb = eye + z_out * d;
     vec3 tf = vec3(dot(td.tex_rows[0], vec4(xf, 1.0)), dot(td.tex_rows[1], vec4(xf, 1.0)), dot(td.tex_rows[2], vec4(xf, 1.0)));
     vec3 tb = vec3(dot(td.tex_rows[0], vec4(xb, 1.0)), dot(td.tex_rows[1], vec4(xb, 1.0)), dot(td.tex_rows[2], vec4(xb, 1.0)));
-    float t = march(tf, tb);
+    vec3 tex;
+    float t;
+    if (MAPPING_SMOOTH) {
+        t = march_smooth(tf, tb, z_in, z_out, td.meta.x, tex);
+    } else {
+        t = march(tf, tb);
+        tex = mix(tf, tb, t);
+    }
     if (t < 0.0) {
         terminateInvocation;
     }
@@ -43,5 +50,5 @@ void main() {
     vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
     vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
     vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
-    write_hit(mix(tf, tb, t), z, gu, gv, td.grad_u[0].w);
+    write_hit(tex, z, gu, gv, td.grad_u[0].w);
 }

@@ -165,9 +165,11 @@ pub struct PtVertex {
     /// The tetrahedron's constant height D where the map is flat over its footprint (the
     /// ray cast then intersects the plane h = D analytically), −1 elsewhere.
     pub flat: f32,
+    /// The tetrahedron's prism (base triangle), for the smooth mapping ([`PrismData`]).
+    pub prism: u32,
 }
 
-const _: () = assert!(size_of::<PtVertex>() == 76);
+const _: () = assert!(size_of::<PtVertex>() == 80);
 
 impl VertexLayout for PtVertex {
     // front_tex + back_w and back_tex + sign each travel as one vec4.
@@ -198,6 +200,7 @@ impl VertexLayout for PtVertex {
             offset_of!(PtVertex, grad_v),
         ),
         attr(5, vk::Format::R32_SFLOAT, offset_of!(PtVertex, flat)),
+        attr(6, vk::Format::R32_UINT, offset_of!(PtVertex, prism)),
     ];
 }
 
@@ -256,9 +259,11 @@ pub struct TetData {
     pub grad_u: [[f32; 4]; 4],
     /// Per vertex: ∇v (xyz).
     pub grad_v: [[f32; 4]; 4],
+    /// x: the tetrahedron's prism ([`PrismData`]); y, z, w unused.
+    pub meta: [u32; 4],
 }
 
-const _: () = assert!(size_of::<TetData>() == 18 * 16);
+const _: () = assert!(size_of::<TetData>() == 19 * 16);
 
 pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
     ("planes", offset_of!(TetData, planes)),
@@ -266,6 +271,46 @@ pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
     ("bary_rows", offset_of!(TetData, bary_rows)),
     ("grad_u", offset_of!(TetData, grad_u)),
     ("grad_v", offset_of!(TetData, grad_v)),
+    ("meta", offset_of!(TetData, meta)),
+];
+
+/// One prism's smooth shell X(b, h) = P(b) + s·h·N̂(b) for the smooth mapping (std430,
+/// `PrismData` in `glsl/include/smooth.glsl`): positions and normals relative to vertex 2
+/// (b = (b0, b1), b2 = 1 − b0 − b1), which keeps the f32 differences exact for far-off
+/// meshes, and the uv triangle with its inverse (the affine estimate's b from a uv).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct PrismData {
+    /// xyz: P2; w: the shell's geometric scale s.
+    pub p2: [f32; 4],
+    /// P0 − P2, P1 − P2.
+    pub e0: [f32; 4],
+    pub e1: [f32; 4],
+    /// xyz: N2; w: 1 where all three normals are equal (the smooth map is the affine one,
+    /// and the ray cast takes the affine path), else 0. f0, f1: N0 − N2, N1 − N2.
+    pub n2: [f32; 4],
+    pub f0: [f32; 4],
+    pub f1: [f32; 4],
+    /// xy: uv2; zw: uv0 − uv2.
+    pub uv: [f32; 4],
+    /// xy: uv1 − uv2.
+    pub uv_e1: [f32; 4],
+    /// Rows of the inverse of [uv0 − uv2, uv1 − uv2]: b = inv · (uv − uv2).
+    pub uv_inv: [f32; 4],
+}
+
+const _: () = assert!(size_of::<PrismData>() == 9 * 16);
+
+pub const PRISM_DATA_MEMBERS: &[(&str, usize)] = &[
+    ("p2", offset_of!(PrismData, p2)),
+    ("e0", offset_of!(PrismData, e0)),
+    ("e1", offset_of!(PrismData, e1)),
+    ("n2", offset_of!(PrismData, n2)),
+    ("f0", offset_of!(PrismData, f0)),
+    ("f1", offset_of!(PrismData, f1)),
+    ("uv", offset_of!(PrismData, uv)),
+    ("uv_e1", offset_of!(PrismData, uv_e1)),
+    ("uv_inv", offset_of!(PrismData, uv_inv)),
 ];
 
 /// One descriptor binding as the Rust side creates it.
@@ -315,8 +360,9 @@ pub const TEXTURE_SET: &[SetBinding] = &[
         vk::ShaderStageFlags::FRAGMENT,
     ),
 ];
-/// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0) and
-/// the per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments).
+/// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
+/// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
+/// prism table of the smooth mapping (2, [`PrismData`]).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
@@ -326,6 +372,11 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         1,
         vk::DescriptorType::STORAGE_IMAGE,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        2,
+        vk::DescriptorType::STORAGE_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
 ];

@@ -6,6 +6,13 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so `tetradisp compare … | head` panicked in println! once head
+    // closed the pipe; the default action ends the process quietly, as a Unix tool should.
+    #[cfg(unix)]
+    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = tetradisp::cli::Cli::parse();
     match tetradisp::cli::run(&cli) {
         Ok(()) => ExitCode::SUCCESS,

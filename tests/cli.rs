@@ -204,10 +204,16 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "b",
     ]);
     assert!(
-        report.contains("## crater") && report.contains("Tetrahedral-mapping distortion"),
+        report.contains("## crater") && report.contains("## Mapping distortion"),
         "{report}"
     );
-    for f in ["results.json", "results.csv", "report.md", "plot.svg"] {
+    for f in [
+        "results.json",
+        "results.csv",
+        "report.md",
+        "plot.svg",
+        "plot_smooth.svg",
+    ] {
         assert!(dir.join("b").join(f).exists(), "bench did not write {f}");
     }
     let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();

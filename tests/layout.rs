@@ -51,6 +51,18 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
         TET_DATA_MEMBERS.len(),
         "every TetData member is declared"
     );
+    for (shader, spirv) in [
+        ("tetra.frag", TETRA_FRAG),
+        ("tetra_near.frag", TETRA_NEAR_FRAG),
+    ] {
+        let n = check_struct(spirv, "PrismData", PRISM_DATA_MEMBERS)
+            .unwrap_or_else(|e| panic!("{shader}: {e}"));
+        assert_eq!(
+            n,
+            PRISM_DATA_MEMBERS.len(),
+            "{shader}: every PrismData member is declared"
+        );
+    }
 }
 
 /// Every input the vertex shader reads is fed by an attribute of the same location, with as

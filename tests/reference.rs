@@ -41,6 +41,7 @@ fn shell_of(sc: &Scene) -> Shell {
         ShellOptions {
             loose: sc.desc.shell.loose,
             min_thickness: sc.desc.shell.min_thickness,
+            ..Default::default()
         },
     )
 }

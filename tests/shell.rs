@@ -228,7 +228,7 @@ proptest! {
     fn random_meshes_give_conforming_shells(mut mesh in random_mesh(), scale in 0.05f32..0.5, seed in any::<u64>(), loose in any::<bool>()) {
         mesh.validate(true).unwrap();
         let map = random_map(seed, 9, 7, Wrap::Clamp);
-        let shell = Shell::build(&mesh, &map, scale, ShellOptions { loose, min_thickness: 0.01 });
+        let shell = Shell::build(&mesh, &map, scale, ShellOptions { loose, min_thickness: 0.01, ..Default::default() });
         check_shell(&mesh, &shell, None);
     }
 }
@@ -300,6 +300,7 @@ fn tight_bounds_are_conservative() {
                     ShellOptions {
                         loose: false,
                         min_thickness: 1e-4,
+                        ..Default::default()
                     },
                 );
                 for t in &mesh.triangles {
@@ -348,6 +349,7 @@ fn every_preset_builds_a_shell() {
                 ShellOptions {
                     loose,
                     min_thickness: 0.01,
+                    ..Default::default()
                 },
             );
             assert_eq!(shell.stats.tetrahedra, 3 * scene.mesh.triangles.len());
@@ -363,6 +365,7 @@ fn every_preset_builds_a_shell() {
             ShellOptions {
                 loose: true,
                 min_thickness: 0.01,
+                ..Default::default()
             },
         )
         .stats

@@ -167,12 +167,12 @@ fn linear_ramp_plane_has_analytic_depth() {
     t.finish();
 }
 
-fn sphere_scene(loose: bool, near: f32) -> Scene {
+fn sphere_scene(loose: bool, near: f32, mapping: &str) -> Scene {
     scene(&format!(
         "[mesh]\nkind = \"sphere\"\nsize = [1.0]\nsubdivisions = [32, 16]\n\
          [displacement]\nprocedural = \"sphere-bumps\"\nparam = 6.0\nresolution = 64\nscale = 0.15\nwrap = \"repeat-u\"\n\
          [camera]\neye = [3.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nnear = {near}\n\
-         [render]\nwidth = 64\nheight = 64\n[shell]\nloose = {loose}\n"
+         [render]\nwidth = 64\nheight = 64\n[shell]\nloose = {loose}\nmapping = \"{mapping}\"\n"
     ))
 }
 
@@ -253,10 +253,30 @@ fn random_unit(r: &mut impl FnMut() -> f32) -> Vec3 {
 #[test]
 fn closed_sphere_has_no_pinholes_from_fifty_views() {
     let t = common::gpu();
+    closed_sphere_views(&t, "affine");
+    t.finish();
+}
+
+/// The same views under the smooth mapping (issue 10): its surface bulges out of the flat
+/// tetrahedra, so this checks that the widened bounds still contain it, and that Newton's
+/// fallback never lets a NaN through.
+#[test]
+fn closed_sphere_has_no_pinholes_or_nan_with_the_smooth_mapping() {
+    let t = common::gpu();
+    closed_sphere_views(&t, "smooth");
+    t.finish();
+}
+
+fn no_nan(out: &RenderOutput, what: &str) {
+    let nan = out.depth.iter().filter(|z| z.is_nan()).count();
+    assert_eq!(nan, 0, "{nan} NaN depths {what}");
+}
+
+fn closed_sphere_views(t: &common::GpuTest, mapping: &str) {
     {
         let mut r = rng(2024);
         // 40 views from outside (tight shell).
-        let sc = sphere_scene(false, 0.01);
+        let sc = sphere_scene(false, 0.01, mapping);
         let r_in = inner_radius(&sc);
         let base = FrameView::from_scene(&sc);
         let views: Vec<FrameView> = (0..40)
@@ -274,8 +294,9 @@ fn closed_sphere_has_no_pinholes_from_fifty_views() {
                 v
             })
             .collect();
-        let outs = render_views(&t, &sc, &views, UploadMode::Staged);
+        let outs = render_views(t, &sc, &views, UploadMode::Staged);
         for (v, out) in views.iter().zip(&outs) {
+            no_nan(out, &format!("({mapping}) from {:?}", v.camera.eye));
             let (holes, inside) = pinholes(out, &v.camera, r_in, 64, 64);
             assert!(
                 inside > 50,
@@ -291,7 +312,7 @@ fn closed_sphere_has_no_pinholes_from_fifty_views() {
         // 10 views from inside the (loose, [0, 1]) shell, above the surface, looking down at
         // it; half of them with the near plane pushed out so that it cuts through the shell.
         for (k, near) in [0.01f32, 0.04].into_iter().enumerate() {
-            let sc = sphere_scene(true, near);
+            let sc = sphere_scene(true, near, mapping);
             let heights = sc.heights.as_ref().unwrap();
             let s = sc.scale();
             let base = FrameView::from_scene(&sc);
@@ -321,15 +342,15 @@ fn closed_sphere_has_no_pinholes_from_fifty_views() {
                     vw
                 })
                 .collect();
-            let outs = render_views(&t, &sc, &views, UploadMode::Direct);
+            let outs = render_views(t, &sc, &views, UploadMode::Direct);
             for (v, out) in views.iter().zip(&outs) {
+                no_nan(out, &format!("({mapping}) inside at {:?}", v.camera.eye));
                 let (holes, inside) = pinholes(out, &v.camera, inner_radius(&sc), 64, 64);
                 assert!(inside > 50, "inside view {k} does not see the sphere");
                 assert_eq!(holes, 0, "{holes} pinholes in {inside} pixels from inside the shell at {:?} (near {near})", v.camera.eye);
             }
         }
     }
-    t.finish();
 }
 
 /// Each preset at 128² against its checked-in image (`tools/update-expected` made them, on

@@ -38,6 +38,8 @@ int sample_count(vec3 tf, vec3 tb) {
     return clamp(int(ceil(texels / MAX_STEP)) + 1, 2, MAX_SAMPLES);
 }
 
+#include "smooth.glsl"
+
 float march(vec3 tf, vec3 tb) {
     if (INTERSECT_EXACT) {
         return march_exact(tf, tb);

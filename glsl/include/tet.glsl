@@ -8,6 +8,7 @@ struct TetData {
     vec4 bary_rows[3];  // world -> barycentrics of vertices 0..2
     vec4 grad_u[4];     // per vertex: grad u (xyz), sign (w)
     vec4 grad_v[4];     // per vertex: grad v (xyz)
+    uvec4 meta;         // x: the tetrahedron's prism (smooth mapping)
 };
 
 layout(set = 2, binding = 0, std430) readonly buffer TetTable {

@@ -1,5 +1,6 @@
 //! Benchmark output: results.json, results.csv, report.md (tables a person reads) and
-//! plot.svg (GPU time against error, Pareto front marked), written into one folder.
+//! plot.svg and plot_smooth.svg (GPU time against error vs each reference, Pareto fronts marked),
+//! written into one folder.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,8 +31,24 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
-fn error_of(r: &ConfigResult) -> f64 {
+fn error_vs_exact(r: &ConfigResult) -> f64 {
     r.vs_exact.as_ref().map_or(f64::NAN, |e| e.depth_mean_rel)
+}
+
+fn error_vs_smooth(r: &ConfigResult) -> f64 {
+    r.vs_smooth.as_ref().map_or(f64::NAN, |e| e.depth_mean_rel)
+}
+
+/// One plotted series: the preset, and the mapping when the sweep has several.
+fn series(results: &[ConfigResult], r: &ConfigResult) -> String {
+    let mut shapes: Vec<String> = results.iter().map(|r| r.shape()).collect();
+    shapes.sort();
+    shapes.dedup();
+    if shapes.len() > 1 {
+        format!("{} ({})", r.preset, r.shape())
+    } else {
+        r.preset.clone()
+    }
 }
 
 pub fn write_all(
@@ -52,12 +69,27 @@ pub fn write_all(
     w("results.json", json)?;
     w("results.csv", csv(results))?;
     w("report.md", markdown(spec, device, results, wall_s))?;
-    w("plot.svg", svg(results))?;
+    w(
+        "plot.svg",
+        svg(
+            results,
+            error_vs_exact,
+            "mean |Δdepth| / s vs exact reference",
+        ),
+    )?;
+    w(
+        "plot_smooth.svg",
+        svg(
+            results,
+            error_vs_smooth,
+            "mean |Δdepth| / s vs smooth-shell reference",
+        ),
+    )?;
     Ok(())
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -75,8 +107,11 @@ fn csv(results: &[ConfigResult]) -> String {
         };
         out!(
             s,
-            "{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
+            r.mapping,
+            r.refine_to.map_or(String::new(), |e| e.to_string()),
+            r.base_triangles,
             r.scale,
             r.sampling(),
             r.subdivisions,
@@ -127,16 +162,16 @@ fn markdown(
     );
     out!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
-        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.views, spec.warmup, spec.frames, wall_s
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, mappings {:?}, refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
+        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
     );
     out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();
     for p in presets {
         out!(s, "## {p}\n");
-        out!(s, "| N | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 |");
-        out!(s, "|---:|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        out!(s, "| N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
+        out!(s, "|---:|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
                 r.vs_exact.clone().unwrap_or_default(),
@@ -144,8 +179,9 @@ fn markdown(
             );
             out!(
                 s,
-                "| {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} |",
+                "| {} | {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 r.sampling(),
+                r.shape(),
                 r.scale,
                 r.subdivisions,
                 r.width,
@@ -170,17 +206,23 @@ fn markdown(
                 m.coverage_mismatch_pct,
                 m.holes,
                 m.depth_mean,
-                m.depth_p99
+                m.depth_p99,
+                m.depth_mean_rel,
+                m.off_edge_mean_rel,
+                m.off_edge_p99_rel
             );
         }
         out!(s);
     }
-    out!(s, "## Tetrahedral-mapping distortion (exact tetrahedral reference against the smooth shell)\n");
+    out!(s, "## Mapping distortion (exact reference of each mapping against the smooth shell of the preset's mesh)\n");
     out!(
         s,
-        "| preset | s | subdiv | shell | coverage mismatch % | depth mean | p99 | max | mean / s |"
+        "| preset | mapping | base triangles | s | subdiv | shell | coverage mismatch % | depth mean | p99 | max | mean / s | p99 / s | off edges: mean / s | p99 / s |"
     );
-    out!(s, "|---|---:|---|---|---:|---:|---:|---:|---:|");
+    out!(
+        s,
+        "|---|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     let mut seen = Vec::new();
     for r in results {
         let key = (
@@ -189,6 +231,7 @@ fn markdown(
             r.subdivisions.clone(),
             r.shell,
             r.width,
+            r.shape(),
         );
         if seen.contains(&key) {
             continue;
@@ -197,8 +240,10 @@ fn markdown(
         if let Some(d) = &r.tetra_distortion {
             out!(
                 s,
-                "| {} | {:.4} | {} | {} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                "| {} | {} | {} | {:.4} | {} | {} | {:.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 r.preset,
+                r.shape(),
+                r.base_triangles,
                 r.scale,
                 r.subdivisions,
                 r.shell,
@@ -206,21 +251,30 @@ fn markdown(
                 d.depth_mean,
                 d.depth_p99,
                 d.depth_max,
-                d.depth_mean_rel
+                d.depth_mean_rel,
+                d.depth_p99 / (r.scale.abs() as f64).max(1e-30),
+                d.off_edge_mean_rel,
+                d.off_edge_p99_rel
             );
         }
     }
-    out!(s, "\n![GPU time against error](plot.svg)");
+    out!(
+        s,
+        "\n![GPU time against error vs the exact reference](plot.svg)\n"
+    );
+    out!(s, "![GPU time against error vs the smooth-shell reference (what the mappings approximate)](plot_smooth.svg)");
     s
 }
 
-const COLORS: [&str; 6] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf",
+const COLORS: [&str; 10] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
+    "#7f7f7f", "#bcbd22",
 ];
 
-/// GPU frame time (x, linear) against mean depth error relative to s vs the exact
-/// reference (y, log10), one colour per preset, its Pareto front as a line.
-fn svg(results: &[ConfigResult]) -> String {
+/// GPU frame time (x, linear) against a mean depth error relative to s (y, log10), one
+/// colour per series (preset, and mapping when there are several), its Pareto front as a
+/// line.
+fn svg(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64, y_label: &str) -> String {
     let (w, h, m) = (720.0, 480.0, 60.0);
     let pts: Vec<(f64, f64)> = results
         .iter()
@@ -277,13 +331,14 @@ fn svg(results: &[ConfigResult]) -> String {
         w / 2.0,
         h - 15.0
     );
-    out!(s, "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">mean |Δdepth| / s vs exact reference</text>", h / 2.0, h / 2.0);
-    let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
+    out!(s, "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">{y_label}</text>", h / 2.0, h / 2.0);
+    let labels: Vec<String> = results.iter().map(|r| series(results, r)).collect();
+    let mut presets: Vec<&str> = labels.iter().map(|l| l.as_str()).collect();
     presets.dedup();
     for (ci, p) in presets.iter().enumerate() {
         let color = COLORS[ci % COLORS.len()];
         let idx: Vec<usize> = (0..results.len())
-            .filter(|&i| results[i].preset == *p && pts[i].1 > 0.0 && pts[i].1.is_finite())
+            .filter(|&i| labels[i] == *p && pts[i].1 > 0.0 && pts[i].1.is_finite())
             .collect();
         let group: Vec<(f64, f64)> = idx.iter().map(|&i| pts[i]).collect();
         let mut front: Vec<usize> = pareto(&group).into_iter().map(|k| idx[k]).collect();
@@ -307,12 +362,12 @@ fn svg(results: &[ConfigResult]) -> String {
                 results[i].sampling()
             );
         }
-        out!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 110.0, m + 18.0 * ci as f64, w - m - 92.0, m + 18.0 * ci as f64 + 11.0);
+        out!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 230.0, m + 18.0 * ci as f64, w - m - 212.0, m + 18.0 * ci as f64 + 11.0);
     }
     out!(
         s,
         "<text x=\"{}\" y=\"{}\">filled, dashed: Pareto front</text>",
-        w - m - 150.0,
+        w - m - 230.0,
         m + 18.0 * presets.len() as f64 + 14.0
     );
     s.push_str("</svg>\n");

@@ -15,7 +15,7 @@ use crate::render::frame_loop::FrameLoop;
 use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
 use crate::scene::{presets, Samples, Scene};
-use crate::shell::Shell;
+use crate::shell::{Mapping, Shell};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug)]
@@ -31,6 +31,10 @@ pub struct SweepSpec {
     /// Multipliers of each preset's displacement scale (shell thickness).
     pub scale_factors: Vec<f32>,
     pub uploads: Vec<UploadMode>,
+    /// Mappings of the shell (affine: the paper; smooth: through each prism's smooth shell).
+    pub mappings: Vec<Mapping>,
+    /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
+    pub refine_to: Vec<Option<f32>>,
     pub views: usize,
     pub warmup: usize,
     pub frames: usize,
@@ -51,6 +55,9 @@ pub struct ErrorSummary {
     pub depth_max: f64,
     /// Mean depth error divided by the displacement scale s.
     pub depth_mean_rel: f64,
+    /// Mean and p99 over the pixels away from depth edges (`metrics::OFF_EDGE`), over s.
+    pub off_edge_mean_rel: f64,
+    pub off_edge_p99_rel: f64,
     pub flip_mean: f64,
     pub psnr_db: f64,
 }
@@ -68,6 +75,10 @@ pub struct ConfigResult {
     pub height: u32,
     pub shell: &'static str,
     pub upload: UploadMode,
+    pub mapping: Mapping,
+    /// The refinement tolerance (units of s), when the base mesh was refined.
+    pub refine_to: Option<f32>,
+    pub base_triangles: usize,
     pub tetrahedra: usize,
     pub pt_triangles_mean: f64,
     pub gpu_frame_ms_median: f64,
@@ -81,8 +92,9 @@ pub struct ConfigResult {
     pub fragments_per_covered_pixel: f64,
     pub vs_exact: Option<ErrorSummary>,
     pub vs_smooth: Option<ErrorSummary>,
-    /// Exact tetrahedral reference against the smooth-shell reference: the tetrahedral
-    /// mapping's own distortion (independent of N; repeated per row).
+    /// Exact reference (of this row's mapping and mesh) against the smooth-shell reference
+    /// of the preset's own mesh: the mapping's own distortion (independent of N; repeated
+    /// per row).
     pub tetra_distortion: Option<ErrorSummary>,
 }
 
@@ -93,6 +105,14 @@ impl ConfigResult {
             Samples::Fixed(n) => n.to_string(),
             Samples::Auto => format!("auto/{}", self.max_step),
             Samples::Exact => "exact".into(),
+        }
+    }
+
+    /// The shell's geometry in words: "affine", "smooth", "affine, refined to 0.001".
+    pub fn shape(&self) -> String {
+        match self.refine_to {
+            None => self.mapping.to_string(),
+            Some(e) => format!("{}, refined to {e}", self.mapping),
         }
     }
 }
@@ -112,9 +132,11 @@ pub fn orbit(view: &FrameView, n: usize) -> Vec<FrameView> {
         .collect()
 }
 
+type Images = Vec<(Vec<f32>, image::RgbaImage)>;
+
 struct References {
-    exact: Vec<(Vec<f32>, image::RgbaImage)>,
-    smooth: Vec<(Vec<f32>, image::RgbaImage)>,
+    exact: Images,
+    smooth: Images,
     distortion: ErrorSummary,
 }
 
@@ -130,6 +152,8 @@ fn summarize(
         s.depth_mean += e.mean / n;
         s.depth_p99 += e.p99 / n;
         s.depth_max = s.depth_max.max(e.max);
+        s.off_edge_mean_rel += e.off_edge_mean / n / scale.abs().max(1e-30);
+        s.off_edge_p99_rel += e.off_edge_p99 / n / scale.abs().max(1e-30);
         s.flip_mean += flip / n;
         s.psnr_db += if p.is_finite() { p / n } else { 100.0 / n };
     }
@@ -140,13 +164,20 @@ fn summarize(
 impl SweepSpec {
     /// Configurations the sweep runs (the progress total).
     pub fn configurations(&self) -> usize {
+        let rules = self.sample_rules();
+        let per_mapping: usize = self
+            .mappings
+            .iter()
+            .map(|&m| rules.iter().filter(|(n, _)| supported(*n, m)).count())
+            .sum();
         self.presets.len()
             * self.subdivisions.len().max(1)
             * self.sizes.len()
             * self.loose.len()
             * self.scale_factors.len()
             * self.uploads.len()
-            * self.sample_rules().len()
+            * self.refine_to.len()
+            * per_mapping
     }
 
     /// (samples, max step) of every sampling configuration: each fixed N once, "auto" once
@@ -163,6 +194,12 @@ impl SweepSpec {
         }
         out
     }
+}
+
+/// The exact intersection solves the affine map's quadratic per cell; under the smooth
+/// mapping there is none (the renderer refuses the pair), so the sweep skips it.
+fn supported(samples: Samples, mapping: Mapping) -> bool {
+    !(samples == Samples::Exact && mapping == Mapping::Smooth)
 }
 
 fn scene_variant(
@@ -207,97 +244,125 @@ pub fn run(
                     .iter()
                     .flat_map(|l| spec.scale_factors.iter().map(move |f| (l, f)))
                 {
-                    let scene = scene_variant(name, sub, size, loose, factor)?;
-                    let base = FrameView::from_scene(&scene);
+                    let preset_scene = scene_variant(name, sub, size, loose, factor)?;
+                    let base = FrameView::from_scene(&preset_scene);
                     let views = orbit(&base, spec.views.max(1));
-                    let refs = if spec.errors {
-                        Some(references(device, &scene, &views)?)
+                    // The smooth reference is the preset mesh's smooth shell, whatever
+                    // mapping or refinement a row renders it with.
+                    let smooth_refs = if spec.errors {
+                        Some(smooth_references(device, &preset_scene, &views)?)
                     } else {
                         None
                     };
-                    let mut fl = FrameLoop::new(device, size.0, size.1)?;
-                    // The bench times the whole frame, decomposition included, also where
-                    // a view repeats over its frames.
-                    let options = TetraOptions {
-                        reuse: false,
-                        ..TetraOptions::for_device(device)
-                    };
-                    let mut r = TetraRenderer::for_scene(device, &fl, &scene, options, false)?
-                        .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
-                    for &upload in &spec.uploads {
-                        r.set_upload(upload);
-                        for (n, max_step) in spec.sample_rules() {
-                            let (mut frames, mut tris, mut fs, mut covered) =
-                                (Vec::new(), Vec::new(), Vec::new(), 0usize);
-                            let (mut ex, mut sm) = (Vec::new(), Vec::new());
-                            for (vi, v) in views.iter().enumerate() {
-                                let mut v = *v;
-                                v.samples = n;
-                                v.max_step = max_step;
-                                frames.extend(fl.run(&mut r, &v, spec.warmup, spec.frames)?);
-                                let out = fl.render_one(&mut r, &v)?;
-                                tris.push(r.counts.triangles as f64);
-                                fs.push(
-                                    out.report
-                                        .pass_stats("draw")
-                                        .map_or(0, |s| s.fragment_shader_invocations)
-                                        as f64,
-                                );
-                                covered += out.color.pixels().filter(|p| p[3] > 0).count();
-                                if let Some(refs) = &refs {
-                                    let (d, c) = &refs.exact[vi];
-                                    ex.push((
-                                        depth_error(d, &out.depth, size.0),
-                                        flip_mean(c, &out.color) as f64,
-                                        psnr(c, &out.color),
-                                    ));
-                                    let (d, c) = &refs.smooth[vi];
-                                    sm.push((
-                                        depth_error(d, &out.depth, size.0),
-                                        flip_mean(c, &out.color) as f64,
-                                        psnr(c, &out.color),
-                                    ));
+                    for (&mapping, &refine_to) in spec
+                        .mappings
+                        .iter()
+                        .flat_map(|m| spec.refine_to.iter().map(move |e| (m, e)))
+                    {
+                        let mut scene = preset_scene.clone();
+                        scene.desc.shell.mapping = mapping;
+                        if let Some(e) = refine_to {
+                            scene
+                                .refine(e)
+                                .map_err(|m| Error::input(format!("--refine-to {m}")))?;
+                        }
+                        let refs = match &smooth_refs {
+                            Some(smooth) => Some(references(&scene, &views, smooth.clone())?),
+                            None => None,
+                        };
+                        let mut fl = FrameLoop::new(device, size.0, size.1)?;
+                        // The bench times the whole frame, decomposition included, also where
+                        // a view repeats over its frames.
+                        let options = TetraOptions {
+                            reuse: false,
+                            ..TetraOptions::for_device(device)
+                        };
+                        let mut r = TetraRenderer::for_scene(device, &fl, &scene, options, false)?
+                            .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
+                        for &upload in &spec.uploads {
+                            r.set_upload(upload);
+                            for (n, max_step) in spec.sample_rules() {
+                                if !supported(n, mapping) {
+                                    continue;
                                 }
-                            }
-                            let m =
-                                |f: &dyn Fn(&crate::gpu::timing::FrameReport) -> Option<f64>| {
+                                let (mut frames, mut tris, mut fs, mut covered) =
+                                    (Vec::new(), Vec::new(), Vec::new(), 0usize);
+                                let (mut ex, mut sm) = (Vec::new(), Vec::new());
+                                for (vi, v) in views.iter().enumerate() {
+                                    let mut v = *v;
+                                    v.samples = n;
+                                    v.max_step = max_step;
+                                    frames.extend(fl.run(&mut r, &v, spec.warmup, spec.frames)?);
+                                    let out = fl.render_one(&mut r, &v)?;
+                                    tris.push(r.counts.triangles as f64);
+                                    fs.push(
+                                        out.report
+                                            .pass_stats("draw")
+                                            .map_or(0, |s| s.fragment_shader_invocations)
+                                            as f64,
+                                    );
+                                    covered += out.color.pixels().filter(|p| p[3] > 0).count();
+                                    if let Some(refs) = &refs {
+                                        let (d, c) = &refs.exact[vi];
+                                        ex.push((
+                                            depth_error(d, &out.depth, size.0),
+                                            flip_mean(c, &out.color) as f64,
+                                            psnr(c, &out.color),
+                                        ));
+                                        let (d, c) = &refs.smooth[vi];
+                                        sm.push((
+                                            depth_error(d, &out.depth, size.0),
+                                            flip_mean(c, &out.color) as f64,
+                                            psnr(c, &out.color),
+                                        ));
+                                    }
+                                }
+                                let m = |f: &dyn Fn(
+                                    &crate::gpu::timing::FrameReport,
+                                )
+                                    -> Option<f64>| {
                                     median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
                                 };
-                            let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
-                            let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
-                            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-                            let res = ConfigResult {
-                                preset: name.clone(),
-                                scale: scene.scale(),
-                                samples: n,
-                                max_step,
-                                subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
-                                width: size.0,
-                                height: size.1,
-                                shell: if loose { "loose" } else { "tight" },
-                                upload,
-                                tetrahedra: r.shell.tetrahedra.len(),
-                                pt_triangles_mean: mean(&tris),
-                                gpu_frame_ms_median: frame,
-                                gpu_frame_ms_p95: frame95,
-                                gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
-                                gpu_draw_ms_median: draw,
-                                gpu_draw_ms_p95: draw95,
-                                gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
-                                cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose")).0,
-                                fragment_invocations_mean: mean(&fs),
-                                fragments_per_covered_pixel: fs.iter().sum::<f64>()
-                                    / covered.max(1) as f64,
-                                vs_exact: refs
-                                    .as_ref()
-                                    .map(|_| summarize(&ex, scene.scale() as f64)),
-                                vs_smooth: refs
-                                    .as_ref()
-                                    .map(|_| summarize(&sm, scene.scale() as f64)),
-                                tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
-                            };
-                            progress(&res);
-                            results.push(res);
+                                let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
+                                let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
+                                let mean =
+                                    |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                                let res = ConfigResult {
+                                    preset: name.clone(),
+                                    scale: scene.scale(),
+                                    samples: n,
+                                    max_step,
+                                    subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
+                                    width: size.0,
+                                    height: size.1,
+                                    shell: if loose { "loose" } else { "tight" },
+                                    upload,
+                                    mapping,
+                                    refine_to,
+                                    base_triangles: scene.mesh.triangles.len(),
+                                    tetrahedra: r.shell.tetrahedra.len(),
+                                    pt_triangles_mean: mean(&tris),
+                                    gpu_frame_ms_median: frame,
+                                    gpu_frame_ms_p95: frame95,
+                                    gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
+                                    gpu_draw_ms_median: draw,
+                                    gpu_draw_ms_p95: draw95,
+                                    gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
+                                    cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose")).0,
+                                    fragment_invocations_mean: mean(&fs),
+                                    fragments_per_covered_pixel: fs.iter().sum::<f64>()
+                                        / covered.max(1) as f64,
+                                    vs_exact: refs
+                                        .as_ref()
+                                        .map(|_| summarize(&ex, scene.scale() as f64)),
+                                    vs_smooth: refs
+                                        .as_ref()
+                                        .map(|_| summarize(&sm, scene.scale() as f64)),
+                                    tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
+                                };
+                                progress(&res);
+                                results.push(res);
+                            }
                         }
                     }
                 }
@@ -307,7 +372,16 @@ pub fn run(
     Ok(results)
 }
 
-fn references(device: &Arc<Device>, scene: &Scene, views: &[FrameView]) -> Result<References> {
+fn smooth_references(device: &Arc<Device>, scene: &Scene, views: &[FrameView]) -> Result<Images> {
+    Ok(smooth::render_views(device, scene, views)?
+        .into_iter()
+        .map(|o| (o.depth, o.color))
+        .collect())
+}
+
+/// The exact reference of `scene` (its mapping and mesh) beside the given smooth reference,
+/// and the distortion between them.
+fn references(scene: &Scene, views: &[FrameView], smooth: Images) -> Result<References> {
     let heights = scene
         .heights
         .as_ref()
@@ -321,10 +395,6 @@ fn references(device: &Arc<Device>, scene: &Scene, views: &[FrameView]) -> Resul
             let img = exact.render(v);
             (img.depth, img.color)
         })
-        .collect();
-    let smooth: Vec<_> = smooth::render_views(device, scene, views)?
-        .into_iter()
-        .map(|o| (o.depth, o.color))
         .collect();
     let w = views[0].width;
     let d: Vec<_> = exact

@@ -36,6 +36,13 @@ pub struct BenchArgs {
     pub scale_factors: Vec<f32>,
     #[arg(long, default_value = "staged", value_delimiter = ',', value_enum)]
     pub upload: Vec<UploadMode>,
+    /// Shell mappings: affine (the paper) and/or smooth.
+    #[arg(long, default_value = "affine", value_delimiter = ',', value_enum)]
+    pub mappings: Vec<crate::shell::Mapping>,
+    /// Base-mesh refinement tolerances in units of s ("none": the preset's own mesh), e.g.
+    /// none,0.001.
+    #[arg(long, default_value = "none", value_delimiter = ',', value_parser = parse_refine)]
+    pub refine_to: Vec<Option<f32>>,
     /// Views on the camera orbit.
     #[arg(long, default_value_t = 4)]
     pub views: usize,
@@ -53,6 +60,18 @@ pub struct BenchArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+fn parse_refine(s: &str) -> std::result::Result<Option<f32>, String> {
+    if s == "none" {
+        return Ok(None);
+    }
+    match s.parse::<f32>() {
+        Ok(e) if e.is_finite() && e > 0.0 => Ok(Some(e)),
+        _ => Err(format!(
+            "{s:?}: expected \"none\" or a positive number (units of s)"
+        )),
+    }
 }
 
 /// The sweep `a` describes, every value checked.
@@ -102,6 +121,8 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         ("--shell", loose.is_empty()),
         ("--scale-factors", a.scale_factors.is_empty()),
         ("--upload", a.upload.is_empty()),
+        ("--mappings", a.mappings.is_empty()),
+        ("--refine-to", a.refine_to.is_empty()),
     ] {
         if empty {
             return Err(Error::input(format!("{what} needs at least one value")));
@@ -116,6 +137,8 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         loose,
         scale_factors: a.scale_factors.clone(),
         uploads: a.upload.clone(),
+        mappings: a.mappings.clone(),
+        refine_to: a.refine_to.clone(),
         views: a.views,
         warmup: a.warmup,
         frames: a.frames,
@@ -159,7 +182,7 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
         std::fs::read_to_string(&md).map_err(|e| Error::file(&md, e))?
     );
     println!(
-        "\nwrote {}/results.json, results.csv, report.md, plot.svg in {wall:.0} s",
+        "\nwrote {}/results.json, results.csv, report.md, plot.svg, plot_smooth.svg in {wall:.0} s",
         a.out.display()
     );
     Ok(())

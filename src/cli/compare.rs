@@ -55,9 +55,17 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         "coverage mismatch {:.3} % | holes {} | depth over {} pixels hit in both: mean {:.3e}, p99 {:.3e}, max {:.3e}",
         e.coverage_mismatch_pct, e.holes, e.hit_both, e.mean, e.p99, e.max
     );
+    println!(
+        "off depth edges ({} pixels): mean {:.3e}, p99 {:.3e}",
+        e.off_edge_pixels, e.off_edge_mean, e.off_edge_p99
+    );
     if let Some(s) = args.scale {
         let (m, p, x) = e.relative_to(s);
-        println!("relative to s = {s}: mean {m:.3e}, p99 {p:.3e}, max {x:.3e}");
+        println!(
+            "relative to s = {s}: mean {m:.3e}, p99 {p:.3e}, max {x:.3e}; off depth edges: mean {:.3e}, p99 {:.3e}",
+            e.off_edge_mean / s,
+            e.off_edge_p99 / s
+        );
     }
     if let Some(paths) = &args.images {
         let (ra, tb) = (&paths[0], &paths[1]);

@@ -110,6 +110,14 @@ pub struct SceneArgs {
     /// The paper's [0, 1] shell instead of tight per-vertex bounds.
     #[arg(long)]
     pub loose_shell: bool,
+    /// How points inside a prism map to texture space: "affine" per tetrahedron (the paper)
+    /// or "smooth" (through the prism's smooth shell; overrides the scene).
+    #[arg(long, value_enum)]
+    pub mapping: Option<crate::shell::Mapping>,
+    /// Split base triangles until each one's tetrahedral distortion is at most E·s (the
+    /// alternative to --mapping smooth; see README).
+    #[arg(long, value_name = "E")]
+    pub refine_to: Option<f32>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -193,6 +201,14 @@ pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
         .map_err(|m| Error::input(format!("--{}", m.replace('_', "-"))))?;
     if args.loose_shell {
         scene.desc.shell.loose = true;
+    }
+    if let Some(m) = args.mapping {
+        scene.desc.shell.mapping = m;
+    }
+    if let Some(e) = args.refine_to {
+        scene
+            .refine(e)
+            .map_err(|m| Error::input(format!("--refine-to {m}")))?;
     }
     Ok(scene)
 }

@@ -78,6 +78,9 @@ pub struct FramesArgs {
     /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
     #[arg(long)]
     keep_empty: bool,
+    /// The shell's mapping (default: each preset's own, affine).
+    #[arg(long, value_enum)]
+    mapping: Option<crate::shell::Mapping>,
     /// Also write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -150,6 +153,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
         if let Some(m) = a.max_step {
             desc.render.max_step = m;
+        }
+        if let Some(m) = a.mapping {
+            desc.shell.mapping = m;
         }
         desc.camera = match a.view {
             PerfView::Preset => desc.camera,

@@ -88,7 +88,21 @@ pub struct DepthError {
     pub mean: f64,
     pub p99: f64,
     pub max: f64,
+    /// The same mean and p99 over the pixels away from depth edges (see [`OFF_EDGE`]), and
+    /// how many there are: where one surface lies behind another, a silhouette shifted by a
+    /// fraction of a pixel flips a pixel between the two, and a few such flips (errors of the
+    /// order of the scene) can outweigh every other pixel's error in the mean.
+    pub off_edge_mean: f64,
+    pub off_edge_p99: f64,
+    pub off_edge_pixels: usize,
 }
+
+/// A pixel is off the depth edges when its 3 × 3 neighbourhood is hit in both images and in
+/// each every neighbour's depth is within 2 % of the centre's. Neighbours on one surface
+/// differ by z·(pixel angle)/cos θ: at the presets' 45° field of view over 500 pixels
+/// (1.6e-3 rad) that is 2 % up to cos θ = 0.08 (85° from the normal), so only jumps between
+/// surfaces and the most grazing views count as edges.
+pub const OFF_EDGE: f64 = 0.02;
 
 impl DepthError {
     /// The same figures relative to a length (the displacement scale s).
@@ -144,6 +158,32 @@ pub fn depth_error(reference: &[f32], test: &[f32], width: u32) -> DepthError {
         e.p99 = diffs[((diffs.len() - 1) as f64 * 0.99).round() as usize];
         e.max = last;
     }
+    let w = width as usize;
+    let h = reference.len() / w.max(1);
+    let smooth_at = |img: &[f32], x: usize, y: usize| {
+        let z = img[y * w + x] as f64;
+        z.is_finite()
+            && (y - 1..=y + 1).all(|j| {
+                (x - 1..=x + 1).all(|i| {
+                    let n = img[j * w + i] as f64;
+                    n.is_finite() && (n - z).abs() <= OFF_EDGE * z.abs()
+                })
+            })
+    };
+    let mut off = Vec::new();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            if smooth_at(reference, x, y) && smooth_at(test, x, y) {
+                off.push((reference[y * w + x] as f64 - test[y * w + x] as f64).abs());
+            }
+        }
+    }
+    off.sort_by(f64::total_cmp);
+    e.off_edge_pixels = off.len();
+    if !off.is_empty() {
+        e.off_edge_mean = off.iter().sum::<f64>() / off.len() as f64;
+        e.off_edge_p99 = off[((off.len() - 1) as f64 * 0.99).round() as usize];
+    }
     e
 }
 
@@ -193,6 +233,28 @@ mod tests {
         assert_eq!(d.hit_both, 2);
         assert_eq!(d.coverage_mismatch_pct, 50.0);
         assert!((d.mean - 0.25).abs() < 1e-12 && (d.max - 0.5).abs() < 1e-12);
+    }
+
+    /// A depth edge (a near square over a far plane) shifted by one pixel: the pixels it
+    /// flips dominate the mean but not the off-edge mean, which still sees the small error
+    /// everywhere else.
+    #[test]
+    fn off_edge_error_leaves_out_flipped_silhouette_pixels() {
+        let (w, h) = (16usize, 16usize);
+        let img = |edge: usize, bias: f32| -> Vec<f32> {
+            (0..w * h)
+                .map(|i| if i % w < edge { 1.0 + bias } else { 5.0 + bias })
+                .collect()
+        };
+        let d = depth_error(&img(8, 0.0), &img(9, 1e-3), w as u32);
+        assert!(
+            d.mean > 0.2,
+            "the flipped column dominates the mean: {}",
+            d.mean
+        );
+        assert!((d.off_edge_mean - 1e-3).abs() < 1e-6, "{}", d.off_edge_mean);
+        // Columns 7..=9 touch an edge in one image or the other, and the border is left out.
+        assert_eq!(d.off_edge_pixels, (w - 2 - 3) * (h - 2));
     }
 
     #[test]

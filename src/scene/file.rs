@@ -276,6 +276,18 @@ pub struct ShellDesc {
     pub loose: bool,
     /// Smallest hmax − hmin at a vertex, in height units (keeps tetrahedra non-degenerate).
     pub min_thickness: f32,
+    /// "affine" (the paper: affine per tetrahedron) or "smooth" (through each prism's
+    /// smooth shell, interpolated and normalised normals).
+    #[serde(skip_serializing_if = "is_affine")]
+    pub mapping: crate::shell::Mapping,
+    /// Split base triangles whose tetrahedral distortion exceeds this many s (see
+    /// `shell::refine`); the alternative to the smooth mapping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine_to: Option<f32>,
+}
+
+fn is_affine(m: &crate::shell::Mapping) -> bool {
+    *m == crate::shell::Mapping::Affine
 }
 
 impl Default for ShellDesc {
@@ -283,6 +295,8 @@ impl Default for ShellDesc {
         Self {
             loose: false,
             min_thickness: 0.01,
+            mapping: crate::shell::Mapping::Affine,
+            refine_to: None,
         }
     }
 }
@@ -318,6 +332,10 @@ pub const BUILTIN_ASSETS: &[(&str, &[u8])] = &[
         "bluemarble_1024x512.png",
         include_bytes!("../../assets/bluemarble_1024x512.png"),
     ),
+    (
+        "torus_coarse.obj",
+        include_bytes!("../../assets/torus_coarse.obj"),
+    ),
 ];
 
 /// A scene ready to render.
@@ -329,6 +347,8 @@ pub struct Scene {
     pub mesh_fixes: MeshFixes,
     pub heights: Option<HeightMap>,
     pub texture: Option<image::RgbaImage>,
+    /// What `[shell] refine_to` did to the base mesh.
+    pub refinement: Option<crate::shell::refine::RefineStats>,
 }
 
 impl Scene {
@@ -337,6 +357,37 @@ impl Scene {
     }
     pub fn scale(&self) -> f32 {
         self.desc.displacement.as_ref().map_or(0.0, |d| d.scale)
+    }
+
+    /// Splits the base triangles whose tetrahedral distortion exceeds `tolerance`·s
+    /// (`shell::refine`) and records it in `desc.shell.refine_to` and `refinement`.
+    /// Without displacement there is nothing to refine.
+    pub fn refine(&mut self, tolerance: f32) -> Result<(), String> {
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(format!(
+                "{tolerance} must be a positive number (a distortion in units of s)"
+            ));
+        }
+        let Some(heights) = &self.heights else {
+            return Ok(());
+        };
+        let sh = &self.desc.shell;
+        let (mesh, stats) = crate::shell::refine::refine(
+            &self.mesh,
+            heights,
+            self.scale(),
+            crate::shell::ShellOptions {
+                loose: sh.loose,
+                min_thickness: sh.min_thickness,
+                mapping: crate::shell::Mapping::Affine,
+            },
+            tolerance,
+            MAX_TRIANGLES,
+        );
+        self.mesh = mesh;
+        self.desc.shell.refine_to = Some(tolerance);
+        self.refinement = Some(stats);
+        Ok(())
     }
 }
 
@@ -486,6 +537,16 @@ impl SceneDesc {
             mesh_fixes: fixes,
             heights,
             texture,
+            refinement: None,
+        })
+        .and_then(|mut scene| match self.shell.refine_to {
+            Some(e) => {
+                scene
+                    .refine(e)
+                    .map_err(|m| invalid("[shell] refine_to", m))?;
+                Ok(scene)
+            }
+            None => Ok(scene),
         })
     }
 
@@ -547,7 +608,10 @@ impl SceneDesc {
                     .path
                     .as_ref()
                     .ok_or("kind = \"obj\" needs path = \"FILE.obj\"")?;
-                obj::load_obj(&base.join(p)).map_err(|e| e.to_string())?
+                match resolve(p, base)? {
+                    Ok(bytes) => obj::load_obj_bytes(bytes, p).map_err(|e| e.to_string())?,
+                    Err(path) => obj::load_obj(&path).map_err(|e| e.to_string())?,
+                }
             }
         })
     }

@@ -25,18 +25,24 @@ pub enum ObjError {
 /// the image while our v runs down from the first image row, so v = 1 − vt.
 pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let p = path.display().to_string();
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
     // tobj reads lines as UTF-8 and reports anything else as a bare "read error"; read the
     // file first so that a missing or binary file gets a message that says so.
     let bytes = std::fs::read(path).map_err(|e| ObjError::Load {
         path: p.clone(),
         message: e.to_string(),
     })?;
-    if std::str::from_utf8(&bytes).is_err() || bytes.contains(&0) {
+    load_obj_bytes(&bytes, &p)
+}
+
+/// [`load_obj`] of bytes already read (`name` for messages): built-in assets.
+pub fn load_obj_bytes(bytes: &[u8], name: &str) -> Result<Mesh, ObjError> {
+    let p = name.to_string();
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    if std::str::from_utf8(bytes).is_err() || bytes.contains(&0) {
         return Err(ObjError::Load {
             path: p,
             message: "not a text OBJ file (binary data; OBJ is plain text: v, vt, vn, f lines)"
@@ -44,7 +50,7 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
         });
     }
     let (models, _materials) =
-        tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &options, |_| {
+        tobj::load_obj_buf(&mut std::io::Cursor::new(bytes), &options, |_| {
             // Materials are not used; a missing .mtl is no error.
             Ok(Default::default())
         })

@@ -16,6 +16,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("crater", "flat plane with a real terrain DEM (Jacksboro fault, matplotlib sample data; paper Fig. 9)"),
     ("head", "cylinder with a Cyberware laser head scan (paul, inventor-data; paper Fig. 8)"),
     ("earth", "sphere with ETOPO5 heights ×25 and the Blue Marble texture (paper Figs. 10, 11)"),
+    ("torus", "coarse OBJ torus (256 triangles) with thick sine relief: the smooth mapping's test case"),
 ];
 
 fn camera(eye: [f32; 3], target: [f32; 3], near: f32) -> Camera {
@@ -129,6 +130,27 @@ fn preset_desc(name: &str) -> Option<SceneDesc> {
             });
             d
         }
+        // Shell thickness 0.12 on a tube of radius 0.35 (34 %), normals 22.5° apart around the
+        // ring and 45° around the tube: where the affine mapping's distortion is largest.
+        "torus" => base(
+            MeshDesc {
+                kind: MeshKind::Obj,
+                size: None,
+                subdivisions: None,
+                path: Some("@assets/torus_coarse.obj".into()),
+                top: None,
+            },
+            Some(DisplacementDesc {
+                map: None,
+                procedural: Some("sine".into()),
+                resolution: Some(256),
+                param: Some(3.0),
+                scale: 0.12,
+                wrap: Wrap::Repeat,
+                channel: None,
+            }),
+            camera([1.9, 1.7, 2.3], [0.0, 0.0, 0.0], 0.01),
+        ),
         _ => return None,
     })
 }

@@ -79,3 +79,21 @@ pub fn thicken(lo: f32, hi: f32, t: f32) -> (f32, f32) {
     }
     (a.max(0.0), b.min(1.0))
 }
+
+/// Widens every vertex's bounds by the largest `bulge` (height units) of the prisms around
+/// it, per welded id (seam duplicates keep equal bounds, so side faces stay shared): the
+/// smooth mapping's surface then stays inside the tetrahedra.
+pub fn widen(mesh: &Mesh, bounds: &mut [(f32, f32)], bulge: &[f32]) {
+    let ids = crate::scene::mesh::weld_count(&mesh.weld);
+    let mut per_id = vec![0f32; ids];
+    for (t, &b) in mesh.triangles.iter().zip(bulge) {
+        for &i in t {
+            let w = &mut per_id[mesh.weld[i as usize] as usize];
+            *w = w.max(b);
+        }
+    }
+    for (b, &w) in bounds.iter_mut().zip(&mesh.weld) {
+        let g = per_id[w as usize];
+        *b = (b.0 - g, b.1 + g);
+    }
+}

@@ -3,7 +3,11 @@
 
 pub mod bounds;
 pub mod frame;
+pub mod mapping;
+pub mod refine;
 pub mod tetra;
+
+pub use mapping::{Mapping, Prism};
 
 use std::time::Instant;
 
@@ -26,6 +30,8 @@ pub struct ShellOptions {
     pub loose: bool,
     /// Smallest hmax − hmin per vertex, in height units.
     pub min_thickness: f32,
+    /// How points inside a prism map to texture space (see `mapping`).
+    pub mapping: Mapping,
 }
 
 impl Default for ShellOptions {
@@ -33,6 +39,7 @@ impl Default for ShellOptions {
         Self {
             loose: false,
             min_thickness: 0.01,
+            mapping: Mapping::Affine,
         }
     }
 }
@@ -64,6 +71,13 @@ pub struct Shell {
     /// solves h = D as a plane.
     pub flat: Vec<f32>,
     pub bounds: Vec<(f32, f32)>,
+    /// The base triangles (one prism each) and, per tetrahedron, its prism.
+    pub prisms: Vec<Prism>,
+    pub prism_of: Vec<u32>,
+    /// Per prism: how far (height units) the smooth shell can lie outside its tetrahedra
+    /// (`Prism::bulge`; the bounds are widened by it under the smooth mapping).
+    pub bulge: Vec<f32>,
+    pub mapping: Mapping,
     /// The requested displacement scale s (shading, and σ = sign(s) of the hit rule).
     pub scale: f32,
     /// The scale the vertices were built with (= s unless |s| is below the f32 floor).
@@ -138,24 +152,57 @@ impl Shell {
         let start = Instant::now();
         let n = mesh.vertex_count();
         let geometric = geometric_scale(scale, mesh);
-        let bounds = if options.loose {
+        let mut bounds = if options.loose {
             vec![(-bounds::BOUND_MARGIN, 1.0 + bounds::BOUND_MARGIN); n]
         } else {
             bounds::tight_bounds(mesh, heights, options.min_thickness)
         };
-        let mut vertices = Vec::with_capacity(2 * n);
-        for top in [false, true] {
-            for i in 0..n {
-                let h = if top { bounds[i].1 } else { bounds[i].0 };
-                let uv = mesh.uvs[i];
-                vertices.push(ShellVertex {
-                    position: mesh.positions[i] + mesh.normals[i] * (geometric * h),
-                    tex: Vec3::new(uv.x, uv.y, h),
-                });
+        let prisms: Vec<Prism> = mesh
+            .triangles
+            .iter()
+            .map(|t| Prism {
+                p: t.map(|i| mesh.positions[i as usize]),
+                n: t.map(|i| mesh.normals[i as usize]),
+                uv: t.map(|i| mesh.uvs[i as usize]),
+            })
+            .collect();
+        let shell_vertices = |bounds: &[(f32, f32)]| {
+            let mut vertices = Vec::with_capacity(2 * n);
+            for top in [false, true] {
+                for (i, &(lo, hi)) in bounds.iter().enumerate().take(n) {
+                    let h = if top { hi } else { lo };
+                    let uv = mesh.uvs[i];
+                    vertices.push(ShellVertex {
+                        position: mesh.positions[i] + mesh.normals[i] * (geometric * h),
+                        tex: Vec3::new(uv.x, uv.y, h),
+                    });
+                }
+            }
+            vertices
+        };
+        let mut vertices = shell_vertices(&bounds);
+        let bulge: Vec<f32> = if options.mapping == Mapping::Smooth {
+            let tets = tetra::split_prisms(mesh, &vertices);
+            let bulge =
+                mapping::measured_bulge(mesh, &prisms, &vertices, &tets, &bounds, geometric);
+            bounds::widen(mesh, &mut bounds, &bulge);
+            vertices = shell_vertices(&bounds);
+            bulge
+        } else {
+            vec![0.0; prisms.len()]
+        };
+        let tetrahedra = tetra::split_prisms(mesh, &vertices);
+        // Three tetrahedra per prism, in triangle order.
+        let prism_of: Vec<u32> = (0..tetrahedra.len() as u32).map(|k| k / 3).collect();
+        let mut flat = flat_heights(&vertices, &tetrahedra, heights);
+        if options.mapping == Mapping::Smooth {
+            // Over a curved prism h = c is not a plane under the smooth map.
+            for (f, &p) in flat.iter_mut().zip(&prism_of) {
+                if !prisms[p as usize].is_flat() {
+                    *f = -1.0;
+                }
             }
         }
-        let tetrahedra = tetra::split_prisms(mesh, &vertices);
-        let flat = flat_heights(&vertices, &tetrahedra, heights);
         let volume = tetrahedra
             .iter()
             .map(|t| tetra::signed_volume(&vertices, t) as f64)
@@ -180,6 +227,10 @@ impl Shell {
             tetrahedra,
             flat,
             bounds,
+            prisms,
+            prism_of,
+            bulge,
+            mapping: options.mapping,
             scale,
             geometric_scale: geometric,
             stats,
@@ -199,6 +250,7 @@ impl Shell {
             ShellOptions {
                 loose: s.loose,
                 min_thickness: s.min_thickness,
+                mapping: s.mapping,
             },
         );
         if let Some(tol) = drop_empty {
@@ -232,6 +284,10 @@ impl Shell {
             vertices,
             frames,
             flat: vec![-1.0; tetrahedra.len()],
+            prisms: Vec::new(),
+            prism_of: vec![0; tetrahedra.len()],
+            bulge: Vec::new(),
+            mapping: Mapping::Affine,
             tetrahedra,
             scale: 1.0,
             geometric_scale: 1.0,
@@ -252,21 +308,40 @@ impl Shell {
         let before = self.tetrahedra.len();
         let vertices = &self.vertices;
         let positive = self.geometric_scale >= 0.0;
+        let smooth = self.mapping == Mapping::Smooth;
+        let (w, h) = (heights.width as f32, heights.height as f32);
         let keep: Vec<bool> = self
             .tetrahedra
             .iter()
-            .map(|t| {
+            .zip(&self.prism_of)
+            .map(|(t, &p)| {
                 let tex = t.map(|i| vertices[i as usize].tex);
                 let (mut lo, mut hi) = (tex[0], tex[0]);
                 for x in &tex[1..] {
                     lo = lo.min(*x);
                     hi = hi.max(*x);
                 }
-                let (dmin, dmax) = pyramid.bilinear_bounds(lo.x, hi.x, lo.y, hi.y);
-                let (outside, deep_inside) = if positive {
-                    (lo.z > dmax, hi.z < dmin - entry_tolerance)
+                // Under the smooth map a point's h differs from the affine one by up to the
+                // prism's bulge.
+                let slack = if smooth { self.bulge[p as usize] } else { 0.0 };
+                let (lo, hi) = (lo.z - slack, hi.z + slack);
+                // And its uv moves off the affine one a little (the bulge's tangential
+                // part): two texels of margin.
+                let (mu, mv) = if smooth {
+                    (2.0 / w, 2.0 / h)
                 } else {
-                    (hi.z < dmin, lo.z > dmax + entry_tolerance)
+                    (0.0, 0.0)
+                };
+                let (dmin, dmax) = pyramid.bilinear_bounds(
+                    tex.iter().map(|t| t.x).fold(f32::INFINITY, f32::min) - mu,
+                    tex.iter().map(|t| t.x).fold(f32::NEG_INFINITY, f32::max) + mu,
+                    tex.iter().map(|t| t.y).fold(f32::INFINITY, f32::min) - mv,
+                    tex.iter().map(|t| t.y).fold(f32::NEG_INFINITY, f32::max) + mv,
+                );
+                let (outside, deep_inside) = if positive {
+                    (lo > dmax, hi < dmin - entry_tolerance)
+                } else {
+                    (hi < dmin, lo > dmax + entry_tolerance)
                 };
                 !(outside || deep_inside)
             })
@@ -275,6 +350,8 @@ impl Shell {
         self.tetrahedra.retain(|_| *k.next().unwrap_or(&true));
         let mut k = keep.iter();
         self.flat.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.prism_of.retain(|_| *k.next().unwrap_or(&true));
         let dropped = before - self.tetrahedra.len();
         self.stats.empty_dropped = dropped;
         dropped

@@ -128,14 +128,17 @@ impl TetraRenderer {
         first: &FrameView,
         options: TetraOptions,
     ) -> crate::Result<Self> {
-        // Static: the tetrahedron table (288 B each), the height map (16 B a texel, with its
-        // mips 4/3 of that); per frame in flight: at most 5 vertices of 72 B and 12 indices
-        // of 4 B per tetrahedron, staged and copied (twice).
+        // Static: the tetrahedron table (304 B each), the prism table (144 B each), the
+        // height map (16 B a texel, with its mips 4/3 of that); per frame in flight: at most
+        // 5 vertices of 80 B and 12 indices of 4 B per tetrahedron, staged and copied (twice).
         let tets = shell.tetrahedra.len() as u64;
         let texels = heights.width as u64 * heights.height as u64;
         let frames_in_flight = frames.ring.frames_in_flight() as u64;
         device.check_budget(
-            tets * 288 + texels * 16 * 4 / 3 + frames_in_flight * 2 * tets * (5 * 72 + 12 * 4),
+            tets * 304
+                + shell.prisms.len() as u64 * 144
+                + texels * 16 * 4 / 3
+                + frames_in_flight * 2 * tets * (5 * 80 + 12 * 4),
             &format!("a shell of {tets} tetrahedra"),
         )?;
         let resources = TetraResources::new(device, &shell, heights, color)?;
@@ -147,13 +150,15 @@ impl TetraRenderer {
             resources.raycast_layout.raw(),
         );
         let early_out = options.early_out && device.features.fragment_stores_and_atomics;
-        Self::check_exact(&resources, first)?;
+        let smooth = shell.mapping == crate::shell::Mapping::Smooth;
+        Self::check_exact(&resources, first, smooth)?;
         let bump = heights.data.iter().any(|&d| d != heights.data[0]);
         pipelines.get(RaycastVariant::for_view(
             first,
             early_out,
             heights.wrap,
             bump,
+            smooth,
         ))?;
         let gbuffer = GBuffer::new(
             device,
@@ -196,11 +201,26 @@ impl TetraRenderer {
         })
     }
 
-    /// The exact intersection needs the cell pyramid, which very wide clamped maps lack.
-    fn check_exact(resources: &TetraResources, view: &FrameView) -> Result<(), GpuError> {
-        match (&resources.exact_unavailable, view.samples) {
-            (Some(why), crate::scene::Samples::Exact) => Err(GpuError::Limit(why.clone())),
-            _ => Ok(()),
+    /// The exact intersection needs the cell pyramid, which very wide clamped maps lack, and
+    /// the affine mapping (it walks a straight line through texture space).
+    fn check_exact(
+        resources: &TetraResources,
+        view: &FrameView,
+        smooth: bool,
+    ) -> Result<(), GpuError> {
+        if view.samples != crate::scene::Samples::Exact {
+            return Ok(());
+        }
+        if smooth {
+            return Err(GpuError::Limit(
+                "the exact intersection walks straight lines through texture space, which \
+                 only the affine mapping gives: use --mapping affine with --intersect exact"
+                    .into(),
+            ));
+        }
+        match &resources.exact_unavailable {
+            Some(why) => Err(GpuError::Limit(why.clone())),
+            None => Ok(()),
         }
     }
 
@@ -266,12 +286,14 @@ impl Renderer for TetraRenderer {
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()> {
         self.current = None;
-        Self::check_exact(&self.resources, view)?;
+        let smooth = self.shell.mapping == crate::shell::Mapping::Smooth;
+        Self::check_exact(&self.resources, view, smooth)?;
         let pipelines = self.pipelines.get(RaycastVariant::for_view(
             view,
             self.early_out,
             self.wrap,
             self.bump,
+            smooth,
         ))?;
         self.reused = false;
         let emitted = if self.probe {

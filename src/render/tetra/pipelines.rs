@@ -27,6 +27,8 @@ pub struct RaycastVariant {
     pub repeat: (bool, bool),
     /// Bump-mapped normals; off for a constant map, whose gradients are all 0.
     pub bump: bool,
+    /// The smooth mapping (each sample through its prism's smooth shell).
+    pub smooth: bool,
 }
 
 impl RaycastVariant {
@@ -36,6 +38,7 @@ impl RaycastVariant {
         early_out: bool,
         wrap: crate::scene::heightmap::Wrap,
         bump: bool,
+        smooth: bool,
     ) -> Self {
         let (samples, max_step_1024, max_samples) = match view.samples {
             crate::scene::Samples::Fixed(n) => (n.max(1), 0, 0),
@@ -54,10 +57,16 @@ impl RaycastVariant {
             exact: view.samples == crate::scene::Samples::Exact,
             repeat: (wrap.repeats_u(), wrap.repeats_v()),
             bump,
+            smooth,
         }
     }
 
     fn label(&self) -> String {
+        let mapping = if self.smooth { ", smooth mapping" } else { "" };
+        format!("{}{mapping}", self.sampling())
+    }
+
+    fn sampling(&self) -> String {
         if self.exact {
             "exact".into()
         } else if self.samples == 0 {
@@ -118,6 +127,7 @@ impl TetraPipelines {
             (5, variant.repeat.0 as u32),
             (6, variant.repeat.1 as u32),
             (7, variant.bump as u32),
+            (9, variant.smooth as u32),
         ];
         let (device, frame, texture, tet) = (
             &self.device,

@@ -11,10 +11,11 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
-use crate::layout::{TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
+use crate::layout::{PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
-use crate::shell::{tetra, Shell};
+use crate::shell::{tetra, Prism, Shell};
+use glam::Vec3;
 
 pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
     let m = |r: bool| {
@@ -29,8 +30,11 @@ pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
 
 /// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
 /// the shading frames of its four vertices).
-pub fn tet_data(shell: &Shell, t: &[u32; 4]) -> TetData {
-    let mut d = TetData::default();
+pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32) -> TetData {
+    let mut d = TetData {
+        meta: [prism, 0, 0, 0],
+        ..Default::default()
+    };
     if let Some(g) = tetra::geometry(&shell.vertices, t) {
         for (m, p) in g.planes.iter().enumerate() {
             d.planes[m] = p.as_vec4().into();
@@ -49,6 +53,29 @@ pub fn tet_data(shell: &Shell, t: &[u32; 4]) -> TetData {
     d
 }
 
+/// The smooth mapping's table entry of one prism (see [`PrismData`]).
+pub fn prism_data(p: &Prism, geometric_scale: f32) -> PrismData {
+    let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
+    let (uv0, uv1) = (p.uv[0] - p.uv[2], p.uv[1] - p.uv[2]);
+    let det = uv0.x * uv1.y - uv0.y * uv1.x;
+    let inv = if det != 0.0 {
+        [uv1.y / det, -uv1.x / det, -uv0.y / det, uv0.x / det]
+    } else {
+        [0.0; 4] // degenerate uv: the affine estimate's b falls back to vertex 2
+    };
+    PrismData {
+        p2: v4(p.p[2], geometric_scale),
+        e0: v4(p.p[0] - p.p[2], 0.0),
+        e1: v4(p.p[1] - p.p[2], 0.0),
+        n2: v4(p.n[2], if p.is_flat() { 1.0 } else { 0.0 }),
+        f0: v4(p.n[0] - p.n[2], 0.0),
+        f1: v4(p.n[1] - p.n[2], 0.0),
+        uv: [p.uv[2].x, p.uv[2].y, uv0.x, uv0.y],
+        uv_e1: [uv1.x, uv1.y, 0.0, 0.0],
+        uv_inv: inv,
+    }
+}
+
 pub struct TetraResources {
     /// The renderer's own copy of the frame set layout (identically defined, so compatible
     /// with every frame ring's sets): pipelines built later never depend on a ring's life.
@@ -63,6 +90,7 @@ pub struct TetraResources {
     pub exact_unavailable: Option<String>,
     pub color: Texture,
     _tet_table: Buffer,
+    _prism_table: Buffer,
 }
 
 impl TetraResources {
@@ -157,8 +185,23 @@ impl TetraResources {
         let table: Vec<TetData> = shell
             .tetrahedra
             .iter()
-            .map(|t| tet_data(shell, t))
+            .zip(&shell.prism_of)
+            .map(|(t, &p)| tet_data(shell, t, p))
             .collect();
+        let mut prisms: Vec<PrismData> = shell
+            .prisms
+            .iter()
+            .map(|p| prism_data(p, shell.geometric_scale))
+            .collect();
+        if prisms.is_empty() {
+            prisms.push(PrismData::default()); // a shell from parts: never read (affine)
+        }
+        let prism_table = Buffer::with_data(
+            device,
+            bytemuck::cast_slice(&prisms),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "prism table",
+        )?;
         let tet_table = Buffer::with_data(
             device,
             bytemuck::cast_slice(&table),
@@ -185,6 +228,7 @@ impl TetraResources {
         sets.write_image(0, 2, height_only.view(), height_only.sampler());
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
         sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
+        sets.write_buffer(1, 2, vk::DescriptorType::STORAGE_BUFFER, prism_table.raw());
         Ok(Self {
             frame_layout,
             texture_layout,
@@ -196,6 +240,7 @@ impl TetraResources {
             exact_unavailable,
             color,
             _tet_table: tet_table,
+            _prism_table: prism_table,
         })
     }
 
