@@ -224,3 +224,49 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `render --frames N --csv F`: one CSV row per timed frame (a header and N rows, every row as
+/// wide as the header), the median/p5/p95 line printed; --csv without --frames is a user error.
+#[test]
+fn render_writes_every_timed_frame_as_csv() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("frames.csv");
+    let png = dir.join("f.png");
+    let out = tetradisp()
+        .args([
+            "--validate",
+            "render",
+            "--preset",
+            "crater",
+            "--size",
+            "48x48",
+        ])
+        .args(["--no-reuse", "--frames", "5", "--csv"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&png)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("over 5 frames: gpu frame "), "{stdout}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<usize> = text.lines().map(|l| l.split(',').count()).collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    assert!(rows.iter().all(|&n| n == rows[0]), "{text}");
+    assert!(text.lines().next().unwrap().contains("gpu frame/draw ms"));
+    assert!(text.contains("frame/draw fragment_shader_invocations"));
+    let refused = tetradisp()
+        .args(["render", "--preset", "crater", "--csv"])
+        .arg(dir.join("x.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--frames"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,6 +1,7 @@
 //! Benchmarks: the frame loop with a sweep around it. Not tests: they report, they assert
 //! nothing about speed.
 
+pub mod distribution;
 pub mod perf;
 pub mod report;
 pub mod soak;

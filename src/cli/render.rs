@@ -53,6 +53,13 @@ pub struct RenderArgs {
     /// Frames rendered before the reported one (shader JIT and first-touch memory settle).
     #[arg(long, default_value_t = 3)]
     pub warmup: usize,
+    /// Timed frames after the warm-up: their median, p5 and p95 per scope are printed (the
+    /// image is the frame after them).
+    #[arg(long, default_value_t = 0)]
+    pub frames: usize,
+    /// Every timed frame's scopes and pipeline statistics as CSV (needs --frames ≥ 1).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     pub dump_scene: bool,
@@ -121,13 +128,27 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     if let Some(p) = &args.report {
         output::check(p, Kind::Json, "--report")?;
     }
+    if let Some(p) = &args.csv {
+        if args.frames == 0 {
+            return Err(Error::input(
+                "--csv writes the timed frames: give --frames N (N ≥ 1)",
+            ));
+        }
+        output::check(p, Kind::Csv, "--csv")?;
+    }
     let view = FrameView::from_scene(&scene);
     let device = cli.device()?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
     let mut renderer = make_renderer(&device, &frames, &scene, args)?;
     frames.run(renderer.as_mut(), &view, 0, args.warmup)?;
+    let timed = frames.run(renderer.as_mut(), &view, 0, args.frames)?;
     let out = frames.render_one(renderer.as_mut(), &view)?;
     let mut files = Outputs::default();
+    if let Some(p) = &args.csv {
+        let tmp = files.temp(p);
+        std::fs::write(&tmp, crate::bench::distribution::csv(&timed))
+            .map_err(|e| Error::file(p, format!("writing: {e}")))?;
+    }
     image_io::write_png(&files.temp(&output), &out.color)?;
     if let Some(p) = &args.depth_out {
         image_io::write_pfm(&files.temp(p), view.width, view.height, &out.depth)?;
@@ -143,5 +164,8 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     check_validation(&device)?;
     files.commit()?;
     println!("{}", out.report);
+    if !timed.is_empty() {
+        println!("{}", crate::bench::distribution::summary(&timed));
+    }
     Ok(())
 }
