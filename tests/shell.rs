@@ -66,7 +66,8 @@ fn check_shell(mesh: &Mesh, shell: &Shell, u_period: Option<f64>) {
     }
     // Conforming faces: every face is shared by at most two tetrahedra, and exactly the
     // prism-internal faces and the side-quad halves of interior edges are shared.
-    let mut faces: HashMap<[(u32, bool); 3], Vec<(usize, [u32; 3])>> = HashMap::new();
+    type Face = [(u32, bool); 3];
+    let mut faces: HashMap<Face, Vec<(usize, [u32; 3])>> = HashMap::new();
     for (ti, t) in shell.tetrahedra.iter().enumerate() {
         for skip in 0..4 {
             let f: Vec<u32> = (0..4).filter(|&i| i != skip).map(|i| t[i]).collect();

@@ -215,6 +215,9 @@ fn to_3d(s: f64, wa: f32, wb: f32) -> f32 {
 
 /// Writes the class's `vertices()` vertices into `out` and its `3 × triangles()` indices
 /// (offset by `base`, the index of `out[0]` in the whole draw) into `indices`.
+// The hot path of the decomposition: the slices and the base are what the parallel writer
+// hands each tetrahedron; bundling them in a struct per call would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn emit(
     shell: &Shell,
     ti: u32,

@@ -228,7 +228,7 @@ pub fn check_samples(n: u32) -> Result<u32, String> {
 
 /// The one check of the adaptive sampling's parameters.
 pub fn check_adaptive(max_step: f32, max_samples: u32) -> Result<(), String> {
-    if !(max_step.is_finite() && max_step >= 1.0 / 64.0 && max_step <= 1e4) {
+    if !(max_step.is_finite() && (1.0 / 64.0..=1e4).contains(&max_step)) {
         return Err(format!(
             "max_step = {max_step} must lie within 1/64..=1e4 texels"
         ));

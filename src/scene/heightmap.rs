@@ -256,10 +256,13 @@ impl HeightMap {
     }
 }
 
+/// One pyramid level: its width, height and (min, max) per block.
+type Level = (u32, u32, Vec<(f32, f32)>);
+
 /// Mip-style pyramid: level k holds min and max over 2^k × 2^k texel blocks. Rectangle
 /// queries descend only where a block is partly covered, so the answer is exact.
 pub struct MinMaxPyramid {
-    levels: Vec<(u32, u32, Vec<(f32, f32)>)>,
+    levels: Vec<Level>,
     width: u32,
     height: u32,
     wrap: Wrap,
