@@ -73,12 +73,17 @@ impl FrameView {
         // A view-space point at depth z is z · (ndc.x / P00, ndc.y / P11, −1), with ndc
         // affine in the framebuffer position; the view matrix is rigid, so its inverse
         // rotation is the transpose.
-        let inv_rot = glam::Mat3::from_mat4(view).transpose();
-        let (w, h) = (self.width as f32, self.height as f32);
-        let ray_at = |x: f32, y: f32| {
-            let ndc = glam::Vec2::new(x / w * 2.0 - 1.0, y / h * 2.0 - 1.0);
-            inv_rot * glam::Vec3::new(ndc.x / proj.x_axis.x, ndc.y / proj.y_axis.y, -1.0)
-        };
+        // ray(x, y) = R⁻¹ ((2x/w − 1)/P00, (2y/h − 1)/P11, −1) is affine in (x, y): its
+        // origin and per-pixel steps are taken term by term in f64. (As differences of two
+        // f32 rays, ray(1, 0) − ray(0, 0), the steps lost ~1e-4 of themselves to
+        // cancellation, and 1000 steps across the image moved the smooth mapping's world
+        // points sideways: a depth error growing with the image size, 2e-3·s at 1000².)
+        let inv_rot = glam::DMat3::from_mat4(view.as_dmat4()).transpose();
+        let (w, h) = (self.width as f64, self.height as f64);
+        let (p00, p11) = (proj.x_axis.x as f64, proj.y_axis.y as f64);
+        let ray_origin = inv_rot * glam::DVec3::new(-1.0 / p00, -1.0 / p11, -1.0);
+        let ray_dx = inv_rot * glam::DVec3::new(2.0 / (w * p00), 0.0, 0.0);
+        let ray_dy = inv_rot * glam::DVec3::new(0.0, 2.0 / (h * p11), 0.0);
         FrameUniforms {
             view: view.to_cols_array_2d(),
             proj: proj.to_cols_array_2d(),
@@ -119,9 +124,9 @@ impl FrameView {
                 self.texture_uv.map_or(0.0, |_| 1.0),
             ],
             texture_uv: self.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]),
-            ray_origin: ray_at(0.0, 0.0).extend(0.0).into(),
-            ray_dx: (ray_at(1.0, 0.0) - ray_at(0.0, 0.0)).extend(0.0).into(),
-            ray_dy: (ray_at(0.0, 1.0) - ray_at(0.0, 0.0)).extend(0.0).into(),
+            ray_origin: ray_origin.as_vec3().extend(0.0).into(),
+            ray_dx: ray_dx.as_vec3().extend(0.0).into(),
+            ray_dy: ray_dy.as_vec3().extend(0.0).into(),
         }
     }
 }
@@ -136,4 +141,49 @@ pub trait Renderer {
     /// The frame's rendering into `target` (colour and depth), after `prepare`: the
     /// renderer opens and closes its own passes (a deferred one needs more than one).
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, view: &FrameView);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FrameView;
+
+    /// The shader's ray, origin + x·step_x + y·step_y from the uniforms (in f32, as the GPU
+    /// evaluates it), against the f64 camera ray through the same pixel centre, over a
+    /// 1000² image's corners and centre. Bound: a few f32 ulps of the unit-scale direction,
+    /// 1e-6 (3 mm per km). Negative control: the steps as differences of two f32 rays (the
+    /// former construction) miss the bound.
+    #[test]
+    fn shader_rays_match_the_camera_to_float_precision() {
+        let mut sc = crate::scene::presets::scene("torus").unwrap();
+        sc.desc.render.width = 1000;
+        sc.desc.render.height = 1000;
+        let view = FrameView::from_scene(&sc);
+        let u = view.uniforms();
+        let v3 = |a: [f32; 4]| glam::Vec3::new(a[0], a[1], a[2]);
+        let worst = |o: glam::Vec3, dx: glam::Vec3, dy: glam::Vec3| {
+            let mut worst = 0f64;
+            for (px, py) in [(0, 0), (999, 0), (0, 999), (999, 999), (500, 500)] {
+                let (x, y) = (px as f32 + 0.5, py as f32 + 0.5);
+                let gpu = (o + dx * x + dy * y).as_dvec3();
+                let (_, cpu) = view.camera.pixel_ray(px, py, 1000, 1000);
+                worst = worst.max((gpu - cpu).length() / cpu.length());
+            }
+            worst
+        };
+        let now = worst(v3(u.ray_origin), v3(u.ray_dx), v3(u.ray_dy));
+        assert!(now < 1e-6, "shader ray off by {now:.2e} (relative)");
+        let (view_m, proj) = (view.camera.view(), view.camera.proj(view.aspect()));
+        let inv_rot = glam::Mat3::from_mat4(view_m).transpose();
+        let ray_at = |x: f32, y: f32| {
+            let ndc = glam::Vec2::new(x / 1000.0 * 2.0 - 1.0, y / 1000.0 * 2.0 - 1.0);
+            inv_rot * glam::Vec3::new(ndc.x / proj.x_axis.x, ndc.y / proj.y_axis.y, -1.0)
+        };
+        let o = ray_at(0.0, 0.0);
+        let before = worst(o, ray_at(1.0, 0.0) - o, ray_at(0.0, 1.0) - o);
+        eprintln!("shader ray error: {now:.2e} now, {before:.2e} with f32 differences");
+        assert!(
+            before > 1e-6,
+            "the control does not see the cancellation: {before:.2e}"
+        );
+    }
 }
