@@ -21,8 +21,6 @@ mod common;
 
 use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::depth_error;
-use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
 use tetradisp::scene::{presets, Samples, Scene, SceneDesc};
@@ -77,17 +75,7 @@ fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
     // The renderer's own shell (empty tetrahedra dropped with its entry tolerance).
     let shell = Shell::for_scene(sc, Some(view.entry_tolerance)).unwrap();
     let exact = ExactReference::new(&shell, heights, None).render(&view);
-    let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-    let mut r = TetraRenderer::for_scene(
-        &t.device,
-        &fl,
-        sc,
-        TetraOptions::for_device(&t.device),
-        false,
-    )
-    .unwrap()
-    .unwrap();
-    let gpu = fl.render_one(&mut r, &view).unwrap().depth;
+    let gpu = common::render_depth(t, sc, &view);
     let e = depth_error(&exact.depth, &gpu, view.width);
     let (w, h) = (view.width as i64, view.height as i64);
     let covered = |x: i64, y: i64| exact.depth[(y * w + x) as usize].is_finite();

@@ -8,8 +8,6 @@
 mod common;
 
 use glam::{DVec2, DVec3};
-use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
 use tetradisp::scene::{Samples, Scene, SceneDesc};
 use tetradisp::shell::{Mapping, Shell};
@@ -32,17 +30,7 @@ fn with_mapping(sc: &Scene, mapping: Mapping) -> Scene {
 fn render(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Vec<f32> {
     let mut view = FrameView::from_scene(sc);
     view.samples = samples;
-    let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-    let mut r = TetraRenderer::for_scene(
-        &t.device,
-        &fl,
-        sc,
-        TetraOptions::for_device(&t.device),
-        false,
-    )
-    .unwrap()
-    .unwrap();
-    fl.render_one(&mut r, &view).unwrap().depth
+    common::render_depth(t, sc, &view)
 }
 
 /// Pixels whose 3 × 3 neighbourhood is covered alike in `depth` (away from silhouettes).

@@ -1,12 +1,17 @@
 //! Scene files (TOML) and their construction into a [`Scene`]. Presets are the same
 //! descriptions built into the binary, so `--dump-scene` prints a file that reproduces them.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::scene::assets::BUILTIN_ASSETS;
+use crate::scene::assets::{load_height_map, load_image, resolve};
 use crate::scene::heightmap::{procedural, Channel, HeightMap, Wrap};
 use crate::scene::mesh::{Mesh, MeshFixes};
+pub use crate::scene::samples::{
+    check_adaptive, check_samples, Samples, DEFAULT_MAX_SAMPLES, DEFAULT_MAX_STEP, SAMPLES,
+};
 use crate::scene::{generators, obj, Camera, Light};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -135,112 +140,6 @@ fn is_default_max_samples(v: &u32) -> bool {
     *v == DEFAULT_MAX_SAMPLES
 }
 
-pub const DEFAULT_MAX_STEP: f32 = 1.0;
-pub const DEFAULT_MAX_SAMPLES: u32 = 64;
-
-/// How many ray samples a fragment takes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Samples {
-    /// The paper's fixed N per tetrahedron segment.
-    Fixed(u32),
-    /// From the segment's length in texels of the height map: one sample per `max_step`
-    /// texels, between 2 and `max_samples`.
-    Auto,
-    /// No samples: the segment is walked through the height map's texel cells (skipping
-    /// what the cell min–max pyramid proves empty) and the ray/bilinear-patch root is solved
-    /// in closed form per cell, the exact reference's math (`--intersect exact`).
-    Exact,
-}
-
-impl std::fmt::Display for Samples {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Samples::Fixed(n) => write!(f, "{n}"),
-            Samples::Auto => write!(f, "auto"),
-            Samples::Exact => write!(f, "exact"),
-        }
-    }
-}
-
-impl std::str::FromStr for Samples {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "auto" => return Ok(Samples::Auto),
-            "exact" => return Ok(Samples::Exact),
-            _ => {}
-        }
-        let n: u32 = s
-            .trim()
-            .parse()
-            .map_err(|_| format!("samples = {s:?}: a whole number, \"auto\" or \"exact\""))?;
-        check_samples(n).map(Samples::Fixed)
-    }
-}
-
-impl Serialize for Samples {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        match self {
-            Samples::Fixed(n) => s.serialize_u32(*n),
-            Samples::Auto => s.serialize_str("auto"),
-            Samples::Exact => s.serialize_str("exact"),
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for Samples {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Raw {
-            N(i64),
-            S(String),
-        }
-        let bad = |m: String| serde::de::Error::custom(m);
-        match Raw::deserialize(d)
-            .map_err(|_| bad("samples must be a whole number, \"auto\" or \"exact\"".into()))?
-        {
-            Raw::N(n) => u32::try_from(n)
-                .map_err(|_| format!("samples = {n} must be within 1..=1024"))
-                .and_then(check_samples)
-                .map(Samples::Fixed)
-                .map_err(bad),
-            Raw::S(s) => s.parse().map_err(bad),
-        }
-    }
-}
-
-/// Ray samples per fragment the renderers accept.
-pub const SAMPLES: std::ops::RangeInclusive<u32> = 1..=1024;
-
-/// The one check of a sample count (scene files, flags, sweeps).
-pub fn check_samples(n: u32) -> Result<u32, String> {
-    if SAMPLES.contains(&n) {
-        Ok(n)
-    } else {
-        Err(format!(
-            "samples = {n} must be within {}..={}",
-            SAMPLES.start(),
-            SAMPLES.end()
-        ))
-    }
-}
-
-/// The one check of the adaptive sampling's parameters.
-pub fn check_adaptive(max_step: f32, max_samples: u32) -> Result<(), String> {
-    if !(max_step.is_finite() && (1.0 / 64.0..=1e4).contains(&max_step)) {
-        return Err(format!(
-            "max_step = {max_step} must lie within 1/64..=1e4 texels"
-        ));
-    }
-    if !(2..=1024).contains(&max_samples) {
-        return Err(format!(
-            "max_samples = {max_samples} must be within 2..=1024"
-        ));
-    }
-    Ok(())
-}
-
 impl Default for RenderDesc {
     fn default() -> Self {
         Self {
@@ -313,30 +212,6 @@ pub enum SceneError {
 
 /// Most base triangles a scene may have (see the error message for why).
 pub const MAX_TRIANGLES: usize = 1 << 20;
-
-/// Files shipped in the binary, addressed as `@assets/NAME` in scene files.
-pub const BUILTIN_ASSETS: &[(&str, &[u8])] = &[
-    (
-        "jacksboro_dem_16bit.png",
-        include_bytes!("../../assets/jacksboro_dem_16bit.png"),
-    ),
-    (
-        "head_cyberware_paul_cyl_16bit.png",
-        include_bytes!("../../assets/head_cyberware_paul_cyl_16bit.png"),
-    ),
-    (
-        "earth_etopo5_1024x512_16bit.png",
-        include_bytes!("../../assets/earth_etopo5_1024x512_16bit.png"),
-    ),
-    (
-        "bluemarble_1024x512.png",
-        include_bytes!("../../assets/bluemarble_1024x512.png"),
-    ),
-    (
-        "torus_coarse.obj",
-        include_bytes!("../../assets/torus_coarse.obj"),
-    ),
-];
 
 /// A scene ready to render.
 #[derive(Clone)]
@@ -648,35 +523,6 @@ impl DisplacementDesc {
         };
         map.wrap = self.wrap;
         Ok(map)
-    }
-}
-
-fn resolve(name: &str, base: &Path) -> Result<Result<&'static [u8], PathBuf>, String> {
-    if let Some(asset) = name.strip_prefix("@assets/") {
-        return BUILTIN_ASSETS
-            .iter()
-            .find(|(n, _)| *n == asset)
-            .map(|(_, b)| Ok(*b))
-            .ok_or_else(|| format!("no built-in asset {asset:?}"));
-    }
-    Ok(Err(base.join(name)))
-}
-
-fn load_image(name: &str, base: &Path) -> Result<image::DynamicImage, String> {
-    match resolve(name, base)? {
-        Ok(bytes) => image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}")),
-        Err(path) => image::open(&path).map_err(|e| format!("{}: {e}", path.display())),
-    }
-}
-
-fn load_height_map(name: &str, base: &Path, channel: Option<Channel>) -> Result<HeightMap, String> {
-    match resolve(name, base)? {
-        Ok(bytes) => {
-            // Built-in assets are decoded through a temporary file-free path.
-            let img = image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}"))?;
-            HeightMap::from_image(&img, channel, Wrap::Clamp).map_err(|m| format!("{name}: {m}"))
-        }
-        Err(path) => HeightMap::load_png(&path, channel, Wrap::Clamp).map_err(|e| e.to_string()),
     }
 }
 

@@ -1,5 +1,6 @@
 //! Scene input: meshes, generators, OBJ, height maps, textures, cameras and scene files.
 
+pub mod assets;
 pub mod camera;
 pub mod cell_pyramid;
 pub mod file;
@@ -8,6 +9,7 @@ pub mod heightmap;
 pub mod mesh;
 pub mod obj;
 pub mod presets;
+pub mod samples;
 
 pub use camera::{Camera, Light};
 pub use file::{load_scene, Samples, Scene, SceneDesc};

@@ -4,6 +4,10 @@
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use tetradisp::gpu::{Device, DeviceOptions, InstanceOptions, MessageLog};
+use tetradisp::render::frame_loop::FrameLoop;
+use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+use tetradisp::render::FrameView;
+use tetradisp::scene::Scene;
 
 /// lavapipe spawns its rasteriser threads per device and the machine has 2 cores; running
 /// Vulkan tests one at a time keeps them from starving each other.
@@ -83,4 +87,20 @@ impl GpuTest {
         std::mem::forget(device);
         log.take()
     }
+}
+
+/// One frame of the tetrahedral renderer (the device's default options) from `view`: its
+/// depth, view-axis distance per pixel, +inf where nothing was hit.
+pub fn render_depth(t: &GpuTest, scene: &Scene, view: &FrameView) -> Vec<f32> {
+    let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
+    let mut r = TetraRenderer::for_scene(
+        &t.device,
+        &fl,
+        scene,
+        TetraOptions::for_device(&t.device),
+        false,
+    )
+    .unwrap()
+    .expect("the scene has displacement");
+    fl.render_one(&mut r, view).unwrap().depth
 }
