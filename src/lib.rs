@@ -6,6 +6,7 @@ pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod gpu;
+pub mod heatmap;
 pub mod image_io;
 pub mod layout;
 pub mod pt;
@@ -13,5 +14,6 @@ pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod shell;
+pub mod trace;
 
 pub use error::{Error, Result};

@@ -34,6 +34,11 @@ pub struct Cli {
     /// printed to stderr; any message makes the command fail).
     #[arg(long, global = true)]
     pub validate: bool,
+    /// Write a Chrome trace-event JSON (Perfetto, chrome://tracing): CPU scopes per thread,
+    /// rayon workers included, and GPU scopes on the same clock (calibrated per frame where
+    /// the device has VK_EXT_calibrated_timestamps).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
     /// Physical device index (see `tetradisp devices`); overrides TETRADISP_DEVICE.
     #[arg(long, global = true)]
     pub device: Option<usize>,
@@ -225,8 +230,53 @@ pub fn check_validation(device: &Device) -> Result<()> {
     Ok(())
 }
 
-/// Runs the parsed command.
+/// Runs the parsed command (recording a trace around it under `--trace`).
 pub fn run(cli: &Cli) -> Result<()> {
+    let Some(path) = &cli.trace else {
+        return run_command(cli);
+    };
+    output::check(path, output::Kind::Json, "--trace")?;
+    crate::trace::enable();
+    run_command(cli)?;
+    let (events, threads) = crate::trace::take();
+    let alignment = crate::trace::alignment();
+    let mut files = output::Outputs::default();
+    crate::trace::write(&files.temp(path), &events, &threads, &alignment)?;
+    files.commit()?;
+    let gpu = events
+        .iter()
+        .filter(|e| e.pid == crate::trace::GPU_PID && e.tid == 0)
+        .count();
+    eprintln!(
+        "trace: {} events ({gpu} GPU scopes, {} threads) → {}; GPU clock: {}",
+        events.len(),
+        threads.len(),
+        path.display(),
+        alignment_line(&alignment)
+    );
+    Ok(())
+}
+
+fn alignment_line(a: &crate::trace::ClockAlignment) -> String {
+    if a.calibrations == 0 {
+        return if a.method.is_empty() {
+            "no GPU frames".into()
+        } else {
+            a.method.clone()
+        };
+    }
+    let ppm = if a.span_s > 0.0 {
+        a.drift_ns as f64 / (a.span_s * 1e3)
+    } else {
+        0.0
+    };
+    format!(
+        "{} calibrations, max deviation {} ns, drift {} ns over {:.3} s ({ppm:.2} ppm)",
+        a.calibrations, a.max_deviation_ns, a.drift_ns, a.span_s
+    )
+}
+
+fn run_command(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Devices { json } => devices::run(cli, *json),
         Command::Scenes => {

@@ -212,10 +212,33 @@ pub struct Device {
     pub queue_family: u32,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub debug_utils: Option<ash::ext::debug_utils::Device>,
+    /// VK_EXT_calibrated_timestamps, where offered (see `gpu::calibration`).
+    pub calibrated_timestamps: Option<ash::ext::calibrated_timestamps::Device>,
+    /// VK_KHR_pipeline_executable_properties, where offered (`tetradisp shaders --stats`).
+    pub executable_properties: Option<ash::khr::pipeline_executable_properties::Device>,
+    labels: LabelLog,
     pub features: EnabledFeatures,
     pub limits: DeviceLimits,
     deferred: DeferredQueue,
     faults: FaultInjector,
+}
+
+/// A copy of the command-buffer labels, kept only while a test asks for it.
+#[derive(Default)]
+struct LabelLog {
+    on: std::sync::atomic::AtomicBool,
+    labels: Mutex<Vec<String>>,
+}
+
+impl LabelLog {
+    fn lock(&self) -> MutexGuard<'_, Vec<String>> {
+        self.labels.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    fn note(&self, label: impl FnOnce() -> String) {
+        if self.on.load(Ordering::Relaxed) {
+            self.lock().push(label());
+        }
+    }
 }
 
 /// Optional features that were present and switched on.
@@ -303,6 +326,37 @@ impl Device {
             // glslang maps `discard` to OpDemoteToHelperInvocation for Vulkan 1.3 (core there).
             .shader_demote_to_helper_invocation(true)
             .shader_terminate_invocation(true);
+        // SAFETY: enumeration on a physical device of this instance.
+        let extensions = unsafe { instance.raw.enumerate_device_extension_properties(physical) }?;
+        let has_extension = |name: &CStr| {
+            extensions
+                .iter()
+                .any(|e| e.extension_name_as_c_str().ok() == Some(name))
+        };
+        let calibrated =
+            crate::gpu::calibration::supported(&instance, physical, &extensions);
+        let executable_properties = has_extension(ash::khr::pipeline_executable_properties::NAME)
+            && {
+                let mut f = vk::PhysicalDevicePipelineExecutablePropertiesFeaturesKHR::default();
+                let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f);
+                // SAFETY: a feature query on a physical device offering the extension.
+                unsafe {
+                    instance
+                        .raw
+                        .get_physical_device_features2(physical, &mut f2)
+                };
+                f.pipeline_executable_info == vk::TRUE
+            };
+        let mut device_extensions = Vec::new();
+        if calibrated {
+            device_extensions.push(ash::ext::calibrated_timestamps::NAME.as_ptr());
+        }
+        if executable_properties {
+            device_extensions.push(ash::khr::pipeline_executable_properties::NAME.as_ptr());
+        }
+        let mut executable_features =
+            vk::PhysicalDevicePipelineExecutablePropertiesFeaturesKHR::default()
+                .pipeline_executable_info(executable_properties);
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -310,8 +364,14 @@ impl Device {
         let create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&core)
+            .enabled_extension_names(&device_extensions)
             .push_next(&mut v12)
             .push_next(&mut v13);
+        let create = if executable_properties {
+            create.push_next(&mut executable_features)
+        } else {
+            create
+        };
         // SAFETY: `physical` comes from this instance; the create info outlives the call.
         let raw = unsafe { instance.raw.create_device(physical, &create, None) }?;
         let mut guard = DeviceGuard(Some(raw.clone()));
@@ -332,6 +392,10 @@ impl Device {
             .debug_utils
             .as_ref()
             .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let calibrated_timestamps =
+            calibrated.then(|| ash::ext::calibrated_timestamps::Device::new(&instance.raw, &raw));
+        let executable_properties = executable_properties
+            .then(|| ash::khr::pipeline_executable_properties::Device::new(&instance.raw, &raw));
         let device = Arc::new(Self {
             instance,
             physical,
@@ -341,6 +405,9 @@ impl Device {
             queue_family,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             debug_utils,
+            calibrated_timestamps,
+            executable_properties,
+            labels: LabelLog::default(),
             features,
             limits,
             deferred: DeferredQueue::default(),
@@ -365,6 +432,7 @@ impl Device {
 
     /// Opens a debug label region in a command buffer (shown as a pass in capture tools).
     pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
+        self.labels.note(|| format!("begin {name}"));
         let Some(du) = &self.debug_utils else { return };
         let name = std::ffi::CString::new(name).unwrap_or_default();
         let label = vk::DebugUtilsLabelEXT::default()
@@ -375,9 +443,21 @@ impl Device {
     }
 
     pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        self.labels.note(|| "end".to_string());
         let Some(du) = &self.debug_utils else { return };
         // SAFETY: paired with `begin_label` on the same recording command buffer.
         unsafe { du.cmd_end_debug_utils_label(cmd) };
+    }
+
+    /// Starts (or stops) keeping a copy of every label recorded from now on ("begin NAME",
+    /// "end"): how a test sees what a capture tool would show.
+    pub fn log_labels(&self, on: bool) {
+        self.labels.on.store(on, Ordering::Relaxed);
+    }
+
+    /// The labels kept since `log_labels(true)`, in recording order.
+    pub fn take_labels(&self) -> Vec<String> {
+        std::mem::take(&mut *self.labels.lock())
     }
 
     /// Waits until the GPU is idle (teardown, single-shot renders).

@@ -61,6 +61,9 @@ struct InFlight {
     serial: u64,
     number: u64,
     submitted_at: Option<Instant>,
+    /// CLOCK_MONOTONIC ns taken just before the submit call (the GPU may start before the
+    /// call returns).
+    submit_ns: u64,
 }
 
 /// Usage of the staging ring: every way a renderer may read per-frame data in place.
@@ -95,6 +98,8 @@ pub struct FrameContext {
     readback: Option<ReadbackRequest>,
     in_flight: Option<InFlight>,
     cpu_done: Vec<ScopeTime>,
+    /// Which context of the ring (the trace's frames-in-flight track).
+    index: usize,
 }
 
 impl FrameContext {
@@ -156,6 +161,7 @@ impl FrameContext {
             readback: None,
             in_flight: None,
             cpu_done: Vec::new(),
+            index,
         })
     }
 
@@ -181,9 +187,30 @@ impl FrameContext {
                 .wait_for_fences(&[self.fence.raw()], true, u64::MAX)?;
         }
         let fence_ms = submitted_at.elapsed().as_secs_f64() * 1e3;
+        let fence_ns = crate::trace::now_ns();
         // SAFETY: the fence is signalled and no longer in use.
         unsafe { self.device.raw.reset_fences(&[self.fence.raw()])? };
-        let (gpu, gpu_begin_ms, stats) = self.gpu.collect()?;
+        let collected = self.gpu.collect()?;
+        let calibration = self.device.calibrate();
+        let gpu_ns = align_to_cpu_clock(&collected.ticks, calibration, f.submit_ns, &self.gpu);
+        if crate::trace::enabled() {
+            crate::trace::gpu_frame(
+                f.number,
+                self.index,
+                f.submit_ns,
+                fence_ns,
+                calibration,
+                self.gpu.period_ns(),
+            );
+            for (s, ns) in collected.times.iter().zip(&gpu_ns) {
+                crate::trace::gpu_scope(
+                    s.name.rsplit('/').next().unwrap_or(&s.name),
+                    ns[0],
+                    ns[1],
+                    f.number,
+                );
+            }
+        }
         let readback = self.readback.take().map(|r| {
             let n = (r.width * r.height) as usize * 4;
             // SAFETY: the fence signalled, so the copies into these host-visible regions
@@ -212,11 +239,15 @@ impl FrameContext {
             report: FrameReport {
                 frame: f.number,
                 cpu: std::mem::take(&mut self.cpu_done),
-                gpu,
-                gpu_begin_ms,
-                stats,
+                gpu: collected.times,
+                gpu_begin_ms: collected.begins,
+                stats: collected.stats,
                 submit_to_fence_ms: fence_ms,
                 gpu_timing: self.device.features.timestamps,
+                submit_ns: f.submit_ns,
+                fence_ns,
+                gpu_ns,
+                calibration,
             },
             readback,
         }))
@@ -299,7 +330,9 @@ impl FrameRing {
             serial,
             number,
             submitted_at: None,
+            submit_ns: 0,
         });
+        ctx.cpu.frame = Some(number);
         ctx.cpu.begin("frame");
         ctx.gpu.begin(ctx.cmd, "frame");
         Ok((
@@ -464,6 +497,9 @@ impl<'a> Frame<'a> {
         // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire).
         unsafe {
             self.device.raw.end_command_buffer(cmd)?;
+            if let Some(f) = ctx.in_flight.as_mut() {
+                f.submit_ns = crate::trace::now_ns();
+            }
             self.device
                 .raw
                 .queue_submit2(self.device.queue, &submit, ctx.fence.raw())?;
@@ -476,4 +512,27 @@ impl<'a> Frame<'a> {
         ctx.cpu_done = ctx.cpu.take();
         Ok(())
     }
+}
+
+/// GPU scopes' ticks on the CPU clock: by the frame's calibration, else (a stated
+/// approximation) with the frame's first timestamp placed at the submit time.
+fn align_to_cpu_clock(
+    ticks: &[[u64; 2]],
+    calibration: Option<crate::gpu::calibration::Calibration>,
+    submit_ns: u64,
+    timer: &GpuTimer,
+) -> Vec<[u64; 2]> {
+    let (period, mask) = (timer.period_ns(), timer.valid_mask());
+    let anchor = calibration.or_else(|| {
+        ticks.first().map(|t| crate::gpu::calibration::Calibration {
+            gpu_ticks: t[0],
+            cpu_ns: submit_ns,
+            max_deviation_ns: 0,
+        })
+    });
+    let Some(c) = anchor else { return Vec::new() };
+    ticks
+        .iter()
+        .map(|t| [c.cpu_ns_of(t[0], period, mask), c.cpu_ns_of(t[1], period, mask)])
+        .collect()
 }

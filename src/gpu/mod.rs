@@ -8,6 +8,7 @@
 //! frame in flight needs (command pool and buffer, fence, query pools, uniforms, staging,
 //! scratch and read-back rings) and recycles all of it when its fence signals.
 
+pub mod calibration;
 pub mod deferred;
 pub mod descriptors;
 pub mod device;

@@ -74,6 +74,14 @@ pub struct FrameReport {
     pub submit_to_fence_ms: f64,
     /// False when the device has no timestamps (gpu is then empty).
     pub gpu_timing: bool,
+    /// CLOCK_MONOTONIC ns just before vkQueueSubmit2 and when the fence was seen signalled:
+    /// the window every GPU scope of the frame must lie in.
+    pub submit_ns: u64,
+    pub fence_ns: u64,
+    /// Each `gpu` scope's [begin, end] on the CPU clock (ns), by `calibration` where the
+    /// device calibrates, else by aligning the frame's first timestamp to `submit_ns`.
+    pub gpu_ns: Vec<[u64; 2]>,
+    pub calibration: Option<crate::gpu::calibration::Calibration>,
 }
 
 impl FrameReport {
@@ -141,28 +149,38 @@ impl std::fmt::Display for FrameReport {
     }
 }
 
-/// Nested CPU wall-time scopes of one frame.
+/// Nested CPU wall-time scopes of one frame (also trace events while tracing is on).
 #[derive(Default)]
 pub struct CpuTimer {
     done: Vec<(usize, ScopeTime)>,
-    stack: Vec<(String, Instant, usize)>,
+    stack: Vec<(String, Instant, usize, u64)>,
     opened: usize,
+    /// The frame these scopes belong to (an argument of their trace events).
+    pub frame: Option<u64>,
 }
 
 impl CpuTimer {
     pub fn begin(&mut self, name: &str) {
         let path = match self.stack.last() {
-            Some((parent, _, _)) => format!("{parent}/{name}"),
+            Some((parent, ..)) => format!("{parent}/{name}"),
             None => name.to_string(),
         };
-        self.stack.push((path, Instant::now(), self.opened));
+        let trace_ns = if crate::trace::enabled() {
+            crate::trace::now_ns()
+        } else {
+            0
+        };
+        self.stack.push((path, Instant::now(), self.opened, trace_ns));
         self.opened += 1;
     }
     pub fn end(&mut self) {
-        let Some((name, start, order)) = self.stack.pop() else {
+        let Some((name, start, order, trace_ns)) = self.stack.pop() else {
             debug_assert!(false, "CpuTimer::end without begin");
             return;
         };
+        if crate::trace::enabled() && trace_ns > 0 {
+            crate::trace::cpu_scope(leaf(&name), trace_ns, crate::trace::now_ns(), self.frame);
+        }
         let depth = self.stack.len() as u32;
         self.done.push((
             order,
@@ -201,8 +219,16 @@ impl CpuTimer {
     }
 }
 
-/// One frame's GPU results: scope times, begin timestamps (ms from the first), pass statistics.
-pub type Collected = (Vec<ScopeTime>, Vec<f64>, Vec<PassStats>);
+/// One frame's GPU results.
+#[derive(Default)]
+pub struct Collected {
+    pub times: Vec<ScopeTime>,
+    /// Begin timestamps in ms from the frame's first.
+    pub begins: Vec<f64>,
+    /// Each scope's raw [begin, end] ticks (valid bits only), for the CPU-clock alignment.
+    pub ticks: Vec<[u64; 2]>,
+    pub stats: Vec<PassStats>,
+}
 
 struct GpuScope {
     name: String,
@@ -270,6 +296,13 @@ impl GpuTimer {
                 (1u64 << bits) - 1
             },
         })
+    }
+
+    pub fn period_ns(&self) -> f64 {
+        self.period_ns
+    }
+    pub fn valid_mask(&self) -> u64 {
+        self.valid_mask
     }
 
     fn write_pair(&self, cmd: vk::CommandBuffer, first: u32) {
@@ -374,6 +407,7 @@ impl GpuTimer {
         assert!(self.stack.is_empty(), "GPU scopes left open");
         let mut times = Vec::new();
         let mut begins = Vec::new();
+        let mut ticks_out = Vec::new();
         let used = self.scopes.len() as u32 * 4;
         if let (Some(pool), true) = (&self.timestamps, used > 0) {
             let mut raw = vec![[0u64; 2]; used as usize];
@@ -403,6 +437,7 @@ impl GpuTimer {
                 begins.push(
                     (b[0].wrapping_sub(origin) & self.valid_mask) as f64 * self.period_ns * 1e-6,
                 );
+                ticks_out.push([b[0] & self.valid_mask, e[0] & self.valid_mask]);
             }
         }
         let mut stats = Vec::new();
@@ -438,6 +473,11 @@ impl GpuTimer {
         }
         self.scopes.clear();
         self.stat_passes.clear();
-        Ok((times, begins, stats))
+        Ok(Collected {
+            times,
+            begins,
+            ticks: ticks_out,
+            stats,
+        })
     }
 }

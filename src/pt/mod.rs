@@ -159,6 +159,7 @@ impl Decomposer {
                 .par_chunks_mut(CHUNK)
                 .zip(self.order.par_chunks(CHUNK))
                 .map(|(classes, order)| {
+                    let _span = crate::trace::span("classify chunk");
                     let mut c = DecomposeCounts {
                         tetrahedra: order.len(),
                         ..Default::default()
@@ -219,6 +220,7 @@ impl Decomposer {
                     .zip(self.order.par_chunks(CHUNK)),
             )
             .for_each(|((out, indices, near_out, base), (classes, order))| {
+                let _span = crate::trace::span("emit chunk");
                 let (mut o, mut io, mut no) = (0, 0, 0);
                 for (class, &ti) in classes.iter().zip(order) {
                     let t = &shell.tetrahedra[ti as usize];
