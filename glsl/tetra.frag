@@ -10,18 +10,22 @@ layout(location = 2) in vec3 v_grad_u;
 layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
-layout(location = 6) flat in uint v_prism;
+layout(location = 6) flat in uint v_tetrahedron;
 
 void main() {
-    // gl_FragCoord.z is the front point's depth (gl_Position is the front point).
-    if (behind_nearest_hit(gl_FragCoord.z)) {
-        terminateInvocation;
-    }
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
     vec3 tf = v_front.xyz;
     float zf = 1.0 / gl_FragCoord.w;
     vec3 tb = v_back.xyz / v_back.w;
     float zb = zf / v_back.w;
+    uint path = v_flat >= 0.0 ? PROBE_FLAT : (MAPPING_SMOOTH ? PROBE_SMOOTH : 0u)
+              | (INTERSECT_EXACT ? PROBE_EXACT : 0u);
+    instrument_begin(v_tetrahedron, path, vec4(tf, zf), vec4(tb, zb));
+    // gl_FragCoord.z is the front point's depth (gl_Position is the front point).
+    if (behind_nearest_hit(gl_FragCoord.z)) {
+        instrument_end(PROBE_EARLY_OUT, -1.0, 0.0);
+        END_FRAGMENT();
+    }
     // Where the map is flat over the tetrahedron the surface is the plane h = v_flat (the
     // shell sets it only where the smooth map is the affine one, i.e. over flat prisms).
     vec3 tex;
@@ -30,14 +34,17 @@ void main() {
         t = march_plane(tf, tb, v_flat);
         tex = mix(tf, tb, t);
     } else if (MAPPING_SMOOTH) {
-        t = march_smooth(tf, tb, zf, zb, v_prism, tex);
+        // Three tetrahedra per prism, in order (shell::split_prisms).
+        t = march_smooth(tf, tb, zf, zb, v_tetrahedron / 3u, tex);
     } else {
         t = march(tf, tb);
         tex = mix(tf, tb, t);
     }
     if (t < 0.0) {
-        terminateInvocation;
+        instrument_end(0u, -1.0, 0.0);
+        END_FRAGMENT();
     }
     float z = mix(zf, zb, t);
+    instrument_end(PROBE_HIT, t, depth_from_view_z(z));
     write_hit(tex, z, v_grad_u, v_grad_v, v_sign);
 }

@@ -16,7 +16,7 @@ layout(location = 2) in vec4 in_back_tex_sign;
 layout(location = 3) in vec3 in_grad_u;
 layout(location = 4) in vec3 in_grad_v;
 layout(location = 5) in float in_flat;
-layout(location = 6) in uint in_prism;
+layout(location = 6) in uint in_tetrahedron;
 
 layout(location = 0) out vec4 v_front;  // (u, v, h) of the front point, 1
 layout(location = 1) out vec4 v_back;   // (u, v, h, 1) of the back point · w_front / w_back
@@ -24,7 +24,7 @@ layout(location = 2) out vec3 v_grad_u;
 layout(location = 3) out vec3 v_grad_v;
 layout(location = 4) out float v_sign;
 layout(location = 5) flat out float v_flat;  // the tetrahedron's constant D, or −1
-layout(location = 6) flat out uint v_prism;  // its prism, for the smooth mapping
+layout(location = 6) flat out uint v_tetrahedron;  // its index in the shell (prism = index / 3)
 
 void main() {
     gl_Position = in_clip;
@@ -34,5 +34,5 @@ void main() {
     v_grad_v = in_grad_v;
     v_sign = in_back_tex_sign.w;
     v_flat = in_flat;
-    v_prism = in_prism;
+    v_tetrahedron = in_tetrahedron;
 }

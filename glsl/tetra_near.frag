@@ -11,6 +11,7 @@ layout(location = 0) flat in uint v_tet;
 
 void main() {
     TetData td = tets[v_tet];
+    uint path = PROBE_NEAR | (MAPPING_SMOOTH ? PROBE_SMOOTH : 0u) | (INTERSECT_EXACT ? PROBE_EXACT : 0u);
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
     float z_in = frame.depth_params.x;
@@ -23,16 +24,23 @@ void main() {
         } else if (den > 0.0) {
             z_out = min(z_out, num / den);
         } else if (num < 0.0) {
-            terminateInvocation;  // parallel to the face and outside it
+            z_out = -1.0;  // parallel to the face and outside it
         }
     }
-    if (z_in >= z_out || behind_nearest_hit(depth_from_view_z(z_in))) {
-        terminateInvocation;
+    if (z_in >= z_out) {
+        instrument_begin(td.meta.y, path, vec4(0.0), vec4(0.0));
+        instrument_end(PROBE_OUTSIDE, -1.0, 0.0);
+        END_FRAGMENT();
     }
     vec3 xf = eye + z_in * d;
     vec3 xb = eye + z_out * d;
     vec3 tf = vec3(dot(td.tex_rows[0], vec4(xf, 1.0)), dot(td.tex_rows[1], vec4(xf, 1.0)), dot(td.tex_rows[2], vec4(xf, 1.0)));
     vec3 tb = vec3(dot(td.tex_rows[0], vec4(xb, 1.0)), dot(td.tex_rows[1], vec4(xb, 1.0)), dot(td.tex_rows[2], vec4(xb, 1.0)));
+    instrument_begin(td.meta.y, path, vec4(tf, z_in), vec4(tb, z_out));
+    if (behind_nearest_hit(depth_from_view_z(z_in))) {
+        instrument_end(PROBE_EARLY_OUT, -1.0, 0.0);
+        END_FRAGMENT();
+    }
     vec3 tex;
     float t;
     if (MAPPING_SMOOTH) {
@@ -42,9 +50,11 @@ void main() {
         tex = mix(tf, tb, t);
     }
     if (t < 0.0) {
-        terminateInvocation;
+        instrument_end(0u, -1.0, 0.0);
+        END_FRAGMENT();
     }
     float z = mix(z_in, z_out, t);
+    instrument_end(PROBE_HIT, t, depth_from_view_z(z));
     vec3 x = eye + z * d;
     vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
     vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);

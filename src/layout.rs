@@ -165,8 +165,9 @@ pub struct PtVertex {
     /// The tetrahedron's constant height D where the map is flat over its footprint (the
     /// ray cast then intersects the plane h = D analytically), −1 elsewhere.
     pub flat: f32,
-    /// The tetrahedron's prism (base triangle), for the smooth mapping ([`PrismData`]).
-    pub prism: u32,
+    /// The tetrahedron's id (`Shell::tet_id`: 3 × prism + its place in the split), for the
+    /// smooth mapping ([`PrismData`] of prism id / 3) and the probe.
+    pub tetrahedron: u32,
 }
 
 const _: () = assert!(size_of::<PtVertex>() == 80);
@@ -200,7 +201,7 @@ impl VertexLayout for PtVertex {
             offset_of!(PtVertex, grad_v),
         ),
         attr(5, vk::Format::R32_SFLOAT, offset_of!(PtVertex, flat)),
-        attr(6, vk::Format::R32_UINT, offset_of!(PtVertex, prism)),
+        attr(6, vk::Format::R32_UINT, offset_of!(PtVertex, tetrahedron)),
     ];
 }
 
@@ -259,7 +260,7 @@ pub struct TetData {
     pub grad_u: [[f32; 4]; 4],
     /// Per vertex: ∇v (xyz).
     pub grad_v: [[f32; 4]; 4],
-    /// x: the tetrahedron's prism ([`PrismData`]); y, z, w unused.
+    /// x: the tetrahedron's prism ([`PrismData`]); y: its id (`Shell::tet_id`); z, w unused.
     pub meta: [u32; 4],
 }
 
@@ -362,7 +363,8 @@ pub const TEXTURE_SET: &[SetBinding] = &[
 ];
 /// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
-/// prism table of the smooth mapping (2, [`PrismData`]).
+/// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
+/// heat-map counts or probe records, `render::tetra::instrument`).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
@@ -376,6 +378,11 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     ),
     binding(
         2,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        3,
         vk::DescriptorType::STORAGE_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
     ),

@@ -154,6 +154,9 @@ float march_exact(vec3 tf, vec3 tb) {
         } else {
             if (may_hit) {
                 float r = cell_root(k, t, t1, a, dxy, h0, dh, side, size, offset);
+                // The probe's "sample" here is a cell whose root was solved: (its entry t,
+                // the root's t or −1).
+                instrument_sample(t, r);
                 if (r >= 0.0) {
                     return r;
                 }

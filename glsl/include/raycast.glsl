@@ -16,6 +16,12 @@ layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 1, binding = 2) uniform sampler2D height_only;
 
+// How a fragment that writes nothing ends: terminateInvocation by default; --no-terminate
+// demotes it to a helper instead (`discard` under Vulkan 1.3), a driver-debugging switch.
+layout(constant_id = 13) const bool TERMINATE = true;
+#define END_FRAGMENT() { if (TERMINATE) { terminateInvocation; } else { discard; } }
+
+#include "instrument.glsl"
 #include "exact.glsl"
 
 float height_at(vec2 uv) {
@@ -47,6 +53,7 @@ float march(vec3 tf, vec3 tb) {
     int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     float d_prev = sigma * (tf.z - height_at(tf.xy));
+    instrument_sample(0.0, d_prev);
     if (d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
         return 0.0;
     }
@@ -58,6 +65,7 @@ float march(vec3 tf, vec3 tb) {
         float t = float(i) / float(n - 1);
         vec3 p = mix(tf, tb, t);
         float d = side * (p.z - height_at(p.xy));
+        instrument_sample(t, d);
         if (d <= 0.0) {
             // Secant step: zero of the line through the two differences.
             return t_prev + (t - t_prev) * d_prev / (d_prev - d);

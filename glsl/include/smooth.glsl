@@ -119,6 +119,7 @@ float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hi
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     vec3 p0 = tf + e0;
     float d_prev = sigma * (p0.z - height_at(p0.xy));
+    instrument_sample(0.0, d_prev);
     hit_tex = p0;
     if (d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
         return 0.0;
@@ -130,6 +131,7 @@ float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hi
         float t = float(i) / float(n - 1);
         vec3 p = mix(tf, tb, t) + (e0 + t * (e1 + t * e2));
         float dd = side * (p.z - height_at(p.xy));
+        instrument_sample(t, dd);
         if (dd <= 0.0) {
             float th = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
             hit_tex = mix(tf, tb, th) + (e0 + th * (e1 + th * e2));

@@ -8,7 +8,9 @@ pub mod compare;
 pub mod devices;
 pub mod output;
 pub mod perf;
+pub mod probe;
 pub mod reference;
+pub mod shaders;
 pub mod render;
 pub mod shell;
 pub mod soak;
@@ -30,10 +32,23 @@ use crate::{Error, Result};
     about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan"
 )]
 pub struct Cli {
-    /// Enable the Khronos validation layer with synchronisation validation (messages are
-    /// printed to stderr; any message makes the command fail).
+    /// Enable the Khronos validation layer (messages are printed to stderr; any message makes
+    /// the command exit non-zero). Bare `--validate` adds synchronisation validation;
+    /// `--validate=sync,gpu-assisted,best-practices` names the features.
+    #[arg(long, global = true, value_enum, num_args = 0..=1, require_equals = true,
+          value_delimiter = ',', default_missing_value = "sync", value_name = "MODES")]
+    pub validate: Option<Vec<crate::gpu::ValidationMode>>,
+    /// Driver switch: drop the ray cast's conservative-depth layout (`depth_less`).
     #[arg(long, global = true)]
-    pub validate: bool,
+    pub no_conservative_depth: bool,
+    /// Driver switch (diagnostic): force early fragment tests on the ray cast. The depth
+    /// test then uses the front face, so the image is not the surface.
+    #[arg(long, global = true)]
+    pub early_fragment_tests: bool,
+    /// Driver switch: fragments that miss demote to helpers (`discard`) instead of
+    /// terminating.
+    #[arg(long, global = true)]
+    pub no_terminate: bool,
     /// Write a Chrome trace-event JSON (Perfetto, chrome://tracing): CPU scopes per thread,
     /// rayon workers included, and GPU scopes on the same clock (calibrated per frame where
     /// the device has VK_EXT_calibrated_timestamps).
@@ -78,6 +93,12 @@ pub enum Command {
     /// The stress suite: adversarial scenes (grazing, inside, thin, thick, negative, tiny,
     /// huge, bad input) and the outcome each must have, at full size.
     Stress(stress::StressArgs),
+    /// Every tetrahedron fragment on one pixel's ray, as the GPU ran it: front and back
+    /// points, each sample's h − D, the hit, the depth test, and the exact root beside them.
+    Probe(probe::ProbeArgs),
+    /// The shaders: SPIR-V of every stage to a folder (--dump-spirv DIR) and each pipeline's
+    /// executable statistics from the driver (--stats, VK_KHR_pipeline_executable_properties).
+    Shaders(shaders::ShadersArgs),
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
     Shell {
         #[command(flatten)]
@@ -154,10 +175,21 @@ impl Cli {
     pub fn device_options(&self) -> DeviceOptions {
         DeviceOptions {
             instance: InstanceOptions {
-                validation: self.validate,
-                echo_messages: self.validate,
+                validation: self.validate.is_some(),
+                modes: self.validate.clone().unwrap_or_default(),
+                echo_messages: self.validate.is_some(),
             },
             device_index: self.device,
+            switches: self.switches(),
+        }
+    }
+
+    /// The driver-debugging switches the command line turned on.
+    pub fn switches(&self) -> crate::gpu::switches::DriverSwitches {
+        crate::gpu::switches::DriverSwitches {
+            no_conservative_depth: self.no_conservative_depth,
+            early_fragment_tests: self.early_fragment_tests,
+            no_terminate: self.no_terminate,
         }
     }
 
@@ -293,5 +325,7 @@ fn run_command(cli: &Cli) -> Result<()> {
         Command::Compare(args) => compare::run(args),
         Command::Soak(args) => soak::run(cli, args),
         Command::Stress(args) => stress::run(cli, args),
+        Command::Probe(args) => probe::run(cli, args),
+        Command::Shaders(args) => shaders::run(cli, args),
     }
 }

@@ -9,6 +9,7 @@ use crate::gpu::Device;
 use crate::image_io;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
+use crate::render::tetra::instrument::Instrument;
 use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use crate::render::{FrameView, Renderer};
 use crate::scene::Scene;
@@ -60,6 +61,14 @@ pub struct RenderArgs {
     /// Every timed frame's scopes and pipeline statistics as CSV (needs --frames ≥ 1).
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Also write a heat map of the reported frame: fragment-shader invocations or ray
+    /// samples per pixel of the ray cast, with its colour scale written into the image
+    /// (counted by one specialisation of the shader; the frame is timed as instrumented).
+    #[arg(long, value_enum)]
+    pub heatmap: Option<crate::heatmap::HeatmapKind>,
+    /// Where the heat map goes (default `<output>-<kind>.png`).
+    #[arg(long)]
+    pub heatmap_out: Option<PathBuf>,
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     pub dump_scene: bool,
@@ -86,6 +95,24 @@ pub fn make_renderer(
     scene: &Scene,
     args: &RenderArgs,
 ) -> Result<Box<dyn Renderer>> {
+    if let Some(r) = make_tetra(device, frames, scene, args)? {
+        return Ok(Box::new(r));
+    }
+    Ok(Box::new(MeshRenderer::new(
+        device,
+        &frames.ring,
+        &scene.mesh,
+    )?))
+}
+
+/// The tetrahedral renderer `args` ask for; None for `--mode mesh` or a scene without
+/// displacement (said on stderr).
+pub fn make_tetra(
+    device: &Arc<Device>,
+    frames: &FrameLoop,
+    scene: &Scene,
+    args: &RenderArgs,
+) -> Result<Option<TetraRenderer>> {
     if args.mode == Mode::Tetra {
         let mut options = TetraOptions::for_device(device);
         options.upload = args.upload;
@@ -97,18 +124,27 @@ pub fn make_renderer(
         }
         if let Some(r) = TetraRenderer::for_scene(device, frames, scene, options, args.keep_empty)?
         {
-            return Ok(Box::new(r));
+            return Ok(Some(r));
         }
         eprintln!(
             "note: scene {} has no displacement; drawing the plain mesh",
             scene.name
         );
     }
-    Ok(Box::new(MeshRenderer::new(
-        device,
-        &frames.ring,
-        &scene.mesh,
-    )?))
+    Ok(None)
+}
+
+/// `<output stem>-<kind>.png` beside the colour output.
+fn default_heatmap_path(output: &std::path::Path, kind: crate::heatmap::HeatmapKind) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let name = match kind {
+        crate::heatmap::HeatmapKind::Fragments => "fragments",
+        crate::heatmap::HeatmapKind::Samples => "samples",
+    };
+    output.with_file_name(format!("{stem}-{name}.png"))
 }
 
 pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
@@ -136,14 +172,68 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
         }
         output::check(p, Kind::Csv, "--csv")?;
     }
+    let heatmap_path = args.heatmap.map(|k| {
+        args.heatmap_out
+            .clone()
+            .unwrap_or_else(|| default_heatmap_path(&output, k))
+    });
+    if let Some(p) = &heatmap_path {
+        output::check(p, Kind::Png, "--heatmap-out")?;
+        if args.mode != Mode::Tetra {
+            return Err(Error::input("--heatmap counts the ray cast: use --mode tetra"));
+        }
+    }
     let view = FrameView::from_scene(&scene);
     let device = cli.device()?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
-    let mut renderer = make_renderer(&device, &frames, &scene, args)?;
+    let mut renderer: Box<dyn Renderer> = if args.heatmap.is_some() {
+        Box::new(make_tetra(&device, &frames, &scene, args)?.ok_or_else(|| {
+            Error::input(format!("--heatmap: scene {} has no displacement", scene.name))
+        })?)
+    } else {
+        make_renderer(&device, &frames, &scene, args)?
+    };
     frames.run(renderer.as_mut(), &view, 0, args.warmup)?;
     let timed = frames.run(renderer.as_mut(), &view, 0, args.frames)?;
+    let mut heat = None;
+    if let Some(kind) = args.heatmap {
+        let tetra = renderer
+            .as_tetra()
+            .ok_or_else(|| Error::Runtime("--heatmap needs the tetrahedral renderer".into()))?;
+        tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
+        heat = Some(kind);
+    }
     let out = frames.render_one(renderer.as_mut(), &view)?;
     let mut files = Outputs::default();
+    let mut heat_line = None;
+    if let (Some(kind), Some(path)) = (heat, &heatmap_path) {
+        let tetra = renderer.as_tetra().expect("checked above");
+        let (fragments, samples) = tetra
+            .instrument()
+            .and_then(|i| i.heatmap())
+            .ok_or_else(|| Error::Runtime("the heat map's counts went missing".into()))?;
+        let counts = match kind {
+            crate::heatmap::HeatmapKind::Fragments => &fragments,
+            crate::heatmap::HeatmapKind::Samples => &samples,
+        };
+        let image = crate::heatmap::render(counts, view.width, view.height, kind);
+        image_io::write_png(&files.temp(path), &image)?;
+        let st = crate::heatmap::stats(counts);
+        let fs = out
+            .report
+            .pass_stats("draw")
+            .map(|p| p.fragment_shader_invocations.to_string())
+            .unwrap_or_else(|| "n/a".into());
+        heat_line = Some(format!(
+            "heat map ({}): total {} over {} covered pixels, mean {:.2}, max {} → {}; draw pass fragment invocations (pipeline statistics) {fs}",
+            kind.title(),
+            st.total,
+            st.covered,
+            st.mean_covered,
+            st.max,
+            path.display()
+        ));
+    }
     if let Some(p) = &args.csv {
         let tmp = files.temp(p);
         std::fs::write(&tmp, crate::bench::distribution::csv(&timed))
@@ -164,6 +254,9 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     check_validation(&device)?;
     files.commit()?;
     println!("{}", out.report);
+    if let Some(l) = heat_line {
+        println!("{l}");
+    }
     if !timed.is_empty() {
         println!("{}", crate::bench::distribution::summary(&timed));
     }

@@ -35,9 +35,11 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
     let device = Device::new(&DeviceOptions {
         instance: InstanceOptions {
             validation: true,
+            modes: cli.validate.clone().unwrap_or_default(),
             echo_messages: true,
         },
         device_index: cli.device,
+        switches: cli.switches(),
     })?;
     eprintln!(
         "soak: {} at {}×{}, {} frames after {} warm-up, validation + synchronisation validation on",

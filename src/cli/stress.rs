@@ -24,9 +24,11 @@ pub fn run(cli: &Cli, args: &StressArgs) -> Result<()> {
     let device = Device::new(&DeviceOptions {
         instance: InstanceOptions {
             validation: true,
+            modes: cli.validate.clone().unwrap_or_default(),
             echo_messages: false,
         },
         device_index: cli.device,
+        switches: cli.switches(),
     })?;
     println!("| case | expected | result | ms |");
     println!("|---|---|---|---:|");

@@ -188,6 +188,8 @@ pub struct DeviceOptions {
     pub instance: InstanceOptions,
     /// Physical-device index; `None` = automatic (see [`choose`]).
     pub device_index: Option<usize>,
+    /// Driver-debugging switches every renderer on this device honours.
+    pub switches: crate::gpu::switches::DriverSwitches,
 }
 
 /// Counts every object creation and memory allocation (a "fault point") and can make the
@@ -217,8 +219,11 @@ pub struct Device {
     /// VK_KHR_pipeline_executable_properties, where offered (`tetradisp shaders --stats`).
     pub executable_properties: Option<ash::khr::pipeline_executable_properties::Device>,
     labels: LabelLog,
+    /// Pipelines created while `capture_executables` is on (`tetradisp shaders --stats`).
+    captured: Mutex<Option<Vec<(String, vk::Pipeline)>>>,
     pub features: EnabledFeatures,
     pub limits: DeviceLimits,
+    pub switches: crate::gpu::switches::DriverSwitches,
     deferred: DeferredQueue,
     faults: FaultInjector,
 }
@@ -408,8 +413,10 @@ impl Device {
             calibrated_timestamps,
             executable_properties,
             labels: LabelLog::default(),
+            captured: Mutex::new(None),
             features,
             limits,
+            switches: options.switches,
             deferred: DeferredQueue::default(),
             faults: FaultInjector::default(),
         });
@@ -458,6 +465,49 @@ impl Device {
     /// The labels kept since `log_labels(true)`, in recording order.
     pub fn take_labels(&self) -> Vec<String> {
         std::mem::take(&mut *self.labels.lock())
+    }
+
+    /// From now on, pipelines are created with their executables' statistics and internal
+    /// representations captured (where VK_KHR_pipeline_executable_properties is enabled) and
+    /// listed for [`Self::captured_pipelines`].
+    pub fn capture_executables(&self) {
+        *self.captured.lock().unwrap_or_else(|e| e.into_inner()) = Some(Vec::new());
+    }
+
+    /// The pipeline-creation flags that capture requires (empty when not capturing).
+    pub fn pipeline_capture_flags(&self) -> vk::PipelineCreateFlags {
+        let capturing = self
+            .captured
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some();
+        if capturing && self.executable_properties.is_some() {
+            vk::PipelineCreateFlags::CAPTURE_STATISTICS_KHR
+                | vk::PipelineCreateFlags::CAPTURE_INTERNAL_REPRESENTATIONS_KHR
+        } else {
+            vk::PipelineCreateFlags::empty()
+        }
+    }
+
+    pub(crate) fn note_pipeline(&self, pipeline: vk::Pipeline, name: &str) {
+        if let Some(list) = self
+            .captured
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .as_mut()
+        {
+            list.push((name.to_string(), pipeline));
+        }
+    }
+
+    /// Pipelines created since `capture_executables` (names and handles; the handles are
+    /// valid only while their owners live).
+    pub fn captured_pipelines(&self) -> Vec<(String, vk::Pipeline)> {
+        self.captured
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+            .unwrap_or_default()
     }
 
     /// Waits until the GPU is idle (teardown, single-shot renders).

@@ -248,6 +248,13 @@ impl FrameContext {
                 fence_ns,
                 gpu_ns,
                 calibration,
+                switches: self
+                    .device
+                    .switches
+                    .names()
+                    .into_iter()
+                    .map(String::from)
+                    .collect(),
             },
             readback,
         }))

@@ -95,10 +95,25 @@ pub struct Instance {
     pub validation: bool,
 }
 
+/// What the validation layer checks besides its core checks (`--validate=…`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum ValidationMode {
+    /// Synchronisation validation: hazards between commands, submissions and the host (on
+    /// whenever no mode is named).
+    Sync,
+    /// GPU-assisted validation: out-of-bounds descriptor and buffer accesses checked by
+    /// instrumented shaders (slow).
+    GpuAssisted,
+    /// The layer's best-practices warnings.
+    BestPractices,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct InstanceOptions {
     /// Enable VK_LAYER_KHRONOS_validation; an error if the layer is not installed.
     pub validation: bool,
+    /// Validation features on top of the core checks; empty means [`ValidationMode::Sync`].
+    pub modes: Vec<ValidationMode>,
     /// Print each debug message to stderr as it arrives.
     pub echo_messages: bool,
 }
@@ -157,7 +172,26 @@ impl Instance {
         if sync_validation {
             ext_names.push(ash::ext::validation_features::NAME.as_ptr());
         }
-        let enabled_features = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let modes = if options.modes.is_empty() {
+            vec![ValidationMode::Sync]
+        } else {
+            options.modes.clone()
+        };
+        let enabled_features: Vec<vk::ValidationFeatureEnableEXT> = modes
+            .iter()
+            .flat_map(|m| match m {
+                ValidationMode::Sync => {
+                    vec![vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION]
+                }
+                ValidationMode::GpuAssisted => vec![
+                    vk::ValidationFeatureEnableEXT::GPU_ASSISTED,
+                    vk::ValidationFeatureEnableEXT::GPU_ASSISTED_RESERVE_BINDING_SLOT,
+                ],
+                ValidationMode::BestPractices => {
+                    vec![vk::ValidationFeatureEnableEXT::BEST_PRACTICES]
+                }
+            })
+            .collect();
         let mut validation_features =
             vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled_features);
 

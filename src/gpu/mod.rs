@@ -20,12 +20,13 @@ pub mod pipeline;
 pub mod shaders;
 pub mod spirv;
 pub mod staging;
+pub mod switches;
 pub mod target;
 pub mod texture;
 pub mod timing;
 
 pub use device::{Device, DeviceInfo, DeviceOptions};
-pub use instance::{DebugMessage, InstanceOptions, MessageLog};
+pub use instance::{DebugMessage, InstanceOptions, MessageLog, ValidationMode};
 pub use owned::Owned;
 
 use ash::vk;

@@ -261,6 +261,7 @@ impl Device {
             )
         }
         .map_err(|(_, e)| e)?[0];
+        self.note_pipeline(raw, name);
         Ok(Owned::new(self, raw, name))
     }
 }

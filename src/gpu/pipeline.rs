@@ -35,6 +35,9 @@ pub struct PipelineDesc<'a> {
     pub color_formats: Vec<vk::Format>,
     /// Format of the depth attachment, None for passes without one.
     pub depth_format: Option<vk::Format>,
+    /// Execution modes of the fragment shader to remove and to add (SPIR-V numbers, see
+    /// `spirv::execution_mode`): the driver-debugging switches.
+    pub fragment_modes: (Vec<u32>, Vec<u32>),
 }
 
 impl<'a> PipelineDesc<'a> {
@@ -57,6 +60,7 @@ impl<'a> PipelineDesc<'a> {
             depth_bias: None,
             color_formats: vec![COLOR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
+            fragment_modes: (Vec::new(), Vec::new()),
         }
     }
 
@@ -92,7 +96,20 @@ impl Pipeline {
             &format!("{} layout", desc.name),
         )?;
         let vs = device.create_shader_module(desc.vertex_spirv, &format!("{} vs", desc.name))?;
-        let fs = device.create_shader_module(desc.fragment_spirv, &format!("{} fs", desc.name))?;
+        let patched;
+        let fragment_spirv = if desc.fragment_modes.0.is_empty() && desc.fragment_modes.1.is_empty()
+        {
+            desc.fragment_spirv
+        } else {
+            patched = crate::gpu::spirv::patch_execution_modes(
+                desc.fragment_spirv,
+                &desc.fragment_modes.0,
+                &desc.fragment_modes.1,
+            )
+            .ok_or_else(|| GpuError::Shader(format!("{}: cannot patch its execution modes", desc.name)))?;
+            &patched
+        };
+        let fs = device.create_shader_module(fragment_spirv, &format!("{} fs", desc.name))?;
         let spec_data: Vec<u32> = desc.fragment_constants.iter().map(|c| c.1).collect();
         let spec_entries: Vec<vk::SpecializationMapEntry> = desc
             .fragment_constants
@@ -156,6 +173,7 @@ impl Pipeline {
             .color_attachment_formats(&desc.color_formats)
             .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
+            .flags(device.pipeline_capture_flags())
             .stages(&stages)
             .vertex_input_state(&vertex_input)
             .input_assembly_state(&input_assembly)

@@ -322,3 +322,80 @@ impl Module {
 pub fn member_offsets(spirv: &[u8], struct_name: &str) -> Option<HashMap<String, u32>> {
     Module::parse(spirv)?.struct_offsets(struct_name)
 }
+
+/// SPIR-V execution modes the driver-debugging switches add or remove.
+pub mod execution_mode {
+    pub const EARLY_FRAGMENT_TESTS: u32 = 9;
+    pub const DEPTH_GREATER: u32 = 14;
+    pub const DEPTH_LESS: u32 = 15;
+    pub const DEPTH_UNCHANGED: u32 = 16;
+}
+
+const OP_EXECUTION_MODE: u32 = 16;
+
+/// `spirv` with the OpExecutionMode instructions of the modes in `remove` taken out and one
+/// OpExecutionMode per mode in `add` (not already present) put next to the first existing one,
+/// for the same entry point. None for anything that is not SPIR-V or has no execution mode.
+/// The instructions have no result ids, so nothing else in the module changes.
+pub fn patch_execution_modes(spirv: &[u8], remove: &[u32], add: &[u32]) -> Option<Vec<u8>> {
+    if !spirv.len().is_multiple_of(4) {
+        return None;
+    }
+    let w: Vec<u32> = spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    if w.len() < 5 || w[0] != MAGIC {
+        return None;
+    }
+    let mut out: Vec<u32> = w[..5].to_vec();
+    let mut present = Vec::new();
+    let mut first = None;
+    let mut i = 5;
+    while i < w.len() {
+        let count = (w[i] >> 16) as usize;
+        if count == 0 || i + count > w.len() {
+            return None;
+        }
+        let ins = &w[i..i + count];
+        if ins[0] & 0xffff == OP_EXECUTION_MODE && count >= 3 {
+            first.get_or_insert((out.len(), ins[1]));
+            present.push(ins[2]);
+            if remove.contains(&ins[2]) {
+                i += count;
+                continue;
+            }
+        }
+        out.extend_from_slice(ins);
+        i += count;
+    }
+    let (at, entry) = first?;
+    let inserted: Vec<u32> = add
+        .iter()
+        .filter(|m| !present.contains(m))
+        .flat_map(|&m| [(3 << 16) | OP_EXECUTION_MODE, entry, m])
+        .collect();
+    out.splice(at..at, inserted);
+    Some(out.iter().flat_map(|x| x.to_le_bytes()).collect())
+}
+
+/// The execution modes `spirv` declares (any entry point).
+pub fn execution_modes(spirv: &[u8]) -> Vec<u32> {
+    let w: Vec<u32> = spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let mut modes = Vec::new();
+    let mut i = 5;
+    while i < w.len() {
+        let count = (w[i] >> 16) as usize;
+        if count == 0 || i + count > w.len() {
+            break;
+        }
+        if w[i] & 0xffff == OP_EXECUTION_MODE && count >= 3 {
+            modes.push(w[i + 2]);
+        }
+        i += count;
+    }
+    modes
+}

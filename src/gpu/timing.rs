@@ -82,6 +82,8 @@ pub struct FrameReport {
     /// device calibrates, else by aligning the frame's first timestamp to `submit_ns`.
     pub gpu_ns: Vec<[u64; 2]>,
     pub calibration: Option<crate::gpu::calibration::Calibration>,
+    /// Driver-debugging switches that were on (`gpu::switches`).
+    pub switches: Vec<String>,
 }
 
 impl FrameReport {
@@ -145,7 +147,11 @@ impl std::fmt::Display for FrameReport {
                 p.fragment_shader_invocations
             )?;
         }
-        write!(f, " | submit→fence {:.3} ms", self.submit_to_fence_ms)
+        write!(f, " | submit→fence {:.3} ms", self.submit_to_fence_ms)?;
+        if !self.switches.is_empty() {
+            write!(f, " | switches: {}", self.switches.join(", "))?;
+        }
+        Ok(())
     }
 }
 

@@ -190,7 +190,7 @@ fn thin(p: &Point) -> PtVertex {
         grad_u: p.grad_u.into(),
         grad_v: p.grad_v.into(),
         flat: -1.0,
-        prism: 0,
+        tetrahedron: 0,
     }
 }
 
@@ -230,13 +230,13 @@ pub fn emit(
 ) {
     let t = &shell.tetrahedra[ti as usize];
     let flat = shell.flat.get(ti as usize).copied().unwrap_or(-1.0);
-    let prism = shell.prism_of.get(ti as usize).copied().unwrap_or(0);
+    let id = shell.tet_id.get(ti as usize).copied().unwrap_or(ti);
     let pts = t.map(|k| vertex_point(shell, clip, k));
     let p = t.map(|k| ndc[k as usize]);
     emit_class(class, &pts, &p, out, indices, base);
     for v in out.iter_mut().take(class.vertices()) {
         v.flat = flat;
-        v.prism = prism;
+        v.tetrahedron = id;
     }
 }
 

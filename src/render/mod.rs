@@ -141,6 +141,10 @@ pub trait Renderer {
     /// The frame's rendering into `target` (colour and depth), after `prepare`: the
     /// renderer opens and closes its own passes (a deferred one needs more than one).
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, view: &FrameView);
+    /// The tetrahedral renderer behind this one, for its instruments (heat map, probe).
+    fn as_tetra(&mut self) -> Option<&mut tetra::TetraRenderer> {
+        None
+    }
 }
 
 #[cfg(test)]

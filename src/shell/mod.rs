@@ -74,6 +74,10 @@ pub struct Shell {
     /// The base triangles (one prism each) and, per tetrahedron, its prism.
     pub prisms: Vec<Prism>,
     pub prism_of: Vec<u32>,
+    /// Per tetrahedron its id, 3 × prism + its place in the prism's split (0..3): its index
+    /// before empty tetrahedra were dropped, what the ray cast's vertices carry (the smooth
+    /// mapping finds the prism as id / 3, the probe names the tetrahedron by it).
+    pub tet_id: Vec<u32>,
     /// Per prism: how far (height units) the smooth shell can lie outside its tetrahedra
     /// (`Prism::bulge`; the bounds are widened by it under the smooth mapping).
     pub bulge: Vec<f32>,
@@ -194,6 +198,7 @@ impl Shell {
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
         // Three tetrahedra per prism, in triangle order.
         let prism_of: Vec<u32> = (0..tetrahedra.len() as u32).map(|k| k / 3).collect();
+        let tetrahedra_len = tetrahedra.len();
         let mut flat = flat_heights(&vertices, &tetrahedra, heights);
         if options.mapping == Mapping::Smooth {
             // Over a curved prism h = c is not a plane under the smooth map.
@@ -229,6 +234,7 @@ impl Shell {
             bounds,
             prisms,
             prism_of,
+            tet_id: (0..tetrahedra_len as u32).collect(),
             bulge,
             mapping: options.mapping,
             scale,
@@ -286,6 +292,7 @@ impl Shell {
             flat: vec![-1.0; tetrahedra.len()],
             prisms: Vec::new(),
             prism_of: vec![0; tetrahedra.len()],
+            tet_id: (0..tetrahedra.len() as u32).collect(),
             bulge: Vec::new(),
             mapping: Mapping::Affine,
             tetrahedra,
@@ -352,6 +359,8 @@ impl Shell {
         self.flat.retain(|_| *k.next().unwrap_or(&true));
         let mut k = keep.iter();
         self.prism_of.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.tet_id.retain(|_| *k.next().unwrap_or(&true));
         let dropped = before - self.tetrahedra.len();
         self.stats.empty_dropped = dropped;
         dropped

@@ -25,9 +25,11 @@ pub fn gpu() -> GpuTest {
     let options = DeviceOptions {
         instance: InstanceOptions {
             validation: true,
+            modes: Vec::new(),
             echo_messages: true,
         },
         device_index: None,
+        switches: Default::default(),
     };
     let device = match Device::new(&options) {
         Ok(d) => d,

@@ -364,6 +364,38 @@ impl<'a> ExactReference<'a> {
         None
     }
 
+    /// The first root along eye + z·d beyond `near`: (view depth, index into `tets`).
+    fn first_hit(
+        &self,
+        eye: DVec3,
+        d: DVec3,
+        near: f64,
+        tol: f64,
+        hits: &mut Vec<(f64, f64, usize)>,
+    ) -> Option<(f64, usize)> {
+        hits.clear();
+        self.intersect(eye, d, hits);
+        hits.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for &(zin, zout, ti) in hits.iter() {
+            let za = zin.max(near);
+            if za >= zout {
+                continue;
+            }
+            if let Some(z) = self.root_in_tet(&self.tets[ti], eye, d, za, zout, tol) {
+                return Some((z, ti));
+            }
+        }
+        None
+    }
+
+    /// The exact hit on pixel (px, py)'s ray: its view depth and the prism it lies in.
+    pub fn pixel_hit(&self, view: &FrameView, px: u32, py: u32) -> Option<(f64, usize)> {
+        let (eye, d) = view.camera.pixel_ray(px, py, view.width, view.height);
+        let tol = view.entry_tolerance as f64;
+        self.first_hit(eye, d, view.camera.near as f64, tol, &mut Vec::new())
+            .map(|(z, ti)| (z, self.tets[ti].prism))
+    }
+
     /// Renders one view (rows in parallel). Rays are built in f64 from the camera
     /// (`Camera::pixel_ray`): at long range with a narrow field of view neighbouring pixels'
     /// directions differ by less than f32 resolves.
@@ -378,20 +410,12 @@ impl<'a> ExactReference<'a> {
                 (0..w)
                     .map(|px| {
                         let (eye, d) = cam.pixel_ray(px, py, w, h);
-                        hits.clear();
-                        self.intersect(eye, d, &mut hits);
-                        hits.sort_by(|a, b| a.0.total_cmp(&b.0));
-                        for &(zin, zout, ti) in &hits {
-                            let za = zin.max(cam.near as f64);
-                            if za >= zout {
-                                continue;
+                        match self.first_hit(eye, d, cam.near as f64, tol, &mut hits) {
+                            Some((z, ti)) => {
+                                (z as f32, self.shade(&self.tets[ti], eye + d * z, d, view))
                             }
-                            let t = &self.tets[ti];
-                            if let Some(z) = self.root_in_tet(t, eye, d, za, zout, tol) {
-                                return (z as f32, self.shade(t, eye + d * z, d, view));
-                            }
+                            None => (f32::INFINITY, [0, 0, 0, 0]),
                         }
-                        (f32::INFINITY, [0, 0, 0, 0])
                     })
                     .collect()
             })

@@ -168,7 +168,7 @@ impl Emission {
                 grad_u: [1.0, 0.0, 0.0],
                 grad_v: [0.0, 0.0, 1.0],
                 flat: -1.0,
-                prism: 0,
+                tetrahedron: 0,
             };
         }
         let indices = frame.stage::<u32>(6)?;

@@ -17,6 +17,7 @@
 
 pub mod emission;
 pub mod gbuffer;
+pub mod instrument;
 pub mod pipelines;
 pub mod resources;
 pub mod retained;
@@ -38,7 +39,8 @@ use crate::shell::Shell;
 pub use emission::UploadMode;
 use emission::{Emission, Emitted};
 use gbuffer::{GBuffer, ResolveVariant};
-use pipelines::{ActivePipelines, RaycastVariant, TetraPipelines};
+use instrument::{Instrument, InstrumentBuffer};
+use pipelines::{ActivePipelines, DriverSwitches, InstrumentKey, RaycastVariant, TetraPipelines};
 use resources::TetraResources;
 use retained::{Retained, ViewKey};
 use wireframe::Wireframe;
@@ -114,6 +116,9 @@ pub struct TetraRenderer {
     wrap: crate::scene::heightmap::Wrap,
     /// The map varies (a constant one needs no bump mapping).
     bump: bool,
+    /// The heat map or pixel probe in use (None: the plain ray cast).
+    instrument: Option<InstrumentBuffer>,
+    switches: DriverSwitches,
 }
 
 impl TetraRenderer {
@@ -159,6 +164,8 @@ impl TetraRenderer {
             heights.wrap,
             bump,
             smooth,
+            InstrumentKey::default(),
+            DriverSwitches::default(),
         ))?;
         let gbuffer = GBuffer::new(
             device,
@@ -198,6 +205,8 @@ impl TetraRenderer {
             map_width: heights.width,
             wrap: heights.wrap,
             bump,
+            instrument: None,
+            switches: device.switches,
         })
     }
 
@@ -273,6 +282,42 @@ impl TetraRenderer {
         self.emission.upload = upload;
     }
 
+    /// Records a heat map or probes a pixel from the next frame on (None: stop). The counts
+    /// or records of the last frame drawn are in [`Self::instrument`] once it retired.
+    pub fn set_instrument(
+        &mut self,
+        instrument: Option<Instrument>,
+        width: u32,
+        height: u32,
+    ) -> Result<(), GpuError> {
+        // The descriptor set is rewritten below: no frame may still use it.
+        self.device.wait_idle()?;
+        self.instrument = match instrument {
+            Some(i) => Some(InstrumentBuffer::new(&self.device, i, width, height)?),
+            None => None,
+        };
+        match &self.instrument {
+            Some(b) => self.resources.bind_instrument(b.raw()),
+            None => self.resources.bind_instrument_placeholder(),
+        }
+        Ok(())
+    }
+
+    /// The instrument in use, for reading its results.
+    pub fn instrument(&self) -> Option<&InstrumentBuffer> {
+        self.instrument.as_ref()
+    }
+
+    /// Driver-debugging switches of the ray cast, from the next frame on.
+    pub fn set_switches(&mut self, switches: DriverSwitches) {
+        self.switches = switches;
+    }
+
+    /// Whether the early-out (nearest hit per pixel) is on.
+    pub fn early_out(&self) -> bool {
+        self.early_out
+    }
+
     /// Pipeline variants built so far (one per sample count used).
     pub fn pipeline_variants(&self) -> usize {
         self.pipelines.variants()
@@ -282,6 +327,10 @@ impl TetraRenderer {
 impl Renderer for TetraRenderer {
     fn name(&self) -> &'static str {
         "tetra"
+    }
+
+    fn as_tetra(&mut self) -> Option<&mut TetraRenderer> {
+        Some(self)
     }
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()> {
@@ -294,6 +343,11 @@ impl Renderer for TetraRenderer {
             self.wrap,
             self.bump,
             smooth,
+            self.instrument
+                .as_ref()
+                .map(|i| i.instrument.key())
+                .unwrap_or_default(),
+            self.switches,
         ))?;
         self.reused = false;
         let emitted = if self.probe {
@@ -331,6 +385,9 @@ impl Renderer for TetraRenderer {
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
         let d = &self.device.raw;
+        if let Some(i) = &self.instrument {
+            i.record_clear(&self.device, cmd);
+        }
         self.gbuffer
             .begin_raycast(cmd, target, self.early_out, self.color_texture);
         frame.pass_begin("draw");
@@ -384,5 +441,8 @@ impl Renderer for TetraRenderer {
             w.record(frame);
         }
         target.end_rendering(cmd);
+        if let Some(i) = &self.instrument {
+            i.record_host_visible(&self.device, cmd);
+        }
     }
 }

@@ -10,6 +10,7 @@ use crate::gpu::pipeline::{Pipeline, PipelineCache, PipelineDesc};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::layout::{NearVertex, PtVertex};
 use crate::render::tetra::gbuffer::GBUFFER_FORMAT;
+pub use crate::gpu::switches::DriverSwitches;
 
 /// What the ray cast is specialised on (specialisation constants of the fragment shaders).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -29,6 +30,16 @@ pub struct RaycastVariant {
     pub bump: bool,
     /// The smooth mapping (each sample through its prism's smooth shell).
     pub smooth: bool,
+    /// Heat map or probe specialisation (`instrument`), and the driver switches.
+    pub instrument: InstrumentKey,
+    pub switches: DriverSwitches,
+}
+
+/// The instruments' specialisation: 0 none, 1 heat map, 2 probe of pixel (x, y).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct InstrumentKey {
+    pub kind: u32,
+    pub probe: (i32, i32),
 }
 
 impl RaycastVariant {
@@ -39,6 +50,8 @@ impl RaycastVariant {
         wrap: crate::scene::heightmap::Wrap,
         bump: bool,
         smooth: bool,
+        instrument: InstrumentKey,
+        switches: DriverSwitches,
     ) -> Self {
         let (samples, max_step_1024, max_samples) = match view.samples {
             crate::scene::Samples::Fixed(n) => (n.max(1), 0, 0),
@@ -58,12 +71,25 @@ impl RaycastVariant {
             repeat: (wrap.repeats_u(), wrap.repeats_v()),
             bump,
             smooth,
+            instrument,
+            switches,
         }
     }
 
     fn label(&self) -> String {
         let mapping = if self.smooth { ", smooth mapping" } else { "" };
-        format!("{}{mapping}", self.sampling())
+        let instrument = match self.instrument.kind {
+            1 => ", heat map".to_string(),
+            2 => format!(", probe {},{}", self.instrument.probe.0, self.instrument.probe.1),
+            _ => String::new(),
+        };
+        let switches = self.switches.names();
+        let switches = if switches.is_empty() {
+            String::new()
+        } else {
+            format!(", {}", switches.join(", "))
+        };
+        format!("{}{mapping}{instrument}{switches}", self.sampling())
     }
 
     fn sampling(&self) -> String {
@@ -128,7 +154,12 @@ impl TetraPipelines {
             (6, variant.repeat.1 as u32),
             (7, variant.bump as u32),
             (9, variant.smooth as u32),
+            (10, variant.instrument.kind),
+            (11, variant.instrument.probe.0 as u32),
+            (12, variant.instrument.probe.1 as u32),
+            (13, !variant.switches.no_terminate as u32),
         ];
+        let modes = variant.switches.fragment_modes();
         let (device, frame, texture, tet) = (
             &self.device,
             self.frame_layout,
@@ -141,6 +172,7 @@ impl TetraPipelines {
                 .vertices::<PtVertex>();
             desc.set_layouts = vec![frame, texture, tet];
             desc.fragment_constants = constants.clone();
+            desc.fragment_modes = modes.clone();
             desc.color_formats = vec![GBUFFER_FORMAT];
             Pipeline::new(device, &desc)
         })?;
@@ -152,6 +184,7 @@ impl TetraPipelines {
                     .vertices::<NearVertex>();
             desc.set_layouts = vec![frame, texture, tet];
             desc.fragment_constants = constants.clone();
+            desc.fragment_modes = modes.clone();
             desc.color_formats = vec![GBUFFER_FORMAT];
             // Only the faces turned away from the eye: each pixel of the tetrahedron is
             // covered by exactly one of them, also with the eye inside (culling the other set

@@ -30,9 +30,9 @@ pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
 
 /// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
 /// the shading frames of its four vertices).
-pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32) -> TetData {
+pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32) -> TetData {
     let mut d = TetData {
-        meta: [prism, 0, 0, 0],
+        meta: [prism, id, 0, 0],
         ..Default::default()
     };
     if let Some(g) = tetra::geometry(&shell.vertices, t) {
@@ -91,6 +91,7 @@ pub struct TetraResources {
     pub color: Texture,
     _tet_table: Buffer,
     _prism_table: Buffer,
+    instrument_placeholder: Buffer,
 }
 
 impl TetraResources {
@@ -185,8 +186,8 @@ impl TetraResources {
         let table: Vec<TetData> = shell
             .tetrahedra
             .iter()
-            .zip(&shell.prism_of)
-            .map(|(t, &p)| tet_data(shell, t, p))
+            .zip(shell.prism_of.iter().zip(&shell.tet_id))
+            .map(|(t, (&p, &id))| tet_data(shell, t, p, id))
             .collect();
         let mut prisms: Vec<PrismData> = shell
             .prisms
@@ -229,6 +230,21 @@ impl TetraResources {
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
         sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
         sets.write_buffer(1, 2, vk::DescriptorType::STORAGE_BUFFER, prism_table.raw());
+        // The instruments' binding is statically used by every specialisation: a small
+        // placeholder until an instrument is set (never written: INSTRUMENT 0).
+        let instrument_placeholder = Buffer::new(
+            device,
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            gpu_allocator::MemoryLocation::GpuOnly,
+            "instrument placeholder",
+        )?;
+        sets.write_buffer(
+            1,
+            3,
+            vk::DescriptorType::STORAGE_BUFFER,
+            instrument_placeholder.raw(),
+        );
         Ok(Self {
             frame_layout,
             texture_layout,
@@ -241,6 +257,7 @@ impl TetraResources {
             color,
             _tet_table: tet_table,
             _prism_table: prism_table,
+            instrument_placeholder,
         })
     }
 
@@ -251,6 +268,16 @@ impl TetraResources {
     /// Points the ray-cast set's nearest-hit binding at `view` (a storage image in GENERAL).
     pub fn bind_nearest_hit(&self, view: vk::ImageView) {
         self.sets.write_storage_image(1, 1, view);
+    }
+
+    /// Points the instruments' binding at `buffer` (the renderer's `InstrumentBuffer`).
+    pub fn bind_instrument(&self, buffer: vk::Buffer) {
+        self.sets
+            .write_buffer(1, 3, vk::DescriptorType::STORAGE_BUFFER, buffer);
+    }
+
+    pub fn bind_instrument_placeholder(&self) {
+        self.bind_instrument(self.instrument_placeholder.raw());
     }
 
     pub fn raycast_set(&self) -> vk::DescriptorSet {
