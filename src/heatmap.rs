@@ -152,7 +152,7 @@ fn ticks(max: u32, width: u32, s: u32, x0: u32, bar_w: u32) -> (Vec<u32>, Vec<(u
     let (mut marks, mut labels) = (Vec::new(), Vec::new());
     let mut free_from = 0u32;
     for k in 0..3u64 {
-        let value = (u64::from(max) * k + 1) / 2; // k/2 of max, halves rounded up
+        let value = (u64::from(max) * k).div_ceil(2); // k/2 of max, halves rounded up
         let tx = x0 + (u64::from(bar_w.saturating_sub(1)) * k / 2) as u32;
         marks.push(tx);
         let text = value.to_string();

@@ -84,7 +84,12 @@ fn trace_puts_every_gpu_scope_inside_its_frames_submit_to_fence_window() {
     // integers below 2^53 divided by 1e3: far below 1 ns).
     let slack_us = alignment.max_deviation_ns as f64 / 1e3 + 1e-3;
     let bad = scopes_outside_their_window(&trace, slack_us);
-    assert!(bad.is_empty(), "{} GPU scopes outside:\n{}", bad.len(), bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "{} GPU scopes outside:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
 
     // Negative control: the same file with one GPU scope moved past its frame's fence.
     let mut moved = trace.clone();
@@ -109,9 +114,15 @@ fn trace_puts_every_gpu_scope_inside_its_frames_submit_to_fence_window() {
     // The CPU side: the frame's scopes on the main thread, decomposition chunks on rayon's
     // workers (head has more tetrahedra than one chunk).
     let names: Vec<&str> = threads.iter().map(|(_, n)| n.as_str()).collect();
-    assert!(names.iter().any(|n| n.starts_with("rayon worker")), "{names:?}");
+    assert!(
+        names.iter().any(|n| n.starts_with("rayon worker")),
+        "{names:?}"
+    );
     for scope in ["frame", "prepare", "record", "submit", "classify chunk"] {
-        assert!(events.iter().any(|e| e.name == scope), "no CPU scope {scope}");
+        assert!(
+            events.iter().any(|e| e.name == scope),
+            "no CPU scope {scope}"
+        );
     }
     t.finish();
 }
@@ -162,9 +173,15 @@ fn every_timing_scope_is_a_balanced_debug_label_of_the_same_name() {
     let mut sorted_scopes = scopes.clone();
     sorted_labels.sort();
     sorted_scopes.sort();
-    assert_eq!(sorted_labels, sorted_scopes, "labels {opened:?} vs scopes {scopes:?}");
+    assert_eq!(
+        sorted_labels, sorted_scopes,
+        "labels {opened:?} vs scopes {scopes:?}"
+    );
     for pass in ["frame", "draw", "resolve", "readback"] {
-        assert!(opened.iter().any(|l| l == pass), "no label {pass}: {opened:?}");
+        assert!(
+            opened.iter().any(|l| l == pass),
+            "no label {pass}: {opened:?}"
+        );
     }
     t.finish();
 }
@@ -195,7 +212,9 @@ fn covering_tetrahedra(
             )
         });
         let lo = p.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b));
-        let hi = p.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b));
+        let hi = p
+            .iter()
+            .fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b));
         let inside_tri = |q: Vec2, a: Vec2, b: Vec2, c: Vec2| {
             let e = |u: Vec2, v: Vec2| (v - u).perp_dot(q - u);
             let (d0, d1, d2) = (e(a, b), e(b, c), e(c, a));
@@ -258,9 +277,13 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
         .unwrap()
         .unwrap();
         let plain = fl.render_one(&mut r, &view).unwrap();
-        r.set_instrument(Some(Instrument::Heatmap), 128, 128).unwrap();
+        r.set_instrument(Some(Instrument::Heatmap), 128, 128)
+            .unwrap();
         let out = fl.render_one(&mut r, &view).unwrap();
-        assert_eq!(r.counts.near, 0, "the preset view has no near-plane tetrahedra");
+        assert_eq!(
+            r.counts.near, 0,
+            "the preset view has no near-plane tetrahedra"
+        );
         // The instrument observes: the image is the same with it (depth bit for bit).
         assert!(plain
             .depth
@@ -278,8 +301,16 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
                 }
             }
         }
-        assert!(checked > 128 * 128 * 9 / 10, "only {checked} pixels checked");
-        assert!(wrong.is_empty(), "{} pixels differ (x, y, gpu, cpu): {:?}", wrong.len(), &wrong[..wrong.len().min(20)]);
+        assert!(
+            checked > 128 * 128 * 9 / 10,
+            "only {checked} pixels checked"
+        );
+        assert!(
+            wrong.is_empty(),
+            "{} pixels differ (x, y, gpu, cpu): {:?}",
+            wrong.len(),
+            &wrong[..wrong.len().min(20)]
+        );
         // Negative control: the CPU count of the image shifted by one pixel does not match.
         let shifted = fragments[1..]
             .iter()
@@ -296,7 +327,11 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
         // (README, "lavapipe notes"), at most 4 triangles per tetrahedron, each within the
         // tetrahedron's projected box.
         let total: u64 = fragments.iter().map(|&f| f as u64).sum();
-        let fs = out.report.pass_stats("draw").unwrap().fragment_shader_invocations;
+        let fs = out
+            .report
+            .pass_stats("draw")
+            .unwrap()
+            .fragment_shader_invocations;
         assert!(total <= fs, "heat map {total} > statistics {fs}");
         if t.device.info.driver_name.contains("llvmpipe") {
             assert_eq!(fs % 16, 0, "lavapipe counts whole 4×4 blocks");
@@ -310,8 +345,12 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
                         let c = vp * r.shell.vertices[k as usize].position.extend(1.0);
                         glam::Vec2::new((c.x / c.w + 1.0) * 64.0, (c.y / c.w + 1.0) * 64.0)
                     });
-                    let lo = p.iter().fold(glam::Vec2::splat(f32::INFINITY), |a, &b| a.min(b));
-                    let hi = p.iter().fold(glam::Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b));
+                    let lo = p
+                        .iter()
+                        .fold(glam::Vec2::splat(f32::INFINITY), |a, &b| a.min(b));
+                    let hi = p
+                        .iter()
+                        .fold(glam::Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b));
                     let (lo, hi) = (lo.max(glam::Vec2::ZERO), hi.min(glam::Vec2::splat(128.0)));
                     if hi.x <= lo.x || hi.y <= lo.y {
                         return 0;
@@ -321,7 +360,10 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
                     4 * bx * by
                 })
                 .sum();
-            assert!(fs <= 16 * blocks, "statistics {fs} > 16 × {blocks} block bound");
+            assert!(
+                fs <= 16 * blocks,
+                "statistics {fs} > 16 × {blocks} block bound"
+            );
         }
     }
     t.finish();
@@ -349,7 +391,8 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
         let Some(want) = expected[py * 96 + px] else {
             continue; // on a projected edge
         };
-        let report = tetradisp::bench::probe::probe(&t.device, &scene, px as u32, py as u32).unwrap();
+        let report =
+            tetradisp::bench::probe::probe(&t.device, &scene, px as u32, py as u32).unwrap();
         assert_eq!(report.total, want as usize, "pixel {px},{py}: {report}");
         assert_eq!(report.fragments.len(), want as usize);
         let (eye, d) = view.camera.pixel_ray(px as u32, py as u32, 96, 96);
@@ -374,7 +417,9 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
         assert!((ez - z).abs() <= 1e-7 * z, "exact {ez} vs analytic {z}");
         for f in &report.fragments {
             // Flat map: every fragment takes the analytic plane path, no samples.
-            assert!(f.record.has(tetradisp::render::tetra::instrument::PROBE_FLAT));
+            assert!(f
+                .record
+                .has(tetradisp::render::tetra::instrument::PROBE_FLAT));
             assert_eq!(f.record.samples, 0);
             // Front and back points lie on the pixel's ray, in order.
             assert!(f.record.front[3] <= f.record.back[3]);
@@ -392,5 +437,103 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
     let corner = tetradisp::bench::probe::probe(&t.device, &scene, 0, 0).unwrap();
     assert_eq!(expected[0], Some(0));
     assert_eq!(corner.total, 0, "{corner}");
+    t.finish();
+}
+
+#[test]
+fn a_lost_device_reports_the_last_pass_that_began() {
+    // A real hang cannot be staged on lavapipe: a vkCmdWaitEvents2 on a host event blocks
+    // the host's own calls too (measured: the fence wait never returns). So the loss is
+    // injected when a real frame has finished, and the report must list that frame's
+    // markers as the GPU wrote them.
+    let t = common::gpu();
+    let scene = preset("crater", 64);
+    let view = FrameView::from_scene(&scene);
+    {
+        let mut fl = FrameLoop::new(&t.device, 64, 64).unwrap();
+        let mut r = TetraRenderer::for_scene(
+            &t.device,
+            &fl,
+            &scene,
+            TetraOptions::for_device(&t.device),
+            false,
+        )
+        .unwrap()
+        .unwrap();
+        t.device.inject_device_lost();
+        let msg = fl
+            .render_one(&mut r, &view)
+            .err()
+            .expect("injected loss")
+            .to_string();
+        assert!(msg.contains("the device was lost (injected)"), "{msg}");
+        assert!(msg.contains("the last pass that began: readback"), "{msg}");
+        assert!(
+            msg.contains("completed before it: frame, upload, draw, resolve"),
+            "{msg}"
+        );
+        // Negative control: a frame that did not lose the device retires normally, and its
+        // markers were reset (the next report would not repeat the old ones).
+        assert!(fl.ring.finish().is_ok());
+        assert!(fl.render_one(&mut r, &view).is_ok());
+    }
+    t.finish();
+}
+
+#[test]
+fn driver_switches_keep_the_image_except_the_diagnostic_one() {
+    use tetradisp::gpu::switches::DriverSwitches;
+    let t = common::gpu();
+    let scene = preset("crater", 96);
+    let view = FrameView::from_scene(&scene);
+    {
+        let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
+        let mut r = TetraRenderer::for_scene(
+            &t.device,
+            &fl,
+            &scene,
+            TetraOptions::for_device(&t.device),
+            false,
+        )
+        .unwrap()
+        .unwrap();
+        let mut depth_with = |s: DriverSwitches| {
+            r.set_switches(s);
+            let out = fl.render_one(&mut r, &view).unwrap();
+            let names: Vec<String> = s.names().iter().map(|n| n.to_string()).collect();
+            (out.depth, out.report.switches == names)
+        };
+        let (base, _) = depth_with(DriverSwitches::default());
+        for s in [
+            DriverSwitches {
+                no_conservative_depth: true,
+                ..Default::default()
+            },
+            DriverSwitches {
+                no_terminate: true,
+                ..Default::default()
+            },
+        ] {
+            let (d, _) = depth_with(s);
+            let same = base.iter().zip(&d).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{s:?} changed the depth");
+        }
+        // Early fragment tests take the front face's depth: the diagnostic's image differs
+        // (the control that the switch reaches the driver at all).
+        let (d, named) = depth_with(DriverSwitches {
+            early_fragment_tests: true,
+            ..Default::default()
+        });
+        assert!(named, "the report names the switches");
+        let differ = base
+            .iter()
+            .zip(&d)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert!(
+            differ > 100,
+            "early fragment tests changed only {differ} pixels"
+        );
+    }
     t.finish();
 }

@@ -61,9 +61,14 @@ pub fn probe(device: &Arc<Device>, scene: &Scene, px: u32, py: u32) -> Result<Pr
         )));
     }
     let mut frames = FrameLoop::new(device, view.width, view.height)?;
-    let mut renderer =
-        TetraRenderer::for_scene(device, &frames, scene, TetraOptions::for_device(device), false)?
-            .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
+    let mut renderer = TetraRenderer::for_scene(
+        device,
+        &frames,
+        scene,
+        TetraOptions::for_device(device),
+        false,
+    )?
+    .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
     renderer.set_instrument(
         Some(Instrument::Probe { x: px, y: py }),
         view.width,
@@ -102,8 +107,12 @@ pub fn probe(device: &Arc<Device>, scene: &Scene, px: u32, py: u32) -> Result<Pr
     }
     fragments.sort_by(|a, b| a.record.front[3].total_cmp(&b.record.front[3]));
     let shell = &renderer.shell;
-    let heights = scene.heights.as_ref().expect("for_scene needs a height map");
-    let exact = ExactReference::new(shell, heights, scene.texture.as_ref()).pixel_hit(&view, px, py);
+    let heights = scene
+        .heights
+        .as_ref()
+        .expect("for_scene needs a height map");
+    let exact =
+        ExactReference::new(shell, heights, scene.texture.as_ref()).pixel_hit(&view, px, py);
     Ok(ProbeReport {
         scene: scene.name.clone(),
         pixel: (px, py),

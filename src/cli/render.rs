@@ -180,7 +180,9 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     if let Some(p) = &heatmap_path {
         output::check(p, Kind::Png, "--heatmap-out")?;
         if args.mode != Mode::Tetra {
-            return Err(Error::input("--heatmap counts the ray cast: use --mode tetra"));
+            return Err(Error::input(
+                "--heatmap counts the ray cast: use --mode tetra",
+            ));
         }
     }
     let view = FrameView::from_scene(&scene);
@@ -188,7 +190,10 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
     let mut renderer: Box<dyn Renderer> = if args.heatmap.is_some() {
         Box::new(make_tetra(&device, &frames, &scene, args)?.ok_or_else(|| {
-            Error::input(format!("--heatmap: scene {} has no displacement", scene.name))
+            Error::input(format!(
+                "--heatmap: scene {} has no displacement",
+                scene.name
+            ))
         })?)
     } else {
         make_renderer(&device, &frames, &scene, args)?

@@ -37,7 +37,8 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, format!("creating: {e}")))?;
         for (name, spirv) in shaders::ALL {
             let path = dir.join(format!("{name}.spv"));
-            std::fs::write(&path, spirv).map_err(|e| Error::file(&path, format!("writing: {e}")))?;
+            std::fs::write(&path, spirv)
+                .map_err(|e| Error::file(&path, format!("writing: {e}")))?;
         }
         println!(
             "{} shaders written to {} (disassemble with spirv-dis)",
@@ -66,9 +67,14 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
     device.capture_executables();
     let view = FrameView::from_scene(scene);
     let mut frames = FrameLoop::new(device, view.width, view.height)?;
-    let mut renderer =
-        TetraRenderer::for_scene(device, &frames, scene, TetraOptions::for_device(device), false)?
-            .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
+    let mut renderer = TetraRenderer::for_scene(
+        device,
+        &frames,
+        scene,
+        TetraOptions::for_device(device),
+        false,
+    )?
+    .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
     // One frame builds the resolve pipeline too.
     frames.render_one(&mut renderer, &view)?;
     let text = |c: &[std::ffi::c_char]| {
@@ -106,11 +112,17 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
                         }
                         vk::PipelineExecutableStatisticFormatKHR::INT64 => s.value.i64.to_string(),
                         vk::PipelineExecutableStatisticFormatKHR::UINT64 => s.value.u64.to_string(),
-                        vk::PipelineExecutableStatisticFormatKHR::FLOAT64 => s.value.f64.to_string(),
+                        vk::PipelineExecutableStatisticFormatKHR::FLOAT64 => {
+                            s.value.f64.to_string()
+                        }
                         _ => "?".into(),
                     }
                 };
-                println!("    {:32} {value:>12}  {}", text(&s.name), text(&s.description));
+                println!(
+                    "    {:32} {value:>12}  {}",
+                    text(&s.name),
+                    text(&s.description)
+                );
             }
             if ir {
                 // SAFETY: as above.

@@ -47,8 +47,8 @@ pub fn supported(
     }
     let ext = ash::ext::calibrated_timestamps::Instance::new(&instance.entry, &instance.raw);
     // SAFETY: a query on a physical device of this instance that offers the extension.
-    let domains = unsafe { ext.get_physical_device_calibrateable_time_domains(physical) }
-        .unwrap_or_default();
+    let domains =
+        unsafe { ext.get_physical_device_calibrateable_time_domains(physical) }.unwrap_or_default();
     domains.contains(&vk::TimeDomainEXT::DEVICE)
         && domains.contains(&vk::TimeDomainEXT::CLOCK_MONOTONIC)
 }

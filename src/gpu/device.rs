@@ -198,6 +198,8 @@ pub struct DeviceOptions {
 pub struct FaultInjector {
     calls: AtomicU64,
     fail_at: AtomicU64,
+    /// The next fence wait reports a lost device (after the frame really finished).
+    lose_device: std::sync::atomic::AtomicBool,
 }
 
 /// Owns the logical device, its queue, the allocator and the deferred-destruction queue.
@@ -338,8 +340,7 @@ impl Device {
                 .iter()
                 .any(|e| e.extension_name_as_c_str().ok() == Some(name))
         };
-        let calibrated =
-            crate::gpu::calibration::supported(&instance, physical, &extensions);
+        let calibrated = crate::gpu::calibration::supported(&instance, physical, &extensions);
         let executable_properties = has_extension(ash::khr::pipeline_executable_properties::NAME)
             && {
                 let mut f = vk::PhysicalDevicePipelineExecutablePropertiesFeaturesKHR::default();
@@ -587,6 +588,19 @@ impl Device {
             return Err(GpuError::Injected { call: n, what });
         }
         Ok(())
+    }
+
+    /// Makes the next frame retirement report a lost device (test hook for the report).
+    pub fn inject_device_lost(&self) {
+        self.faults.lose_device.store(true, Ordering::Relaxed);
+    }
+
+    /// Takes an injected device loss, if one is pending.
+    pub(crate) fn lost_device_injected(&self) -> Option<String> {
+        self.faults
+            .lose_device
+            .swap(false, Ordering::Relaxed)
+            .then(|| "the device was lost (injected)".to_string())
     }
 
     /// Fault points passed so far.

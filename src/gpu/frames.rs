@@ -15,6 +15,7 @@ use ash::vk;
 use bytemuck::Pod;
 use gpu_allocator::MemoryLocation;
 
+use crate::gpu::breadcrumbs::Breadcrumbs;
 use crate::gpu::descriptors::DescriptorSets;
 use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
@@ -26,6 +27,8 @@ use crate::layout::{FrameUniforms, FRAME_SET};
 
 /// Frames in flight unless a ring is asked for another number.
 pub const DEFAULT_FRAMES_IN_FLIGHT: usize = 2;
+/// How long a frame may run before its wait reports a hang (with its breadcrumbs).
+pub const DEFAULT_FENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(120);
 
 /// Memory handed out by [`Frame::stage`]: where the GPU finds it, and the CPU's view of it.
 pub struct Staged<'a, T> {
@@ -100,6 +103,11 @@ pub struct FrameContext {
     cpu_done: Vec<ScopeTime>,
     /// Which context of the ring (the trace's frames-in-flight track).
     index: usize,
+    breadcrumbs: Breadcrumbs,
+    /// Driver switches the frame's renderer used (`Frame::note_switches`).
+    switches: Vec<String>,
+    /// How long `retire` waits for the fence before it reports a hang.
+    fence_timeout: std::time::Duration,
 }
 
 impl FrameContext {
@@ -162,6 +170,9 @@ impl FrameContext {
             in_flight: None,
             cpu_done: Vec::new(),
             index,
+            breadcrumbs: Breadcrumbs::new(device, &label)?,
+            switches: Vec::new(),
+            fence_timeout: DEFAULT_FENCE_TIMEOUT,
         })
     }
 
@@ -175,17 +186,43 @@ impl FrameContext {
             // Never submitted: nothing ran, nothing to collect.
             self.gpu.abandon();
             self.cpu.abandon();
+            self.switches.clear();
             self.readback = None;
             self.device.frame_retired(f.serial);
             self.rewind()?;
             return Ok(None);
         };
+        let timeout_ns = self.fence_timeout.as_nanos().min(u64::MAX as u128) as u64;
         // SAFETY: the fence belongs to this device and was submitted with this frame.
-        unsafe {
+        let waited = unsafe {
             self.device
                 .raw
-                .wait_for_fences(&[self.fence.raw()], true, u64::MAX)?;
+                .wait_for_fences(&[self.fence.raw()], true, timeout_ns)
+        };
+        let lost = match waited {
+            Ok(()) => self.device.lost_device_injected(),
+            Err(vk::Result::TIMEOUT) => Some(format!(
+                "frame {} did not finish within {:.1} s",
+                f.number,
+                self.fence_timeout.as_secs_f64()
+            )),
+            Err(vk::Result::ERROR_DEVICE_LOST) => Some("the device was lost".to_string()),
+            Err(e) => return Err(e.into()),
+        };
+        if let Some(what) = lost {
+            let (done, not) = self.breadcrumbs.read();
+            // The frame stays in flight: nothing of it may be reused or destroyed.
+            self.in_flight = Some(f);
+            return Err(GpuError::Hung {
+                what,
+                breadcrumbs: crate::gpu::breadcrumbs::describe(
+                    self.in_flight.as_ref().map_or(0, |f| f.number),
+                    &done,
+                    &not,
+                ),
+            });
         }
+        self.breadcrumbs.reset();
         let fence_ms = submitted_at.elapsed().as_secs_f64() * 1e3;
         let fence_ns = crate::trace::now_ns();
         // SAFETY: the fence is signalled and no longer in use.
@@ -248,13 +285,7 @@ impl FrameContext {
                 fence_ns,
                 gpu_ns,
                 calibration,
-                switches: self
-                    .device
-                    .switches
-                    .names()
-                    .into_iter()
-                    .map(String::from)
-                    .collect(),
+                switches: std::mem::take(&mut self.switches),
             },
             readback,
         }))
@@ -300,6 +331,14 @@ impl FrameRing {
         })
     }
 
+    /// How long a frame's fence is waited for before the wait reports a hang (default
+    /// [`DEFAULT_FENCE_TIMEOUT`]).
+    pub fn set_fence_timeout(&mut self, timeout: std::time::Duration) {
+        for c in &mut self.contexts {
+            c.fence_timeout = timeout;
+        }
+    }
+
     pub fn frames_in_flight(&self) -> usize {
         self.contexts.len()
     }
@@ -341,6 +380,7 @@ impl FrameRing {
         });
         ctx.cpu.frame = Some(number);
         ctx.cpu.begin("frame");
+        ctx.breadcrumbs.mark(&self.device, ctx.cmd, "frame");
         ctx.gpu.begin(ctx.cmd, "frame");
         Ok((
             Frame {
@@ -463,6 +503,7 @@ impl<'a> Frame<'a> {
                 "the read-back ring is not host visible".into(),
             ));
         };
+        self.breadcrumb("readback");
         self.gpu_begin("readback");
         target.record_readback(self.ctx.cmd, color, depth);
         self.gpu_end();
@@ -486,6 +527,17 @@ impl<'a> Frame<'a> {
     pub fn gpu_end(&mut self) {
         self.ctx.gpu.end(self.ctx.cmd)
     }
+    /// Names the driver-debugging switches this frame ran with (for its report).
+    pub fn note_switches(&mut self, names: &[&str]) {
+        self.ctx.switches = names.iter().map(|n| n.to_string()).collect();
+    }
+
+    /// Writes a breadcrumb for the pass about to begin (outside rendering; see
+    /// `gpu::breadcrumbs`): a frame that never finishes reports the last one written.
+    pub fn breadcrumb(&mut self, name: &str) {
+        self.ctx.breadcrumbs.mark(&self.device, self.ctx.cmd, name);
+    }
+
     pub fn pass_begin(&mut self, name: &str) {
         self.ctx.gpu.begin_pass(self.ctx.cmd, name)
     }
@@ -498,6 +550,7 @@ impl<'a> Frame<'a> {
         let ctx = self.ctx;
         let cmd = ctx.cmd;
         ctx.gpu.end(cmd);
+        ctx.breadcrumbs.finish(&self.device, cmd);
         ctx.cpu.begin("submit");
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
@@ -540,6 +593,11 @@ fn align_to_cpu_clock(
     let Some(c) = anchor else { return Vec::new() };
     ticks
         .iter()
-        .map(|t| [c.cpu_ns_of(t[0], period, mask), c.cpu_ns_of(t[1], period, mask)])
+        .map(|t| {
+            [
+                c.cpu_ns_of(t[0], period, mask),
+                c.cpu_ns_of(t[1], period, mask),
+            ]
+        })
         .collect()
 }

@@ -8,6 +8,7 @@
 //! frame in flight needs (command pool and buffer, fence, query pools, uniforms, staging,
 //! scratch and read-back rings) and recycles all of it when its fence signals.
 
+pub mod breadcrumbs;
 pub mod calibration;
 pub mod deferred;
 pub mod descriptors;
@@ -56,6 +57,10 @@ pub enum GpuError {
     Shader(String),
     #[error("injected failure at fault point {call} ({what})")]
     Injected { call: u64, what: &'static str },
+    /// The device was lost, or a frame did not finish within the ring's fence timeout:
+    /// what the frame's breadcrumbs say (`gpu::breadcrumbs`).
+    #[error("{what}: {breadcrumbs}")]
+    Hung { what: String, breadcrumbs: String },
     #[error("Vulkan call failed: {0}")]
     Vk(#[from] vk::Result),
 }

@@ -106,7 +106,9 @@ impl Pipeline {
                 &desc.fragment_modes.0,
                 &desc.fragment_modes.1,
             )
-            .ok_or_else(|| GpuError::Shader(format!("{}: cannot patch its execution modes", desc.name)))?;
+            .ok_or_else(|| {
+                GpuError::Shader(format!("{}: cannot patch its execution modes", desc.name))
+            })?;
             &patched
         };
         let fs = device.create_shader_module(fragment_spirv, &format!("{} fs", desc.name))?;

@@ -399,3 +399,29 @@ pub fn execution_modes(spirv: &[u8]) -> Vec<u32> {
     }
     modes
 }
+
+#[cfg(test)]
+mod patch_tests {
+    use super::*;
+
+    #[test]
+    fn execution_modes_are_removed_and_added_on_the_ray_cast() {
+        let fs = crate::gpu::shaders::TETRA_FRAG;
+        let before = execution_modes(fs);
+        assert!(before.contains(&execution_mode::DEPTH_LESS));
+        assert!(!before.contains(&execution_mode::EARLY_FRAGMENT_TESTS));
+        let p = patch_execution_modes(
+            fs,
+            &[execution_mode::DEPTH_LESS],
+            &[execution_mode::EARLY_FRAGMENT_TESTS],
+        )
+        .unwrap();
+        let after = execution_modes(&p);
+        assert!(!after.contains(&execution_mode::DEPTH_LESS));
+        assert!(after.contains(&execution_mode::EARLY_FRAGMENT_TESTS));
+        // Everything else is untouched: one 3-word instruction out, one in.
+        assert_eq!(p.len(), fs.len());
+        assert_eq!(before.len(), after.len());
+        assert!(patch_execution_modes(b"not spir-v", &[], &[]).is_none());
+    }
+}

@@ -176,7 +176,8 @@ impl CpuTimer {
         } else {
             0
         };
-        self.stack.push((path, Instant::now(), self.opened, trace_ns));
+        self.stack
+            .push((path, Instant::now(), self.opened, trace_ns));
         self.opened += 1;
     }
     pub fn end(&mut self) {

@@ -72,6 +72,7 @@ impl Renderer for MeshRenderer {
 
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, _view: &FrameView) {
         let cmd = frame.cmd();
+        frame.breadcrumb("draw");
         target.begin_rendering(cmd);
         let d = &self.device.raw;
         frame.pass_begin("draw");

@@ -102,6 +102,7 @@ impl Emission {
         if self.upload == UploadMode::Staged && vertices.size > 0 {
             let dst_v = frame.scratch(vertices.size)?;
             let dst_i = frame.scratch(indices.size)?;
+            frame.breadcrumb("upload");
             frame.gpu_begin("upload");
             let d = &frame.device.raw;
             // SAFETY: source regions were written by the CPU before submission (made visible

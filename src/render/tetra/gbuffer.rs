@@ -261,6 +261,7 @@ impl GBuffer {
                 vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             ),
         );
+        frame.breadcrumb("resolve");
         target.begin_color_keep_depth(cmd);
         frame.pass_begin("resolve");
         let d = &self.device.raw;

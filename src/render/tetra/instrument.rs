@@ -53,9 +53,7 @@ impl Instrument {
     fn words(&self, width: u32, height: u32) -> usize {
         match self {
             Instrument::Heatmap => 2 * width as usize * height as usize,
-            Instrument::Probe { .. } => {
-                PROBE_HEADER_WORDS + PROBE_MAX_RECORDS * PROBE_RECORD_WORDS
-            }
+            Instrument::Probe { .. } => PROBE_HEADER_WORDS + PROBE_MAX_RECORDS * PROBE_RECORD_WORDS,
         }
     }
 }

@@ -350,6 +350,7 @@ impl Renderer for TetraRenderer {
             self.switches,
         ))?;
         self.reused = false;
+        frame.note_switches(&self.switches.names());
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
         } else if let Some(retained) = &mut self.retained {
@@ -388,6 +389,7 @@ impl Renderer for TetraRenderer {
         if let Some(i) = &self.instrument {
             i.record_clear(&self.device, cmd);
         }
+        frame.breadcrumb("draw");
         self.gbuffer
             .begin_raycast(cmd, target, self.early_out, self.color_texture);
         frame.pass_begin("draw");

@@ -7,10 +7,10 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::gpu::pipeline::{Pipeline, PipelineCache, PipelineDesc};
+pub use crate::gpu::switches::DriverSwitches;
 use crate::gpu::{shaders, Device, GpuError};
 use crate::layout::{NearVertex, PtVertex};
 use crate::render::tetra::gbuffer::GBUFFER_FORMAT;
-pub use crate::gpu::switches::DriverSwitches;
 
 /// What the ray cast is specialised on (specialisation constants of the fragment shaders).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -80,7 +80,10 @@ impl RaycastVariant {
         let mapping = if self.smooth { ", smooth mapping" } else { "" };
         let instrument = match self.instrument.kind {
             1 => ", heat map".to_string(),
-            2 => format!(", probe {},{}", self.instrument.probe.0, self.instrument.probe.1),
+            2 => format!(
+                ", probe {},{}",
+                self.instrument.probe.0, self.instrument.probe.1
+            ),
             _ => String::new(),
         };
         let switches = self.switches.names();

@@ -104,6 +104,7 @@ impl Retained {
             vk::PipelineStageFlags2::COPY,
             vk::AccessFlags2::TRANSFER_WRITE,
         );
+        frame.breadcrumb("upload");
         frame.gpu_begin("upload");
         // Earlier frames' draws read what this copy overwrites (write after read).
         memory_barrier(&frame.device, frame.cmd(), input, copy);
