@@ -393,3 +393,82 @@ pub const GBUFFER_SET: &[SetBinding] = &[binding(
     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
     vk::ShaderStageFlags::FRAGMENT,
 )];
+
+/// Set 0 of the GPU decomposition (glsl/decompose.comp): the shell's vertices (0,
+/// [`DecomposeVertex`]) and tetrahedra (1, [`DecomposeTet`]), the projected vertices (2), the
+/// emitted PT vertices (3, [`PtVertex`] as 20 words), indices (4), near-path vertices (5,
+/// [`NearVertex`]) and the counters with the two indirect draws (6, [`DECOMPOSE_COUNTERS`]).
+pub const DECOMPOSE_SET: &[SetBinding] = &[
+    binding(
+        0,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        1,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        2,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        3,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        4,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        5,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+    binding(
+        6,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::COMPUTE,
+    ),
+];
+
+/// One shell vertex for the GPU decomposition (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct DecomposeVertex {
+    pub position: [f32; 4],
+    pub tex: [f32; 4],
+    /// ∇u and the frame's sign.
+    pub grad_u_sign: [f32; 4],
+    pub grad_v: [f32; 4],
+}
+
+/// One tetrahedron for the GPU decomposition (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct DecomposeTet {
+    pub vertices: [u32; 4],
+    /// x: the constant height (f32 bits, −1 where not flat), y: `Shell::tet_id`, z: its index
+    /// in the shell (the near path's table), w: 0.
+    pub meta: [u32; 4],
+}
+
+/// Words of the counter buffer: a VkDrawIndexedIndirectCommand (0..5), a VkDrawIndirectCommand
+/// for the near path (5..9), vertices written (9), then class 1, class 2, near and culled
+/// tetrahedra (10..14).
+pub const DECOMPOSE_COUNTERS: usize = 14;
+
+/// Push constants of the decomposition: view-projection, near, far, the item count.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct DecomposePush {
+    pub view_proj: [[f32; 4]; 4],
+    pub near: f32,
+    pub far: f32,
+    pub count: u32,
+    pub pad: u32,
+}

@@ -86,7 +86,11 @@ pub struct FrameBreakdown {
     pub near_tetrahedra: usize,
     /// Medians over the timed frames; a frame without the scope (reused decomposition,
     /// direct upload) counts as 0.
+    /// Where the decomposition ran ("cpu" or "gpu").
+    pub decompose: String,
     pub cpu_decompose_ms: f64,
+    /// The compute decomposition's GPU time (0 on the CPU path).
+    pub gpu_decompose_ms: f64,
     pub gpu_upload_ms: f64,
     pub gpu_draw_ms: f64,
     pub gpu_resolve_ms: f64,
@@ -176,9 +180,18 @@ pub fn frames(
         base_triangles: scene.mesh.triangles.len(),
         tetrahedra: tetra.shell.tetrahedra.len(),
         frustum_culled: tetra.counts.frustum_culled,
-        pt_triangles: tetra.counts.triangles,
+        // The GPU path's count is on the GPU: the draw pass's input-assembly primitives.
+        pt_triangles: if options.decompose == crate::render::tetra::Decompose::Gpu {
+            last.report
+                .pass_stats("draw")
+                .map_or(0, |s| s.input_assembly_primitives as usize)
+        } else {
+            tetra.counts.triangles
+        },
         near_tetrahedra: tetra.counts.near,
+        decompose: format!("{:?}", options.decompose).to_lowercase(),
         cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
+        gpu_decompose_ms: medians(&tr, |r| r.gpu_ms("decompose").or(Some(0.0))).0,
         gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,
         gpu_draw_ms: medians(&tr, |r| r.gpu_ms("draw")).0,
         gpu_resolve_ms: medians(&tr, |r| r.gpu_ms("resolve")).0,

@@ -78,6 +78,10 @@ pub struct FramesArgs {
     /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
     #[arg(long)]
     keep_empty: bool,
+    /// Where the decomposition runs, one row per value: cpu (the paper), gpu (compute
+    /// shader, indirect draw).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
+    decompose: Vec<crate::render::tetra::Decompose>,
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_enum)]
     mapping: Option<crate::shell::Mapping>,
@@ -182,13 +186,17 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
-    println!("| preset | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
+    println!("| preset | decompose | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
     println!(
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
-    for scene in &scenes {
+    for (scene, decompose) in scenes
+        .iter()
+        .flat_map(|s| a.decompose.iter().map(move |d| (s, *d)))
+    {
         let mut options = crate::render::tetra::TetraOptions::for_device(&device);
+        options.decompose = decompose;
         if let Some(u) = a.upload {
             options.upload = u;
         }
@@ -196,8 +204,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         options.frustum_cull = !a.no_frustum_cull;
         let r = perf::frames(&device, scene, options, a.keep_empty, a.rounds, a.frames)?;
         println!(
-            "| {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",
+            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",
             r.preset,
+            r.decompose,
             r.width,
             r.height,
             r.samples,
@@ -205,6 +214,12 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             r.frustum_culled,
             r.pt_triangles,
             r.cpu_decompose_ms,
+            r.gpu_decompose_ms,
+            if r.gpu_decompose_ms > 0.0 {
+                r.tetrahedra as f64 / (r.gpu_decompose_ms * 1e3)
+            } else {
+                0.0
+            },
             r.gpu_upload_ms,
             r.gpu_draw_ms,
             r.gpu_resolve_ms,

@@ -10,7 +10,7 @@ use crate::image_io;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
 use crate::render::tetra::instrument::Instrument;
-use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::tetra::{Decompose, TetraOptions, TetraRenderer, UploadMode};
 use crate::render::{FrameView, Renderer};
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -42,6 +42,10 @@ pub struct RenderArgs {
     /// view draws the retained decomposition: no decomposition, no upload).
     #[arg(long)]
     pub no_reuse: bool,
+    /// Where the per-frame decomposition runs: the CPU (the paper) or a compute shader
+    /// (static shell buffers, indirect draw, no per-frame upload).
+    #[arg(long, value_enum, default_value_t = Decompose::Cpu)]
+    pub decompose: Decompose,
     /// Classify every tetrahedron, without culling clusters outside the frustum first.
     #[arg(long)]
     pub no_frustum_cull: bool,
@@ -119,6 +123,7 @@ pub fn make_tetra(
         options.wireframe = args.wireframe;
         options.reuse = !args.no_reuse;
         options.frustum_cull = !args.no_frustum_cull;
+        options.decompose = args.decompose;
         if let Some(order) = args.order {
             options.front_to_back = order == Order::FrontToBack;
         }

@@ -35,6 +35,8 @@ pub struct DeviceInfo {
     pub fill_mode_non_solid: bool,
     /// Stores and atomics in fragment shaders (the ray cast's nearest-hit early-out).
     pub fragment_stores_and_atomics: bool,
+    /// f64 in shaders (the GPU decomposition's predicate, as the CPU's).
+    pub shader_float64: bool,
     pub max_fragment_input_components: u32,
     pub max_push_constants_size: u32,
     /// Fractional bits of texel coordinates in filtering (bilinear weight precision).
@@ -132,6 +134,7 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
             tessellation_shader: features.tessellation_shader == vk::TRUE,
             fill_mode_non_solid: features.fill_mode_non_solid == vk::TRUE,
             fragment_stores_and_atomics: features.fragment_stores_and_atomics == vk::TRUE,
+            shader_float64: features.shader_float64 == vk::TRUE,
             max_fragment_input_components: props.limits.max_fragment_input_components,
             max_push_constants_size: props.limits.max_push_constants_size,
             sub_texel_precision_bits: props.limits.sub_texel_precision_bits,
@@ -255,6 +258,7 @@ pub struct EnabledFeatures {
     pub fill_mode_non_solid: bool,
     pub fragment_stores_and_atomics: bool,
     pub timestamps: bool,
+    pub shader_float64: bool,
 }
 
 /// Limits the project sizes things by.
@@ -321,11 +325,13 @@ impl Device {
             fill_mode_non_solid: info.fill_mode_non_solid,
             fragment_stores_and_atomics: info.fragment_stores_and_atomics,
             timestamps: info.timestamp_valid_bits > 0,
+            shader_float64: info.shader_float64,
         };
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(features.pipeline_statistics)
             .fill_mode_non_solid(features.fill_mode_non_solid)
-            .fragment_stores_and_atomics(features.fragment_stores_and_atomics);
+            .fragment_stores_and_atomics(features.fragment_stores_and_atomics)
+            .shader_float64(features.shader_float64);
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)

@@ -264,4 +264,23 @@ impl Device {
         self.note_pipeline(raw, name);
         Ok(Owned::new(self, raw, name))
     }
+
+    pub fn create_compute_pipeline(
+        self: &Arc<Self>,
+        info: &vk::ComputePipelineCreateInfo,
+        name: &str,
+    ) -> Result<Owned<vk::Pipeline>, GpuError> {
+        self.fault_point("compute pipeline")?;
+        // SAFETY: the stage and layout `info` points to live until the call returns.
+        let raw = unsafe {
+            self.raw.create_compute_pipelines(
+                vk::PipelineCache::null(),
+                std::slice::from_ref(info),
+                None,
+            )
+        }
+        .map_err(|(_, e)| e)?[0];
+        self.note_pipeline(raw, name);
+        Ok(Owned::new(self, raw, name))
+    }
 }

@@ -31,6 +31,9 @@ pub struct Emitted {
     pub vertices: Region,
     pub indices: Region,
     pub near: Region,
+    /// Drawn indirectly from this buffer's two commands (`gpu_decompose`): the indexed
+    /// draw at offset 0, the near path's at 20. None: the counts say what to draw.
+    pub indirect: Option<vk::Buffer>,
 }
 
 pub struct Emission {
@@ -87,6 +90,7 @@ impl Emission {
             vertices,
             indices,
             near,
+            indirect: None,
         })
     }
 
@@ -98,6 +102,7 @@ impl Emission {
             mut vertices,
             mut indices,
             near,
+            ..
         } = staged;
         if self.upload == UploadMode::Staged && vertices.size > 0 {
             let dst_v = frame.scratch(vertices.size)?;
@@ -144,6 +149,7 @@ impl Emission {
             vertices,
             indices,
             near,
+            indirect: None,
         })
     }
 }
@@ -185,6 +191,7 @@ impl Emission {
             vertices: vertices.region,
             indices: indices.region,
             near: Region::EMPTY,
+            indirect: None,
         })
     }
 }

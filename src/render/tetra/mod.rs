@@ -17,6 +17,7 @@
 
 pub mod emission;
 pub mod gbuffer;
+pub mod gpu_decompose;
 pub mod instrument;
 pub mod pipelines;
 pub mod resources;
@@ -61,6 +62,8 @@ pub struct TetraOptions {
     /// Keep the last decomposition on the device and draw it again while the view does not
     /// change (`retained`): one copy per changed frame, none for an unchanged one.
     pub reuse: bool,
+    /// Where the per-frame decomposition runs (`gpu_decompose` for the GPU).
+    pub decompose: Decompose,
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
@@ -83,9 +86,19 @@ impl TetraOptions {
             early_out: false,
             frustum_cull: true,
             reuse: true,
+            decompose: Decompose::Cpu,
             cluster_inflate: 0.0,
         }
     }
+}
+
+/// Where the projected-tetrahedra decomposition runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Decompose {
+    /// On the CPU every frame (the paper), staged for the GPU.
+    Cpu,
+    /// In a compute shader from static buffers, drawn indirectly (no per-frame upload).
+    Gpu,
 }
 
 pub struct TetraRenderer {
@@ -119,6 +132,8 @@ pub struct TetraRenderer {
     /// The heat map or pixel probe in use (None: the plain ray cast).
     instrument: Option<InstrumentBuffer>,
     switches: DriverSwitches,
+    /// The compute decomposition (`--decompose gpu`), in place of `emission`.
+    gpu_decomposer: Option<gpu_decompose::GpuDecomposer>,
 }
 
 impl TetraRenderer {
@@ -179,6 +194,10 @@ impl TetraRenderer {
         } else {
             None
         };
+        let gpu_decomposer = match options.decompose {
+            Decompose::Gpu => Some(gpu_decompose::GpuDecomposer::new(device, &shell)?),
+            Decompose::Cpu => None,
+        };
         let emission = Emission::new(
             options.upload,
             options.front_to_back,
@@ -207,6 +226,7 @@ impl TetraRenderer {
             bump,
             instrument: None,
             switches: device.switches,
+            gpu_decomposer,
         })
     }
 
@@ -353,6 +373,18 @@ impl Renderer for TetraRenderer {
         frame.note_switches(&self.switches.names());
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
+        } else if let Some(g) = &self.gpu_decomposer {
+            g.record(frame, view);
+            Emitted {
+                counts: DecomposeCounts {
+                    tetrahedra: g.tetrahedra(),
+                    ..Default::default()
+                },
+                vertices: whole(&g.out_vertices),
+                indices: whole(&g.out_indices),
+                near: whole(&g.out_near),
+                indirect: Some(g.counters.raw()),
+            }
         } else if let Some(retained) = &mut self.retained {
             // The check is a scope of its own, so a reused frame's report says so (and
             // lists no decompose and no upload).
@@ -400,7 +432,7 @@ impl Renderer for TetraRenderer {
             // scratch memory (valid until it retires); pipelines and sets are owned by this
             // renderer, and dropping it defers their destruction past this frame.
             unsafe {
-                if e.counts.triangles > 0 {
+                if e.counts.triangles > 0 || e.indirect.is_some() {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.raycast.0);
                     d.cmd_bind_descriptor_sets(
                         cmd,
@@ -417,9 +449,12 @@ impl Renderer for TetraRenderer {
                         e.indices.offset,
                         vk::IndexType::UINT32,
                     );
-                    d.cmd_draw_indexed(cmd, e.counts.indices() as u32, 1, 0, 0, 0);
+                    match e.indirect {
+                        Some(ind) => d.cmd_draw_indexed_indirect(cmd, ind, 0, 1, 20),
+                        None => d.cmd_draw_indexed(cmd, e.counts.indices() as u32, 1, 0, 0, 0),
+                    }
                 }
-                if e.counts.near > 0 {
+                if e.counts.near > 0 || e.indirect.is_some() {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.near.0);
                     d.cmd_bind_descriptor_sets(
                         cmd,
@@ -430,7 +465,10 @@ impl Renderer for TetraRenderer {
                         &[],
                     );
                     d.cmd_bind_vertex_buffers(cmd, 0, &[e.near.buffer], &[e.near.offset]);
-                    d.cmd_draw(cmd, e.counts.near_vertices() as u32, 1, 0, 0);
+                    match e.indirect {
+                        Some(ind) => d.cmd_draw_indirect(cmd, ind, 20, 1, 16),
+                        None => d.cmd_draw(cmd, e.counts.near_vertices() as u32, 1, 0, 0),
+                    }
                 }
             }
         }
@@ -446,5 +484,14 @@ impl Renderer for TetraRenderer {
         if let Some(i) = &self.instrument {
             i.record_host_visible(&self.device, cmd);
         }
+    }
+}
+
+/// A whole buffer as a region (the GPU decomposition's outputs).
+fn whole(b: &crate::gpu::memory::Buffer) -> crate::gpu::staging::Region {
+    crate::gpu::staging::Region {
+        buffer: b.raw(),
+        offset: 0,
+        size: b.size(),
     }
 }

@@ -143,6 +143,7 @@ impl Retained {
             vertices: out[0],
             indices: out[1],
             near: out[2],
+            indirect: None,
         };
         self.last = Some((key, kept));
         Ok(kept)
