@@ -260,7 +260,8 @@ pub struct TetData {
     pub grad_u: [[f32; 4]; 4],
     /// Per vertex: ∇v (xyz).
     pub grad_v: [[f32; 4]; 4],
-    /// x: the tetrahedron's prism ([`PrismData`]); y: its id (`Shell::tet_id`); z, w unused.
+    /// x: the tetrahedron's prism ([`PrismData`]); y: its id (`Shell::tet_id`); z: its
+    /// constant height (f32 bits, −1 where the map is not flat over it); w unused.
     pub meta: [u32; 4],
 }
 
@@ -364,7 +365,8 @@ pub const TEXTURE_SET: &[SetBinding] = &[
 /// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
 /// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
-/// heat-map counts or probe records, `render::tetra::instrument`).
+/// heat-map counts or probe records, `render::tetra::instrument`) and the traversal's face
+/// adjacency (4, `shell::adjacency`).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
@@ -383,6 +385,11 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     ),
     binding(
         3,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        4,
         vk::DescriptorType::STORAGE_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
@@ -472,3 +479,23 @@ pub struct DecomposePush {
     pub count: u32,
     pub pad: u32,
 }
+
+/// Member offsets of [`DecomposeVertex`], [`DecomposeTet`] and [`DecomposePush`] (the layout
+/// test compares them with glsl/decompose.comp).
+pub const DECOMPOSE_VERTEX_MEMBERS: &[(&str, usize)] = &[
+    ("position", offset_of!(DecomposeVertex, position)),
+    ("tex", offset_of!(DecomposeVertex, tex)),
+    ("grad_u_sign", offset_of!(DecomposeVertex, grad_u_sign)),
+    ("grad_v", offset_of!(DecomposeVertex, grad_v)),
+];
+pub const DECOMPOSE_TET_MEMBERS: &[(&str, usize)] = &[
+    ("vertices", offset_of!(DecomposeTet, vertices)),
+    ("meta", offset_of!(DecomposeTet, meta)),
+];
+pub const DECOMPOSE_PUSH_MEMBERS: &[(&str, usize)] = &[
+    ("view_proj", offset_of!(DecomposePush, view_proj)),
+    ("near", offset_of!(DecomposePush, near)),
+    ("far", offset_of!(DecomposePush, far)),
+    ("count", offset_of!(DecomposePush, count)),
+    ("pad", offset_of!(DecomposePush, pad)),
+];

@@ -45,12 +45,27 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             .unwrap_or_else(|e| panic!("{shader}: {e}"));
         assert!(n >= 3, "{shader}: only {n} FrameUniforms members seen");
     }
-    let n = check_struct(TETRA_NEAR_FRAG, "TetData", TET_DATA_MEMBERS).unwrap();
-    assert_eq!(
-        n,
-        TET_DATA_MEMBERS.len(),
-        "every TetData member is declared"
-    );
+    for spirv in [TETRA_NEAR_FRAG, TRAVERSE_FRAG] {
+        let n = check_struct(spirv, "TetData", TET_DATA_MEMBERS).unwrap();
+        assert_eq!(
+            n,
+            TET_DATA_MEMBERS.len(),
+            "every TetData member is declared"
+        );
+    }
+    for (name, members) in [
+        ("ShellVertex", DECOMPOSE_VERTEX_MEMBERS),
+        ("Tet", DECOMPOSE_TET_MEMBERS),
+        ("Push", DECOMPOSE_PUSH_MEMBERS),
+    ] {
+        let n = check_struct(DECOMPOSE_COMP, name, members)
+            .unwrap_or_else(|e| panic!("decompose.comp: {e}"));
+        assert_eq!(
+            n,
+            members.len(),
+            "decompose.comp: every {name} member is declared"
+        );
+    }
     for (shader, spirv) in [
         ("tetra.frag", TETRA_FRAG),
         ("tetra_near.frag", TETRA_NEAR_FRAG),
@@ -148,7 +163,19 @@ fn descriptor_bindings_match_the_set_layouts() {
         vk::ShaderStageFlags,
         &'a [&'a [SetBinding]],
     );
-    let cases: [Case; 8] = [
+    let cases: [Case; 10] = [
+        (
+            "traverse.frag",
+            TRAVERSE_FRAG,
+            f,
+            &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
+        ),
+        (
+            "decompose.comp",
+            DECOMPOSE_COMP,
+            vk::ShaderStageFlags::COMPUTE,
+            &[DECOMPOSE_SET],
+        ),
         ("mesh.vert", MESH_VERT, v, &[FRAME_SET]),
         ("mesh.frag", MESH_FRAG, f, &[FRAME_SET]),
         ("tetra.vert", TETRA_VERT, v, &[FRAME_SET, TEXTURE_SET]),

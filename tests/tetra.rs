@@ -23,10 +23,21 @@ fn render_views(
     views: &[FrameView],
     upload: UploadMode,
 ) -> Vec<RenderOutput> {
+    render_views_with(t, scene, views, upload, false)
+}
+
+fn render_views_with(
+    t: &common::GpuTest,
+    scene: &Scene,
+    views: &[FrameView],
+    upload: UploadMode,
+    traverse: bool,
+) -> Vec<RenderOutput> {
     let (w, h) = (views[0].width, views[0].height);
     let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
     let mut options = TetraOptions::for_device(&t.device);
     options.upload = upload;
+    options.traverse = traverse;
     let mut r = TetraRenderer::for_scene(&t.device, &frames, scene, options, false)
         .unwrap()
         .unwrap();
@@ -253,7 +264,17 @@ fn random_unit(r: &mut impl FnMut() -> f32) -> Vec3 {
 #[test]
 fn closed_sphere_has_no_pinholes_from_fifty_views() {
     let t = common::gpu();
-    closed_sphere_views(&t, "affine");
+    closed_sphere_views(&t, "affine", false);
+    t.finish();
+}
+
+/// The single-pass traversal (`--mode traverse`, issue 13) from the same views: walks that
+/// lose their way through the adjacency, or a camera inside the shell that no walk starts
+/// from, show as pinholes here.
+#[test]
+fn closed_sphere_has_no_pinholes_with_the_traversal() {
+    let t = common::gpu();
+    closed_sphere_views(&t, "affine", true);
     t.finish();
 }
 
@@ -263,7 +284,7 @@ fn closed_sphere_has_no_pinholes_from_fifty_views() {
 #[test]
 fn closed_sphere_has_no_pinholes_or_nan_with_the_smooth_mapping() {
     let t = common::gpu();
-    closed_sphere_views(&t, "smooth");
+    closed_sphere_views(&t, "smooth", false);
     t.finish();
 }
 
@@ -272,7 +293,7 @@ fn no_nan(out: &RenderOutput, what: &str) {
     assert_eq!(nan, 0, "{nan} NaN depths {what}");
 }
 
-fn closed_sphere_views(t: &common::GpuTest, mapping: &str) {
+fn closed_sphere_views(t: &common::GpuTest, mapping: &str, traverse: bool) {
     {
         let mut r = rng(2024);
         // 40 views from outside (tight shell).
@@ -294,7 +315,7 @@ fn closed_sphere_views(t: &common::GpuTest, mapping: &str) {
                 v
             })
             .collect();
-        let outs = render_views(t, &sc, &views, UploadMode::Staged);
+        let outs = render_views_with(t, &sc, &views, UploadMode::Staged, traverse);
         for (v, out) in views.iter().zip(&outs) {
             no_nan(out, &format!("({mapping}) from {:?}", v.camera.eye));
             let (holes, inside) = pinholes(out, &v.camera, r_in, 64, 64);
@@ -342,7 +363,7 @@ fn closed_sphere_views(t: &common::GpuTest, mapping: &str) {
                     vw
                 })
                 .collect();
-            let outs = render_views(t, &sc, &views, UploadMode::Direct);
+            let outs = render_views_with(t, &sc, &views, UploadMode::Direct, traverse);
             for (v, out) in views.iter().zip(&outs) {
                 no_nan(out, &format!("({mapping}) inside at {:?}", v.camera.eye));
                 let (holes, inside) = pinholes(out, &v.camera, inner_radius(&sc), 64, 64);

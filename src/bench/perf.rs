@@ -189,7 +189,11 @@ pub fn frames(
             tetra.counts.triangles
         },
         near_tetrahedra: tetra.counts.near,
-        decompose: format!("{:?}", options.decompose).to_lowercase(),
+        decompose: if options.traverse {
+            "traverse".into()
+        } else {
+            format!("{:?}", options.decompose).to_lowercase()
+        },
         cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
         gpu_decompose_ms: medians(&tr, |r| r.gpu_ms("decompose").or(Some(0.0))).0,
         gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,

@@ -35,6 +35,13 @@ pub enum PerfView {
     Grazing,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FramePath {
+    Cpu,
+    Gpu,
+    Traverse,
+}
+
 #[derive(clap::Args)]
 pub struct FramesArgs {
     #[arg(
@@ -78,10 +85,11 @@ pub struct FramesArgs {
     /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
     #[arg(long)]
     keep_empty: bool,
-    /// Where the decomposition runs, one row per value: cpu (the paper), gpu (compute
-    /// shader, indirect draw).
+    /// How the shell is drawn, one row per value: cpu (the paper's CPU decomposition), gpu
+    /// (decomposition in a compute shader, indirect draw), traverse (the single-pass
+    /// traversal from the boundary faces).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
-    decompose: Vec<crate::render::tetra::Decompose>,
+    decompose: Vec<FramePath>,
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_enum)]
     mapping: Option<crate::shell::Mapping>,
@@ -196,7 +204,11 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         .flat_map(|s| a.decompose.iter().map(move |d| (s, *d)))
     {
         let mut options = crate::render::tetra::TetraOptions::for_device(&device);
-        options.decompose = decompose;
+        options.decompose = match decompose {
+            FramePath::Gpu => crate::render::tetra::Decompose::Gpu,
+            _ => crate::render::tetra::Decompose::Cpu,
+        };
+        options.traverse = decompose == FramePath::Traverse;
         if let Some(u) = a.upload {
             options.upload = u;
         }

@@ -90,6 +90,9 @@ pub enum Mode {
     Tetra,
     /// The plain base mesh, Phong lit (no displacement).
     Mesh,
+    /// The shell's tetrahedra walked per pixel from its boundary faces (one fragment per
+    /// pixel and entry instead of one per crossed tetrahedron).
+    Traverse,
 }
 
 /// The renderer `args` ask for (the plain mesh for a scene without displacement).
@@ -117,8 +120,9 @@ pub fn make_tetra(
     scene: &Scene,
     args: &RenderArgs,
 ) -> Result<Option<TetraRenderer>> {
-    if args.mode == Mode::Tetra {
+    if matches!(args.mode, Mode::Tetra | Mode::Traverse) {
         let mut options = TetraOptions::for_device(device);
+        options.traverse = args.mode == Mode::Traverse;
         options.upload = args.upload;
         options.wireframe = args.wireframe;
         options.reuse = !args.no_reuse;
@@ -184,9 +188,9 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     });
     if let Some(p) = &heatmap_path {
         output::check(p, Kind::Png, "--heatmap-out")?;
-        if args.mode != Mode::Tetra {
+        if args.mode == Mode::Mesh {
             return Err(Error::input(
-                "--heatmap counts the ray cast: use --mode tetra",
+                "--heatmap counts the ray cast: use --mode tetra or traverse",
             ));
         }
     }

@@ -1,6 +1,7 @@
 //! Shells: prisms extruded along the vertex normals, split into three tetrahedra each with
 //! the paper's ordering rule, stored compactly for the per-frame decomposition.
 
+pub mod adjacency;
 pub mod bounds;
 pub mod frame;
 pub mod mapping;

@@ -22,6 +22,7 @@ pub mod instrument;
 pub mod pipelines;
 pub mod resources;
 pub mod retained;
+pub mod traverse;
 pub mod wireframe;
 
 use std::sync::Arc;
@@ -64,6 +65,8 @@ pub struct TetraOptions {
     pub reuse: bool,
     /// Where the per-frame decomposition runs (`gpu_decompose` for the GPU).
     pub decompose: Decompose,
+    /// The single-pass traversal instead of projected tetrahedra (`traverse`).
+    pub traverse: bool,
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
@@ -87,6 +90,7 @@ impl TetraOptions {
             frustum_cull: true,
             reuse: true,
             decompose: Decompose::Cpu,
+            traverse: false,
             cluster_inflate: 0.0,
         }
     }
@@ -134,6 +138,10 @@ pub struct TetraRenderer {
     switches: DriverSwitches,
     /// The compute decomposition (`--decompose gpu`), in place of `emission`.
     gpu_decomposer: Option<gpu_decompose::GpuDecomposer>,
+    /// The single-pass traversal (`--mode traverse`), in place of both.
+    traversal: Option<traverse::Traversal>,
+    /// This frame's traversal pipelines (boundary, near), between `prepare` and `record`.
+    traverse_pipelines: Option<[(vk::Pipeline, vk::PipelineLayout); 2]>,
 }
 
 impl TetraRenderer {
@@ -194,6 +202,13 @@ impl TetraRenderer {
         } else {
             None
         };
+        let traversal = if options.traverse {
+            let t = traverse::Traversal::new(device, &shell)?;
+            resources.bind_neighbours(t.neighbours.raw());
+            Some(t)
+        } else {
+            None
+        };
         let gpu_decomposer = match options.decompose {
             Decompose::Gpu => Some(gpu_decompose::GpuDecomposer::new(device, &shell)?),
             Decompose::Cpu => None,
@@ -227,6 +242,8 @@ impl TetraRenderer {
             instrument: None,
             switches: device.switches,
             gpu_decomposer,
+            traversal,
+            traverse_pipelines: None,
         })
     }
 
@@ -371,8 +388,38 @@ impl Renderer for TetraRenderer {
         ))?;
         self.reused = false;
         frame.note_switches(&self.switches.names());
+        let variant = RaycastVariant::for_view(
+            view,
+            self.early_out,
+            self.wrap,
+            self.bump,
+            smooth,
+            self.instrument
+                .as_ref()
+                .map(|i| i.instrument.key())
+                .unwrap_or_default(),
+            self.switches,
+        );
+        self.traverse_pipelines = None;
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
+        } else if let Some(tr) = &self.traversal {
+            self.traverse_pipelines = Some(self.pipelines.get_traverse(variant)?);
+            frame.cpu().begin("near-plane cut");
+            let staged = tr.stage_near(frame, &self.shell, view);
+            frame.cpu().end();
+            let (near, cut) = staged?;
+            Emitted {
+                counts: DecomposeCounts {
+                    tetrahedra: self.shell.tetrahedra.len(),
+                    near: cut,
+                    ..Default::default()
+                },
+                vertices: tr.boundary(),
+                indices: crate::gpu::staging::Region::EMPTY,
+                near,
+                indirect: None,
+            }
         } else if let Some(g) = &self.gpu_decomposer {
             g.record(frame, view);
             Emitted {
@@ -426,7 +473,40 @@ impl Renderer for TetraRenderer {
             .begin_raycast(cmd, target, self.early_out, self.color_texture);
         frame.pass_begin("draw");
         let current = self.current.take();
-        if let Some((e, p, _)) = current {
+        if let (Some((e, _, _)), Some(tp), Some(tr)) =
+            (&current, self.traverse_pipelines, &self.traversal)
+        {
+            let sets = [
+                frame.frame_set(),
+                self.resources.texture_set(),
+                self.resources.raycast_set(),
+            ];
+            // SAFETY: inside the ray-cast rendering; the boundary buffer and adjacency are this
+            // renderer's, the near faces this frame's staging (valid until it retires).
+            unsafe {
+                for (k, (pipeline, layout)) in tp.iter().enumerate() {
+                    let (region, count) = if k == 0 {
+                        (e.vertices, tr.boundary_vertices)
+                    } else {
+                        (e.near, 12 * e.counts.near as u32)
+                    };
+                    if count == 0 {
+                        continue;
+                    }
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, *pipeline);
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        *layout,
+                        0,
+                        &sets,
+                        &[],
+                    );
+                    d.cmd_bind_vertex_buffers(cmd, 0, &[region.buffer], &[region.offset]);
+                    d.cmd_draw(cmd, count, 1, 0, 0);
+                }
+            }
+        } else if let Some((e, p, _)) = current {
             let texture_set = self.resources.texture_set();
             // SAFETY: inside the ray-cast rendering; the regions are this frame's staging or
             // scratch memory (valid until it retires); pipelines and sets are owned by this

@@ -125,6 +125,9 @@ pub struct TetraPipelines {
     raycast_layout: vk::DescriptorSetLayout,
     raycast: PipelineCache<RaycastVariant>,
     near: PipelineCache<RaycastVariant>,
+    /// The traversal's two pipelines (boundary faces facing the eye; near-plane tetrahedra's
+    /// back faces), built only for --mode traverse.
+    traverse: PipelineCache<(RaycastVariant, bool)>,
 }
 
 impl TetraPipelines {
@@ -142,26 +145,13 @@ impl TetraPipelines {
             raycast_layout,
             raycast: PipelineCache::default(),
             near: PipelineCache::default(),
+            traverse: PipelineCache::default(),
         }
     }
 
     /// The pipelines of `variant`, built on first use.
     pub fn get(&mut self, variant: RaycastVariant) -> Result<ActivePipelines, GpuError> {
-        let constants = vec![
-            (0, variant.samples),
-            (1, variant.early_out as u32),
-            (2, (variant.max_step_1024 as f32 / 1024.0).to_bits()),
-            (3, variant.max_samples),
-            (4, variant.exact as u32),
-            (5, variant.repeat.0 as u32),
-            (6, variant.repeat.1 as u32),
-            (7, variant.bump as u32),
-            (9, variant.smooth as u32),
-            (10, variant.instrument.kind),
-            (11, variant.instrument.probe.0 as u32),
-            (12, variant.instrument.probe.1 as u32),
-            (13, !variant.switches.no_terminate as u32),
-        ];
+        let constants = constants(&variant);
         let modes = variant.switches.fragment_modes();
         let (device, frame, texture, tet) = (
             &self.device,
@@ -201,8 +191,69 @@ impl TetraPipelines {
         })
     }
 
+    /// The traversal's pipelines of `variant`: (boundary faces, near-plane tetrahedra).
+    pub fn get_traverse(
+        &mut self,
+        variant: RaycastVariant,
+    ) -> Result<[(vk::Pipeline, vk::PipelineLayout); 2], GpuError> {
+        let constants = constants(&variant);
+        let modes = variant.switches.fragment_modes();
+        let (device, frame, texture, tet) = (
+            &self.device,
+            self.frame_layout,
+            self.texture_layout,
+            self.raycast_layout,
+        );
+        let mut out = [(vk::Pipeline::null(), vk::PipelineLayout::null()); 2];
+        for (k, near) in [false, true].into_iter().enumerate() {
+            let p = self.traverse.get_or_build((variant, near), |(v, near)| {
+                let name = format!(
+                    "tetra traverse {} {}",
+                    if near { "near-plane" } else { "boundary" },
+                    v.label()
+                );
+                let mut desc =
+                    PipelineDesc::new(&name, shaders::TETRA_NEAR_VERT, shaders::TRAVERSE_FRAG)
+                        .vertices::<NearVertex>();
+                desc.set_layouts = vec![frame, texture, tet];
+                desc.fragment_constants = constants.clone();
+                desc.fragment_modes = modes.clone();
+                desc.color_formats = vec![GBUFFER_FORMAT];
+                // Boundary faces turned towards the eye start the walks from outside; the
+                // cut tetrahedra's faces turned away (one per pixel of each) from inside.
+                desc.cull_mode = if near {
+                    vk::CullModeFlags::FRONT
+                } else {
+                    vk::CullModeFlags::BACK
+                };
+                Pipeline::new(device, &desc)
+            })?;
+            out[k] = (p.raw(), p.layout());
+        }
+        Ok(out)
+    }
+
     /// Variants built so far.
     pub fn variants(&self) -> usize {
         self.raycast.len()
     }
+}
+
+/// The fragment stages' specialisation constants of `variant`.
+fn constants(variant: &RaycastVariant) -> Vec<(u32, u32)> {
+    vec![
+        (0, variant.samples),
+        (1, variant.early_out as u32),
+        (2, (variant.max_step_1024 as f32 / 1024.0).to_bits()),
+        (3, variant.max_samples),
+        (4, variant.exact as u32),
+        (5, variant.repeat.0 as u32),
+        (6, variant.repeat.1 as u32),
+        (7, variant.bump as u32),
+        (9, variant.smooth as u32),
+        (10, variant.instrument.kind),
+        (11, variant.instrument.probe.0 as u32),
+        (12, variant.instrument.probe.1 as u32),
+        (13, !variant.switches.no_terminate as u32),
+    ]
 }

@@ -30,9 +30,9 @@ pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
 
 /// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
 /// the shading frames of its four vertices).
-pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32) -> TetData {
+pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> TetData {
     let mut d = TetData {
-        meta: [prism, id, 0, 0],
+        meta: [prism, id, flat.to_bits(), 0],
         ..Default::default()
     };
     if let Some(g) = tetra::geometry(&shell.vertices, t) {
@@ -187,7 +187,10 @@ impl TetraResources {
             .tetrahedra
             .iter()
             .zip(shell.prism_of.iter().zip(&shell.tet_id))
-            .map(|(t, (&p, &id))| tet_data(shell, t, p, id))
+            .enumerate()
+            .map(|(ti, (t, (&p, &id)))| {
+                tet_data(shell, t, p, id, shell.flat.get(ti).copied().unwrap_or(-1.0))
+            })
             .collect();
         let mut prisms: Vec<PrismData> = shell
             .prisms
@@ -245,6 +248,14 @@ impl TetraResources {
             vk::DescriptorType::STORAGE_BUFFER,
             instrument_placeholder.raw(),
         );
+        // The traversal's adjacency (binding 4) is built only for --mode traverse; the
+        // placeholder stands in (never read) otherwise.
+        sets.write_buffer(
+            1,
+            4,
+            vk::DescriptorType::STORAGE_BUFFER,
+            instrument_placeholder.raw(),
+        );
         Ok(Self {
             frame_layout,
             texture_layout,
@@ -274,6 +285,12 @@ impl TetraResources {
     pub fn bind_instrument(&self, buffer: vk::Buffer) {
         self.sets
             .write_buffer(1, 3, vk::DescriptorType::STORAGE_BUFFER, buffer);
+    }
+
+    /// Points the traversal's adjacency binding at `buffer`.
+    pub fn bind_neighbours(&self, buffer: vk::Buffer) {
+        self.sets
+            .write_buffer(1, 4, vk::DescriptorType::STORAGE_BUFFER, buffer);
     }
 
     pub fn bind_instrument_placeholder(&self) {
