@@ -199,6 +199,8 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "0",
         "--frames",
         "1",
+        "--paths",
+        "cpu,gpu,traverse",
         "--quiet",
         "--out",
         "b",
@@ -219,9 +221,13 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
     let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();
     assert_eq!(
         csv.lines().count(),
-        3,
-        "header + one row per sample count: {csv}"
+        7,
+        "header + one row per sample count and path: {csv}"
     );
+    for path in [",cpu,", ",gpu,", ",traverse,"] {
+        assert_eq!(csv.matches(path).count(), 2, "{path} rows: {csv}");
+    }
+    assert!(report.contains("affine, traverse"), "{report}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

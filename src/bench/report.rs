@@ -89,7 +89,7 @@ pub fn write_all(
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,path,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -107,7 +107,7 @@ fn csv(results: &[ConfigResult]) -> String {
         };
         out!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
             r.mapping,
             r.refine_to.map_or(String::new(), |e| e.to_string()),
@@ -119,6 +119,7 @@ fn csv(results: &[ConfigResult]) -> String {
             r.height,
             r.shell,
             r.upload,
+            r.path,
             r.tetrahedra,
             r.pt_triangles_mean,
             r.gpu_frame_ms_median,
@@ -162,8 +163,8 @@ fn markdown(
     );
     out!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, mappings {:?}, refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
-        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, paths {:?}, mappings {:?}, refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
+        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.paths, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
     );
     out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();

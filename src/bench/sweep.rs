@@ -12,7 +12,7 @@ use crate::reference::exact::ExactReference;
 use crate::reference::metrics::{depth_error, flip_mean, psnr};
 use crate::reference::smooth;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
+use crate::render::tetra::{DrawPath, TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
 use crate::scene::{presets, Samples, Scene};
 use crate::shell::{Mapping, Shell};
@@ -31,6 +31,8 @@ pub struct SweepSpec {
     /// Multipliers of each preset's displacement scale (shell thickness).
     pub scale_factors: Vec<f32>,
     pub uploads: Vec<UploadMode>,
+    /// How the shell is drawn (projected tetrahedra from the CPU or the GPU, or traversed).
+    pub paths: Vec<DrawPath>,
     /// Mappings of the shell (affine: the paper; smooth: through each prism's smooth shell).
     pub mappings: Vec<Mapping>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
@@ -75,6 +77,7 @@ pub struct ConfigResult {
     pub height: u32,
     pub shell: &'static str,
     pub upload: UploadMode,
+    pub path: DrawPath,
     pub mapping: Mapping,
     /// The refinement tolerance (units of s), when the base mesh was refined.
     pub refine_to: Option<f32>,
@@ -110,9 +113,13 @@ impl ConfigResult {
 
     /// The shell's geometry in words: "affine", "smooth", "affine, refined to 0.001".
     pub fn shape(&self) -> String {
-        match self.refine_to {
+        let shape = match self.refine_to {
             None => self.mapping.to_string(),
             Some(e) => format!("{}, refined to {e}", self.mapping),
+        };
+        match self.path {
+            DrawPath::Cpu => shape,
+            p => format!("{shape}, {p}"),
         }
     }
 }
@@ -176,6 +183,7 @@ impl SweepSpec {
             * self.loose.len()
             * self.scale_factors.len()
             * self.uploads.len()
+            * self.paths.len()
             * self.refine_to.len()
             * per_mapping
     }
@@ -270,98 +278,116 @@ pub fn run(
                             Some(smooth) => Some(references(&scene, &views, smooth.clone())?),
                             None => None,
                         };
-                        let mut fl = FrameLoop::new(device, size.0, size.1)?;
-                        // The bench times the whole frame, decomposition included, also where
-                        // a view repeats over its frames.
-                        let options = TetraOptions {
-                            reuse: false,
-                            ..TetraOptions::for_device(device)
-                        };
-                        let mut r = TetraRenderer::for_scene(device, &fl, &scene, options, false)?
-                            .ok_or_else(|| Error::input(format!("{name} has no displacement")))?;
-                        for &upload in &spec.uploads {
-                            r.set_upload(upload);
-                            for (n, max_step) in spec.sample_rules() {
-                                if !supported(n, mapping) {
-                                    continue;
-                                }
-                                let (mut frames, mut tris, mut fs, mut covered) =
-                                    (Vec::new(), Vec::new(), Vec::new(), 0usize);
-                                let (mut ex, mut sm) = (Vec::new(), Vec::new());
-                                for (vi, v) in views.iter().enumerate() {
-                                    let mut v = *v;
-                                    v.samples = n;
-                                    v.max_step = max_step;
-                                    frames.extend(fl.run(&mut r, &v, spec.warmup, spec.frames)?);
-                                    let out = fl.render_one(&mut r, &v)?;
-                                    tris.push(r.counts.triangles as f64);
-                                    fs.push(
-                                        out.report
-                                            .pass_stats("draw")
-                                            .map_or(0, |s| s.fragment_shader_invocations)
-                                            as f64,
-                                    );
-                                    covered += out.color.pixels().filter(|p| p[3] > 0).count();
-                                    if let Some(refs) = &refs {
-                                        let (d, c) = &refs.exact[vi];
-                                        ex.push((
-                                            depth_error(d, &out.depth, size.0),
-                                            flip_mean(c, &out.color) as f64,
-                                            psnr(c, &out.color),
-                                        ));
-                                        let (d, c) = &refs.smooth[vi];
-                                        sm.push((
-                                            depth_error(d, &out.depth, size.0),
-                                            flip_mean(c, &out.color) as f64,
-                                            psnr(c, &out.color),
-                                        ));
+                        for &path in &spec.paths {
+                            let mut fl = FrameLoop::new(device, size.0, size.1)?;
+                            // The bench times the whole frame, decomposition included, also where
+                            // a view repeats over its frames.
+                            let mut options = TetraOptions {
+                                reuse: false,
+                                ..TetraOptions::for_device(device)
+                            };
+                            path.apply(&mut options);
+                            let mut r =
+                                TetraRenderer::for_scene(device, &fl, &scene, options, false)?
+                                    .ok_or_else(|| {
+                                        Error::input(format!("{name} has no displacement"))
+                                    })?;
+                            for &upload in &spec.uploads {
+                                r.set_upload(upload);
+                                for (n, max_step) in spec.sample_rules() {
+                                    if !supported(n, mapping) {
+                                        continue;
                                     }
-                                }
-                                let m = |f: &dyn Fn(
+                                    let (mut frames, mut tris, mut fs, mut covered) =
+                                        (Vec::new(), Vec::new(), Vec::new(), 0usize);
+                                    let (mut ex, mut sm) = (Vec::new(), Vec::new());
+                                    for (vi, v) in views.iter().enumerate() {
+                                        let mut v = *v;
+                                        v.samples = n;
+                                        v.max_step = max_step;
+                                        frames.extend(fl.run(
+                                            &mut r,
+                                            &v,
+                                            spec.warmup,
+                                            spec.frames,
+                                        )?);
+                                        let out = fl.render_one(&mut r, &v)?;
+                                        tris.push(r.counts.triangles as f64);
+                                        fs.push(
+                                            out.report
+                                                .pass_stats("draw")
+                                                .map_or(0, |s| s.fragment_shader_invocations)
+                                                as f64,
+                                        );
+                                        covered += out.color.pixels().filter(|p| p[3] > 0).count();
+                                        if let Some(refs) = &refs {
+                                            let (d, c) = &refs.exact[vi];
+                                            ex.push((
+                                                depth_error(d, &out.depth, size.0),
+                                                flip_mean(c, &out.color) as f64,
+                                                psnr(c, &out.color),
+                                            ));
+                                            let (d, c) = &refs.smooth[vi];
+                                            sm.push((
+                                                depth_error(d, &out.depth, size.0),
+                                                flip_mean(c, &out.color) as f64,
+                                                psnr(c, &out.color),
+                                            ));
+                                        }
+                                    }
+                                    let m = |f: &dyn Fn(
                                     &crate::gpu::timing::FrameReport,
                                 )
                                     -> Option<f64>| {
                                     median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
                                 };
-                                let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
-                                let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
-                                let mean =
-                                    |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-                                let res = ConfigResult {
-                                    preset: name.clone(),
-                                    scale: scene.scale(),
-                                    samples: n,
-                                    max_step,
-                                    subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
-                                    width: size.0,
-                                    height: size.1,
-                                    shell: if loose { "loose" } else { "tight" },
-                                    upload,
-                                    mapping,
-                                    refine_to,
-                                    base_triangles: scene.mesh.triangles.len(),
-                                    tetrahedra: r.shell.tetrahedra.len(),
-                                    pt_triangles_mean: mean(&tris),
-                                    gpu_frame_ms_median: frame,
-                                    gpu_frame_ms_p95: frame95,
-                                    gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
-                                    gpu_draw_ms_median: draw,
-                                    gpu_draw_ms_p95: draw95,
-                                    gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
-                                    cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose")).0,
-                                    fragment_invocations_mean: mean(&fs),
-                                    fragments_per_covered_pixel: fs.iter().sum::<f64>()
-                                        / covered.max(1) as f64,
-                                    vs_exact: refs
-                                        .as_ref()
-                                        .map(|_| summarize(&ex, scene.scale() as f64)),
-                                    vs_smooth: refs
-                                        .as_ref()
-                                        .map(|_| summarize(&sm, scene.scale() as f64)),
-                                    tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
-                                };
-                                progress(&res);
-                                results.push(res);
+                                    let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
+                                    let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
+                                    let mean =
+                                        |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                                    let res = ConfigResult {
+                                        preset: name.clone(),
+                                        scale: scene.scale(),
+                                        samples: n,
+                                        max_step,
+                                        subdivisions: sub
+                                            .map_or("preset".into(), |s| s.to_string()),
+                                        width: size.0,
+                                        height: size.1,
+                                        shell: if loose { "loose" } else { "tight" },
+                                        upload,
+                                        path,
+                                        mapping,
+                                        refine_to,
+                                        base_triangles: scene.mesh.triangles.len(),
+                                        tetrahedra: r.shell.tetrahedra.len(),
+                                        pt_triangles_mean: mean(&tris),
+                                        gpu_frame_ms_median: frame,
+                                        gpu_frame_ms_p95: frame95,
+                                        gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
+                                        gpu_draw_ms_median: draw,
+                                        gpu_draw_ms_p95: draw95,
+                                        gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
+                                        cpu_decompose_ms_median: m(&|r| {
+                                            r.cpu_ms("decompose").or(Some(0.0))
+                                        })
+                                        .0,
+                                        fragment_invocations_mean: mean(&fs),
+                                        fragments_per_covered_pixel: fs.iter().sum::<f64>()
+                                            / covered.max(1) as f64,
+                                        vs_exact: refs
+                                            .as_ref()
+                                            .map(|_| summarize(&ex, scene.scale() as f64)),
+                                        vs_smooth: refs
+                                            .as_ref()
+                                            .map(|_| summarize(&sm, scene.scale() as f64)),
+                                        tetra_distortion: refs
+                                            .as_ref()
+                                            .map(|r| r.distortion.clone()),
+                                    };
+                                    progress(&res);
+                                    results.push(res);
+                                }
                             }
                         }
                     }

@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// Shell mappings: affine (the paper) and/or smooth.
     #[arg(long, default_value = "affine", value_delimiter = ',', value_enum)]
     pub mappings: Vec<crate::shell::Mapping>,
+    /// How the shell is drawn: cpu (projected tetrahedra decomposed on the CPU, the paper),
+    /// gpu (decomposed in a compute shader), traverse (single-pass traversal).
+    #[arg(long, default_value = "cpu", value_delimiter = ',', value_enum)]
+    pub paths: Vec<crate::render::tetra::DrawPath>,
     /// Base-mesh refinement tolerances in units of s ("none": the preset's own mesh), e.g.
     /// none,0.001.
     #[arg(long, default_value = "none", value_delimiter = ',', value_parser = parse_refine)]
@@ -122,6 +126,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         ("--scale-factors", a.scale_factors.is_empty()),
         ("--upload", a.upload.is_empty()),
         ("--mappings", a.mappings.is_empty()),
+        ("--paths", a.paths.is_empty()),
         ("--refine-to", a.refine_to.is_empty()),
     ] {
         if empty {
@@ -137,6 +142,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         loose,
         scale_factors: a.scale_factors.clone(),
         uploads: a.upload.clone(),
+        paths: a.paths.clone(),
         mappings: a.mappings.clone(),
         refine_to: a.refine_to.clone(),
         views: a.views,

@@ -35,13 +35,6 @@ pub enum PerfView {
     Grazing,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum FramePath {
-    Cpu,
-    Gpu,
-    Traverse,
-}
-
 #[derive(clap::Args)]
 pub struct FramesArgs {
     #[arg(
@@ -89,7 +82,7 @@ pub struct FramesArgs {
     /// (decomposition in a compute shader, indirect draw), traverse (the single-pass
     /// traversal from the boundary faces).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
-    decompose: Vec<FramePath>,
+    decompose: Vec<crate::render::tetra::DrawPath>,
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_enum)]
     mapping: Option<crate::shell::Mapping>,
@@ -204,11 +197,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         .flat_map(|s| a.decompose.iter().map(move |d| (s, *d)))
     {
         let mut options = crate::render::tetra::TetraOptions::for_device(&device);
-        options.decompose = match decompose {
-            FramePath::Gpu => crate::render::tetra::Decompose::Gpu,
-            _ => crate::render::tetra::Decompose::Cpu,
-        };
-        options.traverse = decompose == FramePath::Traverse;
+        decompose.apply(&mut options);
         if let Some(u) = a.upload {
             options.upload = u;
         }

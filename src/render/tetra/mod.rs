@@ -105,6 +105,39 @@ pub enum Decompose {
     Gpu,
 }
 
+/// How the shell is drawn: the three paths of `perf frames --decompose` and `bench --paths`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum DrawPath {
+    /// Projected tetrahedra decomposed on the CPU (the paper).
+    Cpu,
+    /// Projected tetrahedra decomposed in a compute shader, drawn indirectly.
+    Gpu,
+    /// The single-pass traversal from the boundary faces.
+    Traverse,
+}
+
+impl DrawPath {
+    pub fn apply(self, options: &mut TetraOptions) {
+        options.decompose = if self == DrawPath::Gpu {
+            Decompose::Gpu
+        } else {
+            Decompose::Cpu
+        };
+        options.traverse = self == DrawPath::Traverse;
+    }
+}
+
+impl std::fmt::Display for DrawPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            DrawPath::Cpu => "cpu",
+            DrawPath::Gpu => "gpu",
+            DrawPath::Traverse => "traverse",
+        })
+    }
+}
+
 pub struct TetraRenderer {
     device: Arc<Device>,
     pub shell: Shell,
