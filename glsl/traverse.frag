@@ -14,7 +14,9 @@
 
 layout(location = 0) flat in uint v_tet;
 
-// Per tetrahedron and face: 4 × neighbour + its face there, or ~0u on the boundary.
+// Per tetrahedron and face: 4 × neighbour + its face there; on the boundary the top bit and
+// the row (after the tetrahedra's) of the boundary faces across the face's three edges,
+// 4 × tetrahedron + face each (~0u: none).
 layout(set = 2, binding = 4, std430) readonly buffer Neighbours {
     uvec4 neighbours[];
 };
@@ -98,8 +100,50 @@ void main() {
             }
         }
         uint next = neighbours[ti][exit_face];
-        if (next == 0xffffffffu) {
-            break;
+        if ((next & 0x80000000u) != 0u) {
+            // The ray leaves the shell. Where the boundary folds, it enters again at once
+            // through a boundary face across an edge of this one; that face need not own the
+            // pixel in rasterisation (the pixel centre can lie on the fold's silhouette
+            // edge), so the walk continues through it here.
+            uvec4 around = neighbours[next & 0x7fffffffu];
+            bool again = false;
+            for (int k = 0; k < 3 && !again; ++k) {
+                uint f = around[k];
+                if (f == 0xffffffffu) {
+                    continue;
+                }
+                uint t2 = f >> 2;
+                uint m2 = f & 3u;
+                vec4 pl = tets[t2].planes[m2];
+                float den = dot(pl.xyz, d);
+                if (!(den < 0.0)) {
+                    continue;
+                }
+                float z2 = (pl.w - dot(pl.xyz, eye)) / den;
+                if (abs(z2 - z_out) > 1e-4 * z_out) {
+                    continue;
+                }
+                // And the point lies on that face: inside its tetrahedron's other planes.
+                vec3 x = eye + z2 * d;
+                bool inside = true;
+                for (int i = 0; i < 4; ++i) {
+                    vec4 q = tets[t2].planes[i];
+                    if (uint(i) != m2 && dot(q.xyz, x) - q.w > 1e-4 * length(q.xyz) * (1.0 + length(x))) {
+                        inside = false;
+                    }
+                }
+                if (inside) {
+                    ti = t2;
+                    from_face = m2;
+                    z_in = max(z_out, z2);
+                    again = true;
+                }
+            }
+            if (!again) {
+                break;
+            }
+            first = false;
+            continue;
         }
         ti = next >> 2;
         from_face = next & 3u;

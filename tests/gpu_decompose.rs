@@ -178,5 +178,22 @@ fn traversal_draws_the_projected_tetrahedras_surface() {
             "{name}: views 0 and 1 agree at all but {other} pixels"
         );
     }
+    // Earth at 256² from its own camera: pixel (116, 20)'s ray leaves the shell and enters
+    // it again at a fold of the boundary, with the pixel centre on the re-entry face's
+    // silhouette edge (no boundary fragment there): the walk must continue across the edge
+    // (before it did, this pixel showed the far side of the sphere).
+    let mut scene = presets::scene("earth").unwrap();
+    scene.desc.render.width = 256;
+    scene.desc.render.height = 256;
+    let view = FrameView::from_scene(&scene);
+    let (pt, _) = render_with(&t, &scene, &[view], Decompose::Cpu, false);
+    let (tr, _) = render_with(&t, &scene, &[view], Decompose::Cpu, true);
+    let at = 20 * 256 + 116;
+    assert!(
+        (pt[0].depth[at] - tr[0].depth[at]).abs() <= 1e-5 * pt[0].depth[at],
+        "fold pixel: projected tetrahedra {} vs traversal {}",
+        pt[0].depth[at],
+        tr[0].depth[at]
+    );
     t.finish();
 }

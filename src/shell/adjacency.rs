@@ -47,6 +47,44 @@ pub fn boundary_faces(neighbours: &[[u32; 4]]) -> Vec<(u32, u32)> {
         .collect()
 }
 
+/// Per boundary face (in [`boundary_faces`] order), the boundary faces across its three
+/// edges, as `4 × tetrahedron + face` ([`BOUNDARY`] where an edge has no second boundary
+/// face, e.g. an open shell's rim). Where a ray leaves the shell and enters it again at the
+/// same edge (a fold of the shell's boundary), the walk continues through these instead of
+/// relying on the re-entry face owning the pixel in rasterisation.
+pub fn boundary_edge_neighbours(shell: &Shell, faces: &[(u32, u32)]) -> Vec<[u32; 3]> {
+    let mut by_edge: HashMap<[u32; 2], Vec<usize>> = HashMap::with_capacity(faces.len() * 3);
+    let verts = |&(ti, m): &(u32, u32)| {
+        let t = &shell.tetrahedra[ti as usize];
+        FACES[m as usize].map(|k| t[k])
+    };
+    for (b, f) in faces.iter().enumerate() {
+        let v = verts(f);
+        for e in 0..3 {
+            let mut key = [v[e], v[(e + 1) % 3]];
+            key.sort_unstable();
+            by_edge.entry(key).or_default().push(b);
+        }
+    }
+    faces
+        .iter()
+        .enumerate()
+        .map(|(b, f)| {
+            let v = verts(f);
+            let mut out = [BOUNDARY; 3];
+            for (e, o) in out.iter_mut().enumerate() {
+                let mut key = [v[e], v[(e + 1) % 3]];
+                key.sort_unstable();
+                if let Some(&other) = by_edge[&key].iter().find(|&&x| x != b) {
+                    let (ti, m) = faces[other];
+                    *o = 4 * ti + m;
+                }
+            }
+            out
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,6 +115,10 @@ mod tests {
         assert_eq!(n[0][0], 4);
         assert_eq!(n[1][0], 0);
         assert_eq!(n[0].iter().filter(|&&x| x == BOUNDARY).count(), 3);
-        assert_eq!(boundary_faces(&n).len(), 6);
+        let faces = boundary_faces(&n);
+        assert_eq!(faces.len(), 6);
+        // The six boundary faces form a closed surface: every edge has a second face.
+        let e = boundary_edge_neighbours(&shell, &faces);
+        assert!(e.iter().flatten().all(|&x| x != BOUNDARY));
     }
 }

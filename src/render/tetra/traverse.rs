@@ -18,6 +18,9 @@ use crate::shell::adjacency;
 use crate::shell::tetra::FACES;
 use crate::shell::Shell;
 
+/// Marks a boundary face's entry in the shader's adjacency table.
+const BOUNDARY_BIT: u32 = 1 << 31;
+
 pub struct Traversal {
     boundary: Buffer,
     pub boundary_vertices: u32,
@@ -42,7 +45,20 @@ impl Traversal {
         for &(ti, m) in &faces {
             face_vertices(shell, ti, m as usize, &mut verts);
         }
+        // The table the shader reads: per tetrahedron its four entries, where a boundary face
+        // is `BOUNDARY_BIT | row` of its edge-adjacent boundary faces, appended after the
+        // tetrahedra (glsl/traverse.frag).
+        let edges = adjacency::boundary_edge_neighbours(shell, &faces);
+        let rows = neighbours.len() as u32;
         let mut words: Vec<[u32; 4]> = neighbours;
+        for (b, &(ti, m)) in faces.iter().enumerate() {
+            words[ti as usize][m as usize] = BOUNDARY_BIT | (rows + b as u32);
+        }
+        words.extend(
+            edges
+                .iter()
+                .map(|e| [e[0], e[1], e[2], adjacency::BOUNDARY]),
+        );
         if words.is_empty() {
             words.push([adjacency::BOUNDARY; 4]);
         }
