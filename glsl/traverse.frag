@@ -24,15 +24,14 @@ layout(set = 2, binding = 4, std430) readonly buffer Neighbours {
 // More tetrahedra than any ray crosses in the presets by far (a bound against cycles).
 const int MAX_WALK = 1024;
 
-void main() {
-    vec3 eye = frame.eye.xyz;
-    vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
-    uint ti = v_tet;
-    uint from_face = 4u;
-    float z_in = frame.depth_params.x;
-    bool first = true;
-    // The instruments see one fragment per walk; its samples are all the walk's.
-    instrument_begin(v_tet, 0u, vec4(0.0), vec4(0.0));
+// Walks from tetrahedron `ti` (entered through `from_face`, 4: the first, whose entry is
+// its entering planes' and the near plane's) until a hit (written; true) or the shell's
+// boundary: then `boundary_row` is the exit face's row of edge-adjacent boundary faces and
+// `z_exit` where the ray left (~0u where the walk ended otherwise).
+bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint boundary_row, out float z_exit) {
+    boundary_row = 0xffffffffu;
+    z_exit = 0.0;
+    bool first = from_face > 3u;
     for (int step = 0; step < MAX_WALK; ++step) {
         // Only the planes and the texture map per step; the shading frame at the hit.
         float z_out = 3.0e38;
@@ -61,7 +60,7 @@ void main() {
         }
         if (exit_face < 0) {
             if (from_face > 3u || z_back > 1.0e38) {
-                break;
+                return false;
             }
             exit_face = int(from_face);
             z_out = z_in;
@@ -96,59 +95,87 @@ void main() {
                 vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
                 instrument_end(PROBE_HIT, t, depth_from_view_z(z));
                 write_hit(tex, z, gu, gv, td.grad_u[0].w);
-                return;
+                return true;
             }
         }
         uint next = neighbours[ti][exit_face];
         if ((next & 0x80000000u) != 0u) {
-            // The ray leaves the shell. Where the boundary folds, it enters again at once
-            // through a boundary face across an edge of this one; that face need not own the
-            // pixel in rasterisation (the pixel centre can lie on the fold's silhouette
-            // edge), so the walk continues through it here.
-            uvec4 around = neighbours[next & 0x7fffffffu];
-            bool again = false;
-            for (int k = 0; k < 3 && !again; ++k) {
-                uint f = around[k];
-                if (f == 0xffffffffu) {
-                    continue;
-                }
-                uint t2 = f >> 2;
-                uint m2 = f & 3u;
-                vec4 pl = tets[t2].planes[m2];
-                float den = dot(pl.xyz, d);
-                if (!(den < 0.0)) {
-                    continue;
-                }
-                float z2 = (pl.w - dot(pl.xyz, eye)) / den;
-                if (abs(z2 - z_out) > 1e-4 * z_out) {
-                    continue;
-                }
-                // And the point lies on that face: inside its tetrahedron's other planes.
-                vec3 x = eye + z2 * d;
-                bool inside = true;
-                for (int i = 0; i < 4; ++i) {
-                    vec4 q = tets[t2].planes[i];
-                    if (uint(i) != m2 && dot(q.xyz, x) - q.w > 1e-4 * length(q.xyz) * (1.0 + length(x))) {
-                        inside = false;
-                    }
-                }
-                if (inside) {
-                    ti = t2;
-                    from_face = m2;
-                    z_in = max(z_out, z2);
-                    again = true;
-                }
-            }
-            if (!again) {
-                break;
-            }
-            first = false;
-            continue;
+            boundary_row = next & 0x7fffffffu;
+            z_exit = z_out;
+            return false;
         }
         ti = next >> 2;
         from_face = next & 3u;
         z_in = z_out;
         first = false;
+    }
+    return false;
+}
+
+// Where the boundary folds, the ray that left through a boundary face at z enters again at
+// once through a boundary face across one of its edges; that face need not own the pixel in
+// rasterisation (the pixel centre can lie on the fold's silhouette edge, whose other side is
+// culled), so the walk continues through it. True with (tetrahedron, face, entry) set.
+bool fold_reentry(uint row, float z, vec3 eye, vec3 d, out uint t_next, out uint m_next, out float z_next) {
+    t_next = 0u;
+    m_next = 4u;
+    z_next = z;
+    uvec4 around = neighbours[row];
+    for (int k = 0; k < 3; ++k) {
+        uint f = around[k];
+        if (f == 0xffffffffu) {
+            continue;
+        }
+        uint t2 = f >> 2;
+        uint m2 = f & 3u;
+        vec4 pl = tets[t2].planes[m2];
+        float den = dot(pl.xyz, d);
+        if (!(den < 0.0)) {
+            continue;
+        }
+        float z2 = (pl.w - dot(pl.xyz, eye)) / den;
+        if (abs(z2 - z) > 1e-4 * z) {
+            continue;
+        }
+        // And the point lies on that face: inside its tetrahedron's other planes.
+        vec3 x = eye + z2 * d;
+        bool inside = true;
+        for (int i = 0; i < 4; ++i) {
+            vec4 q = tets[t2].planes[i];
+            if (uint(i) != m2 && dot(q.xyz, x) - q.w > 1e-4 * length(q.xyz) * (1.0 + length(x))) {
+                inside = false;
+            }
+        }
+        if (inside) {
+            t_next = t2;
+            m_next = m2;
+            z_next = max(z, z2);
+            return true;
+        }
+    }
+    return false;
+}
+
+void main() {
+    vec3 eye = frame.eye.xyz;
+    vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
+    // The instruments see one fragment per walk; its samples are all the walk's.
+    instrument_begin(v_tet, 0u, vec4(0.0), vec4(0.0));
+    uint row;
+    float z_exit;
+    if (walk(v_tet, 4u, frame.depth_params.x, eye, d, row, z_exit)) {
+        return;
+    }
+    // One continuation across a fold per fragment (checked once, not per step: llvmpipe
+    // would run a per-step check for every lane).
+    uint t2, m2;
+    float z2;
+    if (row != 0xffffffffu && fold_reentry(row, z_exit, eye, d, t2, m2, z2)) {
+        uint row2;
+        float z_exit2;
+        if (walk(t2, m2, z2, eye, d, row2, z_exit2)) {
+            return;
+        }
     }
     instrument_end(0u, -1.0, 0.0);
     END_FRAGMENT();
