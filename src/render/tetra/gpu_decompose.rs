@@ -269,11 +269,12 @@ impl GpuDecomposer {
             ),
         );
         let set = [self.sets.set(0)];
-        for (pipeline, count) in [
-            (self.project.raw(), self.vertex_count),
-            (self.classify.raw(), self.tet_count),
+        for (pipeline, count, scope) in [
+            (self.project.raw(), self.vertex_count, "project"),
+            (self.classify.raw(), self.tet_count, "classify"),
         ] {
             let p = push(count);
+            frame.gpu_begin(scope);
             // SAFETY: as above; the push constants match the layout's range.
             unsafe {
                 d.raw
@@ -315,6 +316,7 @@ impl GpuDecomposer {
                         | vk::AccessFlags2::INDIRECT_COMMAND_READ,
                 ),
             );
+            frame.gpu_end();
         }
         frame.gpu_end();
     }
