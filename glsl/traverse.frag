@@ -32,6 +32,12 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
     boundary_row = 0xffffffffu;
     z_exit = 0.0;
     bool first = from_face > 3u;
+    // The texture point where the ray left the previous tetrahedron: the next one's entry,
+    // carried instead of evaluated again, since evaluating the f32 world→texture rows at an
+    // f32 world point errs by ~1e-7·|x| / thickness in h, enough to flip a grazing contact
+    // at the shared face (the projected tetrahedra interpolate there instead).
+    vec3 carried = vec3(0.0);
+    bool have_carried = false;
     for (int step = 0; step < MAX_WALK; ++step) {
         // Only the planes and the texture map per step; the shading frame at the hit.
         float z_out = 3.0e38;
@@ -70,9 +76,15 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             vec4 r0 = tets[ti].tex_rows[0], r1 = tets[ti].tex_rows[1], r2 = tets[ti].tex_rows[2];
             uvec4 meta = tets[ti].meta;
             vec3 xf = eye + z_in * d;
-            vec3 xb = eye + z_out * d;
             vec3 tf = vec3(dot(r0, vec4(xf, 1.0)), dot(r1, vec4(xf, 1.0)), dot(r2, vec4(xf, 1.0)));
-            vec3 tb = vec3(dot(r0, vec4(xb, 1.0)), dot(r1, vec4(xb, 1.0)), dot(r2, vec4(xb, 1.0)));
+            // The carried point where this tetrahedron's map agrees with the previous one's
+            // (always but across a repeating map's seam, where u jumps by a whole period).
+            if (have_carried && all(lessThan(abs(carried - tf), vec3(0.25)))) {
+                tf = carried;
+            }
+            // Along the ray the map is affine: its derivative, not a second evaluation.
+            vec3 dtex = vec3(dot(r0.xyz, d), dot(r1.xyz, d), dot(r2.xyz, d));
+            vec3 tb = tf + (z_out - z_in) * dtex;
             float flat_d = uintBitsToFloat(meta.z);
             vec3 tex;
             float t;
@@ -97,6 +109,8 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
                 write_hit(tex, z, gu, gv, td.grad_u[0].w);
                 return true;
             }
+            carried = tb;
+            have_carried = true;
         }
         uint next = neighbours[ti][exit_face];
         if ((next & 0x80000000u) != 0u) {
