@@ -43,6 +43,22 @@ fn render_with(
     (out, r.counts.near)
 }
 
+/// Preset `name` at 96²: three orbit views, and its own view with the near plane through the
+/// shell (most of the surface in front of it, the rest drawn by the near path).
+fn preset_views(name: &str) -> (tetradisp::scene::Scene, Vec<FrameView>) {
+    let mut scene = presets::scene(name).unwrap();
+    scene.desc.render.width = 96;
+    scene.desc.render.height = 96;
+    let base = FrameView::from_scene(&scene);
+    let mut views = orbit(&base, 3);
+    let mut cut = base;
+    let eye = glam::Vec3::from(base.camera.eye);
+    let target = glam::Vec3::from(base.camera.target);
+    cut.camera.near = (target - eye).length() * 0.97;
+    views.push(cut);
+    (scene, views)
+}
+
 fn differing(a: &[f32], b: &[f32]) -> usize {
     a.iter()
         .zip(b)
@@ -58,18 +74,7 @@ fn differing(a: &[f32], b: &[f32]) -> usize {
 fn gpu_decomposition_draws_the_cpu_decomposition() {
     let t = common::gpu();
     for name in ["crater", "head", "earth", "half-donut"] {
-        let mut scene = presets::scene(name).unwrap();
-        scene.desc.render.width = 96;
-        scene.desc.render.height = 96;
-        let base = FrameView::from_scene(&scene);
-        let mut views = orbit(&base, 3);
-        // The near plane through the shell: most of the surface in front of it, the rest
-        // drawn by the near path.
-        let mut cut = base;
-        let eye = glam::Vec3::from(base.camera.eye);
-        let target = glam::Vec3::from(base.camera.target);
-        cut.camera.near = (target - eye).length() * 0.97;
-        views.push(cut);
+        let (scene, views) = preset_views(name);
         let (cpu, near) = render(&t, &scene, &views, Decompose::Cpu);
         assert!(
             near > 0,
@@ -109,16 +114,7 @@ fn gpu_decomposition_draws_the_cpu_decomposition() {
 fn traversal_draws_the_projected_tetrahedras_surface() {
     let t = common::gpu();
     for name in ["crater", "head", "earth", "half-donut"] {
-        let mut scene = presets::scene(name).unwrap();
-        scene.desc.render.width = 96;
-        scene.desc.render.height = 96;
-        let base = FrameView::from_scene(&scene);
-        let mut views = orbit(&base, 3);
-        let mut cut = base;
-        let eye = glam::Vec3::from(base.camera.eye);
-        let target = glam::Vec3::from(base.camera.target);
-        cut.camera.near = (target - eye).length() * 0.97;
-        views.push(cut);
+        let (scene, views) = preset_views(name);
         let (pt, _) = render_with(&t, &scene, &views, Decompose::Cpu, false);
         let (tr, _) = render_with(&t, &scene, &views, Decompose::Cpu, true);
         for (k, (a, b)) in pt.iter().zip(&tr).enumerate() {

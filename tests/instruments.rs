@@ -17,6 +17,19 @@ fn preset(name: &str, size: u32) -> Scene {
     sc
 }
 
+/// The tetrahedral renderer with the device's default options.
+fn renderer(t: &common::GpuTest, fl: &FrameLoop, scene: &Scene) -> TetraRenderer {
+    TetraRenderer::for_scene(
+        &t.device,
+        fl,
+        scene,
+        TetraOptions::for_device(&t.device),
+        false,
+    )
+    .unwrap()
+    .expect("the scene has displacement")
+}
+
 /// GPU scopes (pid 2, track 0) that do not lie inside their frame's submit→fence window
 /// (pid 2, tracks ≥ 1), widened by `slack_us` each side.
 fn scopes_outside_their_window(trace: &serde_json::Value, slack_us: f64) -> Vec<String> {
@@ -49,15 +62,7 @@ fn trace_puts_every_gpu_scope_inside_its_frames_submit_to_fence_window() {
     let views = orbit(&FrameView::from_scene(&scene), 6);
     {
         let mut fl = FrameLoop::new(&t.device, 160, 160).unwrap();
-        let mut r = TetraRenderer::for_scene(
-            &t.device,
-            &fl,
-            &scene,
-            TetraOptions::for_device(&t.device),
-            false,
-        )
-        .unwrap()
-        .unwrap();
+        let mut r = renderer(&t, &fl, &scene);
         fl.render_many(&mut r, &views).unwrap();
     }
     let (events, threads) = tetradisp::trace::take();
@@ -134,15 +139,7 @@ fn every_timing_scope_is_a_balanced_debug_label_of_the_same_name() {
     let view = FrameView::from_scene(&scene);
     let report = {
         let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
-        let mut r = TetraRenderer::for_scene(
-            &t.device,
-            &fl,
-            &scene,
-            TetraOptions::for_device(&t.device),
-            false,
-        )
-        .unwrap()
-        .unwrap();
+        let mut r = renderer(&t, &fl, &scene);
         // Labels from construction (uploads) are not part of the frame.
         t.device.log_labels(true);
         let out = fl.render_one(&mut r, &view).unwrap();
@@ -267,15 +264,7 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
-        let mut r = TetraRenderer::for_scene(
-            &t.device,
-            &fl,
-            &scene,
-            TetraOptions::for_device(&t.device),
-            false,
-        )
-        .unwrap()
-        .unwrap();
+        let mut r = renderer(&t, &fl, &scene);
         let plain = fl.render_one(&mut r, &view).unwrap();
         r.set_instrument(Some(Instrument::Heatmap), 128, 128)
             .unwrap();
@@ -451,15 +440,7 @@ fn a_lost_device_reports_the_last_pass_that_began() {
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 64, 64).unwrap();
-        let mut r = TetraRenderer::for_scene(
-            &t.device,
-            &fl,
-            &scene,
-            TetraOptions::for_device(&t.device),
-            false,
-        )
-        .unwrap()
-        .unwrap();
+        let mut r = renderer(&t, &fl, &scene);
         t.device.inject_device_lost();
         let msg = fl
             .render_one(&mut r, &view)
@@ -488,15 +469,7 @@ fn driver_switches_keep_the_image_except_the_diagnostic_one() {
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
-        let mut r = TetraRenderer::for_scene(
-            &t.device,
-            &fl,
-            &scene,
-            TetraOptions::for_device(&t.device),
-            false,
-        )
-        .unwrap()
-        .unwrap();
+        let mut r = renderer(&t, &fl, &scene);
         let mut depth_with = |s: DriverSwitches| {
             r.set_switches(s);
             let out = fl.render_one(&mut r, &view).unwrap();

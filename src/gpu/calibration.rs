@@ -73,6 +73,34 @@ impl Device {
     }
 }
 
+/// GPU scopes' ticks on the CPU clock: by the frame's calibration, else (a stated
+/// approximation) with the frame's first timestamp placed at the submit time.
+pub fn align_to_cpu_clock(
+    ticks: &[[u64; 2]],
+    calibration: Option<Calibration>,
+    submit_ns: u64,
+    timer: &crate::gpu::timing::GpuTimer,
+) -> Vec<[u64; 2]> {
+    let (period, mask) = (timer.period_ns(), timer.valid_mask());
+    let anchor = calibration.or_else(|| {
+        ticks.first().map(|t| Calibration {
+            gpu_ticks: t[0],
+            cpu_ns: submit_ns,
+            max_deviation_ns: 0,
+        })
+    });
+    let Some(c) = anchor else { return Vec::new() };
+    ticks
+        .iter()
+        .map(|t| {
+            [
+                c.cpu_ns_of(t[0], period, mask),
+                c.cpu_ns_of(t[1], period, mask),
+            ]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -229,7 +229,12 @@ impl FrameContext {
         unsafe { self.device.raw.reset_fences(&[self.fence.raw()])? };
         let collected = self.gpu.collect()?;
         let calibration = self.device.calibrate();
-        let gpu_ns = align_to_cpu_clock(&collected.ticks, calibration, f.submit_ns, &self.gpu);
+        let gpu_ns = crate::gpu::calibration::align_to_cpu_clock(
+            &collected.ticks,
+            calibration,
+            f.submit_ns,
+            &self.gpu,
+        );
         if crate::trace::enabled() {
             crate::trace::gpu_frame(
                 f.number,
@@ -572,32 +577,4 @@ impl<'a> Frame<'a> {
         ctx.cpu_done = ctx.cpu.take();
         Ok(())
     }
-}
-
-/// GPU scopes' ticks on the CPU clock: by the frame's calibration, else (a stated
-/// approximation) with the frame's first timestamp placed at the submit time.
-fn align_to_cpu_clock(
-    ticks: &[[u64; 2]],
-    calibration: Option<crate::gpu::calibration::Calibration>,
-    submit_ns: u64,
-    timer: &GpuTimer,
-) -> Vec<[u64; 2]> {
-    let (period, mask) = (timer.period_ns(), timer.valid_mask());
-    let anchor = calibration.or_else(|| {
-        ticks.first().map(|t| crate::gpu::calibration::Calibration {
-            gpu_ticks: t[0],
-            cpu_ns: submit_ns,
-            max_deviation_ns: 0,
-        })
-    });
-    let Some(c) = anchor else { return Vec::new() };
-    ticks
-        .iter()
-        .map(|t| {
-            [
-                c.cpu_ns_of(t[0], period, mask),
-                c.cpu_ns_of(t[1], period, mask),
-            ]
-        })
-        .collect()
 }

@@ -95,19 +95,23 @@ fn string_at(words: &[u32]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
+/// The module's words (little-endian), None unless it is SPIR-V (whole words, the magic
+/// number, a complete header).
+fn words(spirv: &[u8]) -> Option<Vec<u32>> {
+    if !spirv.len().is_multiple_of(4) {
+        return None;
+    }
+    let w: Vec<u32> = spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    (w.len() >= 5 && w[0] == MAGIC).then_some(w)
+}
+
 impl Module {
     /// Parses the instructions this reader needs; None for anything that is not SPIR-V.
     pub fn parse(spirv: &[u8]) -> Option<Self> {
-        if !spirv.len().is_multiple_of(4) {
-            return None;
-        }
-        let w: Vec<u32> = spirv
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        if w.len() < 5 || w[0] != MAGIC {
-            return None;
-        }
+        let w = words(spirv)?;
         let mut m = Module {
             names: HashMap::new(),
             member_names: HashMap::new(),
@@ -338,16 +342,7 @@ const OP_EXECUTION_MODE: u32 = 16;
 /// for the same entry point. None for anything that is not SPIR-V or has no execution mode.
 /// The instructions have no result ids, so nothing else in the module changes.
 pub fn patch_execution_modes(spirv: &[u8], remove: &[u32], add: &[u32]) -> Option<Vec<u8>> {
-    if !spirv.len().is_multiple_of(4) {
-        return None;
-    }
-    let w: Vec<u32> = spirv
-        .chunks_exact(4)
-        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    if w.len() < 5 || w[0] != MAGIC {
-        return None;
-    }
+    let w = words(spirv)?;
     let mut out: Vec<u32> = w[..5].to_vec();
     let mut present = Vec::new();
     let mut first = None;
@@ -381,10 +376,7 @@ pub fn patch_execution_modes(spirv: &[u8], remove: &[u32], add: &[u32]) -> Optio
 
 /// The execution modes `spirv` declares (any entry point).
 pub fn execution_modes(spirv: &[u8]) -> Vec<u32> {
-    let w: Vec<u32> = spirv
-        .chunks_exact(4)
-        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
+    let w = words(spirv).unwrap_or_default();
     let mut modes = Vec::new();
     let mut i = 5;
     while i < w.len() {
