@@ -123,6 +123,20 @@ fn vertex_streams_match_the_shader_inputs() {
     check_vertex::<PtVertex>(TETRA_VERT).unwrap();
     check_vertex::<NearVertex>(TETRA_NEAR_VERT).unwrap();
     check_vertex::<WireVertex>(WIRE_VERT).unwrap();
+    check_vertex::<BaseVertex>(TESS_VERT).unwrap();
+    check_vertex::<BaseVertex>(POM_VERT).unwrap();
+    check_vertex::<PrismVertex>(PRISM_VERT).unwrap();
+}
+
+/// The baselines' push constants: every stage that declares the block (the optimiser keeps
+/// the member offsets of a block it uses) agrees with the Rust mirror.
+#[test]
+fn baseline_push_constants_match_the_rust_mirror() {
+    for (shader, spirv) in [("tess.tesc", TESS_TESC), ("pom.frag", POM_FRAG)] {
+        let n = check_struct(spirv, "BaselinePush", BASELINE_PUSH_MEMBERS)
+            .unwrap_or_else(|e| panic!("{shader}: {e}"));
+        assert_eq!(n, BASELINE_PUSH_MEMBERS.len(), "{shader}: every member");
+    }
 }
 
 /// Every descriptor a shader declares is in the Rust set layout the pipeline is built with,
@@ -163,7 +177,18 @@ fn descriptor_bindings_match_the_set_layouts() {
         vk::ShaderStageFlags,
         &'a [&'a [SetBinding]],
     );
-    let cases: [Case; 10] = [
+    let tc = vk::ShaderStageFlags::TESSELLATION_CONTROL;
+    let te = vk::ShaderStageFlags::TESSELLATION_EVALUATION;
+    let raycast_sets: &[&[SetBinding]] = &[FRAME_SET, TEXTURE_SET, RAYCAST_SET];
+    let cases: [Case; 18] = [
+        ("tess.vert", TESS_VERT, v, raycast_sets),
+        ("tess.tesc", TESS_TESC, tc, raycast_sets),
+        ("tess.tese", TESS_TESE, te, raycast_sets),
+        ("tess.frag", TESS_FRAG, f, raycast_sets),
+        ("pom.vert", POM_VERT, v, raycast_sets),
+        ("pom.frag", POM_FRAG, f, raycast_sets),
+        ("prism.vert", PRISM_VERT, v, raycast_sets),
+        ("prism.frag", PRISM_FRAG, f, raycast_sets),
         (
             "traverse.frag",
             TRAVERSE_FRAG,

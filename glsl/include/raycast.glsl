@@ -45,6 +45,7 @@ int sample_count(vec3 tf, vec3 tb) {
 }
 
 #include "smooth.glsl"
+#include "surface.glsl"
 
 float march(vec3 tf, vec3 tb) {
     if (INTERSECT_EXACT) {
@@ -93,20 +94,6 @@ float march_plane(vec3 tf, vec3 tb, float c) {
     return clamp(d0 / (d0 - d1), 0.0, 1.0);
 }
 
-// Bump-mapped normal at texture point `tex`: N − s (D_u ∇u + D_v ∇v) with
-// N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs), for the current scale s.
-// Off where the map is constant (its gradients are 0): the base normal, without the fetch.
-layout(constant_id = 7) const bool BUMP = true;
-
-vec3 surface_normal(vec3 tex, vec3 grad_u, vec3 grad_v, float sgn) {
-    vec3 n0 = normalize(cross(grad_u, grad_v)) * sgn;
-    if (!BUMP) {
-        return n0;
-    }
-    vec4 g = textureLod(height_map, tex.xy, 0.0);
-    return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
-}
-
 // Per pixel the nearest hit so far, as the bits of its reverse-Z depth (non-negative floats
 // order like their bits): a fragment whose front point lies behind it cannot win the depth
 // test, so it skips its march. Speed only: a stale value (a hit not yet visible to this
@@ -121,12 +108,6 @@ bool behind_nearest_hit(float front_depth) {
         && front_depth < uintBitsToFloat(imageLoad(nearest_hit, ivec2(gl_FragCoord.xy)).x);
 }
 
-// The hit's G-buffer texel (shaded once per pixel by glsl/resolve.frag), 8 bytes: the
-// octahedral world normal as two 16-bit snorms (~1e-4 rad) and the height-map uv as two
-// 16-bit unorms (1/65536 of the texture: finer than any texel the colour map has). The hit's
-// depth is in the depth buffer, which also tells the resolve which pixels are covered.
-layout(location = 0) out uvec2 g_buffer;
-
 // The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
 // "less", so this is DESIGN's depth_greater in this project's depth convention.
 layout(depth_less) out float gl_FragDepth;
@@ -137,8 +118,7 @@ void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn) {
     if (EARLY_OUT) {
         imageAtomicMax(nearest_hit, ivec2(gl_FragCoord.xy), floatBitsToUint(depth));
     }
-    vec2 uv = fract(tex.xy);
-    g_buffer = uvec2(packSnorm2x16(oct_encode(surface_normal(tex, grad_u, grad_v, sgn))), packUnorm2x16(uv));
+    write_gbuffer(tex.xy, grad_u, grad_v, sgn);
 }
 
 #endif

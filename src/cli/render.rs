@@ -7,6 +7,7 @@ use crate::cli::output::{self, Kind, Outputs};
 use crate::cli::{check_validation, load_scene, Cli, SceneArgs};
 use crate::gpu::Device;
 use crate::image_io;
+use crate::render::baseline::{BaselineSettings, Method, PomRefine};
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
 use crate::render::tetra::instrument::Instrument;
@@ -73,9 +74,52 @@ pub struct RenderArgs {
     /// Where the heat map goes (default `<output>-<kind>.png`).
     #[arg(long)]
     pub heatmap_out: Option<PathBuf>,
+    #[command(flatten)]
+    pub baseline: BaselineArgs,
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     pub dump_scene: bool,
+}
+
+/// The baselines' quality knobs (`render::baseline`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct BaselineArgs {
+    /// tess: target projected length of a generated edge, pixels (levels are clamped to the
+    /// device's maxTessellationGenerationLevel).
+    #[arg(long, default_value_t = 8.0, value_name = "PX")]
+    pub px_per_edge: f32,
+    /// pom: linear steps at normal incidence.
+    #[arg(long, default_value_t = 8)]
+    pub pom_min: u32,
+    /// pom: linear steps at grazing incidence.
+    #[arg(long, default_value_t = 32)]
+    pub pom_max: u32,
+    /// pom: how the bracketing steps are refined.
+    #[arg(long, value_enum, default_value_t = PomRefine::Secant)]
+    pub pom_refine: PomRefine,
+}
+
+impl BaselineArgs {
+    pub fn settings(&self) -> Result<BaselineSettings> {
+        if !(self.px_per_edge.is_finite() && self.px_per_edge > 0.0) {
+            return Err(Error::input(format!(
+                "--px-per-edge {}: must be a positive number of pixels",
+                self.px_per_edge
+            )));
+        }
+        if self.pom_min == 0 || self.pom_max < self.pom_min {
+            return Err(Error::input(format!(
+                "--pom-min {} --pom-max {}: need 1 ≤ min ≤ max",
+                self.pom_min, self.pom_max
+            )));
+        }
+        Ok(BaselineSettings {
+            px_per_edge: self.px_per_edge,
+            pom_min: self.pom_min,
+            pom_max: self.pom_max,
+            pom_refine: self.pom_refine,
+        })
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -93,6 +137,25 @@ pub enum Mode {
     /// The shell's tetrahedra walked per pixel from its boundary faces (one fragment per
     /// pixel and entry instead of one per crossed tetrahedron).
     Traverse,
+    /// Baseline: hardware tessellation of the base mesh (--px-per-edge).
+    Tess,
+    /// Baseline: parallax occlusion mapping on the shell's top (--pom-min/--pom-max).
+    Pom,
+    /// Baseline: the paper's §3 prisms, eight flat-assumed triangles each (N samples).
+    Prism,
+}
+
+impl Mode {
+    /// The method drawing the shell (None: the plain mesh).
+    pub fn method(self) -> Option<Method> {
+        match self {
+            Mode::Tetra | Mode::Traverse => Some(Method::Tetra),
+            Mode::Mesh => None,
+            Mode::Tess => Some(Method::Tess),
+            Mode::Pom => Some(Method::Pom),
+            Mode::Prism => Some(Method::Prism),
+        }
+    }
 }
 
 /// The renderer `args` ask for (the plain mesh for a scene without displacement).
@@ -120,8 +183,10 @@ pub fn make_tetra(
     scene: &Scene,
     args: &RenderArgs,
 ) -> Result<Option<TetraRenderer>> {
-    if matches!(args.mode, Mode::Tetra | Mode::Traverse) {
+    if let Some(method) = args.mode.method() {
         let mut options = TetraOptions::for_device(device);
+        options.method = method;
+        options.baseline = args.baseline.settings()?;
         options.traverse = args.mode == Mode::Traverse;
         options.upload = args.upload;
         options.wireframe = args.wireframe;
@@ -188,7 +253,7 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     });
     if let Some(p) = &heatmap_path {
         output::check(p, Kind::Png, "--heatmap-out")?;
-        if args.mode == Mode::Mesh {
+        if !matches!(args.mode, Mode::Tetra | Mode::Traverse) {
             return Err(Error::input(
                 "--heatmap counts the ray cast: use --mode tetra or traverse",
             ));

@@ -241,6 +241,7 @@ pub struct EnabledFeatures {
     pub fragment_stores_and_atomics: bool,
     pub timestamps: bool,
     pub shader_float64: bool,
+    pub tessellation_shader: bool,
 }
 
 /// Limits the project sizes things by.
@@ -252,6 +253,8 @@ pub struct DeviceLimits {
     pub max_allocation_bytes: u64,
     pub min_storage_buffer_offset_alignment: u64,
     pub min_uniform_buffer_offset_alignment: u64,
+    /// Largest tessellation level (0 without tessellation shaders).
+    pub max_tessellation_generation_level: u32,
 }
 
 /// Destroys a freshly created `ash::Device` unless construction completes.
@@ -300,6 +303,11 @@ impl Device {
             max_allocation_bytes,
             min_storage_buffer_offset_alignment: props.limits.min_storage_buffer_offset_alignment,
             min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
+            max_tessellation_generation_level: if info.tessellation_shader {
+                props.limits.max_tessellation_generation_level
+            } else {
+                0
+            },
         };
 
         let features = EnabledFeatures {
@@ -308,12 +316,14 @@ impl Device {
             fragment_stores_and_atomics: info.fragment_stores_and_atomics,
             timestamps: info.timestamp_valid_bits > 0,
             shader_float64: info.shader_float64,
+            tessellation_shader: info.tessellation_shader,
         };
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(features.pipeline_statistics)
             .fill_mode_non_solid(features.fill_mode_non_solid)
             .fragment_stores_and_atomics(features.fragment_stores_and_atomics)
-            .shader_float64(features.shader_float64);
+            .shader_float64(features.shader_float64)
+            .tessellation_shader(features.tessellation_shader);
         let mut v12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)

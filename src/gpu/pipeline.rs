@@ -38,6 +38,9 @@ pub struct PipelineDesc<'a> {
     /// Execution modes of the fragment shader to remove and to add (SPIR-V numbers, see
     /// `spirv::execution_mode`): the driver-debugging switches.
     pub fragment_modes: (Vec<u32>, Vec<u32>),
+    /// Tessellation control and evaluation stages (SPIR-V); the topology is then a list of
+    /// 3-vertex patches.
+    pub tessellation: Option<(&'a [u8], &'a [u8])>,
 }
 
 impl<'a> PipelineDesc<'a> {
@@ -61,6 +64,7 @@ impl<'a> PipelineDesc<'a> {
             color_formats: vec![COLOR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
             fragment_modes: (Vec::new(), Vec::new()),
+            tessellation: None,
         }
     }
 
@@ -126,7 +130,7 @@ impl Pipeline {
         let spec = vk::SpecializationInfo::default()
             .map_entries(&spec_entries)
             .data(bytemuck::cast_slice(&spec_data));
-        let stages = [
+        let mut stages = vec![
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(vs.raw())
@@ -137,11 +141,39 @@ impl Pipeline {
                 .name(c"main")
                 .specialization_info(&spec),
         ];
+        let tess_modules = match desc.tessellation {
+            Some((tcs, tes)) => Some((
+                device.create_shader_module(tcs, &format!("{} tcs", desc.name))?,
+                device.create_shader_module(tes, &format!("{} tes", desc.name))?,
+            )),
+            None => None,
+        };
+        if let Some((tcs, tes)) = &tess_modules {
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::TESSELLATION_CONTROL)
+                    .module(tcs.raw())
+                    .name(c"main"),
+            );
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::TESSELLATION_EVALUATION)
+                    .module(tes.raw())
+                    .name(c"main"),
+            );
+        }
+        let tessellation =
+            vk::PipelineTessellationStateCreateInfo::default().patch_control_points(3);
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&desc.vertex_bindings)
             .vertex_attribute_descriptions(&desc.vertex_attributes);
-        let input_assembly =
-            vk::PipelineInputAssemblyStateCreateInfo::default().topology(desc.topology);
+        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(
+            if desc.tessellation.is_some() {
+                vk::PrimitiveTopology::PATCH_LIST
+            } else {
+                desc.topology
+            },
+        );
         let viewport = vk::PipelineViewportStateCreateInfo::default()
             .viewport_count(1)
             .scissor_count(1);
@@ -174,7 +206,7 @@ impl Pipeline {
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&desc.color_formats)
             .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
-        let info = vk::GraphicsPipelineCreateInfo::default()
+        let mut info = vk::GraphicsPipelineCreateInfo::default()
             .flags(device.pipeline_capture_flags())
             .stages(&stages)
             .vertex_input_state(&vertex_input)
@@ -187,6 +219,9 @@ impl Pipeline {
             .dynamic_state(&dynamic)
             .layout(layout.raw())
             .push_next(&mut rendering);
+        if desc.tessellation.is_some() {
+            info = info.tessellation_state(&tessellation);
+        }
         // The shader modules are dropped (destroyed) after creation returns.
         let raw = device.create_graphics_pipeline(&info, desc.name)?;
         Ok(Self { raw, layout })

@@ -2,6 +2,7 @@
 //! target, the frame contexts and the timing; a renderer only prepares and draws, and asks
 //! the frame for its per-frame memory.
 
+pub mod baseline;
 pub mod frame_loop;
 pub mod mesh;
 pub mod tetra;

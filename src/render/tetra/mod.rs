@@ -34,6 +34,7 @@ use crate::gpu::frames::Frame;
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::{Device, GpuError};
 use crate::pt::DecomposeCounts;
+use crate::render::baseline::{Baseline, BaselineSettings, Method};
 use crate::render::frame_loop::FrameLoop;
 use crate::render::{FrameView, Renderer};
 use crate::scene::heightmap::HeightMap;
@@ -87,6 +88,10 @@ pub struct TetraRenderer {
     traversal: Option<traverse::Traversal>,
     /// This frame's traversal pipelines (boundary, near), between `prepare` and `record`.
     traverse_pipelines: Option<[(vk::Pipeline, vk::PipelineLayout); 2]>,
+    /// A baseline drawn in place of the tetrahedra (`render::baseline`), and this frame's
+    /// pipeline and resolve for it, between `prepare` and `record`.
+    baseline: Option<Baseline>,
+    baseline_frame: Option<[(vk::Pipeline, vk::PipelineLayout); 2]>,
 }
 
 impl TetraRenderer {
@@ -189,6 +194,8 @@ impl TetraRenderer {
             gpu_decomposer,
             traversal,
             traverse_pipelines: None,
+            baseline: None,
+            baseline_frame: None,
         })
     }
 
@@ -228,10 +235,12 @@ impl TetraRenderer {
             return Ok(None);
         };
         let tol = FrameView::from_scene(scene).entry_tolerance;
+        // The prism baseline casts through whole prisms, empty tetrahedra included.
+        let keep_empty = keep_empty || options.method == Method::Prism;
         let Some(shell) = Shell::for_scene(scene, (!keep_empty).then_some(tol)) else {
             return Ok(None);
         };
-        Ok(Some(Self::new(
+        let mut r = Self::new(
             device,
             frames,
             shell,
@@ -239,7 +248,29 @@ impl TetraRenderer {
             scene.texture.as_ref(),
             &FrameView::from_scene(scene),
             options,
-        )?))
+        )?;
+        if options.method != Method::Tetra {
+            r.baseline = Some(Baseline::new(
+                device,
+                options.method,
+                options.baseline,
+                &scene.mesh,
+                &r.shell,
+            )?);
+        }
+        Ok(Some(r))
+    }
+
+    /// What draws the shell: the paper's method or a baseline.
+    pub fn method(&self) -> Method {
+        self.baseline.as_ref().map_or(Method::Tetra, |b| b.method)
+    }
+
+    /// The baseline's quality knobs, from the next frame on (no effect on tetra).
+    pub fn set_baseline_settings(&mut self, settings: BaselineSettings) {
+        if let Some(b) = &mut self.baseline {
+            b.settings = settings;
+        }
     }
 
     /// Bytes staged per frame for the last decomposition.
@@ -308,7 +339,7 @@ impl TetraRenderer {
 
 impl Renderer for TetraRenderer {
     fn name(&self) -> &'static str {
-        "tetra"
+        self.method().name()
     }
 
     fn as_tetra(&mut self) -> Option<&mut TetraRenderer> {
@@ -331,6 +362,23 @@ impl Renderer for TetraRenderer {
                 .unwrap_or_default(),
             self.switches,
         );
+        let resolve_variant = ResolveVariant {
+            plain: self.plain_resolve,
+            color_texture: self.color_texture,
+            shininess_int: gbuffer::shininess_constant(view.light.shininess),
+        };
+        self.baseline_frame = None;
+        if let Some(b) = &self.baseline {
+            let pipeline = self.pipelines.get_baseline(b.method, variant)?;
+            let resolve = self.gbuffer.resolve_pipeline(resolve_variant)?;
+            self.baseline_frame = Some([pipeline, resolve]);
+            self.reused = false;
+            self.counts = DecomposeCounts {
+                triangles: b.primitives(),
+                ..Default::default()
+            };
+            return Ok(());
+        }
         let pipelines = self.pipelines.get(variant)?;
         self.reused = false;
         frame.note_switches(&self.switches.names());
@@ -387,11 +435,7 @@ impl Renderer for TetraRenderer {
             self.emission.emit(frame, &self.shell, view)?
         };
         self.counts = emitted.counts;
-        let resolve = self.gbuffer.resolve_pipeline(ResolveVariant {
-            plain: self.plain_resolve,
-            color_texture: self.color_texture,
-            shininess_int: gbuffer::shininess_constant(view.light.shininess),
-        })?;
+        let resolve = self.gbuffer.resolve_pipeline(resolve_variant)?;
         self.current = Some((emitted, pipelines, resolve));
         Ok(())
     }
@@ -407,7 +451,15 @@ impl Renderer for TetraRenderer {
             .begin_raycast(cmd, target, self.early_out, self.color_texture);
         frame.pass_begin("draw");
         let current = self.current.take();
-        if let (Some((e, _, _)), Some(tp), Some(tr)) =
+        let baseline_frame = self.baseline_frame.take();
+        if let (Some(b), Some([pipeline, _])) = (&self.baseline, baseline_frame) {
+            let sets = [
+                frame.frame_set(),
+                self.resources.texture_set(),
+                self.resources.raycast_set(),
+            ];
+            b.record(&self.device, cmd, pipeline, &sets);
+        } else if let (Some((e, _, _)), Some(tp), Some(tr)) =
             (&current, self.traverse_pipelines, &self.traversal)
         {
             let sets = [
@@ -440,7 +492,7 @@ impl Renderer for TetraRenderer {
                     d.cmd_draw(cmd, count, 1, 0, 0);
                 }
             }
-        } else if let Some((e, p, _)) = current {
+        } else if let Some((e, p, _)) = &current {
             let texture_set = self.resources.texture_set();
             // SAFETY: inside the ray-cast rendering; the regions are this frame's staging or
             // scratch memory (valid until it retires); pipelines and sets are owned by this
@@ -487,7 +539,10 @@ impl Renderer for TetraRenderer {
             }
         }
         frame.pass_end();
-        if let Some((_, _, resolve)) = current {
+        let resolve = baseline_frame
+            .map(|[_, resolve]| resolve)
+            .or(current.map(|(_, _, resolve)| resolve));
+        if let Some(resolve) = resolve {
             self.gbuffer
                 .resolve(frame, target, self.resources.texture_set(), resolve);
         }

@@ -2,6 +2,7 @@
 //! the drawing paths the benchmarks sweep.
 
 use crate::gpu::Device;
+use crate::render::baseline::{BaselineSettings, Method};
 use crate::render::tetra::emission::UploadMode;
 
 #[derive(Clone, Copy, Debug)]
@@ -24,6 +25,10 @@ pub struct TetraOptions {
     pub decompose: Decompose,
     /// The single-pass traversal instead of projected tetrahedra (`traverse`).
     pub traverse: bool,
+    /// The paper's method or a baseline drawn in its place (`render::baseline`), and the
+    /// baselines' quality knobs.
+    pub method: Method,
+    pub baseline: BaselineSettings,
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
@@ -48,6 +53,8 @@ impl TetraOptions {
             reuse: true,
             decompose: Decompose::Cpu,
             traverse: false,
+            method: Method::Tetra,
+            baseline: BaselineSettings::default(),
             cluster_inflate: 0.0,
         }
     }

@@ -9,7 +9,8 @@ use ash::vk;
 use crate::gpu::pipeline::{Pipeline, PipelineCache, PipelineDesc};
 pub use crate::gpu::switches::DriverSwitches;
 use crate::gpu::{shaders, Device, GpuError};
-use crate::layout::{NearVertex, PtVertex};
+use crate::layout::{BaseVertex, BaselinePush, NearVertex, PrismVertex, PtVertex};
+use crate::render::baseline::Method;
 use crate::render::tetra::gbuffer::GBUFFER_FORMAT;
 
 /// What the ray cast is specialised on (specialisation constants of the fragment shaders).
@@ -128,6 +129,9 @@ pub struct TetraPipelines {
     /// The traversal's two pipelines (boundary faces facing the eye; near-plane tetrahedra's
     /// back faces), built only for --mode traverse.
     traverse: PipelineCache<(RaycastVariant, bool)>,
+    /// A baseline's pipeline (`render::baseline`), keyed by what its stages read of the
+    /// variant (all of it for prism, which shares the ray cast's march).
+    baseline: PipelineCache<(Method, RaycastVariant)>,
 }
 
 impl TetraPipelines {
@@ -146,6 +150,7 @@ impl TetraPipelines {
             raycast: PipelineCache::default(),
             near: PipelineCache::default(),
             traverse: PipelineCache::default(),
+            baseline: PipelineCache::default(),
         }
     }
 
@@ -231,6 +236,69 @@ impl TetraPipelines {
             out[k] = (p.raw(), p.layout());
         }
         Ok(out)
+    }
+
+    /// The pipeline of baseline `method` for `variant`, built on first use.
+    pub fn get_baseline(
+        &mut self,
+        method: Method,
+        variant: RaycastVariant,
+    ) -> Result<(vk::Pipeline, vk::PipelineLayout), GpuError> {
+        // tess and pom read only the bump and termination switches of the variant: the rest
+        // is normalised away so that an N sweep does not rebuild them.
+        let key = if method == Method::Prism {
+            RaycastVariant {
+                early_out: false,
+                ..variant
+            }
+        } else {
+            RaycastVariant {
+                samples: 0,
+                max_step_1024: 0,
+                max_samples: 0,
+                early_out: false,
+                exact: false,
+                smooth: false,
+                instrument: InstrumentKey::default(),
+                ..variant
+            }
+        };
+        let (device, frame, texture, tet) = (
+            &self.device,
+            self.frame_layout,
+            self.texture_layout,
+            self.raycast_layout,
+        );
+        let p = self.baseline.get_or_build((method, key), |(m, v)| {
+            let name = format!("{m} {}", v.label());
+            let mut desc = match m {
+                Method::Tess => {
+                    let mut d = PipelineDesc::new(&name, shaders::TESS_VERT, shaders::TESS_FRAG)
+                        .vertices::<BaseVertex>();
+                    d.tessellation = Some((shaders::TESS_TESC, shaders::TESS_TESE));
+                    d
+                }
+                Method::Pom => PipelineDesc::new(&name, shaders::POM_VERT, shaders::POM_FRAG)
+                    .vertices::<BaseVertex>(),
+                Method::Prism | Method::Tetra => {
+                    PipelineDesc::new(&name, shaders::PRISM_VERT, shaders::PRISM_FRAG)
+                        .vertices::<PrismVertex>()
+                }
+            };
+            desc.set_layouts = vec![frame, texture, tet];
+            desc.push_constant_bytes = std::mem::size_of::<BaselinePush>() as u32;
+            desc.fragment_constants = constants(&v);
+            desc.fragment_modes = v.switches.fragment_modes();
+            desc.color_formats = vec![GBUFFER_FORMAT];
+            // Prism faces are wound outward: the ones turned towards the eye are the entries
+            // (the paper culls the others). The base mesh and the shell's top are drawn from
+            // both sides (a mesh's winding is not reliable; the shaders decide).
+            if m == Method::Prism {
+                desc.cull_mode = vk::CullModeFlags::BACK;
+            }
+            Pipeline::new(device, &desc)
+        })?;
+        Ok((p.raw(), p.layout()))
     }
 
     /// Variants built so far.

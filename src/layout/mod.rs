@@ -10,6 +10,9 @@ use std::mem::{offset_of, size_of};
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
+mod baseline;
+pub use baseline::{BaseVertex, BaselinePush, PrismVertex, BASELINE_PUSH_MEMBERS};
+
 /// Mirror of `FrameUniforms` in `glsl/include/frame.glsl` (std140: every member is a vec4 or
 /// mat4, so the `repr(C)` layout equals std140 without padding fields).
 #[repr(C)]
@@ -64,7 +67,7 @@ pub struct Attribute {
     pub offset: u32,
 }
 
-const fn attr(location: u32, format: vk::Format, offset: usize) -> Attribute {
+pub(crate) const fn attr(location: u32, format: vk::Format, offset: usize) -> Attribute {
     Attribute {
         location,
         format,
@@ -351,10 +354,14 @@ pub const TEXTURE_SET: &[SetBinding] = &[
         vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
+    // The tessellation baseline displaces its vertices by the height in the evaluation stage.
     binding(
         2,
         vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-        vk::ShaderStageFlags::FRAGMENT,
+        vk::ShaderStageFlags::from_raw(
+            vk::ShaderStageFlags::FRAGMENT.as_raw()
+                | vk::ShaderStageFlags::TESSELLATION_EVALUATION.as_raw(),
+        ),
     ),
     binding(
         3,
