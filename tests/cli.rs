@@ -101,6 +101,23 @@ fn unknown_preset_is_exit_code_2() {
 }
 
 #[test]
+fn bad_baseline_knobs_are_exit_code_2() {
+    for args in [
+        ["--mode", "pom", "--pom-min", "9", "--pom-max", "4"],
+        ["--mode", "tess", "--px-per-edge", "0", "--pom-max", "32"],
+    ] {
+        let out = tetradisp()
+            .args(["render", "--preset", "crater", "-o", "/tmp/never.png"])
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(args[2]), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
 fn wireframe_overlay_and_direct_upload_are_validation_clean() {
     let dir = std::env::temp_dir().join(format!("tetradisp-wire-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -201,6 +218,12 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "1",
         "--paths",
         "cpu,gpu,traverse",
+        "--modes",
+        "tetra,tess,pom,prism",
+        "--px-per-edge",
+        "8",
+        "--pom-steps",
+        "8",
         "--quiet",
         "--out",
         "b",
@@ -214,19 +237,35 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "results.csv",
         "report.md",
         "plot.svg",
+        "plot.png",
         "plot_smooth.svg",
+        "plot_smooth.png",
     ] {
         assert!(dir.join("b").join(f).exists(), "bench did not write {f}");
     }
     let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();
+    // tetra: 2 sample counts × 3 paths; prism: 2 sample counts; tess and pom: one knob each.
     assert_eq!(
         csv.lines().count(),
-        7,
-        "header + one row per sample count and path: {csv}"
+        11,
+        "header + one row per method, knob and path: {csv}"
     );
-    for path in [",cpu,", ",gpu,", ",traverse,"] {
+    for (mode, rows) in [
+        ("crater,tetra,", 6),
+        ("crater,prism,", 2),
+        ("crater,tess,", 1),
+        ("crater,pom,", 1),
+    ] {
+        assert_eq!(csv.matches(mode).count(), rows, "{mode} rows: {csv}");
+    }
+    for path in [",gpu,", ",traverse,"] {
         assert_eq!(csv.matches(path).count(), 2, "{path} rows: {csv}");
     }
+    assert!(
+        report.contains("### crater: equal error") && report.contains("| ≤ s/256 | smooth | pom |"),
+        "{report}"
+    );
+    assert!(!report.contains("not drawn"), "{report}");
     assert!(report.contains("affine, traverse"), "{report}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

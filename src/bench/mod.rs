@@ -3,6 +3,7 @@
 
 pub mod distribution;
 pub mod perf;
+pub mod plot;
 pub mod probe;
 pub mod report;
 pub mod soak;

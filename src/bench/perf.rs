@@ -140,6 +140,7 @@ pub fn frames(
     let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, keep_empty)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
+    let baseline = options.method != crate::render::baseline::Method::Tetra;
     fl.run(&mut tetra, &view, 0, 5)?;
     fl.run(&mut mesh, &view, 0, 5)?;
     let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -152,6 +153,11 @@ pub fn frames(
             let t0 = Instant::now();
             reports.extend(fl.run(r, &view, 0, per_round)?);
             *wall += t0.elapsed().as_secs_f64();
+        }
+        // The ceiling probe is the ray cast's: a baseline has no such layer (its columns
+        // stay empty).
+        if baseline {
+            continue;
         }
         tetra.set_probe(true);
         cr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
@@ -176,7 +182,10 @@ pub fn frames(
         preset: scene.name.clone(),
         width: view.width,
         height: view.height,
-        samples: view.samples.to_string(),
+        samples: options
+            .baseline
+            .describe(options.method)
+            .unwrap_or_else(|| view.samples.to_string()),
         base_triangles: scene.mesh.triangles.len(),
         tetrahedra: tetra.shell.tetrahedra.len(),
         frustum_culled: tetra.counts.frustum_culled,
@@ -189,7 +198,9 @@ pub fn frames(
             tetra.counts.triangles
         },
         near_tetrahedra: tetra.counts.near,
-        decompose: if options.traverse {
+        decompose: if baseline {
+            options.method.to_string()
+        } else if options.traverse {
             "traverse".into()
         } else {
             format!("{:?}", options.decompose).to_lowercase()

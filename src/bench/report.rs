@@ -1,5 +1,5 @@
 //! Benchmark output: results.json, results.csv, report.md (tables a person reads) and
-//! plot.svg and plot_smooth.svg (GPU time against error vs each reference, Pareto fronts marked),
+//! the time-against-error plots (`plot`: plot and plot_smooth, SVG and PNG),
 //! written into one folder.
 
 use std::fmt::Write as _;
@@ -31,24 +31,92 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
-fn error_vs_exact(r: &ConfigResult) -> f64 {
-    r.vs_exact.as_ref().map_or(f64::NAN, |e| e.depth_mean_rel)
+/// p99 |Δdepth| / s against each reference (the equal-error tables' measure).
+fn p99_vs_exact(r: &ConfigResult) -> f64 {
+    r.vs_exact.as_ref().map_or(f64::NAN, |e| {
+        e.depth_p99 / (r.scale.abs() as f64).max(1e-30)
+    })
 }
 
-fn error_vs_smooth(r: &ConfigResult) -> f64 {
-    r.vs_smooth.as_ref().map_or(f64::NAN, |e| e.depth_mean_rel)
+fn p99_vs_smooth(r: &ConfigResult) -> f64 {
+    r.vs_smooth.as_ref().map_or(f64::NAN, |e| {
+        e.depth_p99 / (r.scale.abs() as f64).max(1e-30)
+    })
 }
 
-/// One plotted series: the preset, and the mapping when the sweep has several.
-fn series(results: &[ConfigResult], r: &ConfigResult) -> String {
-    let mut shapes: Vec<String> = results.iter().map(|r| r.shape()).collect();
-    shapes.sort();
-    shapes.dedup();
-    if shapes.len() > 1 {
-        format!("{} ({})", r.preset, r.shape())
-    } else {
-        r.preset.clone()
+/// The targets of the equal-error tables: p99 |Δdepth| ≤ s/64 and ≤ s/256.
+pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/256")];
+
+/// Per target and reference, the cheapest configuration (GPU frame ms) of each method that
+/// reaches it, its ratio to tetra's cheapest, and the coverage mismatch beside it.
+fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
+    let mut methods: Vec<crate::render::baseline::Method> = rows.iter().map(|r| r.mode).collect();
+    methods.dedup();
+    methods.sort_by_key(|m| *m as u8);
+    methods.dedup();
+    out!(s, "| target p99 |Δdepth| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
+    out!(s, "|---|---|---|---|---:|---:|---:|---:|");
+    for (target, name) in TARGETS {
+        for (reference, error_of, cov_of) in [
+            (
+                "exact",
+                p99_vs_exact as fn(&ConfigResult) -> f64,
+                (|r: &ConfigResult| {
+                    r.vs_exact
+                        .as_ref()
+                        .map_or(f64::NAN, |e| e.coverage_mismatch_pct)
+                }) as fn(&ConfigResult) -> f64,
+            ),
+            ("smooth", p99_vs_smooth, |r: &ConfigResult| {
+                r.vs_smooth
+                    .as_ref()
+                    .map_or(f64::NAN, |e| e.coverage_mismatch_pct)
+            }),
+        ] {
+            let cheapest = |m| {
+                rows.iter()
+                    .filter(|r| r.mode == m && error_of(r) <= target)
+                    .min_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median))
+            };
+            let tetra_ms =
+                cheapest(crate::render::baseline::Method::Tetra).map(|r| r.gpu_frame_ms_median);
+            for &m in &methods {
+                match cheapest(m) {
+                    Some(r) => out!(
+                        s,
+                        "| ≤ {name} | {reference} | {m} | {} | {:.2} | {} | {:.3} | {:.2} |",
+                        r.sampling(),
+                        r.gpu_frame_ms_median,
+                        tetra_ms.map_or("—".into(), |t| format!(
+                            "{:.2}",
+                            r.gpu_frame_ms_median / t
+                        )),
+                        cov_of(r),
+                        r.fragments_per_covered_pixel
+                    ),
+                    None => {
+                        let best = rows
+                            .iter()
+                            .filter(|r| r.mode == m && error_of(r).is_finite())
+                            .min_by(|a, b| error_of(a).total_cmp(&error_of(b)));
+                        match best {
+                            Some(r) => out!(
+                                s,
+                                "| ≤ {name} | {reference} | {m} | never reaches it (best: {} with p99/s {:.2e}) | {:.2} | — | {:.3} | {:.2} |",
+                                r.sampling(),
+                                error_of(r),
+                                r.gpu_frame_ms_median,
+                                cov_of(r),
+                                r.fragments_per_covered_pixel
+                            ),
+                            None => out!(s, "| ≤ {name} | {reference} | {m} | no error data | | | | |"),
+                        }
+                    }
+                }
+            }
+        }
     }
+    out!(s);
 }
 
 pub fn write_all(
@@ -68,28 +136,44 @@ pub fn write_all(
             .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
     w("results.json", json)?;
     w("results.csv", csv(results))?;
-    w("report.md", markdown(spec, device, results, wall_s))?;
-    w(
-        "plot.svg",
-        svg(
-            results,
-            error_vs_exact,
-            "mean |Δdepth| / s vs exact reference",
+    let mut plots = Vec::new();
+    for (stem, error_of, what) in [
+        (
+            "plot",
+            p99_vs_exact as fn(&ConfigResult) -> f64,
+            "exact reference",
         ),
-    )?;
-    w(
-        "plot_smooth.svg",
-        svg(
-            results,
-            error_vs_smooth,
-            "mean |Δdepth| / s vs smooth-shell reference",
-        ),
-    )?;
+        ("plot_smooth", p99_vs_smooth, "smooth-shell reference"),
+    ] {
+        plots.push((
+            stem,
+            what,
+            crate::bench::plot::write(
+                dir,
+                stem,
+                results,
+                error_of,
+                &format!("GPU time against error vs the {what}"),
+                &format!("p99 |Δdepth| / s vs {what}"),
+            ),
+        ));
+    }
+    let mut md = markdown(spec, device, results, wall_s);
+    for (stem, what, written) in &plots {
+        match written {
+            Ok(_) => out!(
+                md,
+                "\n![GPU time against p99 error vs the {what}]({stem}.png) ([SVG]({stem}.svg))"
+            ),
+            Err(e) => out!(md, "\n(plot {stem} not drawn: {e})"),
+        }
+    }
+    w("report.md", md)?;
     Ok(())
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,path,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,path,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -107,8 +191,10 @@ fn csv(results: &[ConfigResult]) -> String {
         };
         out!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
+            r.mode,
+            r.quality,
             r.mapping,
             r.refine_to.map_or(String::new(), |e| e.to_string()),
             r.base_triangles,
@@ -171,7 +257,7 @@ fn markdown(
     presets.dedup();
     for p in presets {
         out!(s, "## {p}\n");
-        out!(s, "| N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
+        out!(s, "| method / N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
         out!(s, "|---:|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
@@ -214,6 +300,12 @@ fn markdown(
             );
         }
         out!(s);
+        let rows: Vec<&ConfigResult> = results.iter().filter(|r| r.preset == p).collect();
+        if rows.iter().any(|r| r.vs_exact.is_some()) {
+            out!(s, "### {p}: equal error\n");
+            out!(s, "The cheapest configuration of each method whose p99 |Δdepth| / s (over the pixels both images hit, mean over the views) reaches the target, against the exact tetrahedral reference (what tetra and prism converge to) and the smooth-shell reference (what tess approximates); the coverage mismatch beside it shows what p99 cannot (POM's missing silhouettes, prism's holes).\n");
+            equal_error(&mut s, &rows);
+        }
     }
     out!(s, "## Mapping distortion (exact reference of each mapping against the smooth shell of the preset's mesh)\n");
     out!(
@@ -259,119 +351,6 @@ fn markdown(
             );
         }
     }
-    out!(
-        s,
-        "\n![GPU time against error vs the exact reference](plot.svg)\n"
-    );
-    out!(s, "![GPU time against error vs the smooth-shell reference (what the mappings approximate)](plot_smooth.svg)");
-    s
-}
-
-const COLORS: [&str; 10] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
-    "#7f7f7f", "#bcbd22",
-];
-
-/// GPU frame time (x, linear) against a mean depth error relative to s (y, log10), one
-/// colour per series (preset, and mapping when there are several), its Pareto front as a
-/// line.
-fn svg(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64, y_label: &str) -> String {
-    let (w, h, m) = (720.0, 480.0, 60.0);
-    let pts: Vec<(f64, f64)> = results
-        .iter()
-        .map(|r| (r.gpu_frame_ms_median, error_of(r)))
-        .collect();
-    let finite: Vec<&(f64, f64)> = pts
-        .iter()
-        .filter(|p| p.0.is_finite() && p.1.is_finite() && p.1 > 0.0)
-        .collect();
-    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
-    if finite.is_empty() {
-        s.push_str(
-            "<text x=\"20\" y=\"40\">no error data (run without --no-errors)</text></svg>\n",
-        );
-        return s;
-    }
-    let xmax = finite.iter().map(|p| p.0).fold(0.0, f64::max) * 1.1;
-    let (ylo, yhi) = finite
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1.log10()), b.max(p.1.log10()))
-        });
-    let (ylo, yhi) = (ylo.floor(), yhi.ceil().max(ylo.floor() + 1.0));
-    let px = |x: f64| m + (x / xmax) * (w - 2.0 * m);
-    let py = |y: f64| h - m - ((y.log10() - ylo) / (yhi - ylo)) * (h - 2.0 * m);
-    out!(
-        s,
-        "<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>",
-        h - m,
-        w - m,
-        h - m
-    );
-    out!(
-        s,
-        "<line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{}\" stroke=\"black\"/>",
-        h - m
-    );
-    for k in 0..=5 {
-        let x = xmax * k as f64 / 5.0;
-        out!(
-            s,
-            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.1}</text>",
-            px(x),
-            h - m + 18.0
-        );
-    }
-    for e in ylo as i32..=yhi as i32 {
-        let y = 10f64.powi(e);
-        out!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{e}</text><line x1=\"{m}\" y1=\"{:.1}\" x2=\"{}\" y2=\"{:.1}\" stroke=\"#ddd\"/>", m - 6.0, py(y) + 4.0, py(y), w - m, py(y));
-    }
-    out!(
-        s,
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">GPU frame time, ms (median)</text>",
-        w / 2.0,
-        h - 15.0
-    );
-    out!(s, "<text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">{y_label}</text>", h / 2.0, h / 2.0);
-    let labels: Vec<String> = results.iter().map(|r| series(results, r)).collect();
-    let mut presets: Vec<&str> = labels.iter().map(|l| l.as_str()).collect();
-    presets.dedup();
-    for (ci, p) in presets.iter().enumerate() {
-        let color = COLORS[ci % COLORS.len()];
-        let idx: Vec<usize> = (0..results.len())
-            .filter(|&i| labels[i] == *p && pts[i].1 > 0.0 && pts[i].1.is_finite())
-            .collect();
-        let group: Vec<(f64, f64)> = idx.iter().map(|&i| pts[i]).collect();
-        let mut front: Vec<usize> = pareto(&group).into_iter().map(|k| idx[k]).collect();
-        front.sort_by(|&a, &b| pts[a].0.total_cmp(&pts[b].0));
-        let line: Vec<String> = front
-            .iter()
-            .map(|&i| format!("{:.1},{:.1}", px(pts[i].0), py(pts[i].1)))
-            .collect();
-        out!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2\" stroke-dasharray=\"6 3\"/>", line.join(" "));
-        for &i in &idx {
-            let on = front.contains(&i);
-            out!(
-                s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{}\" fill=\"{}\" stroke=\"{color}\" stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"{color}\">{}</text>",
-                px(pts[i].0),
-                py(pts[i].1),
-                if on { 5 } else { 4 },
-                if on { color } else { "white" },
-                px(pts[i].0) + 7.0,
-                py(pts[i].1) - 6.0,
-                results[i].sampling()
-            );
-        }
-        out!(s, "<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{color}\"/><text x=\"{}\" y=\"{}\">{p}</text>", w - m - 230.0, m + 18.0 * ci as f64, w - m - 212.0, m + 18.0 * ci as f64 + 11.0);
-    }
-    out!(
-        s,
-        "<text x=\"{}\" y=\"{}\">filled, dashed: Pareto front</text>",
-        w - m - 230.0,
-        m + 18.0 * presets.len() as f64 + 14.0
-    );
-    s.push_str("</svg>\n");
     s
 }
 

@@ -11,6 +11,7 @@ use crate::gpu::Device;
 use crate::reference::exact::ExactReference;
 use crate::reference::metrics::{depth_error, flip_mean, psnr};
 use crate::reference::smooth;
+use crate::render::baseline::{BaselineSettings, Method};
 use crate::render::frame_loop::FrameLoop;
 use crate::render::tetra::{DrawPath, TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
@@ -37,6 +38,11 @@ pub struct SweepSpec {
     pub mappings: Vec<Mapping>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
     pub refine_to: Vec<Option<f32>>,
+    /// The methods compared (the paper's tetra and the baselines), each sweeping its own
+    /// knob: tetra and prism `samples`, tess `px_per_edge`, pom `pom_steps`.
+    pub modes: Vec<Method>,
+    pub px_per_edge: Vec<f32>,
+    pub pom_steps: Vec<u32>,
     pub views: usize,
     pub warmup: usize,
     pub frames: usize,
@@ -69,9 +75,13 @@ pub struct ConfigResult {
     pub preset: String,
     /// Displacement scale s used (the preset's times the sweep's factor).
     pub scale: f32,
+    /// The ray's sampling rule (tetra and prism; the frame's, unused, for tess and pom).
     pub samples: Samples,
     /// The adaptive rule's longest step (texels), when `samples` is auto.
     pub max_step: f32,
+    /// The method, and its quality knob in words ("N=4", "8 px/edge", "8–32 steps").
+    pub mode: Method,
+    pub quality: String,
     pub subdivisions: String,
     pub width: u32,
     pub height: u32,
@@ -101,9 +111,51 @@ pub struct ConfigResult {
     pub tetra_distortion: Option<ErrorSummary>,
 }
 
+impl Default for ConfigResult {
+    fn default() -> Self {
+        Self {
+            preset: String::new(),
+            scale: 0.0,
+            samples: Samples::Fixed(4),
+            max_step: crate::scene::file::DEFAULT_MAX_STEP,
+            mode: Method::Tetra,
+            quality: String::new(),
+            subdivisions: String::new(),
+            width: 0,
+            height: 0,
+            shell: "tight",
+            upload: UploadMode::Staged,
+            path: DrawPath::Cpu,
+            mapping: Mapping::Affine,
+            refine_to: None,
+            base_triangles: 0,
+            tetrahedra: 0,
+            pt_triangles_mean: 0.0,
+            gpu_frame_ms_median: 0.0,
+            gpu_frame_ms_p95: 0.0,
+            gpu_upload_ms_median: 0.0,
+            gpu_draw_ms_median: 0.0,
+            gpu_draw_ms_p95: 0.0,
+            gpu_resolve_ms_median: 0.0,
+            cpu_decompose_ms_median: 0.0,
+            fragment_invocations_mean: 0.0,
+            fragments_per_covered_pixel: 0.0,
+            vs_exact: None,
+            vs_smooth: None,
+            tetra_distortion: None,
+        }
+    }
+}
+
 impl ConfigResult {
-    /// The sampling rule in words: "4" (fixed N) or "auto/1" (adaptive, max step in texels).
+    /// The quality setting in words: "4" (fixed N), "auto/1" (adaptive, max step in
+    /// texels), or a baseline's own knob ("tess 8 px/edge").
     pub fn sampling(&self) -> String {
+        match self.mode {
+            Method::Tess | Method::Pom => return format!("{} {}", self.mode, self.quality),
+            Method::Prism => return format!("prism {}", self.quality),
+            Method::Tetra => {}
+        }
         match self.samples {
             Samples::Fixed(n) => n.to_string(),
             Samples::Auto => format!("auto/{}", self.max_step),
@@ -171,21 +223,66 @@ fn summarize(
 impl SweepSpec {
     /// Configurations the sweep runs (the progress total).
     pub fn configurations(&self) -> usize {
-        let rules = self.sample_rules();
-        let per_mapping: usize = self
-            .mappings
-            .iter()
-            .map(|&m| rules.iter().filter(|(n, _)| supported(*n, m)).count())
-            .sum();
         self.presets.len()
             * self.subdivisions.len().max(1)
             * self.sizes.len()
             * self.loose.len()
             * self.scale_factors.len()
-            * self.uploads.len()
-            * self.paths.len()
             * self.refine_to.len()
-            * per_mapping
+            * self
+                .mappings
+                .iter()
+                .map(|&m| {
+                    self.drawers()
+                        .iter()
+                        .map(|&(_, method)| self.knobs(method, m).len())
+                        .sum::<usize>()
+                })
+                .sum::<usize>()
+    }
+
+    /// (draw path, method) pairs: tetra along every path, each baseline once.
+    pub fn drawers(&self) -> Vec<(DrawPath, Method)> {
+        let mut out = Vec::new();
+        for &m in &self.modes {
+            if m == Method::Tetra {
+                out.extend(self.paths.iter().map(|&p| (p, m)));
+            } else {
+                out.push((DrawPath::Cpu, m));
+            }
+        }
+        out
+    }
+
+    /// The (upload, knob) settings `method` sweeps under `mapping`: tetra every upload and
+    /// sampling rule, prism the rules (drawn from static buffers, no upload), tess and pom
+    /// their own knob.
+    pub fn knobs(&self, method: Method, mapping: Mapping) -> Vec<(UploadMode, Knob)> {
+        let rules = || {
+            self.sample_rules()
+                .into_iter()
+                .filter(move |(n, _)| supported(*n, mapping))
+                .map(|(n, m)| Knob::Samples(n, m))
+        };
+        let first = self.uploads[0];
+        match method {
+            Method::Tetra => self
+                .uploads
+                .iter()
+                .flat_map(|&u| rules().map(move |k| (u, k)))
+                .collect(),
+            Method::Prism => rules().map(|k| (first, k)).collect(),
+            Method::Tess => self
+                .px_per_edge
+                .iter()
+                .map(|&p| (first, Knob::PxPerEdge(p)))
+                .collect(),
+            Method::Pom => self
+                .pom_steps
+                .iter()
+                .map(|&p| (first, Knob::PomSteps(p)))
+                .collect(),
+        }
     }
 
     /// (samples, max step) of every sampling configuration: each fixed N once, "auto" once
@@ -278,12 +375,13 @@ pub fn run(
                             Some(smooth) => Some(references(&scene, &views, smooth.clone())?),
                             None => None,
                         };
-                        for &path in &spec.paths {
+                        for (path, method) in spec.drawers() {
                             let mut fl = FrameLoop::new(device, size.0, size.1)?;
                             // The bench times the whole frame, decomposition included, also where
                             // a view repeats over its frames.
                             let mut options = TetraOptions {
                                 reuse: false,
+                                method,
                                 ..TetraOptions::for_device(device)
                             };
                             path.apply(&mut options);
@@ -292,102 +390,46 @@ pub fn run(
                                     .ok_or_else(|| {
                                         Error::input(format!("{name} has no displacement"))
                                     })?;
-                            for &upload in &spec.uploads {
+                            for (upload, knob) in spec.knobs(method, mapping) {
                                 r.set_upload(upload);
-                                for (n, max_step) in spec.sample_rules() {
-                                    if !supported(n, mapping) {
-                                        continue;
-                                    }
-                                    let (mut frames, mut tris, mut fs, mut covered) =
-                                        (Vec::new(), Vec::new(), Vec::new(), 0usize);
-                                    let (mut ex, mut sm) = (Vec::new(), Vec::new());
-                                    for (vi, v) in views.iter().enumerate() {
-                                        let mut v = *v;
-                                        v.samples = n;
-                                        v.max_step = max_step;
-                                        frames.extend(fl.run(
-                                            &mut r,
-                                            &v,
-                                            spec.warmup,
-                                            spec.frames,
-                                        )?);
-                                        let out = fl.render_one(&mut r, &v)?;
-                                        tris.push(r.counts.triangles as f64);
-                                        fs.push(
-                                            out.report
-                                                .pass_stats("draw")
-                                                .map_or(0, |s| s.fragment_shader_invocations)
-                                                as f64,
-                                        );
-                                        covered += out.color.pixels().filter(|p| p[3] > 0).count();
-                                        if let Some(refs) = &refs {
-                                            let (d, c) = &refs.exact[vi];
-                                            ex.push((
-                                                depth_error(d, &out.depth, size.0),
-                                                flip_mean(c, &out.color) as f64,
-                                                psnr(c, &out.color),
-                                            ));
-                                            let (d, c) = &refs.smooth[vi];
-                                            sm.push((
-                                                depth_error(d, &out.depth, size.0),
-                                                flip_mean(c, &out.color) as f64,
-                                                psnr(c, &out.color),
-                                            ));
-                                        }
-                                    }
-                                    let m = |f: &dyn Fn(
-                                    &crate::gpu::timing::FrameReport,
-                                )
-                                    -> Option<f64>| {
-                                    median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
+                                let (n, max_step) = knob.apply(&mut r, &views[0]);
+                                let m = measure(
+                                    &mut fl,
+                                    &mut r,
+                                    &views,
+                                    n,
+                                    max_step,
+                                    spec,
+                                    refs.as_ref(),
+                                )?;
+                                let res = ConfigResult {
+                                    preset: name.clone(),
+                                    scale: scene.scale(),
+                                    samples: n,
+                                    max_step,
+                                    mode: method,
+                                    quality: knob.describe(),
+                                    subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
+                                    width: size.0,
+                                    height: size.1,
+                                    shell: if loose { "loose" } else { "tight" },
+                                    upload,
+                                    path,
+                                    mapping,
+                                    refine_to,
+                                    base_triangles: scene.mesh.triangles.len(),
+                                    tetrahedra: r.shell.tetrahedra.len(),
+                                    vs_exact: refs
+                                        .as_ref()
+                                        .map(|_| summarize(&m.exact, scene.scale() as f64)),
+                                    vs_smooth: refs
+                                        .as_ref()
+                                        .map(|_| summarize(&m.smooth, scene.scale() as f64)),
+                                    tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
+                                    ..m.timing
                                 };
-                                    let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
-                                    let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
-                                    let mean =
-                                        |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-                                    let res = ConfigResult {
-                                        preset: name.clone(),
-                                        scale: scene.scale(),
-                                        samples: n,
-                                        max_step,
-                                        subdivisions: sub
-                                            .map_or("preset".into(), |s| s.to_string()),
-                                        width: size.0,
-                                        height: size.1,
-                                        shell: if loose { "loose" } else { "tight" },
-                                        upload,
-                                        path,
-                                        mapping,
-                                        refine_to,
-                                        base_triangles: scene.mesh.triangles.len(),
-                                        tetrahedra: r.shell.tetrahedra.len(),
-                                        pt_triangles_mean: mean(&tris),
-                                        gpu_frame_ms_median: frame,
-                                        gpu_frame_ms_p95: frame95,
-                                        gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
-                                        gpu_draw_ms_median: draw,
-                                        gpu_draw_ms_p95: draw95,
-                                        gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
-                                        cpu_decompose_ms_median: m(&|r| {
-                                            r.cpu_ms("decompose").or(Some(0.0))
-                                        })
-                                        .0,
-                                        fragment_invocations_mean: mean(&fs),
-                                        fragments_per_covered_pixel: fs.iter().sum::<f64>()
-                                            / covered.max(1) as f64,
-                                        vs_exact: refs
-                                            .as_ref()
-                                            .map(|_| summarize(&ex, scene.scale() as f64)),
-                                        vs_smooth: refs
-                                            .as_ref()
-                                            .map(|_| summarize(&sm, scene.scale() as f64)),
-                                        tetra_distortion: refs
-                                            .as_ref()
-                                            .map(|r| r.distortion.clone()),
-                                    };
-                                    progress(&res);
-                                    results.push(res);
-                                }
+                                progress(&res);
+                                results.push(res);
                             }
                         }
                     }
@@ -396,6 +438,125 @@ pub fn run(
         }
     }
     Ok(results)
+}
+
+/// One setting of a method's own quality knob: N (tetra, prism), pixels per generated edge
+/// (tess) or the most linear steps (pom, from a quarter of them at normal incidence).
+#[derive(Clone, Copy, Debug)]
+pub enum Knob {
+    Samples(Samples, f32),
+    PxPerEdge(f32),
+    PomSteps(u32),
+}
+
+impl Knob {
+    /// Sets the knob on `r`; returns the sampling rule the frame views carry.
+    fn apply(self, r: &mut TetraRenderer, view: &FrameView) -> (Samples, f32) {
+        if let Knob::Samples(n, max_step) = self {
+            return (n, max_step);
+        }
+        r.set_baseline_settings(self.settings().1);
+        (view.samples, view.max_step)
+    }
+
+    fn describe(self) -> String {
+        match self {
+            Knob::Samples(Samples::Fixed(n), _) => format!("N={n}"),
+            Knob::Samples(Samples::Auto, m) => format!("auto/{m}"),
+            Knob::Samples(Samples::Exact, _) => "exact".into(),
+            Knob::PxPerEdge(_) | Knob::PomSteps(_) => {
+                let (method, settings) = self.settings();
+                settings.describe(method).unwrap_or_default()
+            }
+        }
+    }
+
+    /// A baseline knob as the settings it stands for.
+    fn settings(self) -> (Method, BaselineSettings) {
+        let mut settings = BaselineSettings::default();
+        let method = match self {
+            Knob::Samples(..) => Method::Tetra,
+            Knob::PxPerEdge(px) => {
+                settings.px_per_edge = px;
+                Method::Tess
+            }
+            Knob::PomSteps(max) => {
+                settings.pom_max = max;
+                settings.pom_min = (max / 4).clamp(2, max.max(2)).min(max);
+                Method::Pom
+            }
+        };
+        (method, settings)
+    }
+}
+
+/// What one configuration measured over the views: its timing fields (the rest of the
+/// result is filled by the caller) and the per-view errors against both references.
+struct Measured {
+    timing: ConfigResult,
+    exact: Vec<(crate::reference::metrics::DepthError, f64, f64)>,
+    smooth: Vec<(crate::reference::metrics::DepthError, f64, f64)>,
+}
+
+fn measure(
+    fl: &mut FrameLoop,
+    r: &mut TetraRenderer,
+    views: &[FrameView],
+    n: Samples,
+    max_step: f32,
+    spec: &SweepSpec,
+    refs: Option<&References>,
+) -> Result<Measured> {
+    let (mut frames, mut tris, mut fs, mut covered) = (Vec::new(), Vec::new(), Vec::new(), 0usize);
+    let (mut ex, mut sm) = (Vec::new(), Vec::new());
+    let width = views[0].width;
+    for (vi, v) in views.iter().enumerate() {
+        let mut v = *v;
+        v.samples = n;
+        v.max_step = max_step;
+        frames.extend(fl.run(r, &v, spec.warmup, spec.frames)?);
+        let out = fl.render_one(r, &v)?;
+        tris.push(r.counts.triangles as f64);
+        fs.push(
+            out.report
+                .pass_stats("draw")
+                .map_or(0, |s| s.fragment_shader_invocations) as f64,
+        );
+        covered += out.color.pixels().filter(|p| p[3] > 0).count();
+        if let Some(refs) = refs {
+            for (images, errs) in [(&refs.exact, &mut ex), (&refs.smooth, &mut sm)] {
+                let (d, c) = &images[vi];
+                errs.push((
+                    depth_error(d, &out.depth, width),
+                    flip_mean(c, &out.color) as f64,
+                    psnr(c, &out.color),
+                ));
+            }
+        }
+    }
+    let m = |f: &dyn Fn(&crate::gpu::timing::FrameReport) -> Option<f64>| {
+        median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
+    };
+    let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
+    let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    Ok(Measured {
+        timing: ConfigResult {
+            pt_triangles_mean: mean(&tris),
+            gpu_frame_ms_median: frame,
+            gpu_frame_ms_p95: frame95,
+            gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
+            gpu_draw_ms_median: draw,
+            gpu_draw_ms_p95: draw95,
+            gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
+            cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose").or(Some(0.0))).0,
+            fragment_invocations_mean: mean(&fs),
+            fragments_per_covered_pixel: fs.iter().sum::<f64>() / covered.max(1) as f64,
+            ..ConfigResult::default()
+        },
+        exact: ex,
+        smooth: sm,
+    })
 }
 
 fn smooth_references(device: &Arc<Device>, scene: &Scene, views: &[FrameView]) -> Result<Images> {

@@ -43,6 +43,17 @@ pub struct BenchArgs {
     /// gpu (decomposed in a compute shader), traverse (single-pass traversal).
     #[arg(long, default_value = "cpu", value_delimiter = ',', value_enum)]
     pub paths: Vec<crate::render::tetra::DrawPath>,
+    /// Methods compared at equal error: tetra (the paper; along every --paths) and the
+    /// baselines tess, pom and prism, each sweeping its own quality knob (tetra and prism
+    /// --samples, tess --px-per-edge, pom --pom-steps).
+    #[arg(long, default_value = "tetra", value_delimiter = ',', value_enum)]
+    pub modes: Vec<crate::render::baseline::Method>,
+    /// tess: target projected lengths of a generated edge (pixels) to sweep.
+    #[arg(long, default_value = "16,8,4", value_delimiter = ',')]
+    pub px_per_edge: Vec<f32>,
+    /// pom: most linear steps (at grazing incidence; a quarter of them at normal) to sweep.
+    #[arg(long, default_value = "8,16,32,64", value_delimiter = ',')]
+    pub pom_steps: Vec<u32>,
     /// Base-mesh refinement tolerances in units of s ("none": the preset's own mesh), e.g.
     /// none,0.001.
     #[arg(long, default_value = "none", value_delimiter = ',', value_parser = parse_refine)]
@@ -110,6 +121,14 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             "--scale-factors {f}: factors must be finite and non-zero"
         )));
     }
+    if let Some(p) = a.px_per_edge.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
+        return Err(Error::input(format!(
+            "--px-per-edge {p}: must be a positive number of pixels"
+        )));
+    }
+    if a.pom_steps.contains(&0) {
+        return Err(Error::input("--pom-steps must be positive"));
+    }
     if a.views == 0 {
         return Err(Error::input("--views must be at least 1"));
     }
@@ -128,6 +147,9 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         ("--mappings", a.mappings.is_empty()),
         ("--paths", a.paths.is_empty()),
         ("--refine-to", a.refine_to.is_empty()),
+        ("--modes", a.modes.is_empty()),
+        ("--px-per-edge", a.px_per_edge.is_empty()),
+        ("--pom-steps", a.pom_steps.is_empty()),
     ] {
         if empty {
             return Err(Error::input(format!("{what} needs at least one value")));
@@ -145,6 +167,9 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         paths: a.paths.clone(),
         mappings: a.mappings.clone(),
         refine_to: a.refine_to.clone(),
+        modes: a.modes.clone(),
+        px_per_edge: a.px_per_edge.clone(),
+        pom_steps: a.pom_steps.clone(),
         views: a.views,
         warmup: a.warmup,
         frames: a.frames,
@@ -173,8 +198,10 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let results = sweep::run(&device, &spec, |r| {
         bar.set_message(format!(
-            "{} N={} {:.1} ms",
-            r.preset, r.samples, r.gpu_frame_ms_median
+            "{} {} {:.1} ms",
+            r.preset,
+            r.sampling(),
+            r.gpu_frame_ms_median
         ));
         bar.inc(1);
     })?;
@@ -188,7 +215,7 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
         std::fs::read_to_string(&md).map_err(|e| Error::file(&md, e))?
     );
     println!(
-        "\nwrote {}/results.json, results.csv, report.md, plot.svg, plot_smooth.svg in {wall:.0} s",
+        "\nwrote {}/results.json, results.csv, report.md, plot.{{svg,png}}, plot_smooth.{{svg,png}} in {wall:.0} s",
         a.out.display()
     );
     Ok(())

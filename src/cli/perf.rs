@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use crate::bench::perf;
 use crate::cli::output::{self, Kind};
 use crate::cli::{check_validation, parse_size, preset_scene, Cli};
+use crate::render::baseline::Method;
 use crate::render::tetra::UploadMode;
 use crate::scene::presets;
 use crate::{Error, Result};
@@ -83,6 +84,12 @@ pub struct FramesArgs {
     /// traversal from the boundary faces).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
     decompose: Vec<crate::render::tetra::DrawPath>,
+    /// Methods, one row each per preset: tetra (along every --decompose path) and the
+    /// baselines tess, pom and prism (their knobs below; prism takes --samples).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "tetra")]
+    modes: Vec<crate::render::baseline::Method>,
+    #[command(flatten)]
+    baseline: crate::cli::render::BaselineArgs,
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_enum)]
     mapping: Option<crate::shell::Mapping>,
@@ -192,12 +199,23 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
-    for (scene, decompose) in scenes
+    let settings = a.baseline.settings()?;
+    let mut drawers = Vec::new();
+    for &m in &a.modes {
+        if m == Method::Tetra {
+            drawers.extend(a.decompose.iter().map(|&d| (d, m)));
+        } else {
+            drawers.push((crate::render::tetra::DrawPath::Cpu, m));
+        }
+    }
+    for (scene, (decompose, method)) in scenes
         .iter()
-        .flat_map(|s| a.decompose.iter().map(move |d| (s, *d)))
+        .flat_map(|s| drawers.iter().map(move |d| (s, *d)))
     {
         let mut options = crate::render::tetra::TetraOptions::for_device(&device);
         decompose.apply(&mut options);
+        options.method = method;
+        options.baseline = settings;
         if let Some(u) = a.upload {
             options.upload = u;
         }

@@ -85,6 +85,18 @@ impl Default for BaselineSettings {
     }
 }
 
+impl BaselineSettings {
+    /// The knob `method` reads, in words ("8 px/edge", "8–32 steps"); None for the methods
+    /// that take the frame's sampling rule (tetra, prism).
+    pub fn describe(&self, method: Method) -> Option<String> {
+        match method {
+            Method::Tess => Some(format!("{} px/edge", self.px_per_edge)),
+            Method::Pom => Some(format!("{}–{} steps", self.pom_min, self.pom_max)),
+            Method::Tetra | Method::Prism => None,
+        }
+    }
+}
+
 /// One baseline's static geometry and settings.
 pub struct Baseline {
     pub method: Method,
