@@ -1,7 +1,7 @@
 //! The bench's time-against-error plots, drawn with plotters into an SVG and a PNG of the
-//! same chart: GPU frame time (log) against an error relative to s (log), one colour per
-//! series (preset, method and shape), one marker shape per method, each series' Pareto
-//! front as a line.
+//! same chart: one panel per preset, GPU frame time against an error relative to s
+//! (log), one colour and marker shape per method (and further colours for tetra's shapes when
+//! the sweep has several), each series' Pareto front as a line.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +17,7 @@ use crate::{Error, Result};
 /// file; `tools/setup` installs the package).
 pub const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
-const SIZE: (u32, u32) = (900, 600);
+const SIZE: (u32, u32) = (1400, 1000);
 
 const PALETTE: [RGBColor; 10] = [
     RGBColor(0x1f, 0x77, 0xb4),
@@ -51,6 +51,7 @@ fn font() -> std::result::Result<(), String> {
 
 /// One plotted series: its label and, per configuration, (ms, error, quality label).
 struct Series {
+    preset: String,
     label: String,
     method: Method,
     points: Vec<(f64, f64, String)>,
@@ -66,14 +67,18 @@ fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<S
         if !(ms.is_finite() && ms > 0.0 && e.is_finite() && e > 0.0) {
             continue;
         }
-        let mut label = format!("{} {}", r.preset, r.mode);
+        let mut label = r.mode.to_string();
         if shapes.len() > 1 && r.mode == Method::Tetra {
             label = format!("{label} ({})", r.shape());
         }
         let point = (ms, e, r.sampling());
-        match out.iter_mut().find(|s| s.label == label) {
+        match out
+            .iter_mut()
+            .find(|s| s.label == label && s.preset == r.preset)
+        {
             Some(s) => s.points.push(point),
             None => out.push(Series {
+                preset: r.preset.clone(),
                 label,
                 method: r.mode,
                 points: vec![point],
@@ -86,6 +91,23 @@ fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<S
 type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
+/// Colour of a series: one per method, further ones for tetra's shapes by first appearance.
+fn color_of(labels: &[String], label: &str, method: Method) -> RGBColor {
+    match method {
+        Method::Tess => PALETTE[1],
+        Method::Pom => PALETTE[2],
+        Method::Prism => PALETTE[3],
+        Method::Tetra => {
+            let k = labels.iter().position(|l| l == label).unwrap_or(0);
+            if k == 0 {
+                PALETTE[0]
+            } else {
+                PALETTE[(3 + k) % PALETTE.len()]
+            }
+        }
+    }
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     all: &[Series],
@@ -93,11 +115,6 @@ fn draw<DB: DrawingBackend>(
     y_label: &str,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
-    let pts = all.iter().flat_map(|s| s.points.iter());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for p in pts {
-        (x0, x1, y0, y1) = (x0.min(p.0), x1.max(p.0), y0.min(p.1), y1.max(p.1));
-    }
     if all.is_empty() {
         root.draw(&Text::new(
             "no error data (run without --no-errors)",
@@ -106,70 +123,89 @@ fn draw<DB: DrawingBackend>(
         ))?;
         return root.present();
     }
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x0 / 1.3..x1 * 1.3).log_scale(),
-            (y0 / 2.0..y1 * 2.0).log_scale(),
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("GPU frame time, ms (median)")
-        .y_desc(y_label)
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .draw()?;
-    for (k, s) in all.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
-        let xy: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
-        let mut front = pareto(&xy);
-        front.sort_by(|&a, &b| xy[a].0.total_cmp(&xy[b].0));
-        chart
-            .draw_series(LineSeries::new(
-                front.iter().map(|&i| xy[i]),
-                color.stroke_width(2),
-            ))?
-            .label(s.label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        let style = color.filled();
-        for &(x, y) in &xy {
-            match s.method {
-                Method::Tetra => {
-                    chart.draw_series(std::iter::once(Circle::new((x, y), 4, style)))?
-                }
-                Method::Tess => {
-                    chart.draw_series(std::iter::once(TriangleMarker::new((x, y), 6, style)))?
-                }
-                Method::Pom => chart.draw_series(std::iter::once(Rectangle::new(
-                    [(x / 1.02, y / 1.08), (x * 1.02, y * 1.08)],
-                    style,
-                )))?,
-                Method::Prism => chart.draw_series(std::iter::once(Cross::new(
-                    (x, y),
-                    5,
-                    color.stroke_width(2),
-                )))?,
-            };
+    let root = root.titled(title, ("sans-serif", 20))?;
+    let mut presets: Vec<&str> = all.iter().map(|s| s.preset.as_str()).collect();
+    presets.dedup();
+    let mut tetra_labels: Vec<String> = all
+        .iter()
+        .filter(|s| s.method == Method::Tetra)
+        .map(|s| s.label.clone())
+        .collect();
+    tetra_labels.dedup();
+    let cols = (presets.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = presets.len().div_ceil(cols);
+    let panels = root.split_evenly((rows, cols));
+    for (panel, preset) in panels.iter().zip(&presets) {
+        let here: Vec<&Series> = all.iter().filter(|s| s.preset == *preset).collect();
+        let pts = here.iter().flat_map(|s| s.points.iter());
+        let (mut x1, mut y0, mut y1) = (f64::MIN, f64::MAX, f64::MIN);
+        for p in pts {
+            (x1, y0, y1) = (x1.max(p.0), y0.min(p.1), y1.max(p.1));
         }
-        chart.draw_series(s.points.iter().map(|p| {
-            Text::new(
-                p.2.clone(),
-                (p.0 * 1.03, p.1 * 1.05),
-                ("sans-serif", 11).into_font().color(&color),
-            )
-        }))?;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(*preset, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x1 * 1.15, (y0 / 2.0..y1 * 2.0).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("GPU frame time, ms (median)")
+            .y_desc(y_label)
+            .x_labels(8)
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.0e}"))
+            .draw()?;
+        for s in here {
+            let color = color_of(&tetra_labels, &s.label, s.method);
+            let xy: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
+            let mut front = pareto(&xy);
+            front.sort_by(|&a, &b| xy[a].0.total_cmp(&xy[b].0));
+            chart
+                .draw_series(LineSeries::new(
+                    front.iter().map(|&i| xy[i]),
+                    color.stroke_width(2),
+                ))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            let style = color.filled();
+            for &(x, y) in &xy {
+                match s.method {
+                    Method::Tetra => {
+                        chart.draw_series(std::iter::once(Circle::new((x, y), 4, style)))?
+                    }
+                    Method::Tess => {
+                        chart.draw_series(std::iter::once(TriangleMarker::new((x, y), 6, style)))?
+                    }
+                    Method::Pom => chart.draw_series(std::iter::once(Rectangle::new(
+                        [(x / 1.02, y / 1.08), (x * 1.02, y * 1.08)],
+                        style,
+                    )))?,
+                    Method::Prism => chart.draw_series(std::iter::once(Cross::new(
+                        (x, y),
+                        5,
+                        color.stroke_width(2),
+                    )))?,
+                };
+            }
+            chart.draw_series(s.points.iter().map(|p| {
+                Text::new(
+                    p.2.clone(),
+                    (p.0 * 1.03, p.1 * 1.05),
+                    ("sans-serif", 10).into_font().color(&color),
+                )
+            }))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", 11))
+            .draw()?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 12))
-        .draw()?;
     root.present()
 }
 

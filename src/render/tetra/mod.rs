@@ -7,7 +7,9 @@
 //! pipelines cached per specialisation), `gbuffer` (G-buffer and resolve), `emission`
 //! (per-frame decomposition and upload), `retained` (the last decomposition, drawn again
 //! while the view does not change), `wireframe` (the edge overlay). Clusters of tetrahedra
-//! outside the frustum are skipped before the decomposition (`pt::cull`).
+//! outside the frustum are skipped before the decomposition (`pt::cull`). A baseline
+//! (`render::baseline`: tess, pom, prism) can take the tetrahedra's place: it draws its own
+//! static geometry into the same G-buffer, and the same resolve shades it.
 //!
 //! Near plane: a tetrahedron with a vertex in front of the near plane (or behind the eye)
 //! cannot be projected. Those few are drawn as their four faces (clipped by the rasteriser)
