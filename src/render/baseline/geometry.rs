@@ -112,3 +112,38 @@ pub fn prisms(mesh: &Mesh, shell: &Shell) -> (Vec<PrismVertex>, Vec<u32>, usize)
     }
     (vertices, indices, incomplete)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::presets;
+    use crate::shell::Shell;
+
+    /// Every prism of a curved preset's full shell gets its eight boundary triangles, each
+    /// wound outward (its normal points away from the prism's centroid, the convention the
+    /// back-face culling of the prism pipeline relies on), and every index is one of the
+    /// prism's own six corners.
+    #[test]
+    fn prisms_have_eight_outward_faces() {
+        let sc = presets::scene("head").unwrap();
+        let shell = Shell::for_scene(&sc, None).unwrap();
+        let (vertices, indices, incomplete) = super::prisms(&sc.mesh, &shell);
+        assert_eq!(incomplete, 0);
+        assert_eq!(vertices.len(), 6 * sc.mesh.triangles.len());
+        assert_eq!(indices.len(), 24 * sc.mesh.triangles.len());
+        let p = |i: u32| glam::Vec3::from(vertices[i as usize].position);
+        for (k, face) in indices.chunks(3).enumerate() {
+            let prism = k / 8;
+            assert!(face.iter().all(|&i| i as usize / 6 == prism), "face {k}");
+            let centroid = (0..6)
+                .map(|c| p((6 * prism + c) as u32))
+                .sum::<glam::Vec3>()
+                / 6.0;
+            let (a, b, c) = (p(face[0]), p(face[1]), p(face[2]));
+            let n = (b - a).cross(c - a);
+            assert!(
+                n.dot((a + b + c) / 3.0 - centroid) > 0.0,
+                "face {k} winds inward"
+            );
+        }
+    }
+}

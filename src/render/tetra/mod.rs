@@ -370,6 +370,7 @@ impl Renderer for TetraRenderer {
             shininess_int: gbuffer::shininess_constant(view.light.shininess),
         };
         self.baseline_frame = None;
+        frame.note_switches(&self.switches.names());
         if let Some(b) = &self.baseline {
             let pipeline = self.pipelines.get_baseline(b.method, variant)?;
             let resolve = self.gbuffer.resolve_pipeline(resolve_variant)?;
@@ -383,7 +384,6 @@ impl Renderer for TetraRenderer {
         }
         let pipelines = self.pipelines.get(variant)?;
         self.reused = false;
-        frame.note_switches(&self.switches.names());
         self.traverse_pipelines = None;
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
