@@ -193,3 +193,128 @@ fn traversal_draws_the_projected_tetrahedras_surface() {
     );
     t.finish();
 }
+
+/// At 500² from each preset's own view, the traversal and the projected tetrahedra agree to
+/// 1e-4 relative depth except at a handful of pixels (measured: head 1, earth 2, torus 1 of
+/// ~10⁵). Each of those must be one of:
+/// - the traversal no farther from the exact reference's root than the projected tetrahedra
+///   (plus 1e-4 relative: the agreement bound above);
+/// - a grazing contact: along the ray from the exact root to the traversal's hit, σ(h − D)
+///   never falls below −1e-4 height units (64 points: the ray does not pass under the surface,
+///   so the traversal skipped no crossing, only touches), and at the traversal's hit
+///   |h − D| ≤ 1e-4 (it is on the surface). Whether a ray that only touches the surface at a
+///   shared face (or at a silhouette) counts as a hit is decided by the last bits of two
+///   tetrahedra's f32 maps there; 1e-4 is 100× those maps' rounding (~1e-6 of values ≤ 1)
+///   and 10× below the entry tolerance, so both answers are hits by the renderer's own rule;
+/// - a tie at a face: the exact root lies on the face where the ray enters its tetrahedron
+///   (`ExactReference::pixel_hit_on_face`), so the entry rule decides it on σ(h − D) ≈ 0
+///   there — the traversal from the previous tetrahedron's exit value, the projected
+///   tetrahedra from the next one's own map, 1e-6 apart — and the traversal's hit is on the
+///   surface (|h − D| ≤ 1e-4), found by its sampling rule after the face.
+///
+/// A walk that loses its way lands on another surface or skips a stretch below the surface,
+/// and fails both.
+#[test]
+fn traversal_and_projected_tetrahedra_differ_only_where_the_ray_grazes_the_surface() {
+    use tetradisp::reference::exact::ExactReference;
+    let t = common::gpu();
+    let size = 500u32;
+    for name in ["crater", "head", "earth", "half-donut", "torus"] {
+        let mut scene = presets::scene(name).unwrap();
+        scene.desc.render.width = size;
+        scene.desc.render.height = size;
+        scene.desc.shell.mapping = tetradisp::shell::Mapping::Affine;
+        let view = FrameView::from_scene(&scene);
+        let (pt, _) = render_with(&t, &scene, &[view], Decompose::Cpu, false);
+        let (tr, _) = render_with(&t, &scene, &[view], Decompose::Cpu, true);
+        let shell = tetradisp::shell::Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
+        let exact = ExactReference::new(&shell, scene.heights.as_ref().unwrap(), None);
+        let (a, b) = (&pt[0].depth, &tr[0].depth);
+        // (lowest σ(h − D), largest |h − D|) at 65 points of [z0, z1] on pixel (px, py)'s ray;
+        // a point outside the shell counts as far below.
+        let stretch = |px: u32, py: u32, z0: f64, z1: f64| {
+            (0..=64)
+                .map(|k| {
+                    let z = z0 + (z1 - z0) * k as f64 / 64.0;
+                    exact
+                        .gap_on_ray(&view, px, py, z)
+                        .unwrap_or(f64::NEG_INFINITY)
+                })
+                .fold((f64::INFINITY, 0f64), |(lo, hi), g| {
+                    (lo.min(g), hi.max(g.abs()))
+                })
+        };
+        let mut differing = 0;
+        for i in 0..a.len() {
+            let (x, y) = (a[i] as f64, b[i] as f64);
+            let agree = if x.is_finite() {
+                y.is_finite() && (x - y).abs() <= 1e-4 * x
+            } else {
+                !y.is_finite()
+            };
+            if agree {
+                continue;
+            }
+            differing += 1;
+            let (px, py) = (i as u32 % size, i as u32 / size);
+            let root_on_face = exact.pixel_hit_on_face(&view, px, py);
+            let root = root_on_face.map(|(z, _)| z);
+            let face_tie = root_on_face.is_some_and(|(_, on_face)| on_face);
+            let no_worse = match (root, x.is_finite() && y.is_finite()) {
+                (Some(r), true) => (y - r).abs() <= (x - r).abs() + 1e-4 * r,
+                _ => false,
+            };
+            // The traversal's hit, or where it misses the projected tetrahedra's (which must
+            // then be a touch, the ray above the surface on both sides).
+            let (lowest, at_hit) = if y.is_finite() {
+                let from = root.unwrap_or(y);
+                let (lowest, _) = stretch(px, py, from.min(y), from.max(y));
+                (
+                    lowest,
+                    exact
+                        .gap_on_ray(&view, px, py, y)
+                        .map_or(f64::INFINITY, f64::abs),
+                )
+            } else {
+                let (lowest, _) = stretch(px, py, x * 0.99, x * 1.01);
+                (
+                    lowest,
+                    exact
+                        .gap_on_ray(&view, px, py, x)
+                        .map_or(f64::INFINITY, f64::abs),
+                )
+            };
+            let grazing = lowest >= -1e-4 && at_hit <= 1e-4;
+            let tie = face_tie && at_hit <= 1e-4;
+            eprintln!(
+                "{name} ({px}, {py}): projected tetrahedra {x}, traversal {y}, exact {root:?} \
+                 (on a face: {face_tie}); lowest σ(h − D) {lowest:.2e}, |h − D| at the hit \
+                 {at_hit:.2e}"
+            );
+            assert!(
+                no_worse || grazing || tie,
+                "{name} ({px}, {py}): traversal {y} vs projected tetrahedra {x}, exact {root:?}: \
+                 neither no worse, a grazing contact nor a tie at a face (lowest σ(h − D) {lowest:.2e}, \
+                 |h − D| at the hit {at_hit:.2e})"
+            );
+        }
+        let covered = a.iter().filter(|z| z.is_finite()).count();
+        assert!(
+            differing * 10_000 <= covered,
+            "{name}: {differing} pixels differ"
+        );
+        // Negative control: a depth 1 % past a hit is not on the surface, and the stretch
+        // to it passes below (the check does not pass a depth that is merely near).
+        let i = (size / 2 * size + size / 2) as usize;
+        if a[i].is_finite() {
+            let (px, py) = (i as u32 % size, i as u32 / size);
+            let z = a[i] as f64;
+            let (lowest, _) = stretch(px, py, z, z * 1.01);
+            let at = exact
+                .gap_on_ray(&view, px, py, z * 1.01)
+                .map_or(f64::INFINITY, f64::abs);
+            assert!(lowest < -1e-4 || at > 1e-4, "{name}: the control passes");
+        }
+    }
+    t.finish();
+}

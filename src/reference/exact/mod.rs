@@ -396,6 +396,39 @@ impl<'a> ExactReference<'a> {
             .map(|(z, ti)| (z, self.tets[ti].prism))
     }
 
+    /// The exact hit on pixel (px, py)'s ray and whether it lies on the face where the ray
+    /// enters its tetrahedron (within 1e-6 of its depth): there the hit is decided by the
+    /// entry rule on a value that the previous tetrahedron's exit shares, a tie at float
+    /// precision between two renderers that evaluate it with different tetrahedra's maps.
+    pub fn pixel_hit_on_face(&self, view: &FrameView, px: u32, py: u32) -> Option<(f64, bool)> {
+        let (eye, d) = view.camera.pixel_ray(px, py, view.width, view.height);
+        let tol = view.entry_tolerance as f64;
+        let near = view.camera.near as f64;
+        let mut hits = Vec::new();
+        let (z, ti) = self.first_hit(eye, d, near, tol, &mut hits)?;
+        let on_face = hits
+            .iter()
+            .any(|&(zin, _, t)| t == ti && zin > near && (z - zin).abs() <= 1e-6 * z);
+        Some((z, on_face))
+    }
+
+    /// σ·(h − D) at view depth z on pixel (px, py)'s ray (σ = sign(s): positive on the side
+    /// the surface faces), under the affine map of a tetrahedron holding that point; None
+    /// where the point is outside the shell. How far a depth on that ray is from the surface
+    /// in height units: two renderers' hits that differ in depth but are both within float
+    /// rounding of the surface (a ray grazing along it) are equally right.
+    pub fn gap_on_ray(&self, view: &FrameView, px: u32, py: u32, z: f64) -> Option<f64> {
+        let (eye, d) = view.camera.pixel_ray(px, py, view.width, view.height);
+        let mut hits = Vec::new();
+        self.intersect(eye, d, &mut hits);
+        let &(_, _, ti) = hits.iter().find(|&&(zin, zout, _)| zin <= z && z <= zout)?;
+        let tex = (self.tets[ti].tex * (eye + d * z).extend(1.0)).truncate();
+        let (w, h) = (self.heights.width as f64, self.heights.height as f64);
+        let (dv, _) = self.bilinear(tex.x * w - 0.5, tex.y * h - 0.5);
+        let sigma = if self.shell.scale < 0.0 { -1.0 } else { 1.0 };
+        Some(sigma * (tex.z - dv))
+    }
+
     /// Renders one view (rows in parallel). Rays are built in f64 from the camera
     /// (`Camera::pixel_ray`): at long range with a narrow field of view neighbouring pixels'
     /// directions differ by less than f32 resolves.
