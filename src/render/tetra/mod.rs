@@ -133,7 +133,7 @@ impl TetraRenderer {
         let smooth = shell.mapping == crate::shell::Mapping::Smooth;
         Self::check_exact(&resources, first, smooth)?;
         let bump = heights.data.iter().any(|&d| d != heights.data[0]);
-        pipelines.get(RaycastVariant::for_view(
+        let variant = RaycastVariant::for_view(
             first,
             early_out,
             heights.wrap,
@@ -141,7 +141,11 @@ impl TetraRenderer {
             smooth,
             InstrumentKey::default(),
             DriverSwitches::default(),
-        ))?;
+        );
+        // A baseline builds its own pipeline on first use; the ray cast's is not needed.
+        if options.method == Method::Tetra {
+            pipelines.get(variant)?;
+        }
         let gbuffer = GBuffer::new(
             device,
             frames.target.extent,
