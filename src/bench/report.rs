@@ -51,10 +51,10 @@ pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/25
 /// reaches it, its ratio to tetra's cheapest, and the coverage mismatch beside it.
 fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
     let mut methods: Vec<crate::render::baseline::Method> = rows.iter().map(|r| r.mode).collect();
-    methods.dedup();
     methods.sort_by_key(|m| *m as u8);
     methods.dedup();
-    out!(s, "| target p99 |Δdepth| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
+    // `\|` keeps the absolute-value bars from splitting the cell (GitHub-flavoured tables).
+    out!(s, "| target p99 \\|Δdepth\\| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
     out!(s, "|---|---|---|---|---:|---:|---:|---:|");
     for (target, name) in TARGETS {
         for (reference, error_of, cov_of) in [
