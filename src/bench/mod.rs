@@ -2,6 +2,7 @@
 //! nothing about speed.
 
 pub mod distribution;
+pub mod knob;
 pub mod perf;
 pub mod plot;
 pub mod probe;

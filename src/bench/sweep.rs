@@ -6,12 +6,13 @@ use std::sync::Arc;
 use glam::{Quat, Vec3};
 use serde::Serialize;
 
+pub use crate::bench::knob::Knob;
 use crate::bench::stats::median_p95;
 use crate::gpu::Device;
 use crate::reference::exact::ExactReference;
 use crate::reference::metrics::{depth_error, flip_mean, psnr};
 use crate::reference::smooth;
-use crate::render::baseline::{BaselineSettings, Method};
+use crate::render::baseline::Method;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::tetra::{DrawPath, TetraOptions, TetraRenderer, UploadMode};
 use crate::render::FrameView;
@@ -438,56 +439,6 @@ pub fn run(
         }
     }
     Ok(results)
-}
-
-/// One setting of a method's own quality knob: N (tetra, prism), pixels per generated edge
-/// (tess) or the most linear steps (pom, from a quarter of them at normal incidence).
-#[derive(Clone, Copy, Debug)]
-pub enum Knob {
-    Samples(Samples, f32),
-    PxPerEdge(f32),
-    PomSteps(u32),
-}
-
-impl Knob {
-    /// Sets the knob on `r`; returns the sampling rule the frame views carry.
-    fn apply(self, r: &mut TetraRenderer, view: &FrameView) -> (Samples, f32) {
-        if let Knob::Samples(n, max_step) = self {
-            return (n, max_step);
-        }
-        r.set_baseline_settings(self.settings().1);
-        (view.samples, view.max_step)
-    }
-
-    fn describe(self) -> String {
-        match self {
-            Knob::Samples(Samples::Fixed(n), _) => format!("N={n}"),
-            Knob::Samples(Samples::Auto, m) => format!("auto/{m}"),
-            Knob::Samples(Samples::Exact, _) => "exact".into(),
-            Knob::PxPerEdge(_) | Knob::PomSteps(_) => {
-                let (method, settings) = self.settings();
-                settings.describe(method).unwrap_or_default()
-            }
-        }
-    }
-
-    /// A baseline knob as the settings it stands for.
-    fn settings(self) -> (Method, BaselineSettings) {
-        let mut settings = BaselineSettings::default();
-        let method = match self {
-            Knob::Samples(..) => Method::Tetra,
-            Knob::PxPerEdge(px) => {
-                settings.px_per_edge = px;
-                Method::Tess
-            }
-            Knob::PomSteps(max) => {
-                settings.pom_max = max;
-                settings.pom_min = (max / 4).clamp(2, max.max(2)).min(max);
-                Method::Pom
-            }
-        };
-        (method, settings)
-    }
 }
 
 /// What one configuration measured over the views: its timing fields (the rest of the
