@@ -15,7 +15,7 @@
 
 mod common;
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::depth_error;
 use tetradisp::render::baseline::{BaselineSettings, Method, PomRefine};
@@ -23,18 +23,14 @@ use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
-use tetradisp::scene::{Samples, Scene, SceneDesc};
+use tetradisp::scene::{Samples, Scene};
 use tetradisp::shell::Shell;
 
 const SIZE: u32 = 96;
 const MAP: u32 = 256;
 
-fn scene(toml: &str) -> Scene {
-    SceneDesc::from_toml(toml, "test")
-        .unwrap()
-        .build("test", std::path::Path::new("."))
-        .unwrap()
-}
+use common::scene;
+use common::sphere::{inner_radius, sphere_entry, sphere_scene};
 
 /// The 2 × 2 plane (4 × 4 quads) with map `map` and scale `s`, seen from `eye`.
 fn plane(map: HeightMap, s: f32, eye: [f32; 3], loose: bool) -> Scene {
@@ -207,61 +203,17 @@ fn tess_on_a_flat_plane_gives_the_analytic_depth() {
     t.finish();
 }
 
-fn sphere_scene() -> Scene {
-    scene(
-        "[mesh]\nkind = \"sphere\"\nsize = [1.0]\nsubdivisions = [32, 16]\n\
-         [displacement]\nprocedural = \"sphere-bumps\"\nparam = 6.0\nresolution = 64\nscale = 0.15\nwrap = \"repeat-u\"\n\
-         [camera]\neye = [3.0, 0.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\nnear = 0.01\n\
-         [render]\nwidth = 64\nheight = 64\n",
-    )
-}
-
-/// Radius of a sphere the tessellated surface encloses at any level: its vertices are
-/// P(b) + s·D·N̂(b) with P(b) on a base triangle's plane, at least `chord` from the centre,
-/// and N̂ within a few degrees of radial (cos ≥ 0.95 at this resolution); a flat facet between
-/// such points lies no nearer than its base triangle's plane scaled by them. A 1 % margin keeps
-/// silhouette pixels out of the argument.
-fn inner_radius(sc: &Scene) -> f64 {
-    let m = &sc.mesh;
-    let chord = m
-        .triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|i| m.positions[i as usize]);
-            let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
-            n.dot(p[0]).abs()
-        })
-        .fold(f32::INFINITY, f32::min) as f64;
-    let min_d = sc
-        .heights
-        .as_ref()
-        .unwrap()
-        .data
-        .iter()
-        .copied()
-        .fold(f32::INFINITY, f32::min);
-    (chord + (sc.scale() * min_d) as f64 * 0.95) * 0.99
-}
-
-fn sphere_entry(eye: DVec3, d: DVec3, r: f64) -> Option<f64> {
-    let (a, b, c) = (d.dot(d), 2.0 * eye.dot(d), eye.dot(eye) - r * r);
-    let disc = b * b - 4.0 * a * c;
-    (disc > 0.0)
-        .then(|| (-b - disc.sqrt()) / (2.0 * a))
-        .filter(|z| *z > 0.0)
-}
-
 /// Pixels whose ray meets the inner sphere, and of them those that show no surface in front
 /// of it (background, or the far side through a crack).
-fn cracks(view: &FrameView, out: &RenderOutput, r_in: f64) -> (usize, usize) {
+fn cracks(view: &FrameView, out: &RenderOutput, r_in: f32) -> (usize, usize) {
     let (w, h) = (view.width, view.height);
     let (mut bad, mut inside) = (0, 0);
     for py in 0..h {
         for px in 0..w {
             let (eye, d) = view.camera.pixel_ray(px, py, w, h);
-            if let Some(z) = sphere_entry(eye, d, r_in) {
+            if let Some(z) = sphere_entry(eye.as_vec3(), d.as_vec3(), r_in) {
                 inside += 1;
-                let shown = out.depth[(py * w + px) as usize] as f64;
+                let shown = out.depth[(py * w + px) as usize];
                 // NaN or +inf (background) fail too.
                 if shown.is_nan() || shown > z {
                     bad += 1;
@@ -276,7 +228,10 @@ fn cracks(view: &FrameView, out: &RenderOutput, r_in: f64) -> (usize, usize) {
 fn tess_closed_sphere_has_no_cracks() {
     let t = common::gpu();
     {
-        let sc = sphere_scene();
+        let sc = sphere_scene(false, 0.01, "affine");
+        // The enclosed sphere's argument holds for the tessellated surface at any level: its
+        // vertices are P(b) + s·D·N̂(b) with P(b) on a base triangle's plane, and a flat facet
+        // between such points lies no nearer than that plane scaled by them.
         let r_in = inner_radius(&sc);
         let base = FrameView::from_scene(&sc);
         let mut seed = 2024u64;

@@ -10,14 +10,9 @@ use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::HeightMap;
-use tetradisp::scene::{Samples, Scene, SceneDesc};
+use tetradisp::scene::{Samples, Scene};
 
-fn scene(toml: &str) -> Scene {
-    SceneDesc::from_toml(toml, "test")
-        .unwrap()
-        .build("test", std::path::Path::new("."))
-        .unwrap()
-}
+use common::scene;
 
 fn render_all(
     t: &common::GpuTest,

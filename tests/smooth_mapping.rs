@@ -9,17 +9,12 @@ mod common;
 
 use glam::{DVec2, DVec3};
 use tetradisp::render::FrameView;
-use tetradisp::scene::{Samples, Scene, SceneDesc};
+use tetradisp::scene::{Samples, Scene};
 use tetradisp::shell::{Mapping, Shell};
 
 const SIZE: u32 = 96;
 
-fn scene(toml: &str) -> Scene {
-    SceneDesc::from_toml(toml, "test")
-        .unwrap()
-        .build("test", std::path::Path::new("."))
-        .unwrap()
-}
+use common::scene;
 
 fn with_mapping(sc: &Scene, mapping: Mapping) -> Scene {
     let mut sc = sc.clone();

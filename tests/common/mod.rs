@@ -7,7 +7,9 @@ use tetradisp::gpu::{Device, DeviceOptions, InstanceOptions, MessageLog};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
-use tetradisp::scene::Scene;
+use tetradisp::scene::{Scene, SceneDesc};
+
+pub mod sphere;
 
 /// lavapipe spawns its rasteriser threads per device and the machine has 2 cores; running
 /// Vulkan tests one at a time keeps them from starving each other.
@@ -105,4 +107,12 @@ pub fn render_depth(t: &GpuTest, scene: &Scene, view: &FrameView) -> Vec<f32> {
     .unwrap()
     .expect("the scene has displacement");
     fl.render_one(&mut r, view).unwrap().depth
+}
+
+/// A scene from a TOML string (the tests' inline scene files).
+pub fn scene(toml: &str) -> Scene {
+    SceneDesc::from_toml(toml, "test")
+        .unwrap()
+        .build("test", std::path::Path::new("."))
+        .unwrap()
 }
