@@ -391,7 +391,7 @@ impl Renderer for TetraRenderer {
         self.traverse_pipelines = None;
         let emitted = if self.probe {
             self.emission.emit_probe(frame, self.map_width)?
-        } else if let Some(tr) = &self.traversal {
+        } else if let Some(tr) = &mut self.traversal {
             self.traverse_pipelines = Some(self.pipelines.get_traverse(variant)?);
             frame.cpu().begin("near-plane cut");
             let staged = tr.stage_near(frame, &self.shell, view);

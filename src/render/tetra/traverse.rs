@@ -25,16 +25,19 @@ pub struct Traversal {
     boundary: Buffer,
     pub boundary_vertices: u32,
     pub neighbours: Buffer,
+    /// Per-frame scratch of the near-plane cut, kept so a frame allocates nothing: each shell
+    /// vertex's clip w, and the tetrahedra cut.
+    clip_w: Vec<f32>,
+    cut: Vec<u32>,
 }
 
-fn face_vertices(shell: &Shell, ti: u32, m: usize, out: &mut Vec<NearVertex>) {
+/// The three vertices of tetrahedron `ti`'s outward face `m`.
+fn face(shell: &Shell, ti: u32, m: usize) -> [NearVertex; 3] {
     let t = &shell.tetrahedra[ti as usize];
-    for &k in &FACES[m] {
-        out.push(NearVertex {
-            position: shell.vertices[t[k] as usize].position.into(),
-            tet: ti,
-        });
-    }
+    FACES[m].map(|k| NearVertex {
+        position: shell.vertices[t[k] as usize].position.into(),
+        tet: ti,
+    })
 }
 
 impl Traversal {
@@ -43,7 +46,7 @@ impl Traversal {
         let faces = adjacency::boundary_faces(&neighbours);
         let mut verts = Vec::with_capacity(faces.len() * 3);
         for &(ti, m) in &faces {
-            face_vertices(shell, ti, m as usize, &mut verts);
+            verts.extend(face(shell, ti, m as usize));
         }
         // The table the shader reads: per tetrahedron its four entries, where a boundary face
         // is `BOUNDARY_BIT | row` of its edge-adjacent boundary faces, appended after the
@@ -76,6 +79,8 @@ impl Traversal {
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 "traversal face adjacency",
             )?,
+            clip_w: Vec::new(),
+            cut: Vec::new(),
         })
     }
 
@@ -90,38 +95,43 @@ impl Traversal {
     /// Stages the four faces of every tetrahedron with a vertex in front of the near plane
     /// (their walks start inside the shell); returns the region and the tetrahedron count.
     pub fn stage_near(
-        &self,
+        &mut self,
         frame: &mut Frame,
         shell: &Shell,
         view: &FrameView,
     ) -> Result<(Region, usize), GpuError> {
         let row_w = view.view_proj().row(3);
         let near = view.camera.near;
-        let w: Vec<f32> = shell
-            .vertices
-            .iter()
-            .map(|v| row_w.dot(Vec4::from((v.position, 1.0))))
-            .collect();
+        self.clip_w.clear();
+        self.clip_w.extend(
+            shell
+                .vertices
+                .iter()
+                .map(|v| row_w.dot(Vec4::from((v.position, 1.0)))),
+        );
+        let w = &self.clip_w;
         // Negated on purpose, as pt::classify: a NaN w takes the near path too.
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        let cut: Vec<u32> = shell
-            .tetrahedra
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t.iter().any(|&k| !(w[k as usize] >= near)))
-            .map(|(i, _)| i as u32)
-            .collect();
-        if cut.is_empty() {
+        let cut_here = |t: &[u32; 4]| t.iter().any(|&k| !(w[k as usize] >= near));
+        self.cut.clear();
+        self.cut.extend(
+            shell
+                .tetrahedra
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| cut_here(t))
+                .map(|(i, _)| i as u32),
+        );
+        if self.cut.is_empty() {
             return Ok((Region::EMPTY, 0));
         }
-        let mut verts = Vec::with_capacity(cut.len() * 12);
-        for &ti in &cut {
-            for m in 0..4 {
-                face_vertices(shell, ti, m, &mut verts);
+        // Written straight into the frame's staging memory (four faces per tetrahedron).
+        let staged = frame.stage::<NearVertex>(self.cut.len() * 12)?;
+        for (faces, &ti) in staged.data.chunks_exact_mut(12).zip(&self.cut) {
+            for (m, out) in faces.chunks_exact_mut(3).enumerate() {
+                out.copy_from_slice(&face(shell, ti, m));
             }
         }
-        let staged = frame.stage::<NearVertex>(verts.len())?;
-        staged.data.copy_from_slice(&verts);
-        Ok((staged.region, cut.len()))
+        Ok((staged.region, self.cut.len()))
     }
 }
