@@ -31,8 +31,10 @@ float edge_level(vec3 a, vec3 b) {
 
 bool outside_frustum() {
     // The six corners of the patch's prism of displaced points, P + s·h·N̂ for h at the
-    // shell's bounds: the surface lies between them (the hull of a straight-edged prism; its
-    // curved sides bulge by the normals' interpolation, a few ‰ of the thickness).
+    // shell's bounds. Their hull holds the surface only up to the bulge of the normalised,
+    // interpolated normal between the corners (not measured here): a patch whose only
+    // visible part is that bulge at a frustum edge could be culled. The closed-sphere crack
+    // test, whose views put patches at every frustum edge, sees no such pixel.
     vec4 clip[6];
     for (int i = 0; i < 3; ++i) {
         vec3 p = c_position_h_bottom[i].xyz;
