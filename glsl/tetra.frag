@@ -11,6 +11,7 @@ layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
 layout(location = 6) flat in uint v_tetrahedron;
+layout(location = 7) flat in vec4 v_prism[9];  // the smooth mapping's (tetra.vert)
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
@@ -34,8 +35,10 @@ void main() {
         t = march_plane(tf, tb, v_flat);
         tex = mix(tf, tb, t);
     } else if (MAPPING_SMOOTH) {
-        // Three tetrahedra per prism, in order (shell::split_prisms).
-        t = march_smooth(tf, tb, zf, zb, v_tetrahedron / 3u, tex);
+        PrismData P = PrismData(v_prism[0], v_prism[1], v_prism[2], v_prism[3], v_prism[4],
+                                v_prism[5], v_prism[6], v_prism[7], v_prism[8]);
+        vec3 am = 0.5 * (affine_bh(P, tf) + affine_bh(P, tb));
+        t = march_smooth_with(P, smooth_jacobian_inverse(P, am), tf, tb, zf, zb, tex);
     } else {
         t = march(tf, tb);
         tex = mix(tf, tb, t);

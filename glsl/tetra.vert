@@ -9,6 +9,7 @@
 // on triangles its clipper cuts at the viewport edge; the closed-sphere test then shows
 // pinholes in the image corners. Smooth attributes clip correctly everywhere.
 #include "frame.glsl"
+#include "prism.glsl"
 
 layout(location = 0) in vec4 in_clip;
 layout(location = 1) in vec4 in_front_tex_back_w;
@@ -25,6 +26,12 @@ layout(location = 3) out vec3 v_grad_v;
 layout(location = 4) out float v_sign;
 layout(location = 5) flat out float v_flat;  // the tetrahedron's constant D, or −1
 layout(location = 6) flat out uint v_tetrahedron;  // its index in the shell (prism = index / 3)
+// The smooth mapping's prism record, read once per vertex instead of once per fragment: the
+// fragments of a triangle share it, and on llvmpipe a table read per fragment is a gather per
+// lane. That halved what the smooth mapping adds to the affine frame. The inverse Jacobian
+// stays per fragment (tetra.frag): interpolated from the vertices it was 5–15 % faster still,
+// but 20–50× less accurate on the coarse sphere and cylinder of tests/smooth_mapping.rs.
+layout(location = 7) flat out vec4 v_prism[9];
 
 void main() {
     gl_Position = in_clip;
@@ -35,4 +42,12 @@ void main() {
     v_sign = in_back_tex_sign.w;
     v_flat = in_flat;
     v_tetrahedron = in_tetrahedron;
+    if (MAPPING_SMOOTH) {
+        // Three tetrahedra per prism, in order (shell::split_prisms).
+        PrismData P = prisms[in_tetrahedron / 3u];
+        v_prism = vec4[9](P.p2, P.e0, P.e1, P.n2, P.f0, P.f1, P.uv, P.uv_e1, P.uv_inv);
+    } else {
+        v_prism = vec4[9](vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0),
+                          vec4(0.0), vec4(0.0), vec4(0.0));
+    }
 }

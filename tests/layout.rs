@@ -66,9 +66,12 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             "decompose.comp: every {name} member is declared"
         );
     }
+    // The projected tetrahedra read the prism table in the vertex stage (tetra.vert), the
+    // near-plane path and the traversal per fragment.
     for (shader, spirv) in [
-        ("tetra.frag", TETRA_FRAG),
+        ("tetra.vert", TETRA_VERT),
         ("tetra_near.frag", TETRA_NEAR_FRAG),
+        ("traverse.frag", TRAVERSE_FRAG),
     ] {
         let n = check_struct(spirv, "PrismData", PRISM_DATA_MEMBERS)
             .unwrap_or_else(|e| panic!("{shader}: {e}"));
@@ -203,7 +206,7 @@ fn descriptor_bindings_match_the_set_layouts() {
         ),
         ("mesh.vert", MESH_VERT, v, &[FRAME_SET]),
         ("mesh.frag", MESH_FRAG, f, &[FRAME_SET]),
-        ("tetra.vert", TETRA_VERT, v, &[FRAME_SET, TEXTURE_SET]),
+        ("tetra.vert", TETRA_VERT, v, raycast_sets),
         (
             "tetra.frag",
             TETRA_FRAG,

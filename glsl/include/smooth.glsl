@@ -6,59 +6,17 @@
 #ifndef SMOOTH_GLSL
 #define SMOOTH_GLSL
 
-layout(constant_id = 9) const bool MAPPING_SMOOTH = false;
-
-struct PrismData {
-    vec4 p2;      // xyz: P2, w: the shell's geometric scale s
-    vec4 e0;      // P0 − P2
-    vec4 e1;      // P1 − P2
-    vec4 n2;      // xyz: N2, w: 1 where the prism is flat (all normals equal), else 0
-    vec4 f0;      // N0 − N2
-    vec4 f1;      // N1 − N2
-    vec4 uv;      // xy: uv2, zw: uv0 − uv2
-    vec4 uv_e1;   // xy: uv1 − uv2
-    vec4 uv_inv;  // rows of [uv0 − uv2, uv1 − uv2]⁻¹
-};
-
-layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
-    PrismData prisms[];
-};
+#include "prism.glsl"
 
 // Steps from the affine estimate: the affine and the smooth map differ by the tetrahedral
 // distortion (≲ 1e-2 of the shell), so two steps reach ~1e-6 of it.
 const int SMOOTH_ITERATIONS = 2;
-
-// The affine estimate's (b0, b1, h) of texture point `tex`.
-vec3 affine_bh(PrismData P, vec3 tex) {
-    vec2 r = tex.xy - P.uv.xy;
-    return vec3(dot(P.uv_inv.xy, r), dot(P.uv_inv.zw, r), tex.z);
-}
 
 // X(b, h) − x.
 vec3 smooth_residual(PrismData P, vec3 x, vec3 bh) {
     vec3 nb = P.n2.xyz + bh.x * P.f0.xyz + bh.y * P.f1.xyz;
     return (P.p2.xyz - x) + bh.x * P.e0.xyz + bh.y * P.e1.xyz
          + (P.p2.w * bh.z * inversesqrt(dot(nb, nb))) * nb;
-}
-
-// Rows of the inverse Jacobian of X at bh (zero rows where it is singular: no step).
-mat3 smooth_jacobian_inverse(PrismData P, vec3 bh) {
-    float s = P.p2.w;
-    vec3 nb = P.n2.xyz + bh.x * P.f0.xyz + bh.y * P.f1.xyz;
-    float len = length(nb);
-    vec3 nh = nb / len;
-    // ∂N̂/∂b_k = (F_k − N̂ (N̂·F_k)) / |N|.
-    float k = s * bh.z / len;
-    vec3 j0 = P.e0.xyz + k * (P.f0.xyz - nh * dot(nh, P.f0.xyz));
-    vec3 j1 = P.e1.xyz + k * (P.f1.xyz - nh * dot(nh, P.f1.xyz));
-    vec3 j2 = s * nh;
-    vec3 c0 = cross(j1, j2);
-    float det = dot(j0, c0);
-    if (!(abs(det) > 1e-30)) {
-        return mat3(0.0);
-    }
-    // Columns of the returned matrix are the rows of J⁻¹ (so that J⁻¹ r = r * m).
-    return mat3(c0, cross(j2, j0), cross(j0, j1)) / det;
 }
 
 bool sane_bh(vec3 bh) {
@@ -95,14 +53,14 @@ vec2 smooth_uv(PrismData P, vec2 b) {
 // δ is exactly 0 over a flat prism (a select, not a branch: llvmpipe runs both sides of a
 // branch), so there this is march() bit for bit. On a hit, `hit_tex` is the smooth
 // (u, v, h) of the hit point.
-float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hit_tex) {
-    PrismData P = prisms[prism];
+// `jinv` is the inverse Jacobian of X at the segment's middle.
+float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, float zb,
+                        out vec3 hit_tex) {
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);
     vec3 af = affine_bh(P, tf);
     vec3 ab = affine_bh(P, tb);
     vec3 am = 0.5 * (af + ab);
-    mat3 jinv = smooth_jacobian_inverse(P, am);
     bool curved = P.n2.w == 0.0;
     vec3 d0 = curved ? smooth_bh(P, eye + zf * d, tf, jinv) - af : vec3(0.0);
     vec3 dm = curved ? smooth_bh(P, eye + (0.5 * (zf + zb)) * d, 0.5 * (tf + tb), jinv) - am : vec3(0.0);
@@ -141,6 +99,14 @@ float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hi
         d_prev = dd;
     }
     return -1.0;
+}
+
+// march_smooth_with() for the segment's prism, read from the table (the projected tetrahedra
+// pass it from their vertex stage instead, tetra.vert).
+float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hit_tex) {
+    PrismData P = prisms[prism];
+    vec3 am = 0.5 * (affine_bh(P, tf) + affine_bh(P, tb));
+    return march_smooth_with(P, smooth_jacobian_inverse(P, am), tf, tb, zf, zb, hit_tex);
 }
 
 #endif

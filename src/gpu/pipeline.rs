@@ -27,8 +27,8 @@ pub struct PipelineDesc<'a> {
     pub depth_write: bool,
     /// Reverse-Z: nearer is greater, so GREATER by default.
     pub depth_compare: vk::CompareOp,
-    /// Specialisation constants of the fragment stage: (constant id, value).
-    pub fragment_constants: Vec<(u32, u32)>,
+    /// Specialisation constants of the vertex and fragment stages: (constant id, value).
+    pub constants: Vec<(u32, u32)>,
     /// Depth bias (slope, constant) for overlays that must win against coplanar surfaces.
     pub depth_bias: Option<(f32, f32)>,
     /// Formats of the colour attachments (one blend state each).
@@ -59,7 +59,7 @@ impl<'a> PipelineDesc<'a> {
             depth_test: true,
             depth_write: true,
             depth_compare: vk::CompareOp::GREATER,
-            fragment_constants: Vec::new(),
+            constants: Vec::new(),
             depth_bias: None,
             color_formats: vec![COLOR_FORMAT],
             depth_format: Some(DEPTH_FORMAT),
@@ -116,9 +116,9 @@ impl Pipeline {
             &patched
         };
         let fs = device.create_shader_module(fragment_spirv, &format!("{} fs", desc.name))?;
-        let spec_data: Vec<u32> = desc.fragment_constants.iter().map(|c| c.1).collect();
+        let spec_data: Vec<u32> = desc.constants.iter().map(|c| c.1).collect();
         let spec_entries: Vec<vk::SpecializationMapEntry> = desc
-            .fragment_constants
+            .constants
             .iter()
             .enumerate()
             .map(|(i, c)| vk::SpecializationMapEntry {
@@ -131,10 +131,14 @@ impl Pipeline {
             .map_entries(&spec_entries)
             .data(bytemuck::cast_slice(&spec_data));
         let mut stages = vec![
+            // The vertex stage gets the same constants (the projected tetrahedra's reads the
+            // smooth mapping's switch); a map entry whose id a module does not declare
+            // "does not affect the behavior of the pipeline" (VkSpecializationMapEntry).
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(vs.raw())
-                .name(c"main"),
+                .name(c"main")
+                .specialization_info(&spec),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(fs.raw())

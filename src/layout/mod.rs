@@ -388,7 +388,10 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         2,
         vk::DescriptorType::STORAGE_BUFFER,
-        vk::ShaderStageFlags::FRAGMENT,
+        // The projected tetrahedra's vertex stage reads the prism once per vertex.
+        vk::ShaderStageFlags::from_raw(
+            vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::VERTEX.as_raw(),
+        ),
     ),
     binding(
         3,

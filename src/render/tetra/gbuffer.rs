@@ -145,7 +145,7 @@ impl GBuffer {
             };
             let mut desc = PipelineDesc::new(name, shaders::FULLSCREEN_VERT, frag);
             desc.set_layouts = layouts.to_vec();
-            desc.fragment_constants = vec![(0, v.color_texture as u32), (8, v.shininess_int)];
+            desc.constants = vec![(0, v.color_texture as u32), (8, v.shininess_int)];
             // Read-only depth test against the ray cast's hits: the full-screen triangle lies
             // at depth 0 (the cleared "nothing"), so LESS passes exactly where a hit was
             // written, and early depth rejection skips the background.

@@ -169,7 +169,7 @@ impl TetraPipelines {
             let mut desc = PipelineDesc::new(&name, shaders::TETRA_VERT, shaders::TETRA_FRAG)
                 .vertices::<PtVertex>();
             desc.set_layouts = vec![frame, texture, tet];
-            desc.fragment_constants = constants.clone();
+            desc.constants = constants.clone();
             desc.fragment_modes = modes.clone();
             desc.color_formats = vec![GBUFFER_FORMAT];
             Pipeline::new(device, &desc)
@@ -181,7 +181,7 @@ impl TetraPipelines {
                 PipelineDesc::new(&name, shaders::TETRA_NEAR_VERT, shaders::TETRA_NEAR_FRAG)
                     .vertices::<NearVertex>();
             desc.set_layouts = vec![frame, texture, tet];
-            desc.fragment_constants = constants.clone();
+            desc.constants = constants.clone();
             desc.fragment_modes = modes.clone();
             desc.color_formats = vec![GBUFFER_FORMAT];
             // Only the faces turned away from the eye: each pixel of the tetrahedron is
@@ -221,7 +221,7 @@ impl TetraPipelines {
                     PipelineDesc::new(&name, shaders::TETRA_NEAR_VERT, shaders::TRAVERSE_FRAG)
                         .vertices::<NearVertex>();
                 desc.set_layouts = vec![frame, texture, tet];
-                desc.fragment_constants = constants.clone();
+                desc.constants = constants.clone();
                 desc.fragment_modes = modes.clone();
                 desc.color_formats = vec![GBUFFER_FORMAT];
                 // Boundary faces turned towards the eye start the walks from outside; the
@@ -287,7 +287,7 @@ impl TetraPipelines {
             };
             desc.set_layouts = vec![frame, texture, tet];
             desc.push_constant_bytes = std::mem::size_of::<BaselinePush>() as u32;
-            desc.fragment_constants = constants(&v);
+            desc.constants = constants(&v);
             desc.fragment_modes = v.switches.fragment_modes();
             desc.color_formats = vec![GBUFFER_FORMAT];
             // Prism faces are wound outward: the ones turned towards the eye are the entries

@@ -1,0 +1,51 @@
+// The smooth mapping's per-prism table (src/layout: PrismData) and what both the vertex and
+// the fragment stage compute from it: the affine estimate of (b, h) and the inverse Jacobian
+// of the smooth shell X(b, h) = P(b) + s·h·N̂(b).
+#ifndef PRISM_GLSL
+#define PRISM_GLSL
+
+layout(constant_id = 9) const bool MAPPING_SMOOTH = false;
+
+struct PrismData {
+    vec4 p2;      // xyz: P2, w: the shell's geometric scale s
+    vec4 e0;      // P0 − P2
+    vec4 e1;      // P1 − P2
+    vec4 n2;      // xyz: N2, w: 1 where the prism is flat (all normals equal), else 0
+    vec4 f0;      // N0 − N2
+    vec4 f1;      // N1 − N2
+    vec4 uv;      // xy: uv2, zw: uv0 − uv2
+    vec4 uv_e1;   // xy: uv1 − uv2
+    vec4 uv_inv;  // rows of [uv0 − uv2, uv1 − uv2]⁻¹
+};
+
+layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
+    PrismData prisms[];
+};
+
+// The affine estimate's (b0, b1, h) of texture point `tex`.
+vec3 affine_bh(PrismData P, vec3 tex) {
+    vec2 r = tex.xy - P.uv.xy;
+    return vec3(dot(P.uv_inv.xy, r), dot(P.uv_inv.zw, r), tex.z);
+}
+
+// Rows of the inverse Jacobian of X at bh (zero rows where it is singular: no step).
+mat3 smooth_jacobian_inverse(PrismData P, vec3 bh) {
+    float s = P.p2.w;
+    vec3 nb = P.n2.xyz + bh.x * P.f0.xyz + bh.y * P.f1.xyz;
+    float len = length(nb);
+    vec3 nh = nb / len;
+    // ∂N̂/∂b_k = (F_k − N̂ (N̂·F_k)) / |N|.
+    float k = s * bh.z / len;
+    vec3 j0 = P.e0.xyz + k * (P.f0.xyz - nh * dot(nh, P.f0.xyz));
+    vec3 j1 = P.e1.xyz + k * (P.f1.xyz - nh * dot(nh, P.f1.xyz));
+    vec3 j2 = s * nh;
+    vec3 c0 = cross(j1, j2);
+    float det = dot(j0, c0);
+    if (!(abs(det) > 1e-30)) {
+        return mat3(0.0);
+    }
+    // Columns of the returned matrix are the rows of J⁻¹ (so that J⁻¹ r = r * m).
+    return mat3(c0, cross(j2, j0), cross(j0, j1)) / det;
+}
+
+#endif
