@@ -32,10 +32,10 @@ vec3 affine_bh(PrismData P, vec3 tex) {
 mat3 smooth_jacobian_inverse(PrismData P, vec3 bh) {
     float s = P.p2.w;
     vec3 nb = P.n2.xyz + bh.x * P.f0.xyz + bh.y * P.f1.xyz;
-    float len = length(nb);
-    vec3 nh = nb / len;
+    float inv_len = inversesqrt(dot(nb, nb));
+    vec3 nh = nb * inv_len;
     // ∂N̂/∂b_k = (F_k − N̂ (N̂·F_k)) / |N|.
-    float k = s * bh.z / len;
+    float k = s * bh.z * inv_len;
     vec3 j0 = P.e0.xyz + k * (P.f0.xyz - nh * dot(nh, P.f0.xyz));
     vec3 j1 = P.e1.xyz + k * (P.f1.xyz - nh * dot(nh, P.f1.xyz));
     vec3 j2 = s * nh;
@@ -45,7 +45,7 @@ mat3 smooth_jacobian_inverse(PrismData P, vec3 bh) {
         return mat3(0.0);
     }
     // Columns of the returned matrix are the rows of J⁻¹ (so that J⁻¹ r = r * m).
-    return mat3(c0, cross(j2, j0), cross(j0, j1)) / det;
+    return mat3(c0, cross(j2, j0), cross(j0, j1)) * (1.0 / det);
 }
 
 #endif

@@ -24,35 +24,31 @@ bool sane_bh(vec3 bh) {
         && !any(isnan(bh)) && !any(isinf(bh));
 }
 
-// (b0, b1, h) of world point x under the smooth map, from the affine estimate `tex` by
+// The smooth map's (b0, b1, h) of world point x minus the affine estimate `start` there, by
 // SMOOTH_ITERATIONS chord steps with the inverse Jacobian `jinv` (one per segment: the
 // Jacobian changes little across one tetrahedron, so the steps converge almost as fast as
 // Newton's). Safeguarded: a non-finite value or a b far outside the prism keeps the affine
-// estimate (the CPU's src/shell/mapping.rs is full Newton with a line search).
-vec3 smooth_bh(PrismData P, vec3 x, vec3 tex, mat3 jinv) {
-    vec3 start = affine_bh(P, tex);
+// estimate, offset 0 (the CPU's src/shell/mapping.rs is full Newton with a line search).
+vec3 smooth_offset(PrismData P, vec3 x, vec3 start, mat3 jinv) {
     vec3 bh = start;
     for (int i = 0; i < SMOOTH_ITERATIONS; ++i) {
         bh -= smooth_residual(P, x, bh) * jinv;
     }
-    return sane_bh(bh) ? bh : start;
-}
-
-vec2 smooth_uv(PrismData P, vec2 b) {
-    return P.uv.xy + b.x * P.uv.zw + b.y * P.uv_e1.xy;
+    return sane_bh(bh) ? bh - start : vec3(0.0);
 }
 
 // march() under the smooth map: the same samples, rule and secant step in t, with each
-// sample's (uv, h) moved from the affine map's to the smooth map's. Newton runs at three points
-// of the segment (its ends and middle); in between, the smooth map's offset from the affine
-// one, δ(t) = bh_smooth(t) − bh_affine(t), is interpolated quadratically. δ is smooth along
-// the segment (the normalisation and the prism's bilinear term are both quadratic in b), so
-// on one tetrahedron's segment the interpolation errs far below the distortion it removes
-// (measured against the exact smooth reference: README), at a per-sample cost of a few
-// multiply-adds. Samples are the affine march's mix(tf, tb, t) plus δ in texture space, and
-// δ is exactly 0 over a flat prism (a select, not a branch: llvmpipe runs both sides of a
-// branch), so there this is march() bit for bit. On a hit, `hit_tex` is the smooth
-// (u, v, h) of the hit point.
+// sample's (uv, h) moved from the affine map's to the smooth map's. Newton runs at four
+// points of the segment, t = 0, ⅓, ⅔, 1; in between, the smooth map's offset from the affine
+// one, δ(t) = bh_smooth(t) − bh_affine(t), is interpolated by the cubic through them. δ is
+// smooth along the segment (the normalisation and the prism's bilinear term are both
+// quadratic in b), so the cubic errs far below the distortion it removes, at a per-sample
+// cost of a few multiply-adds. Measured against the tessellated smooth reference (bench,
+// 320², N = 16, p99 off depth edges / s): a quadratic through t = 0, ½, 1 left 7.7e-3 on the
+// thick torus shell, the cubic 2.7e-3, Newton at every sample 2.5e-3.
+// Samples are the affine march's mix(tf, tb, t) plus δ in texture space, and δ is exactly 0
+// over a flat prism (a select, not a branch: llvmpipe runs both sides of a branch), so there
+// this is march() bit for bit. On a hit, `hit_tex` is the smooth (u, v, h) of the hit point.
 // `jinv` is the inverse Jacobian of X at the segment's middle.
 float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, float zb,
                         out vec3 hit_tex) {
@@ -60,19 +56,26 @@ float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, floa
     vec3 d = ray_direction_world(gl_FragCoord.xy);
     vec3 af = affine_bh(P, tf);
     vec3 ab = affine_bh(P, tb);
-    vec3 am = 0.5 * (af + ab);
     bool curved = P.n2.w == 0.0;
-    vec3 d0 = curved ? smooth_bh(P, eye + zf * d, tf, jinv) - af : vec3(0.0);
-    vec3 dm = curved ? smooth_bh(P, eye + (0.5 * (zf + zb)) * d, 0.5 * (tf + tb), jinv) - am : vec3(0.0);
-    vec3 d1 = curved ? smooth_bh(P, eye + zb * d, tb, jinv) - ab : vec3(0.0);
-    // δ(t) = d0 + q1 t + q2 t² through δ(0) = d0, δ(½) = dm, δ(1) = d1, carried into texture
-    // space (uv is affine in b): e(t) = e0 + t (e1 + t e2).
-    vec3 q2 = 2.0 * (d0 + d1) - 4.0 * dm;
-    vec3 q1 = d1 - d0 - q2;
+    const float THIRD = 1.0 / 3.0;
+    vec3 y0 = curved ? smooth_offset(P, eye + zf * d, af, jinv) : vec3(0.0);
+    vec3 y1 = curved ? smooth_offset(P, eye + mix(zf, zb, THIRD) * d, mix(af, ab, THIRD), jinv)
+                     : vec3(0.0);
+    vec3 y2 = curved ? smooth_offset(P, eye + mix(zf, zb, 2.0 * THIRD) * d,
+                                     mix(af, ab, 2.0 * THIRD), jinv)
+                     : vec3(0.0);
+    vec3 y3 = curved ? smooth_offset(P, eye + zb * d, ab, jinv) : vec3(0.0);
+    // Newton's forward form on r = 3t: δ = y0 + r (Δ1 + (r − 1)(Δ2 / 2 + (r − 2) Δ3 / 6)),
+    // carried into texture space (uv is affine in b) as
+    // e(r) = e0 + r (e1 + (r − 1)(e2 + (r − 2) e3)).
+    vec3 f1 = y1 - y0;
+    vec3 f2 = 0.5 * (y2 - 2.0 * y1 + y0);
+    vec3 f3 = (1.0 / 6.0) * (y3 - 3.0 * (y2 - y1) - y0);
     mat2 uv_of_b = mat2(P.uv.zw, P.uv_e1.xy);
-    vec3 e0 = vec3(uv_of_b * d0.xy, d0.z);
-    vec3 e1 = vec3(uv_of_b * q1.xy, q1.z);
-    vec3 e2 = vec3(uv_of_b * q2.xy, q2.z);
+    vec3 e0 = vec3(uv_of_b * y0.xy, y0.z);
+    vec3 e1 = vec3(uv_of_b * f1.xy, f1.z);
+    vec3 e2 = vec3(uv_of_b * f2.xy, f2.z);
+    vec3 e3 = vec3(uv_of_b * f3.xy, f3.z);
     int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     vec3 p0 = tf + e0;
@@ -87,12 +90,14 @@ float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, floa
     float t_prev = 0.0;
     for (int i = 1; i < n; ++i) {
         float t = float(i) / float(n - 1);
-        vec3 p = mix(tf, tb, t) + (e0 + t * (e1 + t * e2));
+        float r = 3.0 * t;
+        vec3 p = mix(tf, tb, t) + (e0 + r * (e1 + (r - 1.0) * (e2 + (r - 2.0) * e3)));
         float dd = side * (p.z - height_at(p.xy));
         instrument_sample(t, dd);
         if (dd <= 0.0) {
             float th = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
-            hit_tex = mix(tf, tb, th) + (e0 + th * (e1 + th * e2));
+            float rh = 3.0 * th;
+            hit_tex = mix(tf, tb, th) + (e0 + rh * (e1 + (rh - 1.0) * (e2 + (rh - 2.0) * e3)));
             return th;
         }
         t_prev = t;
