@@ -65,20 +65,29 @@ float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, floa
                                      mix(af, ab, 2.0 * THIRD), jinv)
                      : vec3(0.0);
     vec3 y3 = curved ? smooth_offset(P, eye + zb * d, ab, jinv) : vec3(0.0);
-    // Newton's forward form on r = 3t: δ = y0 + r (Δ1 + (r − 1)(Δ2 / 2 + (r − 2) Δ3 / 6)),
-    // carried into texture space (uv is affine in b) as
-    // e(r) = e0 + r (e1 + (r − 1)(e2 + (r − 2) e3)).
+    // The cubic in Newton's forward form on r = 3t,
+    // δ = y0 + r (Δ1 + (r − 1)(Δ2/2 + (r − 2) Δ3/6)), expanded in t and carried into
+    // texture space (uv is affine in b). Its constant term goes into the affine march's ends,
+    // so a sample is mix(a, b, t) + t (c1 + t (c2 + t c3)): five live vectors instead of tf,
+    // tb and four offsets, and over a flat prism a = tf, b = tb and the c are 0 exactly.
+    // (Folding tf and tb into the cubic as well would leave four, but changes a flat prism's
+    // rounding; on llvmpipe the three forms' per-sample costs were within the host's noise.)
     vec3 f1 = y1 - y0;
     vec3 f2 = 0.5 * (y2 - 2.0 * y1 + y0);
     vec3 f3 = (1.0 / 6.0) * (y3 - 3.0 * (y2 - y1) - y0);
+    vec3 m1 = 3.0 * (f1 - f2 + 2.0 * f3);
+    vec3 m2 = 9.0 * (f2 - 3.0 * f3);
+    vec3 m3 = 27.0 * f3;
     mat2 uv_of_b = mat2(P.uv.zw, P.uv_e1.xy);
     vec3 e0 = vec3(uv_of_b * y0.xy, y0.z);
-    vec3 e1 = vec3(uv_of_b * f1.xy, f1.z);
-    vec3 e2 = vec3(uv_of_b * f2.xy, f2.z);
-    vec3 e3 = vec3(uv_of_b * f3.xy, f3.z);
+    vec3 a = tf + e0;
+    vec3 b = tb + e0;
+    vec3 c1 = vec3(uv_of_b * m1.xy, m1.z);
+    vec3 c2 = vec3(uv_of_b * m2.xy, m2.z);
+    vec3 c3 = vec3(uv_of_b * m3.xy, m3.z);
     int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
-    vec3 p0 = tf + e0;
+    vec3 p0 = a;
     float d_prev = sigma * (p0.z - height_at(p0.xy));
     instrument_sample(0.0, d_prev);
     hit_tex = p0;
@@ -90,14 +99,12 @@ float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, floa
     float t_prev = 0.0;
     for (int i = 1; i < n; ++i) {
         float t = float(i) / float(n - 1);
-        float r = 3.0 * t;
-        vec3 p = mix(tf, tb, t) + (e0 + r * (e1 + (r - 1.0) * (e2 + (r - 2.0) * e3)));
+        vec3 p = mix(a, b, t) + t * (c1 + t * (c2 + t * c3));
         float dd = side * (p.z - height_at(p.xy));
         instrument_sample(t, dd);
         if (dd <= 0.0) {
             float th = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
-            float rh = 3.0 * th;
-            hit_tex = mix(tf, tb, th) + (e0 + rh * (e1 + (rh - 1.0) * (e2 + (rh - 2.0) * e3)));
+            hit_tex = mix(a, b, th) + th * (c1 + th * (c2 + th * c3));
             return th;
         }
         t_prev = t;
