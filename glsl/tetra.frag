@@ -37,8 +37,7 @@ void main() {
     } else if (MAPPING_SMOOTH) {
         PrismData P = PrismData(v_prism[0], v_prism[1], v_prism[2], v_prism[3], v_prism[4],
                                 v_prism[5], v_prism[6], v_prism[7], v_prism[8]);
-        vec3 am = 0.5 * (affine_bh(P, tf) + affine_bh(P, tb));
-        t = march_smooth_with(P, smooth_jacobian_inverse(P, am), tf, tb, zf, zb, tex);
+        t = march_smooth_with(P, tf, tb, zf, zb, tex);
     } else {
         t = march(tf, tb);
         tex = mix(tf, tb, t);

@@ -230,9 +230,9 @@ fn traversal_and_projected_tetrahedra_differ_only_where_the_ray_grazes_the_surfa
         let shell = tetradisp::shell::Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
         let exact = ExactReference::new(&shell, scene.heights.as_ref().unwrap(), None);
         let (a, b) = (&pt[0].depth, &tr[0].depth);
-        // (lowest σ(h − D), largest |h − D|) at 65 points of [z0, z1] on pixel (px, py)'s ray;
-        // a point outside the shell counts as far below.
-        let stretch = |px: u32, py: u32, z0: f64, z1: f64| {
+        // The lowest σ(h − D) at 65 points of [z0, z1] on pixel (px, py)'s ray; a point
+        // outside the shell counts as far below.
+        let lowest_gap = |px: u32, py: u32, z0: f64, z1: f64| {
             (0..=64)
                 .map(|k| {
                     let z = z0 + (z1 - z0) * k as f64 / 64.0;
@@ -240,9 +240,7 @@ fn traversal_and_projected_tetrahedra_differ_only_where_the_ray_grazes_the_surfa
                         .gap_on_ray(&view, px, py, z)
                         .unwrap_or(f64::NEG_INFINITY)
                 })
-                .fold((f64::INFINITY, 0f64), |(lo, hi), g| {
-                    (lo.min(g), hi.max(g.abs()))
-                })
+                .fold(f64::INFINITY, f64::min)
         };
         let mut differing = 0;
         for i in 0..a.len() {
@@ -264,26 +262,19 @@ fn traversal_and_projected_tetrahedra_differ_only_where_the_ray_grazes_the_surfa
                 (Some(r), true) => (y - r).abs() <= (x - r).abs() + 1e-4 * r,
                 _ => false,
             };
-            // The traversal's hit, or where it misses the projected tetrahedra's (which must
-            // then be a touch, the ray above the surface on both sides).
-            let (lowest, at_hit) = if y.is_finite() {
+            // The stretch from the exact root to the traversal's hit, or, where the traversal
+            // misses, 1 % around the projected tetrahedra's hit (which must then be a touch,
+            // the ray above the surface on both sides).
+            let (z0, z1, hit) = if y.is_finite() {
                 let from = root.unwrap_or(y);
-                let (lowest, _) = stretch(px, py, from.min(y), from.max(y));
-                (
-                    lowest,
-                    exact
-                        .gap_on_ray(&view, px, py, y)
-                        .map_or(f64::INFINITY, f64::abs),
-                )
+                (from.min(y), from.max(y), y)
             } else {
-                let (lowest, _) = stretch(px, py, x * 0.99, x * 1.01);
-                (
-                    lowest,
-                    exact
-                        .gap_on_ray(&view, px, py, x)
-                        .map_or(f64::INFINITY, f64::abs),
-                )
+                (x * 0.99, x * 1.01, x)
             };
+            let lowest = lowest_gap(px, py, z0, z1);
+            let at_hit = exact
+                .gap_on_ray(&view, px, py, hit)
+                .map_or(f64::INFINITY, f64::abs);
             let grazing = lowest >= -1e-4 && at_hit <= 1e-4;
             let tie = face_tie && at_hit <= 1e-4;
             eprintln!(
@@ -309,7 +300,7 @@ fn traversal_and_projected_tetrahedra_differ_only_where_the_ray_grazes_the_surfa
         if a[i].is_finite() {
             let (px, py) = (i as u32 % size, i as u32 / size);
             let z = a[i] as f64;
-            let (lowest, _) = stretch(px, py, z, z * 1.01);
+            let lowest = lowest_gap(px, py, z, z * 1.01);
             let at = exact
                 .gap_on_ray(&view, px, py, z * 1.01)
                 .map_or(f64::INFINITY, f64::abs);

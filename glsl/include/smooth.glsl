@@ -49,13 +49,13 @@ vec3 smooth_offset(PrismData P, vec3 x, vec3 start, mat3 jinv) {
 // Samples are the affine march's mix(tf, tb, t) plus δ in texture space, and δ is exactly 0
 // over a flat prism (a select, not a branch: llvmpipe runs both sides of a branch), so there
 // this is march() bit for bit. On a hit, `hit_tex` is the smooth (u, v, h) of the hit point.
-// `jinv` is the inverse Jacobian of X at the segment's middle.
-float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, float zb,
-                        out vec3 hit_tex) {
+// The chord steps use the inverse Jacobian of X at the segment's middle.
+float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out vec3 hit_tex) {
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);
     vec3 af = affine_bh(P, tf);
     vec3 ab = affine_bh(P, tb);
+    mat3 jinv = smooth_jacobian_inverse(P, 0.5 * (af + ab));
     bool curved = P.n2.w == 0.0;
     const float THIRD = 1.0 / 3.0;
     vec3 y0 = curved ? smooth_offset(P, eye + zf * d, af, jinv) : vec3(0.0);
@@ -116,9 +116,7 @@ float march_smooth_with(PrismData P, mat3 jinv, vec3 tf, vec3 tb, float zf, floa
 // march_smooth_with() for the segment's prism, read from the table (the projected tetrahedra
 // pass it from their vertex stage instead, tetra.vert).
 float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hit_tex) {
-    PrismData P = prisms[prism];
-    vec3 am = 0.5 * (affine_bh(P, tf) + affine_bh(P, tb));
-    return march_smooth_with(P, smooth_jacobian_inverse(P, am), tf, tb, zf, zb, hit_tex);
+    return march_smooth_with(prisms[prism], tf, tb, zf, zb, hit_tex);
 }
 
 #endif
