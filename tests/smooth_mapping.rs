@@ -311,3 +311,85 @@ fn smooth_mapping_on_a_cylinder_is_the_closed_form() {
         0.5,
     );
 }
+
+/// Pixels hit in both `a` and `b` whose depths differ by more than `limit`.
+fn layer_flips(a: &[f32], b: &[f32], limit: f32) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && (*x - *y).abs() > limit)
+        .count()
+}
+
+/// Neighbouring prisms' smooth shells meet in the ruled surface over their shared edge, their
+/// tetrahedra in its flat two-triangle split, so on a coarse curved mesh parts of one
+/// prism's relief lie in its neighbour's tetrahedra. The smooth mapping hands such a point
+/// over to the prism whose shell it is on (`Prism::cross_over`, glsl `crossing_tex`). On the
+/// torus preset (256 triangles, a shell of 20 % of the tube's radius) both the exact smooth
+/// reference and the GPU at N = 32 must then draw the surface that the tessellated smooth
+/// reference draws: no pixel hit by both may lie more than half the shell's scale s away from
+/// it in depth. That limit is not a precision bound but a topological one: the tessellation
+/// errs by at most s/8 along the normal (module doc of reference::smooth) and the GPU by a
+/// sample interval, while a pixel past s/2 has met a different part of the surface (a bump
+/// of the relief present in one image and missing in the other). Negative control: without
+/// the hand-over (the renderer's `TetraOptions::handover` off, lavapipe's default; the CPU's
+/// shell stripped of its neighbours) both miss bumps there.
+#[test]
+fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
+    use tetradisp::reference::exact::ExactReference;
+    use tetradisp::render::frame_loop::FrameLoop;
+    use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+    use tetradisp::shell::mapping::NO_NEIGHBOUR;
+    const N: u32 = 32;
+    let t = common::gpu();
+    let mut sc = tetradisp::scene::presets::scene("torus").unwrap();
+    sc.desc.shell.mapping = Mapping::Smooth;
+    sc.desc.render.width = 320;
+    sc.desc.render.height = 320;
+    let mut view = FrameView::from_scene(&sc);
+    view.samples = Samples::Fixed(N);
+    let heights = sc.heights.as_ref().unwrap();
+    let limit = 0.5 * sc.scale().abs();
+    let tessellated = tetradisp::reference::smooth::render_views(&t.device, &sc, &[view])
+        .unwrap()
+        .remove(0)
+        .depth;
+    let shell = || Shell::for_scene(&sc, Some(view.entry_tolerance)).unwrap();
+    let flips = |hand_over: bool| {
+        // The CPU's hand-over has no switch: without neighbours it has nowhere to go.
+        let mut exact_shell = shell();
+        if !hand_over {
+            for n in &mut exact_shell.prism_neighbours {
+                *n = [NO_NEIGHBOUR; 3];
+            }
+        }
+        let exact = ExactReference::new(&exact_shell, heights, None).render(&view);
+        let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
+        let mut options = TetraOptions::for_device(&t.device);
+        options.handover = hand_over;
+        let mut r =
+            TetraRenderer::new(&t.device, &fl, shell(), heights, None, &view, options).unwrap();
+        let gpu = fl.render_one(&mut r, &view).unwrap().depth;
+        (
+            layer_flips(&tessellated, &exact.depth, limit),
+            layer_flips(&tessellated, &gpu, limit),
+            gpu.iter().filter(|z| z.is_finite()).count(),
+        )
+    };
+    let (exact, gpu, hit) = flips(true);
+    let (exact_without, gpu_without, _) = flips(false);
+    eprintln!(
+        "torus, {hit} pixels hit: pixels more than s/2 off the tessellated reference: exact {exact}, \
+         GPU {gpu}; without the hand-over (negative control): exact {exact_without}, GPU {gpu_without}"
+    );
+    assert!(hit > 20_000, "only {hit} pixels hit");
+    assert_eq!(
+        exact, 0,
+        "the exact smooth reference misses parts of the surface"
+    );
+    assert_eq!(gpu, 0, "the smooth mapping misses parts of the surface");
+    assert!(
+        exact_without > 0 && gpu_without > 0,
+        "without the hand-over the images agree as well, so this view cannot show it"
+    );
+    t.finish();
+}

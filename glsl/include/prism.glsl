@@ -8,11 +8,11 @@ layout(constant_id = 9) const bool MAPPING_SMOOTH = false;
 
 struct PrismData {
     vec4 p2;      // xyz: P2, w: the shell's geometric scale s
-    vec4 e0;      // P0 − P2
-    vec4 e1;      // P1 − P2
+    vec4 e0;      // xyz: P0 − P2; w: the prism across the edge opposite corner 0, or −1
+    vec4 e1;      // xyz: P1 − P2; w: the same across the edge opposite corner 1
     vec4 n2;      // xyz: N2, w: 1 where the prism is flat (all normals equal), else 0
-    vec4 f0;      // N0 − N2
-    vec4 f1;      // N1 − N2
+    vec4 f0;      // xyz: N0 − N2; w: the same across the edge opposite corner 2
+    vec4 f1;      // xyz: N1 − N2; w: the hand-over margin (Shell::handover)
     vec4 uv;      // xy: uv2, zw: uv0 − uv2
     vec4 uv_e1;   // xy: uv1 − uv2
     vec4 uv_inv;  // rows of [uv0 − uv2, uv1 − uv2]⁻¹
@@ -26,6 +26,16 @@ layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
 vec3 affine_bh(PrismData P, vec3 tex) {
     vec2 r = tex.xy - P.uv.xy;
     return vec3(dot(P.uv_inv.xy, r), dot(P.uv_inv.zw, r), tex.z);
+}
+
+// uv at barycentrics b.
+vec2 prism_uv(PrismData P, vec2 b) {
+    return P.uv.xy + b.x * P.uv.zw + b.y * P.uv_e1.xy;
+}
+
+// The prism across the edge opposite corner k (Shell::prism_neighbours), −1 where none.
+int prism_next(PrismData P, int k) {
+    return int(k == 0 ? P.e0.w : (k == 1 ? P.e1.w : P.f0.w));
 }
 
 // Rows of the inverse Jacobian of X at bh (zero rows where it is singular: no step).

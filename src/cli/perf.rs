@@ -76,6 +76,9 @@ pub struct FramesArgs {
     /// Classify every tetrahedron, without culling clusters outside the frustum first.
     #[arg(long)]
     no_frustum_cull: bool,
+    /// Smooth mapping: the hand-over to neighbouring prisms, on|off (see `render --handover`).
+    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
+    handover: Option<bool>,
     /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
     #[arg(long)]
     keep_empty: bool,
@@ -221,6 +224,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
         options.reuse = a.reuse;
         options.frustum_cull = !a.no_frustum_cull;
+        if let Some(h) = a.handover {
+            options.handover = h;
+        }
         let r = perf::frames(&device, scene, options, a.keep_empty, a.rounds, a.frames)?;
         println!(
             "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",

@@ -50,6 +50,11 @@ pub struct RenderArgs {
     /// Classify every tetrahedron, without culling clusters outside the frustum first.
     #[arg(long)]
     pub no_frustum_cull: bool,
+    /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the
+    /// neighbour prism (on|off; default on a GPU, off on a CPU device such as lavapipe, where
+    /// it costs every fragment). Off misses parts of the relief on coarse meshes.
+    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
+    pub handover: Option<bool>,
     /// Depth output: view-axis distance per pixel, PFM.
     #[arg(long)]
     pub depth_out: Option<PathBuf>,
@@ -192,6 +197,9 @@ pub fn make_tetra(
         options.wireframe = args.wireframe;
         options.reuse = !args.no_reuse;
         options.frustum_cull = !args.no_frustum_cull;
+        if let Some(h) = args.handover {
+            options.handover = h;
+        }
         options.decompose = args.decompose;
         if let Some(order) = args.order {
             options.front_to_back = order == Order::FrontToBack;

@@ -288,13 +288,17 @@ pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
 pub struct PrismData {
     /// xyz: P2; w: the shell's geometric scale s.
     pub p2: [f32; 4],
-    /// P0 − P2, P1 − P2.
+    /// xyz: P0 − P2, P1 − P2. w: the prisms across the edges opposite corners 0 and 1
+    /// (`Shell::prism_neighbours`; f0.w the one opposite corner 2), as f32 values (exact
+    /// below 2^24 prisms), −1 where none.
     pub e0: [f32; 4],
     pub e1: [f32; 4],
     /// xyz: N2; w: 1 where all three normals are equal (the smooth map is the affine one,
     /// and the ray cast takes the affine path), else 0. f0, f1: N0 − N2, N1 − N2.
     pub n2: [f32; 4],
     pub f0: [f32; 4],
+    /// w: the hand-over margin (`Shell::handover`): a sample beyond an edge nearer the
+    /// surface than this makes the ray cast map its segment through the neighbour.
     pub f1: [f32; 4],
     /// xy: uv2; zw: uv0 − uv2.
     pub uv: [f32; 4],

@@ -75,6 +75,13 @@ pub struct Shell {
     /// The base triangles (one prism each) and, per tetrahedron, its prism.
     pub prisms: Vec<Prism>,
     pub prism_of: Vec<u32>,
+    /// Per prism, per corner k: the prism across the edge opposite k
+    /// (`mapping::prism_neighbours`), where the smooth mapping hands over a point that its
+    /// own prism's inversion places beyond that edge.
+    pub prism_neighbours: Vec<[u32; 3]>,
+    /// Per prism: below what |h − D| a sample beyond an edge must be handed over
+    /// (`mapping::handover_margins`; empty under the affine mapping).
+    pub handover: Vec<f32>,
     /// Per tetrahedron its id, 3 × prism + its place in the prism's split (0..3): its index
     /// before empty tetrahedra were dropped, what the ray cast's vertices carry (the smooth
     /// mapping finds the prism as id / 3, the probe names the tetrahedron by it).
@@ -162,15 +169,7 @@ impl Shell {
         } else {
             bounds::tight_bounds(mesh, heights, options.min_thickness)
         };
-        let prisms: Vec<Prism> = mesh
-            .triangles
-            .iter()
-            .map(|t| Prism {
-                p: t.map(|i| mesh.positions[i as usize]),
-                n: t.map(|i| mesh.normals[i as usize]),
-                uv: t.map(|i| mesh.uvs[i as usize]),
-            })
-            .collect();
+        let prisms = mapping::prisms_of(mesh);
         let shell_vertices = |bounds: &[(f32, f32)]| {
             let mut vertices = Vec::with_capacity(2 * n);
             for top in [false, true] {
@@ -197,6 +196,19 @@ impl Shell {
             vec![0.0; prisms.len()]
         };
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
+        let prism_neighbours = mapping::prism_neighbours(&prisms);
+        let handover = if options.mapping == Mapping::Smooth {
+            mapping::handover_margins(
+                &prisms,
+                &prism_neighbours,
+                &vertices,
+                &tetrahedra,
+                heights,
+                geometric,
+            )
+        } else {
+            Vec::new()
+        };
         // Three tetrahedra per prism, in triangle order.
         let prism_of: Vec<u32> = (0..tetrahedra.len() as u32).map(|k| k / 3).collect();
         let tetrahedra_len = tetrahedra.len();
@@ -233,6 +245,8 @@ impl Shell {
             tetrahedra,
             flat,
             bounds,
+            prism_neighbours,
+            handover,
             prisms,
             prism_of,
             tet_id: (0..tetrahedra_len as u32).collect(),
@@ -292,6 +306,8 @@ impl Shell {
             frames,
             flat: vec![-1.0; tetrahedra.len()],
             prisms: Vec::new(),
+            prism_neighbours: Vec::new(),
+            handover: Vec::new(),
             prism_of: vec![0; tetrahedra.len()],
             tet_id: (0..tetrahedra.len() as u32).collect(),
             bulge: Vec::new(),

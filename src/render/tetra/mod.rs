@@ -46,7 +46,9 @@ pub use emission::UploadMode;
 use emission::{Emission, Emitted};
 use gbuffer::{GBuffer, ResolveVariant};
 use instrument::{Instrument, InstrumentBuffer};
-use pipelines::{ActivePipelines, DriverSwitches, InstrumentKey, RaycastVariant, TetraPipelines};
+use pipelines::{
+    ActivePipelines, DriverSwitches, InstrumentKey, RaycastVariant, SampleMapping, TetraPipelines,
+};
 use resources::TetraResources;
 use retained::{Retained, ViewKey};
 use wireframe::Wireframe;
@@ -81,6 +83,9 @@ pub struct TetraRenderer {
     wrap: crate::scene::heightmap::Wrap,
     /// The map varies (a constant one needs no bump mapping).
     bump: bool,
+    /// The smooth mapping's hand-over is built in (`TetraOptions::handover`, and some
+    /// prism of the shell needs it).
+    handover: bool,
     /// The heat map or pixel probe in use (None: the plain ray cast).
     instrument: Option<InstrumentBuffer>,
     switches: DriverSwitches,
@@ -133,12 +138,17 @@ impl TetraRenderer {
         let smooth = shell.mapping == crate::shell::Mapping::Smooth;
         Self::check_exact(&resources, first, smooth)?;
         let bump = heights.data.iter().any(|&d| d != heights.data[0]);
+        let handover = options.handover && shell.handover.iter().any(|&m| m > 0.0);
         let variant = RaycastVariant::for_view(
             first,
             early_out,
             heights.wrap,
             bump,
-            smooth,
+            if smooth {
+                SampleMapping::Smooth { handover }
+            } else {
+                SampleMapping::Affine
+            },
             InstrumentKey::default(),
             DriverSwitches::default(),
         );
@@ -195,6 +205,7 @@ impl TetraRenderer {
             map_width: heights.width,
             wrap: heights.wrap,
             bump,
+            handover,
             instrument: None,
             switches: device.switches,
             gpu_decomposer,
@@ -361,7 +372,13 @@ impl Renderer for TetraRenderer {
             self.early_out,
             self.wrap,
             self.bump,
-            smooth,
+            if smooth {
+                SampleMapping::Smooth {
+                    handover: self.handover,
+                }
+            } else {
+                SampleMapping::Affine
+            },
             self.instrument
                 .as_ref()
                 .map(|i| i.instrument.key())

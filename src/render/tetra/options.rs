@@ -32,13 +32,22 @@ pub struct TetraOptions {
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
+    /// Under the smooth mapping: hand a segment that leaves its prism near the surface over
+    /// to the neighbour prism (glsl/include/smooth.glsl, `march_handed_over`). Built into
+    /// the ray cast only where the shell has a point that needs it (`Shell::handover`).
+    /// Default on a GPU; off on a CPU device (lavapipe), which runs the code masked in every
+    /// fragment whether a fragment takes it or not.
+    pub handover: bool,
 }
 
 impl TetraOptions {
     /// Defaults for `device`: direct drawing from the staging ring where all memory is
     /// device-local and host-visible (lavapipe, integrated GPUs: the copy buys nothing),
     /// a staged copy elsewhere; front-to-back order everywhere (with the nearest-hit
-    /// early-out it pays also where early depth rejection is off).
+    /// early-out it pays also where early depth rejection is off); the smooth mapping's
+    /// hand-over where a branch that no lane takes is skipped (not on a CPU device: measured on
+    /// llvmpipe, compiling it in cost 25–60 % of the smooth frame on the earth and torus
+    /// presets while changing 0 and 16 pixels of 500² and 320²).
     pub fn for_device(device: &Device) -> Self {
         Self {
             upload: if device.info.unified_memory {
@@ -56,6 +65,7 @@ impl TetraOptions {
             method: Method::Tetra,
             baseline: BaselineSettings::default(),
             cluster_inflate: 0.0,
+            handover: device.info.device_type != "cpu",
         }
     }
 }

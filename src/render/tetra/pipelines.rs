@@ -29,11 +29,21 @@ pub struct RaycastVariant {
     pub repeat: (bool, bool),
     /// Bump-mapped normals; off for a constant map, whose gradients are all 0.
     pub bump: bool,
-    /// The smooth mapping (each sample through its prism's smooth shell).
+    /// The smooth mapping (each sample through its prism's smooth shell), and its hand-over
+    /// to neighbouring prisms.
     pub smooth: bool,
+    pub handover: bool,
     /// Heat map or probe specialisation (`instrument`), and the driver switches.
     pub instrument: InstrumentKey,
     pub switches: DriverSwitches,
+}
+
+/// How the ray cast maps a sample to texture space: the paper's affine map, or the smooth
+/// mapping with or without its hand-over to neighbouring prisms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleMapping {
+    Affine,
+    Smooth { handover: bool },
 }
 
 /// The instruments' specialisation: 0 none, 1 heat map, 2 probe of pixel (x, y).
@@ -50,7 +60,7 @@ impl RaycastVariant {
         early_out: bool,
         wrap: crate::scene::heightmap::Wrap,
         bump: bool,
-        smooth: bool,
+        mapping: SampleMapping,
         instrument: InstrumentKey,
         switches: DriverSwitches,
     ) -> Self {
@@ -71,14 +81,19 @@ impl RaycastVariant {
             exact: view.samples == crate::scene::Samples::Exact,
             repeat: (wrap.repeats_u(), wrap.repeats_v()),
             bump,
-            smooth,
+            smooth: mapping != SampleMapping::Affine,
+            handover: mapping == SampleMapping::Smooth { handover: true },
             instrument,
             switches,
         }
     }
 
     fn label(&self) -> String {
-        let mapping = if self.smooth { ", smooth mapping" } else { "" };
+        let mapping = match (self.smooth, self.handover) {
+            (true, true) => ", smooth mapping with hand-over",
+            (true, false) => ", smooth mapping",
+            _ => "",
+        };
         let instrument = match self.instrument.kind {
             1 => ", heat map".to_string(),
             2 => format!(
@@ -259,6 +274,7 @@ impl TetraPipelines {
                 early_out: false,
                 exact: false,
                 smooth: false,
+                handover: false,
                 instrument: InstrumentKey::default(),
                 ..variant
             }
@@ -323,5 +339,6 @@ fn constants(variant: &RaycastVariant) -> Vec<(u32, u32)> {
         (11, variant.instrument.probe.0 as u32),
         (12, variant.instrument.probe.1 as u32),
         (13, !variant.switches.no_terminate as u32),
+        (14, variant.handover as u32),
     ]
 }

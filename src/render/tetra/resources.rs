@@ -14,6 +14,7 @@ use crate::gpu::{Device, GpuError};
 use crate::layout::{PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
+use crate::shell::mapping::NO_NEIGHBOUR;
 use crate::shell::{tetra, Prism, Shell};
 use glam::Vec3;
 
@@ -53,9 +54,18 @@ pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> 
     d
 }
 
-/// The smooth mapping's table entry of one prism (see [`PrismData`]).
-pub fn prism_data(p: &Prism, geometric_scale: f32) -> PrismData {
+/// The smooth mapping's table entry of one prism with neighbours `next` and hand-over
+/// margin `handover` (see [`PrismData`]).
+pub fn prism_data(p: &Prism, next: [u32; 3], handover: f32, geometric_scale: f32) -> PrismData {
     let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
+    // A prism index as the table stores it: f32 holds integers exactly below 2^24.
+    let index = |k: u32| {
+        if k == NO_NEIGHBOUR || k >= 1 << 24 {
+            -1.0
+        } else {
+            k as f32
+        }
+    };
     let (uv0, uv1) = (p.uv[0] - p.uv[2], p.uv[1] - p.uv[2]);
     let det = uv0.x * uv1.y - uv0.y * uv1.x;
     let inv = if det != 0.0 {
@@ -65,11 +75,11 @@ pub fn prism_data(p: &Prism, geometric_scale: f32) -> PrismData {
     };
     PrismData {
         p2: v4(p.p[2], geometric_scale),
-        e0: v4(p.p[0] - p.p[2], 0.0),
-        e1: v4(p.p[1] - p.p[2], 0.0),
+        e0: v4(p.p[0] - p.p[2], index(next[0])),
+        e1: v4(p.p[1] - p.p[2], index(next[1])),
         n2: v4(p.n[2], if p.is_flat() { 1.0 } else { 0.0 }),
-        f0: v4(p.n[0] - p.n[2], 0.0),
-        f1: v4(p.n[1] - p.n[2], 0.0),
+        f0: v4(p.n[0] - p.n[2], index(next[2])),
+        f1: v4(p.n[1] - p.n[2], handover),
         uv: [p.uv[2].x, p.uv[2].y, uv0.x, uv0.y],
         uv_e1: [uv1.x, uv1.y, 0.0, 0.0],
         uv_inv: inv,
@@ -195,7 +205,12 @@ impl TetraResources {
         let mut prisms: Vec<PrismData> = shell
             .prisms
             .iter()
-            .map(|p| prism_data(p, shell.geometric_scale))
+            .zip(&shell.prism_neighbours)
+            .enumerate()
+            .map(|(k, (p, &next))| {
+                let margin = shell.handover.get(k).copied().unwrap_or(0.0);
+                prism_data(p, next, margin, shell.geometric_scale)
+            })
             .collect();
         if prisms.is_empty() {
             prisms.push(PrismData::default()); // a shell from parts: never read (affine)
