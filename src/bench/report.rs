@@ -247,9 +247,14 @@ fn markdown(
         "- machine: {cpus} CPU threads visible; {}",
         std::env::consts::ARCH
     );
+    let handover = match spec.handover {
+        Some(true) => "on",
+        Some(false) => "off",
+        None => "the device's default (off on a CPU device)",
+    };
     out!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, paths {:?}, mappings {:?}, refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, paths {:?}, mappings {:?} (smooth hand-over: {handover}), refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
         spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.paths, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
     );
     out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");

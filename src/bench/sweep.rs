@@ -37,6 +37,8 @@ pub struct SweepSpec {
     pub paths: Vec<DrawPath>,
     /// Mappings of the shell (affine: the paper; smooth: through each prism's smooth shell).
     pub mappings: Vec<Mapping>,
+    /// The smooth mapping's hand-over (`TetraOptions::handover`); None: the device's default.
+    pub handover: Option<bool>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
     pub refine_to: Vec<Option<f32>>,
     /// The methods compared (the paper's tetra and the baselines), each sweeping its own
@@ -386,6 +388,9 @@ pub fn run(
                                 ..TetraOptions::for_device(device)
                             };
                             path.apply(&mut options);
+                            if let Some(h) = spec.handover {
+                                options.handover = h;
+                            }
                             let mut r =
                                 TetraRenderer::for_scene(device, &fl, &scene, options, false)?
                                     .ok_or_else(|| {

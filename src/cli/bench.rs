@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// Shell mappings: affine (the paper) and/or smooth.
     #[arg(long, default_value = "affine", value_delimiter = ',', value_enum)]
     pub mappings: Vec<crate::shell::Mapping>,
+    /// The smooth mapping's hand-over to neighbouring prisms, on|off (default: the device's,
+    /// on a GPU and off on a CPU device; see `render --handover`).
+    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
+    pub handover: Option<bool>,
     /// How the shell is drawn: cpu (projected tetrahedra decomposed on the CPU, the paper),
     /// gpu (decomposed in a compute shader), traverse (single-pass traversal).
     #[arg(long, default_value = "cpu", value_delimiter = ',', value_enum)]
@@ -166,6 +170,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         uploads: a.upload.clone(),
         paths: a.paths.clone(),
         mappings: a.mappings.clone(),
+        handover: a.handover,
         refine_to: a.refine_to.clone(),
         modes: a.modes.clone(),
         px_per_edge: a.px_per_edge.clone(),
