@@ -646,7 +646,8 @@ mod tests {
             );
             // a's own extension puts it elsewhere in uv (what the hand-over is for).
             assert!((a.uv_at(ab) - b.uv_at(bb)).length() > 1e-3);
-            // The mirror point on a's side stays with a.
+            // A point of a's own shell (at a's barycentrics bb): b hands it to a, while a,
+            // asked to hand it to b, refuses, since b's inversion puts it outside b.
             let own = a.point(bb, h, s);
             assert!(b
                 .cross_over(&a, own, s, DVec2::new(b1, b0), h, CPU_ITERATIONS)
