@@ -338,7 +338,7 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
     use tetradisp::reference::exact::ExactReference;
     use tetradisp::render::frame_loop::FrameLoop;
     use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
-    use tetradisp::shell::mapping::NO_NEIGHBOUR;
+    use tetradisp::shell::handover::NO_NEIGHBOUR;
     const N: u32 = 32;
     let t = common::gpu();
     let mut sc = tetradisp::scene::presets::scene("torus").unwrap();

@@ -44,17 +44,19 @@ vec3 smooth_offset(PrismData P, vec3 x, vec3 start, mat3 jinv) {
 }
 
 // How far outside its prism's triangle (in barycentrics) a point must lie to be handed to
-// the neighbour: ten times what two chord steps in f32 leave of b (~1e-6). A point nearer
-// the edge than that is mapped by its own prism's extension, which differs from the
-// neighbour's shell by O(distance²) there.
+// the neighbour: ten times what two chord steps in f32 leave of b (~1e-6), so that rounding
+// alone never moves a point across an edge. Nearer the edge the prism's own extension
+// stands; it meets the neighbour's map on the edge and is off by that distance times the
+// change of the normal and uv fields across it.
 const float CROSS_EPS = 1e-5;
-
-float weight_min(vec3 bh) {
-    return min(min(bh.x, bh.y), 1.0 - bh.x - bh.y);
-}
 
 vec3 weights(vec3 bh) {
     return vec3(bh.x, bh.y, 1.0 - bh.x - bh.y);
+}
+
+float weight_min(vec3 bh) {
+    vec3 w = weights(bh);
+    return min(w.x, min(w.y, w.z));
 }
 
 // The start of Newton in Q for a point at bh in P: the point of their shared edge nearest b
@@ -167,13 +169,6 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
                                      mix(af, ab, 2.0 * THIRD), jinv)
                      : vec3(0.0);
     vec3 y3 = curved ? smooth_offset(P, eye + zb * d, ab, jinv) : vec3(0.0);
-    // Per corner, the smallest weight of the four Newton points: where one is negative the
-    // segment leaves the prism's triangle by the edge opposite that corner.
-    vec3 lowest = min(min(weights(af + y0), weights(mix(af, ab, THIRD) + y1)),
-                      min(weights(mix(af, ab, 2.0 * THIRD) + y2), weights(ab + y3)));
-    float outside = min(lowest.x, min(lowest.y, lowest.z));
-    int edge = lowest.x == outside ? 0 : (lowest.y == outside ? 1 : 2);
-    bool crosses = curved && outside < -CROSS_EPS;
     // The cubic in Newton's forward form on r = 3t,
     // δ = y0 + r (Δ1 + (r − 1)(Δ2/2 + (r − 2) Δ3/6)), expanded in t and carried into
     // texture space (uv is affine in b). Its constant term goes into the affine march's ends,
@@ -232,7 +227,13 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
     // the loop's bound the constant was not folded away (measured: the head preset, whose
     // margins are all 0, paid the full cost).
     if (SMOOTH_HANDOVER) {
-        bool redo = crosses && closest < P.f1.w;
+        // Per corner, the smallest weight of the four Newton points: where one is negative
+        // the segment leaves the prism's triangle by the edge opposite that corner.
+        vec3 lowest = min(min(weights(af + y0), weights(mix(af, ab, THIRD) + y1)),
+                          min(weights(mix(af, ab, 2.0 * THIRD) + y2), weights(ab + y3)));
+        float outside = min(lowest.x, min(lowest.y, lowest.z));
+        int edge = lowest.x == outside ? 0 : (lowest.y == outside ? 1 : 2);
+        bool redo = curved && outside < -CROSS_EPS && closest < P.f1.w;
         for (int r = 0; r < (redo ? 1 : 0); ++r) {
             t_hit = march_handed_over(P, edge, a, b, c1, c2, c3, zf, zb, n, hit_tex);
         }

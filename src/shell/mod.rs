@@ -4,6 +4,7 @@
 pub mod adjacency;
 pub mod bounds;
 pub mod frame;
+pub mod handover;
 pub mod mapping;
 pub mod refine;
 pub mod tetra;
@@ -76,11 +77,12 @@ pub struct Shell {
     pub prisms: Vec<Prism>,
     pub prism_of: Vec<u32>,
     /// Per prism, per corner k: the prism across the edge opposite k
-    /// (`mapping::prism_neighbours`), where the smooth mapping hands over a point that its
-    /// own prism's inversion places beyond that edge.
+    /// (`handover::prism_neighbours`; all `NO_NEIGHBOUR` under the affine mapping), where the
+    /// smooth mapping hands over a point that its own prism's inversion places beyond that
+    /// edge.
     pub prism_neighbours: Vec<[u32; 3]>,
     /// Per prism: below what |h − D| a sample beyond an edge must be handed over
-    /// (`mapping::handover_margins`; empty under the affine mapping).
+    /// (`handover::handover_margins`; empty under the affine mapping).
     pub handover: Vec<f32>,
     /// Per tetrahedron its id, 3 × prism + its place in the prism's split (0..3): its index
     /// before empty tetrahedra were dropped, what the ray cast's vertices carry (the smooth
@@ -196,18 +198,20 @@ impl Shell {
             vec![0.0; prisms.len()]
         };
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
-        let prism_neighbours = mapping::prism_neighbours(&prisms);
-        let handover = if options.mapping == Mapping::Smooth {
-            mapping::handover_margins(
+        // Only the smooth mapping hands points over.
+        let (prism_neighbours, margins) = if options.mapping == Mapping::Smooth {
+            let neighbours = handover::prism_neighbours(&prisms);
+            let margins = handover::handover_margins(
                 &prisms,
-                &prism_neighbours,
+                &neighbours,
                 &vertices,
                 &tetrahedra,
                 heights,
                 geometric,
-            )
+            );
+            (neighbours, margins)
         } else {
-            Vec::new()
+            (vec![[handover::NO_NEIGHBOUR; 3]; prisms.len()], Vec::new())
         };
         // Three tetrahedra per prism, in triangle order.
         let prism_of: Vec<u32> = (0..tetrahedra.len() as u32).map(|k| k / 3).collect();
@@ -246,7 +250,7 @@ impl Shell {
             flat,
             bounds,
             prism_neighbours,
-            handover,
+            handover: margins,
             prisms,
             prism_of,
             tet_id: (0..tetrahedra_len as u32).collect(),

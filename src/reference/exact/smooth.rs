@@ -5,36 +5,8 @@
 use glam::{DVec2, DVec3};
 
 use super::{ExactReference, Tet};
-use crate::shell::mapping::Prism;
 
 impl ExactReference<'_> {
-    /// Where the inversion in prism `pi` left its triangle: the neighbour prism across the
-    /// edge it left by and the point's (b, h) there (`Prism::cross_over`), or None where b is
-    /// inside (or no neighbour takes it).
-    fn across_edge(
-        &self,
-        pi: usize,
-        x: DVec3,
-        s: f64,
-        b: DVec2,
-        h: f64,
-    ) -> Option<(&Prism, DVec2, f64)> {
-        use crate::shell::mapping::{CPU_ITERATIONS, NO_NEIGHBOUR};
-        let w = Prism::weights(b);
-        let k = (0..3).min_by(|&i, &j| w[i].total_cmp(&w[j]))?;
-        if w[k] >= 0.0 {
-            return None;
-        }
-        let next = *self.shell.prism_neighbours.get(pi)?.get(k)?;
-        if next == NO_NEIGHBOUR {
-            return None;
-        }
-        let prism = &self.shell.prisms[pi];
-        let other = self.shell.prisms.get(next as usize)?;
-        let (nb, nh) = prism.cross_over(other, x, s, b, h, CPU_ITERATIONS)?;
-        Some((other, nb, nh))
-    }
-
     /// The smooth mapping's root (`shell::mapping`): each point of the segment is mapped
     /// through the prism's smooth shell by Newton in f64 (the first from the tetrahedron's
     /// affine estimate, each next one from the previous point's (b, h), so one or two steps
@@ -54,6 +26,7 @@ impl ExactReference<'_> {
         zb: f64,
         tol: f64,
     ) -> Option<f64> {
+        use crate::shell::handover::hand_over;
         use crate::shell::mapping::CPU_ITERATIONS;
         let prism = self.shell.prisms.get(t.prism)?;
         let s = self.shell.geometric_scale as f64;
@@ -72,8 +45,9 @@ impl ExactReference<'_> {
             let (hh, uv) = match start.and_then(|st| prism.invert(x, s, st, CPU_ITERATIONS)) {
                 Some((b, hh)) => {
                     *warm = Some((b, hh));
-                    match self.across_edge(t.prism, x, s, b, hh) {
-                        Some((next, nb, nh)) => (nh, next.uv_at(nb)),
+                    let (prisms, next) = (&self.shell.prisms, &self.shell.prism_neighbours);
+                    match hand_over(prisms, next, t.prism, x, s, (b, hh)) {
+                        Some((q, nb, nh)) => (nh, prisms[q].uv_at(nb)),
                         None => (hh, prism.uv_at(b)),
                     }
                 }

@@ -83,9 +83,10 @@ pub struct TetraRenderer {
     wrap: crate::scene::heightmap::Wrap,
     /// The map varies (a constant one needs no bump mapping).
     bump: bool,
-    /// The smooth mapping's hand-over is built in (`TetraOptions::handover`, and some
-    /// prism of the shell needs it).
-    handover: bool,
+    /// How samples map to texture space: the shell's mapping, and under the smooth one
+    /// whether the hand-over is built in (`TetraOptions::handover`, and some prism of the
+    /// shell needs it).
+    mapping: SampleMapping,
     /// The heat map or pixel probe in use (None: the plain ray cast).
     instrument: Option<InstrumentBuffer>,
     switches: DriverSwitches,
@@ -135,20 +136,20 @@ impl TetraRenderer {
             resources.raycast_layout.raw(),
         );
         let early_out = options.early_out && device.features.fragment_stores_and_atomics;
-        let smooth = shell.mapping == crate::shell::Mapping::Smooth;
-        Self::check_exact(&resources, first, smooth)?;
+        let mapping = match shell.mapping {
+            crate::shell::Mapping::Affine => SampleMapping::Affine,
+            crate::shell::Mapping::Smooth => SampleMapping::Smooth {
+                handover: options.handover && shell.handover.iter().any(|&m| m > 0.0),
+            },
+        };
+        Self::check_exact(&resources, first, mapping != SampleMapping::Affine)?;
         let bump = heights.data.iter().any(|&d| d != heights.data[0]);
-        let handover = options.handover && shell.handover.iter().any(|&m| m > 0.0);
         let variant = RaycastVariant::for_view(
             first,
             early_out,
             heights.wrap,
             bump,
-            if smooth {
-                SampleMapping::Smooth { handover }
-            } else {
-                SampleMapping::Affine
-            },
+            mapping,
             InstrumentKey::default(),
             DriverSwitches::default(),
         );
@@ -205,7 +206,7 @@ impl TetraRenderer {
             map_width: heights.width,
             wrap: heights.wrap,
             bump,
-            handover,
+            mapping,
             instrument: None,
             switches: device.switches,
             gpu_decomposer,
@@ -365,20 +366,13 @@ impl Renderer for TetraRenderer {
 
     fn prepare(&mut self, frame: &mut Frame, view: &FrameView) -> crate::Result<()> {
         self.current = None;
-        let smooth = self.shell.mapping == crate::shell::Mapping::Smooth;
-        Self::check_exact(&self.resources, view, smooth)?;
+        Self::check_exact(&self.resources, view, self.mapping != SampleMapping::Affine)?;
         let variant = RaycastVariant::for_view(
             view,
             self.early_out,
             self.wrap,
             self.bump,
-            if smooth {
-                SampleMapping::Smooth {
-                    handover: self.handover,
-                }
-            } else {
-                SampleMapping::Affine
-            },
+            self.mapping,
             self.instrument
                 .as_ref()
                 .map(|i| i.instrument.key())

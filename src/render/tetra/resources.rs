@@ -14,7 +14,7 @@ use crate::gpu::{Device, GpuError};
 use crate::layout::{PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
-use crate::shell::mapping::NO_NEIGHBOUR;
+use crate::shell::handover::NO_NEIGHBOUR;
 use crate::shell::{tetra, Prism, Shell};
 use glam::Vec3;
 
