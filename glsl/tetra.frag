@@ -2,6 +2,9 @@
 // Misses terminate instead of demoting to helpers: nothing after the march needs
 // derivatives, and terminated lanes skip the normal and G-buffer work helpers would do.
 #extension GL_EXT_terminate_invocation : require
+// The hand-over's records, read by the vertex stage (tetra.vert; smooth.glsl, handover_edge).
+layout(location = 16) flat in vec4 v_handover[12];
+#define HANDOVER_INPUTS v_handover
 #include "raycast.glsl"
 
 layout(location = 0) in vec4 v_front;
@@ -37,7 +40,7 @@ void main() {
     } else if (MAPPING_SMOOTH) {
         PrismData P = PrismData(v_prism[0], v_prism[1], v_prism[2], v_prism[3], v_prism[4],
                                 v_prism[5], v_prism[6], v_prism[7], v_prism[8]);
-        t = march_smooth_with(P, tf, tb, zf, zb, tex);
+        t = march_smooth_with(P, v_tetrahedron / 3u, tf, tb, zf, zb, tex);
     } else {
         t = march(tf, tb);
         tex = mix(tf, tb, t);

@@ -32,6 +32,8 @@ layout(location = 6) flat out uint v_tetrahedron;  // its index in the shell (pr
 // stays per fragment (tetra.frag): interpolated from the vertices it was 5–15 % faster still,
 // but 20–50× less accurate on the coarse sphere and cylinder of tests/smooth_mapping.rs.
 layout(location = 7) flat out vec4 v_prism[9];
+// The hand-over's three records of the prism (smooth.glsl, handover_edge), for the same reason.
+layout(location = 16) flat out vec4 v_handover[12];
 
 void main() {
     gl_Position = in_clip;
@@ -49,5 +51,19 @@ void main() {
     } else {
         v_prism = vec4[9](vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0),
                           vec4(0.0), vec4(0.0), vec4(0.0));
+    }
+    if (MAPPING_SMOOTH && SMOOTH_HANDOVER) {
+        uint first = in_tetrahedron / 3u * 3u;
+        for (int k = 0; k < 3; ++k) {
+            HandoverEdge e = handover_edges[first + uint(k)];
+            v_handover[4 * k] = e.g0;
+            v_handover[4 * k + 1] = e.g1;
+            v_handover[4 * k + 2] = e.g2;
+            v_handover[4 * k + 3] = e.g3;
+        }
+    } else {
+        for (int i = 0; i < 12; ++i) {
+            v_handover[i] = vec4(0.0);
+        }
     }
 }

@@ -81,6 +81,21 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             "{shader}: every PrismData member is declared"
         );
     }
+    // Every ray cast of the smooth mapping hands samples over (glsl/include/smooth.glsl); the
+    // projected tetrahedra read the records in their vertex stage.
+    for (shader, spirv) in [
+        ("tetra.vert", TETRA_VERT),
+        ("tetra_near.frag", TETRA_NEAR_FRAG),
+        ("traverse.frag", TRAVERSE_FRAG),
+    ] {
+        let n = check_struct(spirv, "HandoverEdge", HANDOVER_EDGE_MEMBERS)
+            .unwrap_or_else(|e| panic!("{shader}: {e}"));
+        assert_eq!(
+            n,
+            HANDOVER_EDGE_MEMBERS.len(),
+            "{shader}: every HandoverEdge member is declared"
+        );
+    }
 }
 
 /// Every input the vertex shader reads is fed by an attribute of the same location, with as

@@ -323,16 +323,18 @@ fn layer_flips(a: &[f32], b: &[f32], limit: f32) -> usize {
 /// Neighbouring prisms' smooth shells meet in the ruled surface over their shared edge, their
 /// tetrahedra in its flat two-triangle split, so on a coarse curved mesh parts of one
 /// prism's relief lie in its neighbour's tetrahedra. The smooth mapping hands such a point
-/// over to the prism whose shell it is on (`Prism::cross_over`, glsl `crossing_tex`). On the
-/// torus preset (256 triangles, a shell of 20 % of the tube's radius) both the exact smooth
-/// reference and the GPU at N = 32 must then draw the surface that the tessellated smooth
-/// reference draws: no pixel hit by both may lie more than half the shell's scale s away from
-/// it in depth. That limit is not a precision bound but a topological one: the tessellation
+/// over to the prism whose shell it is on (the exact reference by `Prism::cross_over`, the ray
+/// cast by the fitted correction of `shell::handover_fit`). On the torus preset (256
+/// triangles, a shell of 20 % of the tube's radius) the exact smooth reference and the GPU at
+/// N = 32, both its projected tetrahedra (the records passed from the vertex stage) and its
+/// traversal (read from the table per fragment), must then draw the surface that the
+/// tessellated smooth reference draws: no pixel hit by both may lie more than half the
+/// shell's scale s away from it in depth. That limit is not a precision bound but a topological one: the tessellation
 /// errs by at most s/8 along the normal (module doc of reference::smooth) and the GPU by a
 /// sample interval, while a pixel past s/2 has met a different part of the surface (a bump
 /// of the relief present in one image and missing in the other). Negative control: without
-/// the hand-over (the renderer's `TetraOptions::handover` off, lavapipe's default; the CPU's
-/// shell stripped of its neighbours) both miss bumps there.
+/// the hand-over (the renderer's `TetraOptions::handover` off; the CPU's shell stripped of its
+/// neighbours) all three miss bumps there.
 #[test]
 fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
     use tetradisp::reference::exact::ExactReference;
@@ -363,23 +365,29 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
             }
         }
         let exact = ExactReference::new(&exact_shell, heights, None).render(&view);
-        let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-        let mut options = TetraOptions::for_device(&t.device);
-        options.handover = hand_over;
-        let mut r =
-            TetraRenderer::new(&t.device, &fl, shell(), heights, None, &view, options).unwrap();
-        let gpu = fl.render_one(&mut r, &view).unwrap().depth;
+        let gpu = |traverse: bool| {
+            let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
+            let mut options = TetraOptions::for_device(&t.device);
+            options.handover = hand_over;
+            options.traverse = traverse;
+            let mut r =
+                TetraRenderer::new(&t.device, &fl, shell(), heights, None, &view, options).unwrap();
+            fl.render_one(&mut r, &view).unwrap().depth
+        };
+        let (projected, traversed) = (gpu(false), gpu(true));
         (
             layer_flips(&tessellated, &exact.depth, limit),
-            layer_flips(&tessellated, &gpu, limit),
-            gpu.iter().filter(|z| z.is_finite()).count(),
+            layer_flips(&tessellated, &projected, limit),
+            layer_flips(&tessellated, &traversed, limit),
+            projected.iter().filter(|z| z.is_finite()).count(),
         )
     };
-    let (exact, gpu, hit) = flips(true);
-    let (exact_without, gpu_without, _) = flips(false);
+    let (exact, gpu, traversal, hit) = flips(true);
+    let (exact_without, gpu_without, traversal_without, _) = flips(false);
     eprintln!(
-        "torus, {hit} pixels hit: pixels more than s/2 off the tessellated reference: exact {exact}, \
-         GPU {gpu}; without the hand-over (negative control): exact {exact_without}, GPU {gpu_without}"
+        "torus, {hit} pixels hit: pixels more than s/2 off the tessellated reference: exact \
+         {exact}, GPU {gpu}, traversal {traversal}; without the hand-over (negative control): \
+         exact {exact_without}, GPU {gpu_without}, traversal {traversal_without}"
     );
     assert!(hit > 20_000, "only {hit} pixels hit");
     assert_eq!(
@@ -387,8 +395,9 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
         "the exact smooth reference misses parts of the surface"
     );
     assert_eq!(gpu, 0, "the smooth mapping misses parts of the surface");
+    assert_eq!(traversal, 0, "the traversal misses parts of the surface");
     assert!(
-        exact_without > 0 && gpu_without > 0,
+        exact_without > 0 && gpu_without > 0 && traversal_without > 0,
         "without the hand-over the images agree as well, so this view cannot show it"
     );
     t.finish();

@@ -8,11 +8,11 @@ layout(constant_id = 9) const bool MAPPING_SMOOTH = false;
 
 struct PrismData {
     vec4 p2;      // xyz: P2, w: the shell's geometric scale s
-    vec4 e0;      // xyz: P0 − P2; w: the prism across the edge opposite corner 0, or −1
-    vec4 e1;      // xyz: P1 − P2; w: the same across the edge opposite corner 1
+    vec4 e0;      // xyz: P0 − P2
+    vec4 e1;      // xyz: P1 − P2
     vec4 n2;      // xyz: N2, w: 1 where the prism is flat (all normals equal), else 0
-    vec4 f0;      // xyz: N0 − N2; w: the same across the edge opposite corner 2
-    vec4 f1;      // xyz: N1 − N2; w: the hand-over margin (Shell::handover)
+    vec4 f0;      // xyz: N0 − N2
+    vec4 f1;      // xyz: N1 − N2
     vec4 uv;      // xy: uv2, zw: uv0 − uv2
     vec4 uv_e1;   // xy: uv1 − uv2
     vec4 uv_inv;  // rows of [uv0 − uv2, uv1 − uv2]⁻¹
@@ -20,6 +20,28 @@ struct PrismData {
 
 layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
     PrismData prisms[];
+};
+
+// The hand-over to neighbouring prisms (smooth.glsl, handed_over), specialised in only where
+// some prism of the shell has an edge that needs it (TetraOptions::handover,
+// Shell::handover): a few multiply-adds per sample, which llvmpipe runs whether a sample
+// needs them or not, and the prism's three records below.
+layout(constant_id = 14) const bool SMOOTH_HANDOVER = false;
+
+// Per prism, per edge k (opposite corner k), the fitted correction from the prism's own
+// (uv, h) beyond the edge to the neighbour's (src/shell/handover_fit.rs, src/layout:
+// HandoverEdge): xyz of g0..g3 the coefficients of ε, ε·w, ε·h, ε·w·h; w of g0, g1 the
+// seam's uv offset, of g2, g3 its slope in w.
+struct HandoverEdge {
+    vec4 g0;
+    vec4 g1;
+    vec4 g2;
+    vec4 g3;
+};
+
+// Read in tetra.vert for the projected tetrahedra, per fragment by the other paths.
+layout(set = 2, binding = 5, std430) readonly buffer HandoverTable {
+    HandoverEdge handover_edges[];
 };
 
 // The affine estimate's (b0, b1, h) of texture point `tex`.
@@ -33,9 +55,10 @@ vec2 prism_uv(PrismData P, vec2 b) {
     return P.uv.xy + b.x * P.uv.zw + b.y * P.uv_e1.xy;
 }
 
-// The prism across the edge opposite corner k (Shell::prism_neighbours), −1 where none.
-int prism_next(PrismData P, int k) {
-    return int(k == 0 ? P.e0.w : (k == 1 ? P.e1.w : P.f0.w));
+// Corner c's barycentric weight as an affine form of uv: w_c = dot(L.xy, uv) + L.z.
+vec3 weight_form(PrismData P, int c) {
+    vec2 g = c == 0 ? P.uv_inv.xy : (c == 1 ? P.uv_inv.zw : -(P.uv_inv.xy + P.uv_inv.zw));
+    return vec3(g, (c == 2 ? 1.0 : 0.0) - dot(g, P.uv.xy));
 }
 
 // Rows of the inverse Jacobian of X at bh (zero rows where it is singular: no step).

@@ -12,12 +12,6 @@
 // distortion (≲ 1e-2 of the shell), so two steps reach ~1e-6 of it.
 const int SMOOTH_ITERATIONS = 2;
 
-// The hand-over to neighbouring prisms (march_handed_over), specialised in only where the
-// shell has a prism that needs it (TetraOptions::handover, Shell::handover): on llvmpipe a
-// loop that no lane enters still runs its body once, masked, so the code costs every
-// fragment something whether taken or not.
-layout(constant_id = 14) const bool SMOOTH_HANDOVER = false;
-
 // X(b, h) − x.
 vec3 smooth_residual(PrismData P, vec3 x, vec3 bh) {
     vec3 nb = P.n2.xyz + bh.x * P.f0.xyz + bh.y * P.f1.xyz;
@@ -54,88 +48,93 @@ vec3 weights(vec3 bh) {
     return vec3(bh.x, bh.y, 1.0 - bh.x - bh.y);
 }
 
-float weight_min(vec3 bh) {
-    vec3 w = weights(bh);
-    return min(w.x, min(w.y, w.z));
+// One edge's hand-over as the march applies it: the edge's correction and, as affine forms
+// of uv (weight_form), ε = −w_k and w = w_{k+1}.
+struct EdgeHandover {
+    HandoverEdge fit;
+    vec3 eps;
+    vec3 w;
+};
+
+// The record of edge k of the prism: from the flat inputs HANDOVER_INPUTS where the
+// including shader has them (tetra.frag: its vertex stage read the prism's three records,
+// as it reads the prism's own), else from the table (on llvmpipe a gather per lane; read per
+// fragment, the torus preset's draw at N = 4 measured 340–400 ms against 251–262 ms from the
+// vertex stage).
+HandoverEdge handover_edge(uint prism, int k) {
+#ifdef HANDOVER_INPUTS
+    return k == 0 ? HandoverEdge(HANDOVER_INPUTS[0], HANDOVER_INPUTS[1], HANDOVER_INPUTS[2],
+                                 HANDOVER_INPUTS[3])
+         : k == 1 ? HandoverEdge(HANDOVER_INPUTS[4], HANDOVER_INPUTS[5], HANDOVER_INPUTS[6],
+                                 HANDOVER_INPUTS[7])
+                  : HandoverEdge(HANDOVER_INPUTS[8], HANDOVER_INPUTS[9], HANDOVER_INPUTS[10],
+                                 HANDOVER_INPUTS[11]);
+#else
+    return handover_edges[3u * prism + uint(k)];
+#endif
 }
 
-// The start of Newton in Q for a point at bh in P: the point of their shared edge nearest b
-// (P's weights clamped to the triangle), which lies on Q's edge too, so its b there solves
-// the 2×2 normal equations of Q's edge vectors. h carries over (on the shared ruled surface
-// both shells give a point the same h).
-vec3 handover_start(PrismData P, PrismData Q, vec3 bh) {
-    vec3 w = max(weights(bh), vec3(0.0));
-    w /= w.x + w.y + w.z;
-    vec3 r = (P.p2.xyz + w.x * P.e0.xyz + w.y * P.e1.xyz) - Q.p2.xyz;
-    float a00 = dot(Q.e0.xyz, Q.e0.xyz);
-    float a01 = dot(Q.e0.xyz, Q.e1.xyz);
-    float a11 = dot(Q.e1.xyz, Q.e1.xyz);
-    vec2 rhs = vec2(dot(Q.e0.xyz, r), dot(Q.e1.xyz, r));
-    return vec3(vec2(a11 * rhs.x - a01 * rhs.y, a00 * rhs.y - a01 * rhs.x)
-                    / (a00 * a11 - a01 * a01), bh.z);
+EdgeHandover edge_handover(PrismData P, uint prism, int k) {
+    return EdgeHandover(handover_edge(prism, k), -weight_form(P, k),
+                        weight_form(P, k == 2 ? 0 : k + 1));
 }
 
 // The hand-over (Prism::cross_over on the CPU). Two prisms' smooth shells meet in the ruled
 // surface over their shared edge, but their tetrahedra meet in its flat two-triangle split,
-// so between the two a point lies in P's tetrahedra and on the neighbour Q's shell. This
-// marches march_smooth_with()'s samples again, each sample that P's own map (the cubic
-// a, b, c1..c3) places beyond `edge` mapped through Q instead: chord steps from the shared
-// edge with Q's inverse Jacobian at the segment's middle. One loop over the samples, t = 0
-// included, with Q read once: on llvmpipe this body runs once, masked, in every fragment
-// of the specialisation, so it is kept to one sample's work.
-float march_handed_over(PrismData P, int edge, vec3 a, vec3 b, vec3 c1, vec3 c2, vec3 c3,
-                        float zf, float zb, int n, out vec3 hit_tex) {
-    vec3 eye = frame.eye.xyz;
-    vec3 d = ray_direction_world(gl_FragCoord.xy);
-    float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
-    int next = prism_next(P, edge);
-    PrismData Q = prisms[max(next, 0)];
-    vec3 mid = mix(a, b, 0.5) + 0.5 * (c1 + 0.5 * (c2 + 0.5 * c3));
-    mat3 qjinv = smooth_jacobian_inverse(Q, handover_start(P, Q, affine_bh(P, mid)));
-    float side = sigma;
-    float d_prev = 0.0;
-    float t_prev = 0.0;
-    vec3 p_prev = a;
-    hit_tex = a;
-    for (int i = 0; i < n; ++i) {
-        float t = float(i) / float(n - 1);
-        vec3 p = mix(a, b, t) + t * (c1 + t * (c2 + t * c3));
-        vec3 bh = affine_bh(P, p);
-        vec3 x = eye + mix(zf, zb, t) * d;
-        vec3 qbh = handover_start(P, Q, bh);
-        // One step more than from the affine estimate: the start is off by the point's
-        // distance from the edge, not by the (smaller) distortion.
-        for (int j = 0; j <= SMOOTH_ITERATIONS; ++j) {
-            qbh -= smooth_residual(Q, x, qbh) * qjinv;
-        }
-        bool take = next >= 0 && weights(bh)[edge] < -CROSS_EPS && sane_bh(qbh)
-                 && weight_min(qbh) >= -CROSS_EPS;
-        p = take ? vec3(prism_uv(Q, qbh.xy), qbh.z) : p;
-        float gap = p.z - height_at(p.xy);
-        if (i == 0) {
-            float f = sigma * gap;
-            instrument_sample(t, f);
-            hit_tex = p;
-            if (f <= 0.0 && f >= -frame.displacement.z) {
-                return 0.0;
-            }
-            side = f > 0.0 ? sigma : -sigma;
-            d_prev = abs(f);
-        } else {
-            float dd = side * gap;
-            instrument_sample(t, dd);
-            if (dd <= 0.0) {
-                float k = d_prev / (d_prev - dd);
-                // Between two samples (u, v, h) is taken as linear, as the secant step is.
-                hit_tex = mix(p_prev, p, k);
-                return t_prev + (t - t_prev) * k;
-            }
-            d_prev = dd;
-        }
-        t_prev = t;
-        p_prev = p;
-    }
-    return -1.0;
+// so between the two a point lies in P's tetrahedra and on the neighbour Q's shell. A point
+// p = (u, v, h) that P's own map places beyond the edge (ε = −w_k > 0) has Q's (u, v, h)
+// p + Δ, Δ = ε·G(w, h) + S(w) by the fitted correction (src/shell/handover_fit.rs; on the
+// torus preset it errs by at most 3.8e-4 in h − D where P's own map errs by 1.7e-2).
+// G = g0 + w g1 + h (g2 + w g3); S = seam + w·slope.
+void handover_terms(EdgeHandover e, vec3 p, out vec3 g, out vec2 seam) {
+    float w = dot(e.w.xy, p.xy) + e.w.z;
+    HandoverEdge f = e.fit;
+    g = f.g0.xyz + w * f.g1.xyz + p.z * (f.g2.xyz + w * f.g3.xyz);
+    seam = vec2(f.g0.w, f.g1.w) + w * vec2(f.g2.w, f.g3.w);
+}
+
+// One segment's hand-over as its samples apply it: ε as an affine form of uv, and G and S
+// linear in t between their values at the segment's ends. Along one segment w and h are
+// nearly affine in t (their offset from affine is the small tetrahedral distortion), so G
+// and S are too (up to the w·h term, off linear by Δw·Δh/4 · |g3|). Per sample that leaves
+// ~12 operations on 13 live floats instead of ~27 on 22 for G and S at the sample; measured
+// (torus and earth, N = 16 and 32, one interleaved run) 0.73–0.98× the frame time of that,
+// with the same depth to four digits against both references.
+struct SegmentHandover {
+    vec3 eps;
+    vec3 g_start;
+    vec3 g_end;
+    vec2 seam_start;
+    vec2 seam_end;
+};
+
+SegmentHandover segment_handover(EdgeHandover e, vec3 p_start, vec3 p_end) {
+    SegmentHandover h;
+    h.eps = e.eps;
+    handover_terms(e, p_start, h.g_start, h.seam_start);
+    handover_terms(e, p_end, h.g_end, h.seam_end);
+    return h;
+}
+
+// Sample p at t, handed over where it lies beyond the edge by more than CROSS_EPS (nearer,
+// P's own map stands: it meets the neighbour's on the edge, and rounding alone must never
+// move a point across).
+vec3 handed_over(SegmentHandover h, vec3 p, float t) {
+    float eps = dot(h.eps.xy, p.xy) + h.eps.z;
+    vec3 d = eps * mix(h.g_start, h.g_end, t);
+    d.xy += mix(h.seam_start, h.seam_end, t);
+    return eps > CROSS_EPS ? p + d : p;
+}
+
+// The power-basis coefficients (of r, r², r³) of the cubic through v0..v3 at r = 0, ⅓, ⅔, 1:
+// Newton's forward form on 3r, v0 + 3r (Δ1 + (3r − 1)(Δ2/2 + (3r − 2) Δ3/6)), expanded.
+void cubic_through(vec3 v0, vec3 v1, vec3 v2, vec3 v3, out vec3 m1, out vec3 m2, out vec3 m3) {
+    vec3 f1 = v1 - v0;
+    vec3 f2 = 0.5 * (v2 - 2.0 * v1 + v0);
+    vec3 f3 = (1.0 / 6.0) * (v3 - 3.0 * (v2 - v1) - v0);
+    m1 = 3.0 * (f1 - f2 + 2.0 * f3);
+    m2 = 9.0 * (f2 - 3.0 * f3);
+    m3 = 27.0 * f3;
 }
 
 // march() under the smooth map: the same samples, rule and secant step in t, with each
@@ -148,13 +147,16 @@ float march_handed_over(PrismData P, int edge, vec3 a, vec3 b, vec3 c1, vec3 c2,
 // 320², N = 16, p99 off depth edges / s): a quadratic through t = 0, ½, 1 left 7.7e-3 on the
 // thick torus shell, the cubic 2.7e-3, Newton at every sample 2.5e-3.
 // Where a Newton point lies beyond an edge of the prism's triangle, the segment crosses into
-// a neighbour's shell (march_handed_over), which the prism's own map only approximates: if the
-// march came near the surface there, it is repeated with each sample handed over.
+// a neighbour's shell, which the prism's own map only approximates: every sample beyond that
+// edge is handed over (handed_over). One edge per segment, the one its Newton points lie
+// furthest beyond; a segment leaving by two edges near a corner keeps the prism's own map
+// across the other.
 // Samples are the affine march's mix(tf, tb, t) plus δ in texture space, and δ is exactly 0
 // over a flat prism (a select, not a branch: llvmpipe runs both sides of a branch), so there
 // this is march() bit for bit. On a hit, `hit_tex` is the smooth (u, v, h) of the hit point.
 // The chord steps use the inverse Jacobian of X at the segment's middle.
-float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out vec3 hit_tex) {
+float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, float zb,
+                        out vec3 hit_tex) {
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);
     vec3 af = affine_bh(P, tf);
@@ -176,12 +178,8 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
     // tb and four offsets, and over a flat prism a = tf, b = tb and the c are 0 exactly.
     // (Folding tf and tb into the cubic as well would leave four, but changes a flat prism's
     // rounding; on llvmpipe the three forms' per-sample costs were within the host's noise.)
-    vec3 f1 = y1 - y0;
-    vec3 f2 = 0.5 * (y2 - 2.0 * y1 + y0);
-    vec3 f3 = (1.0 / 6.0) * (y3 - 3.0 * (y2 - y1) - y0);
-    vec3 m1 = 3.0 * (f1 - f2 + 2.0 * f3);
-    vec3 m2 = 9.0 * (f2 - 3.0 * f3);
-    vec3 m3 = 27.0 * f3;
+    vec3 m1, m2, m3;
+    cubic_through(y0, y1, y2, y3, m1, m2, m3);
     mat2 uv_of_b = mat2(P.uv.zw, P.uv_e1.xy);
     vec3 e0 = vec3(uv_of_b * y0.xy, y0.z);
     vec3 a = tf + e0;
@@ -190,8 +188,22 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
     vec3 c2 = vec3(uv_of_b * m2.xy, m2.z);
     vec3 c3 = vec3(uv_of_b * m3.xy, m3.z);
     int n = sample_count(tf, tb);
-    float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
+    SegmentHandover handover;
     vec3 p0 = a;
+    // The if on the constant itself lets the driver's compiler drop all of it where the
+    // shell needs no hand-over (as one operand of a select or a loop bound the constant was
+    // not folded away: measured, the head preset, which needs none, paid the full cost).
+    if (SMOOTH_HANDOVER) {
+        // Per corner, the smallest weight of the four Newton points: where one is negative
+        // the segment leaves the prism's triangle by the edge opposite that corner.
+        vec3 lowest = min(min(weights(af + y0), weights(mix(af, ab, THIRD) + y1)),
+                          min(weights(mix(af, ab, 2.0 * THIRD) + y2), weights(ab + y3)));
+        float outside = min(lowest.x, min(lowest.y, lowest.z));
+        int k = lowest.x == outside ? 0 : (lowest.y == outside ? 1 : 2);
+        handover = segment_handover(edge_handover(P, prism, k), a, b + c1 + c2 + c3);
+        p0 = handed_over(handover, p0, 0.0);
+    }
+    float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     float d0 = sigma * (p0.z - height_at(p0.xy));
     instrument_sample(0.0, d0);
     hit_tex = p0;
@@ -199,44 +211,26 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
     float t_hit = entry ? 0.0 : -1.0;
     float side = d0 > 0.0 ? sigma : -sigma;
     float d_prev = abs(d0);
-    // The smallest |f| met: how near the surface the march came.
-    float closest = d_prev;
     float t_prev = 0.0;
     int n_cubic = entry ? 0 : n;
     for (int i = 1; i < n_cubic; ++i) {
         float t = float(i) / float(n - 1);
         vec3 p = mix(a, b, t) + t * (c1 + t * (c2 + t * c3));
+        if (SMOOTH_HANDOVER) {
+            p = handed_over(handover, p, t);
+        }
         float dd = side * (p.z - height_at(p.xy));
         instrument_sample(t, dd);
-        closest = min(closest, abs(dd));
         if (dd <= 0.0) {
             t_hit = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
             hit_tex = mix(a, b, t_hit) + t_hit * (c1 + t_hit * (c2 + t_hit * c3));
+            if (SMOOTH_HANDOVER) {
+                hit_tex = handed_over(handover, hit_tex, t_hit);
+            }
             break;
         }
         t_prev = t;
         d_prev = dd;
-    }
-    // The hand-over: the samples above mapped points beyond an edge by this prism's own map.
-    // Where none of them came nearer the surface than that map can be off the neighbour's
-    // (P.f1.w, Shell::handover), every sign of f and so the hit's interval are the
-    // neighbour's too. Otherwise the segment is marched again with each sample handed over
-    // where it lies beyond the edge (a loop that only such fragments iterate; llvmpipe still
-    // runs its body once, masked, in every fragment). The if on the constant itself lets the
-    // driver's compiler drop all of it where the shell needs no hand-over: as one operand of
-    // the loop's bound the constant was not folded away (measured: the head preset, whose
-    // margins are all 0, paid the full cost).
-    if (SMOOTH_HANDOVER) {
-        // Per corner, the smallest weight of the four Newton points: where one is negative
-        // the segment leaves the prism's triangle by the edge opposite that corner.
-        vec3 lowest = min(min(weights(af + y0), weights(mix(af, ab, THIRD) + y1)),
-                          min(weights(mix(af, ab, 2.0 * THIRD) + y2), weights(ab + y3)));
-        float outside = min(lowest.x, min(lowest.y, lowest.z));
-        int edge = lowest.x == outside ? 0 : (lowest.y == outside ? 1 : 2);
-        bool redo = curved && outside < -CROSS_EPS && closest < P.f1.w;
-        for (int r = 0; r < (redo ? 1 : 0); ++r) {
-            t_hit = march_handed_over(P, edge, a, b, c1, c2, c3, zf, zb, n, hit_tex);
-        }
     }
     return t_hit;
 }
@@ -244,7 +238,7 @@ float march_smooth_with(PrismData P, vec3 tf, vec3 tb, float zf, float zb, out v
 // march_smooth_with() for the segment's prism, read from the table (the projected tetrahedra
 // pass it from their vertex stage instead, tetra.vert).
 float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hit_tex) {
-    return march_smooth_with(prisms[prism], tf, tb, zf, zb, hit_tex);
+    return march_smooth_with(prisms[prism], prism, tf, tb, zf, zb, hit_tex);
 }
 
 #endif

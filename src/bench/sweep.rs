@@ -37,7 +37,7 @@ pub struct SweepSpec {
     pub paths: Vec<DrawPath>,
     /// Mappings of the shell (affine: the paper; smooth: through each prism's smooth shell).
     pub mappings: Vec<Mapping>,
-    /// The smooth mapping's hand-over (`TetraOptions::handover`); None: the device's default.
+    /// The smooth mapping's hand-over (`TetraOptions::handover`); None: the default (on).
     pub handover: Option<bool>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
     pub refine_to: Vec<Option<f32>>,

@@ -39,8 +39,8 @@ pub struct BenchArgs {
     /// Shell mappings: affine (the paper) and/or smooth.
     #[arg(long, default_value = "affine", value_delimiter = ',', value_enum)]
     pub mappings: Vec<crate::shell::Mapping>,
-    /// The smooth mapping's hand-over to neighbouring prisms, on|off (default: the device's,
-    /// on a GPU and off on a CPU device; see `render --handover`).
+    /// The smooth mapping's hand-over to neighbouring prisms, on|off (default on; see
+    /// `render --handover`).
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
     pub handover: Option<bool>,
     /// How the shell is drawn: cpu (projected tetrahedra decomposed on the CPU, the paper),

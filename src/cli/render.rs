@@ -51,8 +51,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_frustum_cull: bool,
     /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the
-    /// neighbour prism (on|off; default on a GPU, off on a CPU device such as lavapipe, where
-    /// it costs every fragment). Off misses parts of the relief on coarse meshes.
+    /// neighbour prism (on|off, default on). Off misses parts of the relief on coarse meshes.
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
     pub handover: Option<bool>,
     /// Depth output: view-axis distance per pixel, PFM.

@@ -288,17 +288,13 @@ pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
 pub struct PrismData {
     /// xyz: P2; w: the shell's geometric scale s.
     pub p2: [f32; 4],
-    /// xyz: P0 − P2, P1 − P2. w: the prisms across the edges opposite corners 0 and 1
-    /// (`Shell::prism_neighbours`; f0.w the one opposite corner 2), as f32 values (exact
-    /// below 2^24 prisms), −1 where none.
+    /// xyz: P0 − P2, P1 − P2.
     pub e0: [f32; 4],
     pub e1: [f32; 4],
     /// xyz: N2; w: 1 where all three normals are equal (the smooth map is the affine one,
     /// and the ray cast takes the affine path), else 0. f0, f1: N0 − N2, N1 − N2.
     pub n2: [f32; 4],
     pub f0: [f32; 4],
-    /// w: the hand-over margin (`Shell::handover`): a sample beyond an edge nearer the
-    /// surface than this makes the ray cast map its segment through the neighbour.
     pub f1: [f32; 4],
     /// xy: uv2; zw: uv0 − uv2.
     pub uv: [f32; 4],
@@ -320,6 +316,28 @@ pub const PRISM_DATA_MEMBERS: &[(&str, usize)] = &[
     ("uv", offset_of!(PrismData, uv)),
     ("uv_e1", offset_of!(PrismData, uv_e1)),
     ("uv_inv", offset_of!(PrismData, uv_inv)),
+];
+
+/// The smooth mapping's hand-over across one edge of a prism (`shell::handover_fit::EdgeFit`;
+/// std430, `HandoverEdge` in `glsl/include/prism.glsl`), three per prism, the k-th across the
+/// edge opposite corner k: xyz of g0..g3 the coefficients of ε, ε·w, ε·h, ε·w·h; w of g0, g1
+/// the seam, of g2, g3 its slope. All zero where the edge needs none.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct HandoverEdge {
+    pub g0: [f32; 4],
+    pub g1: [f32; 4],
+    pub g2: [f32; 4],
+    pub g3: [f32; 4],
+}
+
+const _: () = assert!(size_of::<HandoverEdge>() == 4 * 16);
+
+pub const HANDOVER_EDGE_MEMBERS: &[(&str, usize)] = &[
+    ("g0", offset_of!(HandoverEdge, g0)),
+    ("g1", offset_of!(HandoverEdge, g1)),
+    ("g2", offset_of!(HandoverEdge, g2)),
+    ("g3", offset_of!(HandoverEdge, g3)),
 ];
 
 /// One descriptor binding as the Rust side creates it.
@@ -376,8 +394,9 @@ pub const TEXTURE_SET: &[SetBinding] = &[
 /// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
 /// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
-/// heat-map counts or probe records, `render::tetra::instrument`) and the traversal's face
-/// adjacency (4, `shell::adjacency`).
+/// heat-map counts or probe records, `render::tetra::instrument`), the traversal's face
+/// adjacency (4, `shell::adjacency`) and the smooth mapping's hand-over table (5,
+/// [`HandoverEdge`]).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
@@ -406,6 +425,14 @@ pub const RAYCAST_SET: &[SetBinding] = &[
         4,
         vk::DescriptorType::STORAGE_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
+    ),
+    binding(
+        5,
+        vk::DescriptorType::STORAGE_BUFFER,
+        // Read like the prism table (binding 2).
+        vk::ShaderStageFlags::from_raw(
+            vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::VERTEX.as_raw(),
+        ),
     ),
 ];
 /// Set 2 of the resolve pass: the G-buffer.

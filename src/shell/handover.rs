@@ -7,8 +7,8 @@
 //! mesh with strong relief that moves bumps into or out of grazing rays (the torus preset:
 //! 33 pixels of 500² off by 0.3–1.5 world units). Handed over, the point is mapped through
 //! the prism it belongs to. The exact reference always hands over
-//! (`reference::exact::smooth`); the ray cast does where [`handover_margins`] says it can
-//! matter (glsl/include/smooth.glsl, `march_handed_over`).
+//! (`reference::exact::smooth`); the ray cast applies a fitted per-edge correction instead
+//! (`shell::handover_fit`, glsl/include/smooth.glsl `handed_over`).
 
 use glam::{DVec2, DVec3, Vec3};
 
@@ -57,20 +57,10 @@ pub fn prism_neighbours(prisms: &[Prism]) -> Vec<[u32; 3]> {
 }
 
 impl Prism {
-    /// Where a point x that this prism's inversion placed at (b, h) outside its triangle
-    /// really belongs: the smooth shell of `next`, the prism across the edge it left by.
-    /// Newton there starts from the point of the shared edge nearest b, in `next`'s
-    /// barycentrics; returns `next`'s (b, h) when that converges inside `next`'s triangle,
-    /// else None (the caller keeps this prism's value).
-    pub fn cross_over(
-        &self,
-        next: &Prism,
-        x: DVec3,
-        s: f64,
-        b: DVec2,
-        h: f64,
-        iterations: u32,
-    ) -> Option<(DVec2, f64)> {
+    /// The start of Newton in `next` for a point this prism's inversion placed at b: the
+    /// point of their shared edge nearest b (b's weights clamped to the triangle), in
+    /// `next`'s barycentrics; None where the two share no corner.
+    pub(crate) fn edge_start(&self, next: &Prism, b: DVec2) -> Option<DVec2> {
         let w = weights(b);
         let mut start = [0.0f64; 3];
         let mut total = 0.0;
@@ -80,10 +70,24 @@ impl Prism {
                 total += start[j];
             }
         }
-        if total <= 0.0 {
-            return None;
-        }
-        let start = DVec2::new(start[0] / total, start[1] / total);
+        (total > 0.0).then(|| DVec2::new(start[0] / total, start[1] / total))
+    }
+
+    /// Where a point x that this prism's inversion placed at (b, h) outside its triangle
+    /// really belongs: the smooth shell of `next`, the prism across the edge it left by.
+    /// Newton there starts from the point of the shared edge nearest b; returns `next`'s
+    /// (b, h) when that converges inside `next`'s triangle, else None (the caller keeps this
+    /// prism's value).
+    pub fn cross_over(
+        &self,
+        next: &Prism,
+        x: DVec3,
+        s: f64,
+        b: DVec2,
+        h: f64,
+        iterations: u32,
+    ) -> Option<(DVec2, f64)> {
+        let start = self.edge_start(next, b)?;
         let (nb, nh) = next.invert(x, s, (start, h), iterations)?;
         // A point left behind by more than rounding on the far side too is in neither:
         // keep this prism's value.
@@ -92,17 +96,17 @@ impl Prism {
     }
 }
 
-/// The hand-over of point x, which prism `pi`'s inversion placed at (b, h): the index of the
-/// neighbour across the edge it left by and x's (b, h) there ([`Prism::cross_over`]), or None
-/// where b is inside the triangle or no neighbour takes it.
-pub fn hand_over(
+/// The hand-over of point x, which prism `pi`'s inversion placed at (b, h): the edge it
+/// left by (opposite corner k), the index of the neighbour across it and x's (b, h) there
+/// ([`Prism::cross_over`]), or None where b is inside the triangle or no neighbour takes it.
+pub fn hand_over_by_edge(
     prisms: &[Prism],
     neighbours: &[[u32; 3]],
     pi: usize,
     x: DVec3,
     s: f64,
     (b, h): (DVec2, f64),
-) -> Option<(usize, DVec2, f64)> {
+) -> Option<(usize, usize, DVec2, f64)> {
     let w = weights(b);
     let k = (0..3).min_by(|&i, &j| w[i].total_cmp(&w[j]))?;
     if w[k] >= 0.0 {
@@ -111,85 +115,22 @@ pub fn hand_over(
     let next = *neighbours.get(pi)?.get(k)?;
     let other = prisms.get(next as usize)?;
     let (nb, nh) = prisms[pi].cross_over(other, x, s, b, h, CPU_ITERATIONS)?;
-    Some((next as usize, nb, nh))
+    Some((k, next as usize, nb, nh))
 }
 
-/// Per prism: how far, in height units, f = h − D(uv) under the prism's own smooth map
-/// (extended past its triangle) can differ from f under the neighbour's shell, over the
-/// points of its tetrahedra that belong to a neighbour, doubled for what the grid misses; 0
-/// where no such point differs (a flat prism; a mesh whose neighbouring triangles continue
-/// each other's normal and uv fields, as the head's do to 1e-13). Such points lie between a
-/// tetrahedron's side face and the shells' shared ruled surface, deepest on the face, so the
-/// grid covers the tetrahedra's faces (K = 8 per edge). `tets` are the shell's tetrahedra
-/// before any are dropped, three per prism in prism order (`tetra::split_prisms`). The ray
-/// cast maps its samples by the prism's own map and takes the hand-over only where a sample
-/// beyond an edge is nearer the surface than this: elsewhere the sign of f, and so which
-/// surface is hit, is the neighbour's too.
-pub fn handover_margins(
+/// [`hand_over_by_edge`] without the edge.
+pub fn hand_over(
     prisms: &[Prism],
     neighbours: &[[u32; 3]],
-    vertices: &[crate::shell::ShellVertex],
-    tets: &[[u32; 4]],
-    heights: &crate::scene::heightmap::HeightMap,
-    s: f32,
-) -> Vec<f32> {
-    use rayon::prelude::*;
-    const K: u32 = 8;
-    let s = s as f64;
-    let f = |p: &Prism, b: DVec2, h: f64| {
-        let uv = p.uv_at(b);
-        h - heights.sample(uv.x as f32, uv.y as f32) as f64
-    };
-    // The face points of one tetrahedron, K + 1 per edge of each face.
-    let face_points = |v: [DVec3; 4]| {
-        crate::shell::tetra::FACES
-            .into_iter()
-            .flat_map(move |face| {
-                (0..=K).flat_map(move |i| {
-                    (0..=K - i).map(move |j| {
-                        let (wa, wb) = (i as f64 / K as f64, j as f64 / K as f64);
-                        v[face[0]] * wa + v[face[1]] * wb + v[face[2]] * (1.0 - wa - wb)
-                    })
-                })
-            })
-    };
-    prisms
-        .par_iter()
-        .enumerate()
-        .map(|(pi, prism)| {
-            if prism.is_flat() {
-                return 0.0;
-            }
-            let mut worst = 0f64;
-            for tet in tets.get(3 * pi..3 * pi + 3).unwrap_or(&[]) {
-                let Some(map) = crate::shell::tetra::world_to_texture(vertices, tet) else {
-                    continue;
-                };
-                for x in face_points(tet.map(|i| vertices[i as usize].position.as_dvec3())) {
-                    let tex = (map * x.extend(1.0)).truncate();
-                    let Some(own) = prism
-                        .b_of_uv(tex.truncate())
-                        .and_then(|b0| prism.invert(x, s, (b0, tex.z), CPU_ITERATIONS))
-                    else {
-                        continue;
-                    };
-                    if let Some((next, nb, nh)) = hand_over(prisms, neighbours, pi, x, s, own) {
-                        let e = (f(prism, own.0, own.1) - f(&prisms[next], nb, nh)).abs();
-                        if e.is_finite() {
-                            worst = worst.max(e);
-                        }
-                    }
-                }
-            }
-            // Below f32's resolution of heights in [0, 1] the two maps agree for the GPU.
-            if worst < 1e-6 {
-                0.0
-            } else {
-                (2.0 * worst) as f32
-            }
-        })
-        .collect()
+    pi: usize,
+    x: DVec3,
+    s: f64,
+    bh: (DVec2, f64),
+) -> Option<(usize, DVec2, f64)> {
+    hand_over_by_edge(prisms, neighbours, pi, x, s, bh).map(|(_, q, nb, nh)| (q, nb, nh))
 }
+
+pub use super::handover_fit::{prism_handovers, EdgeFit, PrismHandover};
 
 #[cfg(test)]
 mod tests {

@@ -5,6 +5,7 @@ pub mod adjacency;
 pub mod bounds;
 pub mod frame;
 pub mod handover;
+pub mod handover_fit;
 pub mod mapping;
 pub mod refine;
 pub mod tetra;
@@ -81,9 +82,10 @@ pub struct Shell {
     /// smooth mapping hands over a point that its own prism's inversion places beyond that
     /// edge.
     pub prism_neighbours: Vec<[u32; 3]>,
-    /// Per prism: below what |h − D| a sample beyond an edge must be handed over
-    /// (`handover::handover_margins`; empty under the affine mapping).
-    pub handover: Vec<f32>,
+    /// Per prism: the ray cast's hand-over, a fitted correction per edge, and how far its
+    /// own map and that correction err (`handover_fit::prism_handovers`; empty under the
+    /// affine mapping).
+    pub handover: Vec<handover::PrismHandover>,
     /// Per tetrahedron its id, 3 × prism + its place in the prism's split (0..3): its index
     /// before empty tetrahedra were dropped, what the ray cast's vertices carry (the smooth
     /// mapping finds the prism as id / 3, the probe names the tetrahedron by it).
@@ -199,9 +201,9 @@ impl Shell {
         };
         let tetrahedra = tetra::split_prisms(mesh, &vertices);
         // Only the smooth mapping hands points over.
-        let (prism_neighbours, margins) = if options.mapping == Mapping::Smooth {
+        let (prism_neighbours, handovers) = if options.mapping == Mapping::Smooth {
             let neighbours = handover::prism_neighbours(&prisms);
-            let margins = handover::handover_margins(
+            let handovers = handover::prism_handovers(
                 &prisms,
                 &neighbours,
                 &vertices,
@@ -209,7 +211,7 @@ impl Shell {
                 heights,
                 geometric,
             );
-            (neighbours, margins)
+            (neighbours, handovers)
         } else {
             (vec![[handover::NO_NEIGHBOUR; 3]; prisms.len()], Vec::new())
         };
@@ -250,7 +252,7 @@ impl Shell {
             flat,
             bounds,
             prism_neighbours,
-            handover: margins,
+            handover: handovers,
             prisms,
             prism_of,
             tet_id: (0..tetrahedra_len as u32).collect(),

@@ -139,7 +139,11 @@ impl TetraRenderer {
         let mapping = match shell.mapping {
             crate::shell::Mapping::Affine => SampleMapping::Affine,
             crate::shell::Mapping::Smooth => SampleMapping::Smooth {
-                handover: options.handover && shell.handover.iter().any(|&m| m > 0.0),
+                handover: options.handover
+                    && shell
+                        .handover
+                        .iter()
+                        .any(|h| h.edges.iter().any(Option::is_some)),
             },
         };
         Self::check_exact(&resources, first, mapping != SampleMapping::Affine)?;

@@ -32,11 +32,10 @@ pub struct TetraOptions {
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
-    /// Under the smooth mapping: hand a segment that leaves its prism near the surface over
-    /// to the neighbour prism (glsl/include/smooth.glsl, `march_handed_over`). Built into
-    /// the ray cast only where the shell has a point that needs it (`Shell::handover`).
-    /// Default on a GPU; off on a CPU device (lavapipe), which runs the code masked in every
-    /// fragment whether a fragment takes it or not.
+    /// Under the smooth mapping: map the samples that a prism's own map places beyond its
+    /// edges through the neighbour's fitted correction (`shell::handover_fit`,
+    /// glsl/include/smooth.glsl `handed_over`). Built into the ray cast only where some edge
+    /// of the shell needs it (`Shell::handover`). Default on.
     pub handover: bool,
 }
 
@@ -65,7 +64,7 @@ impl TetraOptions {
             method: Method::Tetra,
             baseline: BaselineSettings::default(),
             cluster_inflate: 0.0,
-            handover: device.info.device_type != "cpu",
+            handover: true,
         }
     }
 }

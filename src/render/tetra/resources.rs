@@ -11,10 +11,10 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
-use crate::layout::{PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
+use crate::layout::{HandoverEdge, PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
-use crate::shell::handover::NO_NEIGHBOUR;
+use crate::shell::handover::PrismHandover;
 use crate::shell::{tetra, Prism, Shell};
 use glam::Vec3;
 
@@ -54,18 +54,9 @@ pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> 
     d
 }
 
-/// The smooth mapping's table entry of one prism with neighbours `next` and hand-over
-/// margin `handover` (see [`PrismData`]).
-pub fn prism_data(p: &Prism, next: [u32; 3], handover: f32, geometric_scale: f32) -> PrismData {
+/// The smooth mapping's table entry of one prism (see [`PrismData`]).
+pub fn prism_data(p: &Prism, geometric_scale: f32) -> PrismData {
     let v4 = |v: Vec3, w: f32| [v.x, v.y, v.z, w];
-    // A prism index as the table stores it: f32 holds integers exactly below 2^24.
-    let index = |k: u32| {
-        if k == NO_NEIGHBOUR || k >= 1 << 24 {
-            -1.0
-        } else {
-            k as f32
-        }
-    };
     let (uv0, uv1) = (p.uv[0] - p.uv[2], p.uv[1] - p.uv[2]);
     let det = uv0.x * uv1.y - uv0.y * uv1.x;
     let inv = if det != 0.0 {
@@ -75,15 +66,31 @@ pub fn prism_data(p: &Prism, next: [u32; 3], handover: f32, geometric_scale: f32
     };
     PrismData {
         p2: v4(p.p[2], geometric_scale),
-        e0: v4(p.p[0] - p.p[2], index(next[0])),
-        e1: v4(p.p[1] - p.p[2], index(next[1])),
+        e0: v4(p.p[0] - p.p[2], 0.0),
+        e1: v4(p.p[1] - p.p[2], 0.0),
         n2: v4(p.n[2], if p.is_flat() { 1.0 } else { 0.0 }),
-        f0: v4(p.n[0] - p.n[2], index(next[2])),
-        f1: v4(p.n[1] - p.n[2], handover),
+        f0: v4(p.n[0] - p.n[2], 0.0),
+        f1: v4(p.n[1] - p.n[2], 0.0),
         uv: [p.uv[2].x, p.uv[2].y, uv0.x, uv0.y],
         uv_e1: [uv1.x, uv1.y, 0.0, 0.0],
         uv_inv: inv,
     }
+}
+
+/// The hand-over table's three records of one prism (see [`HandoverEdge`]).
+pub fn handover_edges(h: &PrismHandover) -> [HandoverEdge; 3] {
+    h.edges.map(|fit| {
+        let Some(fit) = fit else {
+            return HandoverEdge::default();
+        };
+        let v4 = |g: glam::DVec3, w: f64| [g.x as f32, g.y as f32, g.z as f32, w as f32];
+        HandoverEdge {
+            g0: v4(fit.g[0], fit.seam.x),
+            g1: v4(fit.g[1], fit.seam.y),
+            g2: v4(fit.g[2], fit.seam_slope.x),
+            g3: v4(fit.g[3], fit.seam_slope.y),
+        }
+    })
 }
 
 pub struct TetraResources {
@@ -101,6 +108,7 @@ pub struct TetraResources {
     pub color: Texture,
     _tet_table: Buffer,
     _prism_table: Buffer,
+    _handover_table: Buffer,
     instrument_placeholder: Buffer,
 }
 
@@ -205,16 +213,23 @@ impl TetraResources {
         let mut prisms: Vec<PrismData> = shell
             .prisms
             .iter()
-            .zip(&shell.prism_neighbours)
-            .enumerate()
-            .map(|(k, (p, &next))| {
-                let margin = shell.handover.get(k).copied().unwrap_or(0.0);
-                prism_data(p, next, margin, shell.geometric_scale)
-            })
+            .map(|p| prism_data(p, shell.geometric_scale))
             .collect();
         if prisms.is_empty() {
             prisms.push(PrismData::default()); // a shell from parts: never read (affine)
         }
+        // Under the affine mapping (no hand-over built) one zero record stands in.
+        let mut handover: Vec<HandoverEdge> =
+            shell.handover.iter().flat_map(handover_edges).collect();
+        if handover.is_empty() {
+            handover.push(HandoverEdge::default());
+        }
+        let handover_table = Buffer::with_data(
+            device,
+            bytemuck::cast_slice(&handover),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "hand-over table",
+        )?;
         let prism_table = Buffer::with_data(
             device,
             bytemuck::cast_slice(&prisms),
@@ -248,6 +263,12 @@ impl TetraResources {
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
         sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
         sets.write_buffer(1, 2, vk::DescriptorType::STORAGE_BUFFER, prism_table.raw());
+        sets.write_buffer(
+            1,
+            5,
+            vk::DescriptorType::STORAGE_BUFFER,
+            handover_table.raw(),
+        );
         // The instruments' binding is statically used by every specialisation: a small
         // placeholder until an instrument is set (never written: INSTRUMENT 0).
         let instrument_placeholder = Buffer::new(
@@ -283,6 +304,7 @@ impl TetraResources {
             color,
             _tet_table: tet_table,
             _prism_table: prism_table,
+            _handover_table: handover_table,
             instrument_placeholder,
         })
     }
