@@ -84,7 +84,7 @@ EdgeHandover edge_handover(PrismData P, uint prism, int k) {
 // so between the two a point lies in P's tetrahedra and on the neighbour Q's shell. A point
 // p = (u, v, h) that P's own map places beyond the edge (ε = −w_k > 0) has Q's (u, v, h)
 // p + Δ, Δ = ε·G(w, h) + S(w) by the fitted correction (src/shell/handover_fit.rs; on the
-// torus preset it errs by at most 3.8e-4 in h − D where P's own map errs by 1.7e-2).
+// torus preset it errs by at most 4.3e-4 in h − D where P's own map errs by 1.7e-2).
 // G = g0 + w g1 + h (g2 + w g3); S = seam + w·slope.
 void handover_terms(EdgeHandover e, vec3 p, out vec3 g, out vec2 seam) {
     float w = dot(e.w.xy, p.xy) + e.w.z;

@@ -250,7 +250,7 @@ fn markdown(
     let handover = match spec.handover {
         Some(true) => "on",
         Some(false) => "off",
-        None => "the device's default (off on a CPU device)",
+        None => "on (the default)",
     };
     out!(
         s,

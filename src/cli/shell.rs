@@ -20,6 +20,23 @@ pub fn run(args: &SceneArgs) -> Result<()> {
         st.mean_thickness,
         st.build_ms
     );
+    if !shell.handover.is_empty() {
+        // What mapping the points beyond an edge by the prism's own map would err, and what
+        // the ray cast's fitted hand-over errs instead (f = h − D, height units).
+        let max = |f: fn(&crate::shell::handover::PrismHandover) -> f32| {
+            shell.handover.iter().map(f).fold(0.0, f32::max)
+        };
+        let fitted: usize = shell
+            .handover
+            .iter()
+            .map(|h| h.edges.iter().flatten().count())
+            .sum();
+        println!(
+            "  smooth mapping hand-over: {fitted} edges fitted; beyond an edge the prism's own map errs by up to {:.2e} in h − D, the fit by {:.2e}",
+            max(|h| h.margin),
+            max(|h| h.residual)
+        );
+    }
     if scene.mesh_fixes.degenerate_triangles_dropped > 0 {
         println!(
             "  dropped {} degenerate triangles",

@@ -12,10 +12,11 @@
 //! exact hand-over (Newton in Q, f64) over the region the prism's tetrahedra reach beyond
 //! the edge. On the GPU that is a few multiply-adds per sample instead of a Newton solve in
 //! the neighbour (which on llvmpipe every fragment pays, masked, whether it needs it or not).
-//! Fit sizes measured on the torus preset (max |Δf| over its 49,272 handed-over face
-//! points; uncorrected 1.7e-2): ε alone 3.0e-3, ε·(1, w, h, ε) 9.8e-4, ε·(1, w, h, w·h)
-//! 3.8e-4, nine terms to second order 1.1e-4. The bilinear one is kept: four vectors, one
-//! std430 record of four vec4 with the seam in their w.
+//! Bases compared on the torus preset (max |Δf| over its 49,272 handed-over face points, a
+//! probe whose grid padding differed slightly from fit_edge's; uncorrected 1.7e-2): ε alone
+//! 3.0e-3, ε·(1, w, h, ε) 9.8e-4, ε·(1, w, h, w·h) 3.8e-4, nine terms to second order
+//! 1.1e-4. The bilinear one is kept: four vectors, one std430 record of four vec4 with the
+//! seam in their w (as built here: 4.3e-4, `tetradisp shell --mapping smooth`).
 
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -295,7 +296,7 @@ mod tests {
     /// On the torus preset (a coarse mesh, thick shell) the prism's own map errs by more
     /// than 1e-2 in f = h − D beyond its edges; corrected it must err by at most 1e-3: an
     /// error δ in f moves a hit along the normal by δ·s, and 1e-3·s is the goal for
-    /// the mean depth error, which the correction must not eat on its own. Measured: 3.8e-4.
+    /// the mean depth error, which the correction must not eat on its own. Measured: 4.3e-4.
     #[test]
     fn the_fitted_handover_is_within_the_depth_goal_where_the_own_map_is_not() {
         let shell = smooth_shell("torus");

@@ -44,9 +44,8 @@ impl TetraOptions {
     /// device-local and host-visible (lavapipe, integrated GPUs: the copy buys nothing),
     /// a staged copy elsewhere; front-to-back order everywhere (with the nearest-hit
     /// early-out it pays also where early depth rejection is off); the smooth mapping's
-    /// hand-over where a branch that no lane takes is skipped (not on a CPU device: measured on
-    /// llvmpipe, compiling it in cost 25–60 % of the smooth frame on the earth and torus
-    /// presets while changing 0 and 16 pixels of 500² and 320²).
+    /// hand-over everywhere (its fitted correction costs a few multiply-adds per sample:
+    /// measured on llvmpipe, 1.06–1.21× the smooth frame without it on the torus preset).
     pub fn for_device(device: &Device) -> Self {
         Self {
             upload: if device.info.unified_memory {
