@@ -66,35 +66,24 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             "decompose.comp: every {name} member is declared"
         );
     }
-    // The projected tetrahedra read the prism table in the vertex stage (tetra.vert), the
-    // near-plane path and the traversal per fragment.
+    // The projected tetrahedra read the prism table and the hand-over's records in the vertex
+    // stage (tetra.vert), the near-plane path and the traversal per fragment.
     for (shader, spirv) in [
         ("tetra.vert", TETRA_VERT),
         ("tetra_near.frag", TETRA_NEAR_FRAG),
         ("traverse.frag", TRAVERSE_FRAG),
     ] {
-        let n = check_struct(spirv, "PrismData", PRISM_DATA_MEMBERS)
-            .unwrap_or_else(|e| panic!("{shader}: {e}"));
-        assert_eq!(
-            n,
-            PRISM_DATA_MEMBERS.len(),
-            "{shader}: every PrismData member is declared"
-        );
-    }
-    // Every ray cast of the smooth mapping hands samples over (glsl/include/smooth.glsl); the
-    // projected tetrahedra read the records in their vertex stage.
-    for (shader, spirv) in [
-        ("tetra.vert", TETRA_VERT),
-        ("tetra_near.frag", TETRA_NEAR_FRAG),
-        ("traverse.frag", TRAVERSE_FRAG),
-    ] {
-        let n = check_struct(spirv, "HandoverEdge", HANDOVER_EDGE_MEMBERS)
-            .unwrap_or_else(|e| panic!("{shader}: {e}"));
-        assert_eq!(
-            n,
-            HANDOVER_EDGE_MEMBERS.len(),
-            "{shader}: every HandoverEdge member is declared"
-        );
+        for (name, members) in [
+            ("PrismData", PRISM_DATA_MEMBERS),
+            ("HandoverEdge", HANDOVER_EDGE_MEMBERS),
+        ] {
+            let n = check_struct(spirv, name, members).unwrap_or_else(|e| panic!("{shader}: {e}"));
+            assert_eq!(
+                n,
+                members.len(),
+                "{shader}: every {name} member is declared"
+            );
+        }
     }
 }
 

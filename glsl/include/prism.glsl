@@ -50,11 +50,6 @@ vec3 affine_bh(PrismData P, vec3 tex) {
     return vec3(dot(P.uv_inv.xy, r), dot(P.uv_inv.zw, r), tex.z);
 }
 
-// uv at barycentrics b.
-vec2 prism_uv(PrismData P, vec2 b) {
-    return P.uv.xy + b.x * P.uv.zw + b.y * P.uv_e1.xy;
-}
-
 // Corner c's barycentric weight as an affine form of uv: w_c = dot(L.xy, uv) + L.z.
 vec3 weight_form(PrismData P, int c) {
     vec2 g = c == 0 ? P.uv_inv.xy : (c == 1 ? P.uv_inv.zw : -(P.uv_inv.xy + P.uv_inv.zw));

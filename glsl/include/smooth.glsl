@@ -48,14 +48,6 @@ vec3 weights(vec3 bh) {
     return vec3(bh.x, bh.y, 1.0 - bh.x - bh.y);
 }
 
-// One edge's hand-over as the march applies it: the edge's correction and, as affine forms
-// of uv (weight_form), ε = −w_k and w = w_{k+1}.
-struct EdgeHandover {
-    HandoverEdge fit;
-    vec3 eps;
-    vec3 w;
-};
-
 // The record of edge k of the prism: from the flat inputs HANDOVER_INPUTS where the
 // including shader has them (tetra.frag: its vertex stage read the prism's three records,
 // as it reads the prism's own), else from the table (on llvmpipe a gather per lane; read per
@@ -74,21 +66,16 @@ HandoverEdge handover_edge(uint prism, int k) {
 #endif
 }
 
-EdgeHandover edge_handover(PrismData P, uint prism, int k) {
-    return EdgeHandover(handover_edge(prism, k), -weight_form(P, k),
-                        weight_form(P, k == 2 ? 0 : k + 1));
-}
-
 // The hand-over (Prism::cross_over on the CPU). Two prisms' smooth shells meet in the ruled
 // surface over their shared edge, but their tetrahedra meet in its flat two-triangle split,
 // so between the two a point lies in P's tetrahedra and on the neighbour Q's shell. A point
 // p = (u, v, h) that P's own map places beyond the edge (ε = −w_k > 0) has Q's (u, v, h)
 // p + Δ, Δ = ε·G(w, h) + S(w) by the fitted correction (src/shell/handover_fit.rs; on the
 // torus preset it errs by at most 4.3e-4 in h − D where P's own map errs by 1.7e-2).
-// G = g0 + w g1 + h (g2 + w g3); S = seam + w·slope.
-void handover_terms(EdgeHandover e, vec3 p, out vec3 g, out vec2 seam) {
-    float w = dot(e.w.xy, p.xy) + e.w.z;
-    HandoverEdge f = e.fit;
+// G = g0 + w g1 + h (g2 + w g3); S = seam + w·slope; w = w_{k+1} as an affine form of uv
+// (weight_form).
+void handover_terms(HandoverEdge f, vec3 w_form, vec3 p, out vec3 g, out vec2 seam) {
+    float w = dot(w_form.xy, p.xy) + w_form.z;
     g = f.g0.xyz + w * f.g1.xyz + p.z * (f.g2.xyz + w * f.g3.xyz);
     seam = vec2(f.g0.w, f.g1.w) + w * vec2(f.g2.w, f.g3.w);
 }
@@ -108,11 +95,14 @@ struct SegmentHandover {
     vec2 seam_end;
 };
 
-SegmentHandover segment_handover(EdgeHandover e, vec3 p_start, vec3 p_end) {
+// Across edge k of the prism, for the segment from p_start to p_end.
+SegmentHandover segment_handover(PrismData P, uint prism, int k, vec3 p_start, vec3 p_end) {
+    HandoverEdge f = handover_edge(prism, k);
+    vec3 w_form = weight_form(P, k == 2 ? 0 : k + 1);
     SegmentHandover h;
-    h.eps = e.eps;
-    handover_terms(e, p_start, h.g_start, h.seam_start);
-    handover_terms(e, p_end, h.g_end, h.seam_end);
+    h.eps = -weight_form(P, k);
+    handover_terms(f, w_form, p_start, h.g_start, h.seam_start);
+    handover_terms(f, w_form, p_end, h.g_end, h.seam_end);
     return h;
 }
 
@@ -200,7 +190,7 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
                           min(weights(mix(af, ab, 2.0 * THIRD) + y2), weights(ab + y3)));
         float outside = min(lowest.x, min(lowest.y, lowest.z));
         int k = lowest.x == outside ? 0 : (lowest.y == outside ? 1 : 2);
-        handover = segment_handover(edge_handover(P, prism, k), a, b + c1 + c2 + c3);
+        handover = segment_handover(P, prism, k, a, b + c1 + c2 + c3);
         p0 = handed_over(handover, p0, 0.0);
     }
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
