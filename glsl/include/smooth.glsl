@@ -213,14 +213,20 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
         instrument_sample(t, dd);
         if (dd <= 0.0) {
             t_hit = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
-            hit_tex = mix(a, b, t_hit) + t_hit * (c1 + t_hit * (c2 + t_hit * c3));
-            if (SMOOTH_HANDOVER) {
-                hit_tex = handed_over(handover, hit_tex, t_hit);
-            }
             break;
         }
         t_prev = t;
         d_prev = dd;
+    }
+    // The hit's (u, v, h) after the loop, not in its hit branch: llvmpipe runs an if's body
+    // at every sample, masked, whether a lane takes it or not. Moved here, the torus preset's
+    // frame went from 1.70× to 1.58× the affine one at N = 16 and from 1.48× to 1.33× at
+    // N = 32 (one interleaved run, four rounds), with bit-identical images.
+    if (!entry) {
+        hit_tex = mix(a, b, t_hit) + t_hit * (c1 + t_hit * (c2 + t_hit * c3));
+        if (SMOOTH_HANDOVER) {
+            hit_tex = handed_over(handover, hit_tex, t_hit);
+        }
     }
     return t_hit;
 }
