@@ -38,6 +38,12 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
     // at the shared face (the projected tetrahedra interpolate there instead).
     vec3 carried = vec3(0.0);
     bool have_carried = false;
+    // The hit, shaded after the loop: llvmpipe would run the shading (the tetrahedron's
+    // frame rows, the G-buffer writes) at every step, masked, were it in the hit branch.
+    float hit_t = -1.0;
+    float hit_z = 0.0;
+    vec3 hit_tex = vec3(0.0);
+    uint hit_ti = 0u;
     for (int step = 0; step < MAX_WALK; ++step) {
         // Only the planes and the texture map per step; the shading frame at the hit.
         float z_out = 3.0e38;
@@ -98,16 +104,11 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
                 tex = mix(tf, tb, t);
             }
             if (t >= 0.0) {
-                float z = mix(z_in, z_out, t);
-                vec3 x = eye + z * d;
-                TetData td = tets[ti];
-                vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
-                vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
-                vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
-                vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
-                instrument_end(PROBE_HIT, t, depth_from_view_z(z));
-                write_hit(tex, z, gu, gv, td.grad_u[0].w);
-                return true;
+                hit_z = mix(z_in, z_out, t);
+                hit_t = t;
+                hit_tex = tex;
+                hit_ti = ti;
+                break;
             }
             carried = tb;
             have_carried = true;
@@ -123,7 +124,18 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         z_in = z_out;
         first = false;
     }
-    return false;
+    if (hit_t < 0.0) {
+        return false;
+    }
+    vec3 x = eye + hit_z * d;
+    TetData td = tets[hit_ti];
+    vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
+    vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
+    vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
+    vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
+    instrument_end(PROBE_HIT, hit_t, depth_from_view_z(hit_z));
+    write_hit(hit_tex, hit_z, gu, gv, td.grad_u[0].w);
+    return true;
 }
 
 // Where the boundary folds, the ray that left through a boundary face at z enters again at
