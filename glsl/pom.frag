@@ -39,6 +39,12 @@ void main() {
     float f_prev = t0.z - height_at(t0.xy);
     float t_hit = -1.0;
     float t_prev = 0.0;
+    // The bracketing step's ends and differences; refined after the loop, not in its hit
+    // branch, which llvmpipe runs (masked, the bisection's texture samples included) at
+    // every step whether a lane takes it or not.
+    bool bracketed = false;
+    float t_next = 0.0;
+    float f_next = 0.0;
     if (f_prev <= 0.0) {
         t_hit = 0.0;
     } else {
@@ -47,25 +53,30 @@ void main() {
             vec3 p = mix(t0, t1, t);
             float f = p.z - height_at(p.xy);
             if (f <= 0.0) {
-                if (push.pom_refine == 0) {
-                    t_hit = t_prev + (t - t_prev) * f_prev / (f_prev - f);
-                } else {
-                    float lo = t_prev, hi = t;
-                    for (int k = 0; k < push.pom_refine; ++k) {
-                        float mid = 0.5 * (lo + hi);
-                        vec3 q = mix(t0, t1, mid);
-                        if (q.z - height_at(q.xy) <= 0.0) {
-                            hi = mid;
-                        } else {
-                            lo = mid;
-                        }
-                    }
-                    t_hit = 0.5 * (lo + hi);
-                }
+                bracketed = true;
+                t_next = t;
+                f_next = f;
                 break;
             }
             t_prev = t;
             f_prev = f;
+        }
+    }
+    if (bracketed) {
+        if (push.pom_refine == 0) {
+            t_hit = t_prev + (t_next - t_prev) * f_prev / (f_prev - f_next);
+        } else {
+            float lo = t_prev, hi = t_next;
+            for (int k = 0; k < push.pom_refine; ++k) {
+                float mid = 0.5 * (lo + hi);
+                vec3 q = mix(t0, t1, mid);
+                if (q.z - height_at(q.xy) <= 0.0) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            t_hit = 0.5 * (lo + hi);
         }
     }
     // D ≥ h_bottom everywhere (tight bounds), so the last step always brackets a hit; a miss
