@@ -329,10 +329,11 @@ fn layer_flips(a: &[f32], b: &[f32], limit: f32) -> usize {
 /// N = 32, both its projected tetrahedra (the records passed from the vertex stage) and its
 /// traversal (read from the table per fragment), must then draw the surface that the
 /// tessellated smooth reference draws: no pixel hit by both may lie more than half the
-/// shell's scale s away from it in depth. That limit is not a precision bound but a topological one: the tessellation
-/// errs by at most s/8 along the normal (module doc of reference::smooth) and the GPU by a
-/// sample interval, while a pixel past s/2 has met a different part of the surface (a bump
-/// of the relief present in one image and missing in the other). Negative control: without
+/// shell's scale s away from it in depth. That limit is not a precision bound but a
+/// topological one: the tessellation errs by at most s/8 along the normal (module doc of
+/// reference::smooth) and the GPU by a sample interval, while a pixel past s/2 has met a
+/// different part of the surface (a bump of the relief present in one image and missing in
+/// the other). Negative control: without
 /// the hand-over (the renderer's `TetraOptions::handover` off; the CPU's shell stripped of its
 /// neighbours) all three miss bumps there.
 #[test]

@@ -23,7 +23,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     if !shell.handover.is_empty() {
         // What mapping the points beyond an edge by the prism's own map would err, and what
         // the ray cast's fitted hand-over errs instead (f = h − D, height units).
-        let max = |f: fn(&crate::shell::handover::PrismHandover) -> f32| {
+        let max = |f: fn(&crate::shell::handover_fit::PrismHandover) -> f32| {
             shell.handover.iter().map(f).fold(0.0, f32::max)
         };
         let fitted: usize = shell

@@ -356,6 +356,12 @@ const fn binding(binding: u32, ty: vk::DescriptorType, stages: vk::ShaderStageFl
     }
 }
 
+/// The tables the projected tetrahedra read per vertex (tetra.vert) and the other ray casts
+/// per fragment. (`|` on flags is not const.)
+const VERTEX_AND_FRAGMENT: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::VERTEX.as_raw(),
+);
+
 /// Set 0 of every pipeline: the frame's uniforms.
 pub const FRAME_SET: &[SetBinding] = &[binding(
     0,
@@ -412,9 +418,7 @@ pub const RAYCAST_SET: &[SetBinding] = &[
         2,
         vk::DescriptorType::STORAGE_BUFFER,
         // The projected tetrahedra's vertex stage reads the prism once per vertex.
-        vk::ShaderStageFlags::from_raw(
-            vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::VERTEX.as_raw(),
-        ),
+        VERTEX_AND_FRAGMENT,
     ),
     binding(
         3,
@@ -430,9 +434,7 @@ pub const RAYCAST_SET: &[SetBinding] = &[
         5,
         vk::DescriptorType::STORAGE_BUFFER,
         // Read like the prism table (binding 2).
-        vk::ShaderStageFlags::from_raw(
-            vk::ShaderStageFlags::FRAGMENT.as_raw() | vk::ShaderStageFlags::VERTEX.as_raw(),
-        ),
+        VERTEX_AND_FRAGMENT,
     ),
 ];
 /// Set 2 of the resolve pass: the G-buffer.

@@ -130,8 +130,6 @@ pub fn hand_over(
     hand_over_by_edge(prisms, neighbours, pi, x, s, bh).map(|(_, q, nb, nh)| (q, nb, nh))
 }
 
-pub use super::handover_fit::{prism_handovers, EdgeFit, PrismHandover};
-
 #[cfg(test)]
 mod tests {
     use super::*;

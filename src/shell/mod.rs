@@ -85,7 +85,7 @@ pub struct Shell {
     /// Per prism: the ray cast's hand-over, a fitted correction per edge, and how far its
     /// own map and that correction err (`handover_fit::prism_handovers`; empty under the
     /// affine mapping).
-    pub handover: Vec<handover::PrismHandover>,
+    pub handover: Vec<handover_fit::PrismHandover>,
     /// Per tetrahedron its id, 3 × prism + its place in the prism's split (0..3): its index
     /// before empty tetrahedra were dropped, what the ray cast's vertices carry (the smooth
     /// mapping finds the prism as id / 3, the probe names the tetrahedron by it).
@@ -203,7 +203,7 @@ impl Shell {
         // Only the smooth mapping hands points over.
         let (prism_neighbours, handovers) = if options.mapping == Mapping::Smooth {
             let neighbours = handover::prism_neighbours(&prisms);
-            let handovers = handover::prism_handovers(
+            let handovers = handover_fit::prism_handovers(
                 &prisms,
                 &neighbours,
                 &vertices,

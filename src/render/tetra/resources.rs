@@ -14,7 +14,7 @@ use crate::gpu::{Device, GpuError};
 use crate::layout::{HandoverEdge, PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
-use crate::shell::handover::PrismHandover;
+use crate::shell::handover_fit::PrismHandover;
 use crate::shell::{tetra, Prism, Shell};
 use glam::Vec3;
 
