@@ -20,6 +20,7 @@ fn main() {
     println!("cargo:rerun-if-changed=glsl");
     println!("cargo:rerun-if-changed=glsl/include");
     println!("cargo:rerun-if-changed=src/build_support/shader_compile.rs");
+    println!("cargo:rerun-if-changed=src/layout/spec_table.rs");
 
     let mut sources: Vec<PathBuf> = std::fs::read_dir(&glsl)
         .expect("glsl/ folder")

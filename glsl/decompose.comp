@@ -1,12 +1,13 @@
 #version 460
-// The projected-tetrahedra decomposition on the GPU (--decompose gpu): the same predicate,
+// The projected-tetrahedra decomposition on the GPU (--mode tetra-gpu): the same predicate,
 // degenerate cases and front/back attributes as src/pt/classify.rs, operation for operation
 // (`precise` forbids contractions into FMAs, f64 where the CPU uses f64), so the triangles
 // are the CPU's bit for bit; only their order differs (slots are taken with atomics).
-// PASS 0 projects the shell's vertices, PASS 1 classifies and emits one tetrahedron per
-// invocation. Mirrored in Rust by `render::tetra::gpu_decompose`.
+// DECOMPOSE_PASS 0 projects the shell's vertices, DECOMPOSE_PASS 1 classifies and emits one
+// tetrahedron per invocation. Mirrored in Rust by `render::method::tetra_gpu`.
 layout(local_size_x = 64) in;
-layout(constant_id = 0) const int PASS = 0;
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
+layout(constant_id = SPEC_DECOMPOSE_PASS) const int DECOMPOSE_PASS = 0;
 
 struct ShellVertex {
     vec4 position;     // xyz, 1
@@ -37,7 +38,7 @@ layout(push_constant) uniform Push {
     mat4 view_proj;
     float near;
     float far;
-    uint count;   // vertices (PASS 0) or tetrahedra (PASS 1)
+    uint count;   // vertices (DECOMPOSE_PASS 0) or tetrahedra (DECOMPOSE_PASS 1)
     uint pad;
 } pc;
 
@@ -304,7 +305,7 @@ void classify_and_emit() {
 }
 
 void main() {
-    if (PASS == 0) {
+    if (DECOMPOSE_PASS == 0) {
         project();
     } else {
         classify_and_emit();

@@ -28,7 +28,7 @@ void main() {
     vec3 dtex = vec3(dot(d, v_grad_u), dot(d, v_grad_v), dot(d, n) / frame.displacement.x);
     // Only rays going down through the shell (the top seen from above).
     if (!(dtex.z < 0.0)) {
-        terminateInvocation;
+        END_FRAGMENT();
     }
     float dz = (v_h_bottom - v_tex_top.z) / dtex.z;
     vec3 t0 = v_tex_top;
@@ -82,7 +82,7 @@ void main() {
     // D ≥ h_bottom everywhere (tight bounds), so the last step always brackets a hit; a miss
     // is only a degenerate frame.
     if (t_hit < 0.0) {
-        terminateInvocation;
+        END_FRAGMENT();
     }
     vec3 tex = mix(t0, t1, t_hit);
     gl_FragDepth = depth_from_view_z(z0 + t_hit * dz);

@@ -36,13 +36,13 @@ float exit_distance(vec3 o, vec3 dir) {
 void main() {
     float lambda = exit_distance(v_local, v_view_l);
     if (!(lambda < 1e29)) {
-        terminateInvocation;
+        END_FRAGMENT();
     }
     vec3 tf = v_tex;
     vec3 tb = v_tex + lambda * v_view_t;
     float t = march(tf, tb);
     if (t < 0.0) {
-        terminateInvocation;
+        END_FRAGMENT();
     }
     // The world hit, along the same interpolated direction the local ones were built from:
     // the entry's view depth plus the segment's depth along it.

@@ -5,12 +5,13 @@
 #include "frame.glsl"
 #include "shading.glsl"
 
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
 // Whether the scene has a colour texture: a specialisation constant, not a uniform branch.
 // Besides removing the sampling where no texture exists, it avoids a lavapipe (Mesa 22.3)
 // leak: a fragment shader that samples a texture inside a branch on a uniform value loses
 // ~1 MB of host memory per frame (measured: RSS over 1000 frames grows with the branch,
 // stays flat without it; README, "lavapipe notes").
-layout(constant_id = 0) const bool COLOR_TEXTURE = false;
+layout(constant_id = SPEC_COLOR_TEXTURE) const bool COLOR_TEXTURE = false;
 
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 2, binding = 0) uniform usampler2D g_buffer;

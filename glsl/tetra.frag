@@ -2,7 +2,10 @@
 // Misses terminate instead of demoting to helpers: nothing after the march needs
 // derivatives, and terminated lanes skip the normal and G-buffer work helpers would do.
 #extension GL_EXT_terminate_invocation : require
-// The hand-over's records, read by the vertex stage (tetra.vert; smooth.glsl, handover_edge).
+// The prism's row and its hand-over's records, read by the vertex stage (tetra.vert;
+// smooth.glsl, prism_data and handover_edge).
+layout(location = 7) flat in vec4 v_prism[9];
+#define PRISM_INPUTS v_prism
 layout(location = 16) flat in vec4 v_handover[12];
 #define HANDOVER_INPUTS v_handover
 #include "raycast.glsl"
@@ -14,7 +17,6 @@ layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
 layout(location = 6) flat in uint v_tetrahedron;
-layout(location = 7) flat in vec4 v_prism[9];  // the smooth mapping's (tetra.vert)
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
@@ -33,18 +35,7 @@ void main() {
     // Where the map is flat over the tetrahedron the surface is the plane h = v_flat (the
     // shell sets it only where the smooth map is the affine one, i.e. over flat prisms).
     vec3 tex;
-    float t;
-    if (v_flat >= 0.0) {
-        t = march_plane(tf, tb, v_flat);
-        tex = mix(tf, tb, t);
-    } else if (MAPPING_SMOOTH) {
-        PrismData P = PrismData(v_prism[0], v_prism[1], v_prism[2], v_prism[3], v_prism[4],
-                                v_prism[5], v_prism[6], v_prism[7], v_prism[8]);
-        t = march_smooth_with(P, v_tetrahedron / 3u, tf, tb, zf, zb, tex);
-    } else {
-        t = march(tf, tb);
-        tex = mix(tf, tb, t);
-    }
+    float t = march_tet(tf, tb, v_flat, zf, zb, v_tetrahedron / 3u, tex);
     if (t < 0.0) {
         instrument_end(0u, -1.0, 0.0);
         END_FRAGMENT();

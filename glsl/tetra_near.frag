@@ -17,8 +17,8 @@ void main() {
     float z_in = frame.depth_params.x;
     float z_out = 3.0e38;
     for (int i = 0; i < 4; ++i) {
-        float den = dot(td.planes[i].xyz, d);
-        float num = td.planes[i].w - dot(td.planes[i].xyz, eye);
+        float den, num;
+        ray_plane(td.planes[i], eye, d, den, num);
         if (den < 0.0) {
             z_in = max(z_in, num / den);
         } else if (den > 0.0) {
@@ -34,21 +34,15 @@ void main() {
     }
     vec3 xf = eye + z_in * d;
     vec3 xb = eye + z_out * d;
-    vec3 tf = vec3(dot(td.tex_rows[0], vec4(xf, 1.0)), dot(td.tex_rows[1], vec4(xf, 1.0)), dot(td.tex_rows[2], vec4(xf, 1.0)));
-    vec3 tb = vec3(dot(td.tex_rows[0], vec4(xb, 1.0)), dot(td.tex_rows[1], vec4(xb, 1.0)), dot(td.tex_rows[2], vec4(xb, 1.0)));
+    vec3 tf = tet_tex(td, xf);
+    vec3 tb = tet_tex(td, xb);
     instrument_begin(td.meta.y, path, vec4(tf, z_in), vec4(tb, z_out));
     if (behind_nearest_hit(depth_from_view_z(z_in))) {
         instrument_end(PROBE_EARLY_OUT, -1.0, 0.0);
         END_FRAGMENT();
     }
     vec3 tex;
-    float t;
-    if (MAPPING_SMOOTH) {
-        t = march_smooth(tf, tb, z_in, z_out, td.meta.x, tex);
-    } else {
-        t = march(tf, tb);
-        tex = mix(tf, tb, t);
-    }
+    float t = march_mapped(tf, tb, z_in, z_out, td.meta.x, tex);
     if (t < 0.0) {
         instrument_end(0u, -1.0, 0.0);
         END_FRAGMENT();
@@ -56,9 +50,8 @@ void main() {
     float z = mix(z_in, z_out, t);
     instrument_end(PROBE_HIT, t, depth_from_view_z(z));
     vec3 x = eye + z * d;
-    vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
-    vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
-    vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
-    vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
-    write_hit(tex, z, gu, gv, td.grad_u[0].w);
+    vec3 gu, gv;
+    float sgn;
+    tet_frame(td, x, gu, gv, sgn);
+    write_hit(tex, z, gu, gv, sgn);
 }

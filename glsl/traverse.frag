@@ -53,9 +53,8 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         // back lets the previous one choose its other face at the same edge.
         float z_back = 3.0e38;
         for (int i = 0; i < 4; ++i) {
-            vec4 plane = tets[ti].planes[i];
-            float den = dot(plane.xyz, d);
-            float num = plane.w - dot(plane.xyz, eye);
+            float den, num;
+            ray_plane(tets[ti].planes[i], eye, d, den, num);
             if (den < 0.0) {
                 if (first) {
                     z_in = max(z_in, num / den);
@@ -82,7 +81,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             vec4 r0 = tets[ti].tex_rows[0], r1 = tets[ti].tex_rows[1], r2 = tets[ti].tex_rows[2];
             uvec4 meta = tets[ti].meta;
             vec3 xf = eye + z_in * d;
-            vec3 tf = vec3(dot(r0, vec4(xf, 1.0)), dot(r1, vec4(xf, 1.0)), dot(r2, vec4(xf, 1.0)));
+            vec3 tf = apply_rows(r0, r1, r2, xf);
             // The carried point where this tetrahedron's map agrees with the previous one's
             // (always but across a repeating map's seam, where u jumps by a whole period).
             if (have_carried && all(lessThan(abs(carried - tf), vec3(0.25)))) {
@@ -93,16 +92,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             vec3 tb = tf + (z_out - z_in) * dtex;
             float flat_d = uintBitsToFloat(meta.z);
             vec3 tex;
-            float t;
-            if (flat_d >= 0.0) {
-                t = march_plane(tf, tb, flat_d);
-                tex = mix(tf, tb, t);
-            } else if (MAPPING_SMOOTH) {
-                t = march_smooth(tf, tb, z_in, z_out, meta.x, tex);
-            } else {
-                t = march(tf, tb);
-                tex = mix(tf, tb, t);
-            }
+            float t = march_tet(tf, tb, flat_d, z_in, z_out, meta.x, tex);
             if (t >= 0.0) {
                 hit_z = mix(z_in, z_out, t);
                 hit_t = t;
@@ -129,12 +119,11 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
     }
     vec3 x = eye + hit_z * d;
     TetData td = tets[hit_ti];
-    vec3 b = vec3(dot(td.bary_rows[0], vec4(x, 1.0)), dot(td.bary_rows[1], vec4(x, 1.0)), dot(td.bary_rows[2], vec4(x, 1.0)));
-    vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
-    vec3 gu = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
-    vec3 gv = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
+    vec3 gu, gv;
+    float sgn;
+    tet_frame(td, x, gu, gv, sgn);
     instrument_end(PROBE_HIT, hit_t, depth_from_view_z(hit_z));
-    write_hit(hit_tex, hit_z, gu, gv, td.grad_u[0].w);
+    write_hit(hit_tex, hit_z, gu, gv, sgn);
     return true;
 }
 

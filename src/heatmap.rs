@@ -5,7 +5,7 @@
 use image::{Rgba, RgbaImage};
 
 /// What a heat map counts (printed in the legend's title).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum HeatmapKind {
     Fragments,
     Samples,

@@ -1,4 +1,4 @@
-//! The baselines of issue 12 (`render::baseline`): each against a truth it must reach, with a
+//! The baselines of issue 12 (`render::method`: tess, pom, prism): each against a truth it must reach, with a
 //! negative control that shows the check can fail. Every test runs under validation with
 //! synchronisation validation (`common::gpu`), so "all modes validation-clean" is checked by
 //! each of them.
@@ -18,10 +18,10 @@ mod common;
 use glam::Vec3;
 use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::depth_error;
-use tetradisp::render::baseline::{BaselineSettings, Method, PomRefine};
 use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+use tetradisp::render::method::{BaselineSettings, MethodId as Method, PomRefine};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
 use tetradisp::scene::{Samples, Scene};
 use tetradisp::shell::Shell;
@@ -51,10 +51,10 @@ fn render(
     settings: BaselineSettings,
 ) -> Vec<RenderOutput> {
     let mut fl = FrameLoop::new(&t.device, views[0].width, views[0].height).unwrap();
-    let mut options = TetraOptions::for_device(&t.device);
+    let mut options = RenderOptions::for_device(&t.device);
     options.method = method;
-    options.baseline = settings;
-    let mut r = TetraRenderer::for_scene(&t.device, &fl, sc, options, false)
+    options.settings = settings;
+    let mut r = ShellRenderer::for_scene(&t.device, &fl, sc, options, false)
         .unwrap()
         .expect("the scene has displacement");
     fl.render_many(&mut r, views).unwrap()
@@ -110,29 +110,47 @@ fn analytic_hit(
 /// slope of f, s·δD / |df/dz|, plus f32 depth: the rasteriser interpolates depth with f32
 /// plane equations and the reverse-Z value n/z holds 24 bits, 1e-5 of z covers both with
 /// an order of magnitude to spare.
+/// Also returns the analytic depth image (NaN where not judged) for the failure images.
 fn worst_over_bound(
     view: &FrameView,
     out: &RenderOutput,
     s: f64,
     d: &dyn Fn(f64) -> f64,
     delta_d: f64,
-) -> (f64, usize) {
+) -> (f64, usize, Vec<f32>) {
     // Half a texel inside the edges, where clamp-to-edge flattens the bilinear map.
     let lo = 1.0 / MAP as f64;
+    let hits: Vec<Option<(f64, f64)>> = (0..SIZE * SIZE)
+        .map(|i| analytic_hit(view, i % SIZE, i / SIZE, s, d, lo))
+        .collect();
+    let analytic: Vec<f32> = hits
+        .iter()
+        .map(|h| h.map_or(f32::NAN, |(z, _)| z as f32))
+        .collect();
     let (mut worst, mut n) = (0f64, 0);
     for py in 0..SIZE {
         for px in 0..SIZE {
-            let Some((z, slope)) = analytic_hit(view, px, py, s, d, lo) else {
+            let Some((z, slope)) = hits[(py * SIZE + px) as usize] else {
                 continue;
             };
             let got = out.depth[(py * SIZE + px) as usize] as f64;
-            assert!(got.is_finite(), "pixel ({px}, {py}) missed the plane");
+            assert!(
+                got.is_finite(),
+                "pixel ({px}, {py}) missed the plane{}",
+                common::save_depth_failure(
+                    "worst_over_bound_missed_the_plane",
+                    SIZE,
+                    SIZE,
+                    &out.depth,
+                    &analytic
+                )
+            );
             let bound = s * delta_d / slope.max(1e-9) + 1e-5 * z;
             worst = worst.max((got - z).abs() / bound);
             n += 1;
         }
     }
-    (worst, n)
+    (worst, n, analytic)
 }
 
 /// A height profile D(u) and its name.
@@ -182,10 +200,20 @@ fn tess_on_a_flat_plane_gives_the_analytic_depth() {
             let sc = plane(map, s as f32, [0.4, 2.2, 1.3], false);
             let view = FrameView::from_scene(&sc);
             let out = &render(&t, &sc, &[view], Method::Tess, fine_tess())[0];
-            let (worst, n) = worst_over_bound(&view, out, s, d.as_ref(), *delta_d);
+            let (worst, n, analytic) = worst_over_bound(&view, out, s, d.as_ref(), *delta_d);
             eprintln!("tess {name}: worst |Δdepth| / bound = {worst:.3} over {n} pixels");
             assert!(n > 2000, "{name}: only {n} pixels see the plane");
-            assert!(worst <= 1.0, "{name}: {worst:.2}× the bound");
+            assert!(
+                worst <= 1.0,
+                "{name}: {worst:.2}× the bound{}",
+                common::save_depth_failure(
+                    &format!("tess_on_a_flat_plane_gives_the_analytic_depth/{name}"),
+                    SIZE,
+                    SIZE,
+                    &out.depth,
+                    &analytic
+                )
+            );
             if *name == "quadratic" {
                 // The control: one level per edge leaves the chord of each base triangle,
                 // sagging by up to k·(1/4)²/4 in D.
@@ -194,9 +222,19 @@ fn tess_on_a_flat_plane_gives_the_analytic_depth() {
                     ..Default::default()
                 };
                 let out = &render(&t, &sc, &[view], Method::Tess, coarse)[0];
-                let (worst, _) = worst_over_bound(&view, out, s, d.as_ref(), *delta_d);
+                let (worst, _, analytic) = worst_over_bound(&view, out, s, d.as_ref(), *delta_d);
                 eprintln!("tess quadratic at level 1: {worst:.1}× the bound");
-                assert!(worst > 10.0, "level 1 within {worst:.2}× the fine bound");
+                assert!(
+                    worst > 10.0,
+                    "level 1 within {worst:.2}× the fine bound{}",
+                    common::save_depth_failure(
+                        "tess_on_a_flat_plane_gives_the_analytic_depth/quadratic_level_1",
+                        SIZE,
+                        SIZE,
+                        &out.depth,
+                        &analytic
+                    )
+                );
             }
         }
     }
@@ -342,11 +380,27 @@ fn pom_on_a_flat_plane_from_above_equals_the_exact_depth_within_a_step() {
         check(&pom.depth, &mut worst, &mut n);
         let covered = exact.depth.iter().filter(|z| z.is_finite()).count();
         eprintln!("pom: worst |Δdepth| / step bound = {worst:.3} over {n} of {covered} pixels");
+        let saved = |what: &str, depth: &[f32]| {
+            common::save_depth_failure(
+                &format!(
+                    "pom_on_a_flat_plane_from_above_equals_the_exact_depth_within_a_step/{what}"
+                ),
+                SIZE,
+                SIZE,
+                depth,
+                &exact.depth,
+            )
+        };
         assert!(
             n * 10 > covered * 9,
-            "pom covers only {n} of {covered} pixels"
+            "pom covers only {n} of {covered} pixels{}",
+            saved("pom", &pom.depth)
         );
-        assert!(worst <= 1.0, "pom: {worst:.2}× the step bound");
+        assert!(
+            worst <= 1.0,
+            "pom: {worst:.2}× the step bound{}",
+            saved("pom", &pom.depth)
+        );
         // The control: a 10 % thicker relief, drawn by POM, leaves the bound.
         let thicker = plane(waves(), s * 1.1, [0.25, 2.4, 0.35], false);
         let other = &render(
@@ -360,7 +414,8 @@ fn pom_on_a_flat_plane_from_above_equals_the_exact_depth_within_a_step() {
         check(&other.depth, &mut worst, &mut n);
         assert!(
             worst > 1.0,
-            "a 10 % thicker relief stays within {worst:.2}× the bound"
+            "a 10 % thicker relief stays within {worst:.2}× the bound{}",
+            saved("thicker", &other.depth)
         );
     }
     t.finish();
@@ -399,14 +454,32 @@ fn prism_on_a_flat_plane_equals_the_exact_reference_within_the_sample_spacing() 
             "prism (loose shell): p99 {:.3e} (bound {bound:.3e}), coverage mismatch {:.3} %, {} holes",
             e.p99, e.coverage_mismatch_pct, e.holes
         );
+        let saved = |what: &str, depth: &[f32], exact: &[f32]| {
+            common::save_depth_failure(
+                &format!(
+                    "prism_on_a_flat_plane_equals_the_exact_reference_within_the_sample_spacing/{what}"
+                ),
+                SIZE,
+                SIZE,
+                depth,
+                exact,
+            )
+        };
         assert!(
             e.p99 <= bound,
-            "p99 {:.3e} over the bound {bound:.3e}",
-            e.p99
+            "p99 {:.3e} over the bound {bound:.3e}{}",
+            e.p99,
+            saved("loose", &prism.depth, &exact.depth)
         );
         // Flat faces and affine maps: the entry and exit agree with the neighbours', so no ray
         // slips between prisms.
-        assert_eq!(e.holes, 0, "{} interior holes", e.holes);
+        assert_eq!(
+            e.holes,
+            0,
+            "{} interior holes{}",
+            e.holes,
+            saved("loose", &prism.depth, &exact.depth)
+        );
         // The control: with the tight shell the prism faces are not flat nor its maps affine,
         // the paper's reason to drop it; the same check must see it.
         let tight = plane(waves(), 0.12, [1.3, 1.6, 1.7], false);
@@ -427,7 +500,8 @@ fn prism_on_a_flat_plane_equals_the_exact_reference_within_the_sample_spacing() 
         );
         assert!(
             e.holes > 0 || e.p99 > bound,
-            "the tight shell's non-flat prisms pass too"
+            "the tight shell's non-flat prisms pass too{}",
+            saved("tight", &prism.depth, &exact.depth)
         );
     }
     t.finish();

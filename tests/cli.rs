@@ -102,9 +102,15 @@ fn unknown_preset_is_exit_code_2() {
 
 #[test]
 fn bad_baseline_knobs_are_exit_code_2() {
-    for args in [
-        ["--mode", "pom", "--pom-min", "9", "--pom-max", "4"],
-        ["--mode", "tess", "--px-per-edge", "0", "--pom-max", "32"],
+    for (args, named) in [
+        (
+            &["--mode", "pom", "--pom-min", "9", "--pom-max", "4"][..],
+            "--pom-min",
+        ),
+        (
+            &["--mode", "tess", "--px-per-edge", "0"][..],
+            "--px-per-edge",
+        ),
     ] {
         let out = tetradisp()
             .args(["render", "--preset", "crater", "-o", "/tmp/never.png"])
@@ -113,36 +119,249 @@ fn bad_baseline_knobs_are_exit_code_2() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(args[2]), "{args:?}: {stderr}");
+        assert!(stderr.contains(named), "{args:?}: {stderr}");
     }
 }
 
+/// An option the method ignores exits 2 naming both flags (the method's row of the table
+/// says what it reads), before any work; the same option with a method that reads it runs.
+#[test]
+fn options_a_method_ignores_are_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-opt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let never = dir.join("never.png");
+    for (args, flag) in [
+        (&["--mode", "pom", "--upload", "direct"][..], "--upload"),
+        (&["--mode", "traverse", "--reuse", "off"][..], "--reuse"),
+        (&["--mode", "tetra-gpu", "--order", "mesh"][..], "--order"),
+        (
+            &["--mode", "tetra", "--px-per-edge", "4"][..],
+            "--px-per-edge",
+        ),
+        (
+            &["--mode", "tess", "--pom-max", "16"][..],
+            "--pom-min/--pom-max",
+        ),
+        (&["--mode", "tess", "--handover", "off"][..], "--handover"),
+        (&["--mode", "mesh", "--wireframe"][..], "--wireframe"),
+        (
+            &["--mode", "prism", "--heatmap", "fragments"][..],
+            "--heatmap",
+        ),
+    ] {
+        let out = tetradisp()
+            .args(["render", "--preset", "crater", "-o"])
+            .arg(&never)
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let mode = format!("--mode {}", args[1]);
+        assert!(
+            stderr.contains(flag) && stderr.contains(&mode),
+            "{args:?} must name {flag} and {mode}: {stderr}"
+        );
+        assert!(!never.exists(), "{args:?} wrote its output");
+    }
+    // Control: the option with a method that reads it is accepted.
+    let out = tetradisp()
+        .args([
+            "render", "--preset", "crater", "--size", "32x32", "--warmup", "0",
+        ])
+        .args([
+            "--mode", "tetra", "--upload", "direct", "--reuse", "off", "-o",
+        ])
+        .arg(dir.join("ok.png"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The shell's tetrahedron edges projected to framebuffer coordinates (row 0 at the top) by
+/// the library's camera: what the wireframe overlay must draw.
+fn projected_edges(
+    shell: &tetradisp::shell::Shell,
+    view: &tetradisp::render::FrameView,
+) -> Vec<(glam::Vec2, glam::Vec2)> {
+    let vp = view.view_proj();
+    let (w, h) = (view.width as f32, view.height as f32);
+    let at = |k: u32| {
+        let c = vp * shell.vertices[k as usize].position.extend(1.0);
+        (c.w > view.camera.near)
+            .then(|| glam::Vec2::new((c.x / c.w + 1.0) * 0.5 * w, (c.y / c.w + 1.0) * 0.5 * h))
+    };
+    shell
+        .edges()
+        .iter()
+        .filter_map(|&[a, b]| Some((at(a)?, at(b)?)))
+        .collect()
+}
+
+/// Distance from `q` to the segment (a, b), its `trim` px at each end left out (a segment
+/// shorter than that counts as far).
+fn segment_distance(q: glam::Vec2, (a, b): (glam::Vec2, glam::Vec2), trim: f32) -> f32 {
+    let ab = b - a;
+    let len = ab.length();
+    if len <= 2.0 * trim || len == 0.0 {
+        return if trim > 0.0 {
+            f32::INFINITY
+        } else {
+            a.distance(q)
+        };
+    }
+    let t = ((q - a).dot(ab) / (len * len)).clamp(trim / len, 1.0 - trim / len);
+    (a + ab * t).distance(q)
+}
+
+/// Where the overlay changed the image, against projected edges.
+#[derive(Debug)]
+struct WireCheck {
+    /// Pixels that differ with the overlay.
+    changed: usize,
+    /// Of them, those farther than 1.5 px from every edge.
+    far: usize,
+    /// Pixels whose centre lies within 0.25 px of an edge (1 px from its ends left out), and
+    /// of them those that changed.
+    on_edge: usize,
+    on_edge_changed: usize,
+}
+
+fn wire_check(
+    plain: &image::RgbaImage,
+    wired: &image::RgbaImage,
+    edges: &[(glam::Vec2, glam::Vec2)],
+) -> WireCheck {
+    let mut c = WireCheck {
+        changed: 0,
+        far: 0,
+        on_edge: 0,
+        on_edge_changed: 0,
+    };
+    for (x, y, p) in wired.enumerate_pixels() {
+        let q = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let nearest = |trim: f32| {
+            edges
+                .iter()
+                .map(|&e| segment_distance(q, e, trim))
+                .fold(f32::INFINITY, f32::min)
+        };
+        let changed = plain.get_pixel(x, y) != p;
+        if changed {
+            c.changed += 1;
+            if nearest(0.0) > 1.5 {
+                c.far += 1;
+            }
+        }
+        if nearest(1.0) <= 0.25 {
+            c.on_edge += 1;
+            c.on_edge_changed += changed as usize;
+        }
+    }
+    c
+}
+
+/// `render --wireframe --upload direct` is validation-clean and draws the shell's edges where
+/// they project. A coarse displaced plane (2 × 2 quads, 24 tetrahedra) at 96², rendered with
+/// and without the overlay, the same view otherwise (a scene file, so that the library builds
+/// the same scene, shell and camera here; the preset earth at 64² would put an edge within
+/// 1.5 px of nearly every pixel, which no misplaced line could fail): every pixel that changed
+/// lies within 1.5 px of an edge projected here, and at least 90 % of the pixels whose centre
+/// lies within 0.25 px of an edge changed. The 1.5 px: every line rasterisation Vulkan allows
+/// at width 1 (Bresenham's diamond-exit rule, or a parallelogram one pixel wide across the
+/// line or along its minor axis) covers only pixels whose centre lies within √2/2 ≈ 0.71 px of
+/// the segment; vertices snap to 1/256 px, and this f32 projection agrees with the GPU's to
+/// ~1e-4 px; 1.5 px is twice that. The 0.25 px: within it, each of those rules covers the
+/// pixel (away from the segment's ends, which are left out). Negative control: the same
+/// check against the edges of the camera moved sideways by ~5 px fails.
 #[test]
 fn wireframe_overlay_and_direct_upload_are_validation_clean() {
     let dir = std::env::temp_dir().join(format!("tetradisp-wire-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let out = tetradisp()
-        .args([
-            "--validate",
-            "render",
-            "--preset",
-            "earth",
-            "--size",
-            "64x64",
-            "--warmup",
-            "1",
-            "--wireframe",
-            "--upload",
-            "direct",
-            "-o",
-        ])
-        .arg(dir.join("e.png"))
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
-    assert!(image::open(dir.join("e.png")).is_ok());
+    let scene_file = dir.join("coarse.toml");
+    std::fs::write(
+        &scene_file,
+        "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 2\n\
+         [displacement]\nprocedural = \"sine\"\nparam = 2.0\nresolution = 64\nscale = 0.2\n\
+         [camera]\neye = [1.3, 1.6, 2.1]\ntarget = [0.0, 0.1, 0.0]\n\
+         [render]\nwidth = 96\nheight = 96\nsamples = 4\n",
+    )
+    .unwrap();
+    let render = |wireframe: bool, png: &std::path::Path| {
+        let mut cmd = tetradisp();
+        cmd.args(["--validate", "render", "--scene"])
+            .arg(&scene_file)
+            .args(["--mode", "tetra", "--warmup", "1", "--upload", "direct"]);
+        if wireframe {
+            cmd.arg("--wireframe");
+        }
+        let out = cmd.arg("-o").arg(png).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "wireframe {wireframe}: {stderr}");
+        assert!(
+            !stderr.contains("vulkan:"),
+            "wireframe {wireframe}: validation messages: {stderr}"
+        );
+        image::open(png)
+            .unwrap_or_else(|e| panic!("{}: {e}", png.display()))
+            .to_rgba8()
+    };
+    let wired = render(true, &dir.join("wired.png"));
+    let plain = render(false, &dir.join("plain.png"));
+    assert_eq!(wired.dimensions(), (96, 96));
+    assert_eq!(plain.dimensions(), wired.dimensions());
+
+    // The scene, shell and camera as the command builds them (the tetra method drops the
+    // empty tetrahedra with the entry tolerance).
+    let scene = tetradisp::scene::load_scene(&scene_file).unwrap();
+    let view = tetradisp::render::FrameView::from_scene(&scene);
+    let shell = tetradisp::shell::Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
+    let edges = projected_edges(&shell, &view);
+    assert!(edges.len() >= 20, "only {} edges in view", edges.len());
+    let c = wire_check(&plain, &wired, &edges);
+    eprintln!("wireframe: {c:?}, {} edges", edges.len());
+    assert!(
+        c.changed > 200,
+        "the overlay changed only {} pixels",
+        c.changed
+    );
+    assert_eq!(
+        c.far, 0,
+        "{} of {} changed pixels lie farther than 1.5 px from every projected edge",
+        c.far, c.changed
+    );
+    assert!(
+        c.on_edge > 200,
+        "only {} pixels on the projected edges",
+        c.on_edge
+    );
+    assert!(
+        c.on_edge_changed * 10 >= c.on_edge * 9,
+        "only {} of the {} pixels on projected edges changed",
+        c.on_edge_changed,
+        c.on_edge
+    );
+
+    // Negative control: eye and target moved sideways so that the target moves 5 px.
+    let cam = view.camera;
+    let (eye, target) = (glam::Vec3::from(cam.eye), glam::Vec3::from(cam.target));
+    let right = (target - eye).cross(glam::Vec3::from(cam.up)).normalize();
+    let shift = 5.0 * (target - eye).length() * (cam.fov_y_deg.to_radians() / 2.0).tan()
+        / (view.height as f32 / 2.0);
+    let mut moved = view;
+    moved.camera.eye = (eye + right * shift).into();
+    moved.camera.target = (target + right * shift).into();
+    let shifted = wire_check(&plain, &wired, &projected_edges(&shell, &moved));
+    eprintln!("against the shifted camera: {shifted:?}");
+    assert!(
+        shifted.far * 10 > shifted.changed,
+        "the check passes against a camera 5 px off: {shifted:?}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -216,10 +435,8 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "0",
         "--frames",
         "1",
-        "--paths",
-        "cpu,gpu,traverse",
         "--modes",
-        "tetra,tess,pom,prism",
+        "tetra,tetra-gpu,traverse,tess,pom,prism",
         "--px-per-edge",
         "8",
         "--pom-steps",
@@ -244,29 +461,28 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         assert!(dir.join("b").join(f).exists(), "bench did not write {f}");
     }
     let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();
-    // tetra: 2 sample counts × 3 paths; prism: 2 sample counts; tess and pom: one knob each.
+    // tetra, tetra-gpu, traverse and prism: 2 sample counts each; tess and pom: one knob each.
     assert_eq!(
         csv.lines().count(),
         11,
-        "header + one row per method, knob and path: {csv}"
+        "header + one row per method and knob: {csv}"
     );
     for (mode, rows) in [
-        ("crater,tetra,", 6),
+        ("crater,tetra,", 2),
+        ("crater,tetra-gpu,", 2),
+        ("crater,traverse,", 2),
         ("crater,prism,", 2),
         ("crater,tess,", 1),
         ("crater,pom,", 1),
     ] {
         assert_eq!(csv.matches(mode).count(), rows, "{mode} rows: {csv}");
     }
-    for path in [",gpu,", ",traverse,"] {
-        assert_eq!(csv.matches(path).count(), 2, "{path} rows: {csv}");
-    }
     assert!(
         report.contains("### crater: equal error") && report.contains("| ≤ s/256 | smooth | pom |"),
         "{report}"
     );
     assert!(!report.contains("not drawn"), "{report}");
-    assert!(report.contains("affine, traverse"), "{report}");
+    assert!(report.contains("| exact | traverse |"), "{report}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -287,7 +503,7 @@ fn render_writes_every_timed_frame_as_csv() {
             "--size",
             "48x48",
         ])
-        .args(["--no-reuse", "--frames", "5", "--csv"])
+        .args(["--reuse", "off", "--frames", "5", "--csv"])
         .arg(&csv)
         .arg("-o")
         .arg(&png)

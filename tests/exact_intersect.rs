@@ -66,6 +66,16 @@ struct Outcome {
     /// Pixels covered in one image only, away from the reference's silhouettes.
     interior_mismatch: usize,
     hit_both: usize,
+    /// The GPU's and the reference's depth, for the failure images.
+    size: (u32, u32),
+    gpu: Vec<f32>,
+    exact: Vec<f32>,
+}
+
+impl Outcome {
+    fn save(&self, name: &str) -> String {
+        common::save_depth_failure(name, self.size.0, self.size.1, &self.gpu, &self.exact)
+    }
 }
 
 fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
@@ -95,6 +105,9 @@ fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
         mean_over_s: e.mean / s,
         interior_mismatch,
         hit_both: e.hit_both,
+        size: (view.width, view.height),
+        gpu,
+        exact: exact.depth,
     }
 }
 
@@ -107,14 +120,18 @@ fn assert_exact(name: &str, o: &Outcome) {
     );
     // Grazing views of the planes cover a few hundred pixels; fewer would check little.
     assert!(o.hit_both > 200, "{name}: only {} pixels hit", o.hit_both);
+    let saved = || o.save(&format!("exact_intersect/{name}"));
     assert!(
         o.p99_over_s <= BOUND,
-        "{name}: p99 {:.3e}·s above {BOUND}·s",
-        o.p99_over_s
+        "{name}: p99 {:.3e}·s above {BOUND}·s{}",
+        o.p99_over_s,
+        saved()
     );
     assert_eq!(
-        o.interior_mismatch, 0,
-        "{name}: coverage differs away from silhouettes"
+        o.interior_mismatch,
+        0,
+        "{name}: coverage differs away from silhouettes{}",
+        saved()
     );
 }
 
@@ -157,7 +174,8 @@ fn exact_mode_equals_the_exact_reference_on_bumpy_maps() {
                 );
                 assert!(
                     sampled.p99_over_s > BOUND,
-                    "{name}: N=4 within the exact bound: the comparison cannot tell them apart"
+                    "{name}: N=4 within the exact bound: the comparison cannot tell them apart{}",
+                    sampled.save(&format!("exact_intersect/{name} N=4"))
                 );
             }
         }

@@ -70,9 +70,45 @@ fn quad_has_exact_coverage_colour_and_depth() {
             .iter()
             .map(|&a| srgb8(a * (0.2 + 0.5)))
             .collect();
+        // The expected images, for the failure message: the quad's colour and depth 2 on
+        // pixels 16..48 of both axes, background elsewhere.
+        let quad = |x: u32, y: u32| (16..48).contains(&x) && (16..48).contains(&y);
+        let expected_color = image::RgbaImage::from_fn(SIZE, SIZE, |x, y| {
+            if quad(x, y) {
+                image::Rgba([expected[0], expected[1], expected[2], 255])
+            } else {
+                image::Rgba([0, 0, 0, 0])
+            }
+        });
+        let expected_depth: Vec<f32> = (0..SIZE * SIZE)
+            .map(|i| {
+                if quad(i % SIZE, i / SIZE) {
+                    2.0
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect();
+        let saved = || {
+            format!(
+                "{}{}",
+                common::save_color_failure(
+                    "quad_has_exact_coverage_colour_and_depth/color",
+                    &out.color,
+                    &expected_color
+                ),
+                common::save_depth_failure(
+                    "quad_has_exact_coverage_colour_and_depth/depth",
+                    SIZE,
+                    SIZE,
+                    &out.depth,
+                    &expected_depth
+                )
+            )
+        };
         let mut covered = 0;
         for (x, y, p) in out.color.enumerate_pixels() {
-            let inside = (16..48).contains(&x) && (16..48).contains(&y);
+            let inside = quad(x, y);
             let depth = out.depth[(y * SIZE + x) as usize];
             if inside {
                 covered += 1;
@@ -81,28 +117,32 @@ fn quad_has_exact_coverage_colour_and_depth() {
                 for c in 0..3 {
                     assert!(
                         (p[c] as i32 - expected[c] as i32).abs() <= 1,
-                        "pixel {x},{y} channel {c}: {} vs {}",
+                        "pixel {x},{y} channel {c}: {} vs {}{}",
                         p[c],
-                        expected[c]
+                        expected[c],
+                        saved()
                     );
                 }
-                assert_eq!(p[3], 255);
+                assert_eq!(p[3], 255, "pixel {x},{y}: alpha{}", saved());
                 // The plane is at view depth 2 exactly. Reverse-Z float depth d ≈ n/z keeps
                 // relative precision ~1e-7 per operation; the projection, interpolation and
                 // inversion take a few dozen roundings, so 1e-5 relative is a safe bound.
                 assert!(
                     (depth - 2.0).abs() <= 2.0 * 1e-5,
-                    "pixel {x},{y}: depth {depth}"
+                    "pixel {x},{y}: depth {depth}{}",
+                    saved()
                 );
             } else {
                 assert_eq!(
                     p.0,
                     [0, 0, 0, 0],
-                    "pixel {x},{y} outside the quad was drawn"
+                    "pixel {x},{y} outside the quad was drawn{}",
+                    saved()
                 );
                 assert!(
                     depth.is_infinite(),
-                    "pixel {x},{y} outside has depth {depth}"
+                    "pixel {x},{y} outside has depth {depth}{}",
+                    saved()
                 );
             }
         }

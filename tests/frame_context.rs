@@ -11,8 +11,8 @@ use tetradisp::gpu::staging::LinearRing;
 use tetradisp::gpu::texture::one_shot;
 use tetradisp::gpu::GpuError;
 use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer, UploadMode};
 use tetradisp::scene::{presets, Scene};
 
 fn crater(size: u32) -> Scene {
@@ -90,18 +90,20 @@ fn three_frames_in_flight_equal_single_frame_renders() {
     {
         let sc = crater(64);
         let views = orbit(&FrameView::from_scene(&sc), 100);
-        let opts = TetraOptions {
+        let opts = RenderOptions {
             upload: UploadMode::Staged,
-            ..TetraOptions::for_device(&t.device)
+            ..RenderOptions::for_device(&t.device)
         };
         let mut three = FrameLoop::with_frames_in_flight(&t.device, 64, 64, 3).unwrap();
-        let mut r = TetraRenderer::for_scene(&t.device, &three, &sc, opts, false)
+        let mut r = ShellRenderer::for_scene(&t.device, &three, &sc, opts, false)
             .unwrap()
             .unwrap();
         let pipelined = three.render_many(&mut r, &views).unwrap();
         assert_eq!(pipelined.len(), 100);
         let mut one = FrameLoop::with_frames_in_flight(&t.device, 64, 64, 1).unwrap();
         let mut differing = Vec::new();
+        // The first differing frame's images (pipelined, single), for the failure message.
+        let mut first_difference = None;
         for (i, (v, p)) in views.iter().zip(&pipelined).enumerate() {
             let single = one.render_one(&mut r, v).unwrap();
             let same = single
@@ -111,13 +113,30 @@ fn three_frames_in_flight_equal_single_frame_renders() {
                 .all(|(a, b)| a.to_bits() == b.to_bits());
             if !same {
                 differing.push(i);
+                if first_difference.is_none() {
+                    first_difference = Some((i, p.depth.clone(), single.depth.clone()));
+                }
             }
             assert!(
                 p.depth.iter().any(|d| d.is_finite()),
                 "view {i} sees nothing"
             );
         }
-        assert!(differing.is_empty(), "frames {differing:?} differ");
+        assert!(
+            differing.is_empty(),
+            "frames {differing:?} differ{}",
+            first_difference
+                .as_ref()
+                .map_or(String::new(), |(i, pipelined, single)| {
+                    common::save_depth_failure(
+                        &format!("three_frames_in_flight_equal_single_frame_renders/frame{i}"),
+                        64,
+                        64,
+                        pipelined,
+                        single,
+                    )
+                })
+        );
     }
     t.finish();
 }
@@ -131,11 +150,11 @@ fn dropping_a_renderer_in_flight_defers_its_destruction() {
         let sc = crater(32);
         let view = FrameView::from_scene(&sc);
         let mut fl = FrameLoop::new(&t.device, 32, 32).unwrap();
-        let mut r = TetraRenderer::for_scene(
+        let mut r = ShellRenderer::for_scene(
             &t.device,
             &fl,
             &sc,
-            TetraOptions::for_device(&t.device),
+            RenderOptions::for_device(&t.device),
             false,
         )
         .unwrap()
@@ -223,19 +242,19 @@ fn every_constructor_is_leak_free_on_every_error_path() {
         let view = FrameView::from_scene(&sc);
         let n_loop = inject_every_fault(&t, "frame loop", || FrameLoop::new(&t.device, 48, 48));
         let fl = FrameLoop::new(&t.device, 48, 48).unwrap();
-        let wire = TetraOptions {
+        let wire = RenderOptions {
             wireframe: true,
-            ..TetraOptions::for_device(&t.device)
+            ..RenderOptions::for_device(&t.device)
         };
         let n_tetra = inject_every_fault(&t, "tetra renderer", || {
-            TetraRenderer::for_scene(&t.device, &fl, &sc, wire, false).map(|r| r.is_some())
+            ShellRenderer::for_scene(&t.device, &fl, &sc, wire, false).map(|r| r.is_some())
         });
         // A first frame creates the staging, scratch and read-back blocks and the pipeline
         // variants built on first use; a fresh loop and renderer each time, so every run
         // passes the same fault points.
         let n_frame = inject_every_fault(&t, "loop + renderer + first frame", || {
             let mut fl = FrameLoop::new(&t.device, 48, 48)?;
-            let mut r = TetraRenderer::for_scene(&t.device, &fl, &sc, wire, false)?
+            let mut r = ShellRenderer::for_scene(&t.device, &fl, &sc, wire, false)?
                 .ok_or_else(|| tetradisp::Error::input("no displacement"))?;
             fl.render_one(&mut r, &view).map(|o| o.depth.len())
         });

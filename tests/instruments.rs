@@ -4,10 +4,10 @@
 mod common;
 
 use tetradisp::bench::sweep::orbit;
+use tetradisp::render::core::instrument::Instrument;
 use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::instrument::Instrument;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::{presets, Scene};
 
 fn preset(name: &str, size: u32) -> Scene {
@@ -18,12 +18,12 @@ fn preset(name: &str, size: u32) -> Scene {
 }
 
 /// The tetrahedral renderer with the device's default options.
-fn renderer(t: &common::GpuTest, fl: &FrameLoop, scene: &Scene) -> TetraRenderer {
-    TetraRenderer::for_scene(
+fn renderer(t: &common::GpuTest, fl: &FrameLoop, scene: &Scene) -> ShellRenderer {
+    ShellRenderer::for_scene(
         &t.device,
         fl,
         scene,
-        TetraOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device),
         false,
     )
     .unwrap()
@@ -270,15 +270,26 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
             .unwrap();
         let out = fl.render_one(&mut r, &view).unwrap();
         assert_eq!(
-            r.counts.near, 0,
+            r.counts().near,
+            0,
             "the preset view has no near-plane tetrahedra"
         );
         // The instrument observes: the image is the same with it (depth bit for bit).
-        assert!(plain
-            .depth
-            .iter()
-            .zip(&out.depth)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(
+            plain
+                .depth
+                .iter()
+                .zip(&out.depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "the heat map changed the depth{}",
+            common::save_depth_failure(
+                "heat_map_counts_one_fragment_per_covering_tetrahedron",
+                128,
+                128,
+                &out.depth,
+                &plain.depth
+            )
+        );
         let (fragments, samples) = r.instrument().unwrap().heatmap().unwrap();
         let expected = covering_tetrahedra(&r.shell, &view, EDGE_MARGIN_PX);
         let (mut checked, mut wrong) = (0, Vec::new());
@@ -381,7 +392,7 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
             continue; // on a projected edge
         };
         let report =
-            tetradisp::bench::probe::probe(&t.device, &scene, px as u32, py as u32).unwrap();
+            tetradisp::diagnose::probe::probe(&t.device, &scene, px as u32, py as u32).unwrap();
         assert_eq!(report.total, want as usize, "pixel {px},{py}: {report}");
         assert_eq!(report.fragments.len(), want as usize);
         let (eye, d) = view.camera.pixel_ray(px as u32, py as u32, 96, 96);
@@ -408,7 +419,7 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
             // Flat map: every fragment takes the analytic plane path, no samples.
             assert!(f
                 .record
-                .has(tetradisp::render::tetra::instrument::PROBE_FLAT));
+                .has(tetradisp::render::core::instrument::PROBE_FLAT));
             assert_eq!(f.record.samples, 0);
             // Front and back points lie on the pixel's ray, in order.
             assert!(f.record.front[3] <= f.record.back[3]);
@@ -423,7 +434,7 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
     }
     assert!(probed >= 4, "only {probed} pixels probed on the plane");
     // Negative control: a background pixel records no fragment.
-    let corner = tetradisp::bench::probe::probe(&t.device, &scene, 0, 0).unwrap();
+    let corner = tetradisp::diagnose::probe::probe(&t.device, &scene, 0, 0).unwrap();
     assert_eq!(expected[0], Some(0));
     assert_eq!(corner.total, 0, "{corner}");
     t.finish();
@@ -461,6 +472,13 @@ fn a_lost_device_reports_the_last_pass_that_began() {
     t.finish();
 }
 
+/// The driver-debugging switches change how the driver may run the ray cast, not the image:
+/// with --no-conservative-depth or --no-terminate the depth is the same bit for bit, and
+/// each frame report names its switches and each switch gets a pipeline of its own (a new
+/// specialisation, so the switch reaches pipeline creation). "Same depth" holds for a switch
+/// that does nothing too; that --no-terminate can act at all (every miss of every fragment
+/// stage ends through the TERMINATE constant it sets) is read from the SPIR-V in
+/// tests/switches.rs. Control: early fragment tests, the diagnostic switch, change the depth.
 #[test]
 fn driver_switches_keep_the_image_except_the_diagnostic_one() {
     use tetradisp::gpu::switches::DriverSwitches;
@@ -472,11 +490,17 @@ fn driver_switches_keep_the_image_except_the_diagnostic_one() {
         let mut r = renderer(&t, &fl, &scene);
         let mut depth_with = |s: DriverSwitches| {
             r.set_switches(s);
+            let before = r.pipeline_variants();
             let out = fl.render_one(&mut r, &view).unwrap();
             let names: Vec<String> = s.names().iter().map(|n| n.to_string()).collect();
-            (out.depth, out.report.switches == names)
+            (
+                out.depth,
+                out.report.switches == names,
+                r.pipeline_variants() > before,
+            )
         };
-        let (base, _) = depth_with(DriverSwitches::default());
+        let (base, named, _) = depth_with(DriverSwitches::default());
+        assert!(named, "the report names no switch when none is on");
         for s in [
             DriverSwitches {
                 no_conservative_depth: true,
@@ -487,13 +511,28 @@ fn driver_switches_keep_the_image_except_the_diagnostic_one() {
                 ..Default::default()
             },
         ] {
-            let (d, _) = depth_with(s);
+            let (d, named, built) = depth_with(s);
+            assert!(named, "the report does not name {s:?}");
+            assert!(
+                built,
+                "{s:?} built no pipeline of its own: it does not reach the driver"
+            );
             let same = base.iter().zip(&d).all(|(a, b)| a.to_bits() == b.to_bits());
-            assert!(same, "{s:?} changed the depth");
+            assert!(
+                same,
+                "{s:?} changed the depth{}",
+                common::save_depth_failure(
+                    &format!("driver_switches_keep_the_image/{}", s.names().join("_")),
+                    96,
+                    96,
+                    &d,
+                    &base
+                )
+            );
         }
         // Early fragment tests take the front face's depth: the diagnostic's image differs
         // (the control that the switch reaches the driver at all).
-        let (d, named) = depth_with(DriverSwitches {
+        let (d, named, _) = depth_with(DriverSwitches {
             early_fragment_tests: true,
             ..Default::default()
         });

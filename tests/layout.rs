@@ -310,3 +310,74 @@ fn layout_checks_see_a_mismatch() {
     )
     .is_err());
 }
+
+/// Every specialisation constant `spirv` declares against the one table
+/// (`layout::spec::SPEC_CONSTANTS`): its SpecId has a row, and the row's type is the one the
+/// SPIR-V declares. Returns the IDs it declares.
+fn check_spec_constants(name: &str, spirv: &[u8]) -> Result<Vec<u32>, String> {
+    let declared = module(spirv).spec_constants();
+    for &(id, kind) in &declared {
+        let row = spec::by_id(id).ok_or_else(|| format!("{name}: SpecId {id} has no row"))?;
+        if row.kind != kind {
+            return Err(format!(
+                "{name}: SpecId {id} is {kind:?} in the SPIR-V, {:?} ({}) in the table",
+                row.kind, row.name
+            ));
+        }
+    }
+    Ok(declared.iter().map(|(id, _)| *id).collect())
+}
+
+/// One ID, one meaning, in every stage: each stage's SpecId decorations agree with the table,
+/// and every row of the table is declared by some stage (no stale row).
+#[test]
+fn specialisation_constants_match_the_table_in_every_stage() {
+    let mut used = std::collections::BTreeSet::new();
+    for (name, spirv) in ALL {
+        used.extend(check_spec_constants(name, spirv).unwrap());
+    }
+    for row in spec::SPEC_CONSTANTS {
+        assert!(
+            used.contains(&row.id),
+            "no stage declares {} (SpecId {})",
+            row.name,
+            row.id
+        );
+    }
+    // The two that once shared ID 0 with SAMPLES: each stage now names its own.
+    assert!(check_spec_constants("resolve.frag", RESOLVE_FRAG)
+        .unwrap()
+        .contains(&spec::id::COLOR_TEXTURE));
+    assert!(check_spec_constants("decompose.comp", DECOMPOSE_COMP)
+        .unwrap()
+        .contains(&spec::id::DECOMPOSE_PASS));
+}
+
+/// Negative control: the same SPIR-V with one SpecId literal rewritten fails the check, both
+/// to an ID of another type (SAMPLES, an int, given BUMP's ID, a bool) and to an ID the
+/// table lacks.
+#[test]
+fn specialisation_check_sees_a_wrong_id() {
+    let words: Vec<u32> = TETRA_FRAG
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    // OpDecorate (71) <target> SpecId (1) <literal>: four words.
+    let at = (5..words.len())
+        .find(|&i| {
+            words[i] == (4 << 16 | 71) && words[i + 2] == 1 && words[i + 3] == spec::id::SAMPLES
+        })
+        .expect("tetra.frag declares SAMPLES");
+    let patched = |to: u32| -> Vec<u8> {
+        let mut w = words.clone();
+        w[at + 3] = to;
+        w.iter().flat_map(|x| x.to_le_bytes()).collect()
+    };
+    assert!(check_spec_constants("tetra.frag", TETRA_FRAG).is_ok());
+    let wrong_kind = check_spec_constants("tetra.frag", &patched(spec::id::BUMP));
+    assert!(
+        wrong_kind.as_ref().is_err_and(|e| e.contains("Bool")),
+        "{wrong_kind:?}"
+    );
+    assert!(check_spec_constants("tetra.frag", &patched(999)).is_err());
+}

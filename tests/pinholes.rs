@@ -7,8 +7,11 @@
 //! sliver of a tetrahedron holds within that distance of a projected edge may go to the
 //! neighbouring tetrahedron). Pixels the rule itself misses are undersampling (a ridge
 //! thinner than the sample spacing), which only more or adaptive samples fix; they are
-//! counted and reported, not failed. With a bound lowered below the surface the test must
-//! see leaks (the negative control).
+//! counted and reported, not failed. The depth, where both hit: within the renderer's own
+//! rule to 1 % of a sample interval, and within the sample spacing of the exact reference in
+//! every view where the rule finds the exact crossing (all but the grazing views of a rough
+//! relief, which undersample). With a bound lowered below the surface the test must see
+//! leaks (the negative control).
 
 mod common;
 
@@ -16,8 +19,8 @@ use glam::{Quat, Vec3};
 use tetradisp::reference::exact::{ExactReference, SampledRule};
 use tetradisp::reference::metrics::{depth_error, interior_holes};
 use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::{presets, Samples, Scene};
 use tetradisp::shell::Shell;
 
@@ -52,10 +55,43 @@ struct Counts {
     interior_holes: usize,
     checked_depth: usize,
     /// Worst p99 |Δdepth| over the views against the exact reference and against the
-    /// renderer's own rule, as fractions of the sample-spacing bound.
+    /// renderer's own rule, as fractions of the sample-spacing bound. Against the exact
+    /// reference over the views where the sampled rule finds the exact crossing (within the
+    /// bound) at all but 0.5 % of the pixels both hit, and separately over the others (the
+    /// rule undersamples there: grazing views of a rough relief).
     worst_p99_exact: f64,
+    worst_p99_exact_undersampled: f64,
+    same_crossing_views: usize,
     worst_p99_rule: f64,
     worst_coverage_rule_pct: f64,
+    /// The view of the worst p99 against the exact reference, and the first view with a
+    /// leak, for the failure images.
+    worst_exact: Option<ViewImages>,
+    first_leak: Option<ViewImages>,
+}
+
+/// One view's rendered and exact depth.
+struct ViewImages {
+    view: usize,
+    rendered: Vec<f32>,
+    exact: Vec<f32>,
+}
+
+impl ViewImages {
+    /// Writes the images under target/ (`common::save_depth_failure`); the paths, in words.
+    fn save(&self, what: &str) -> String {
+        format!(
+            " (view {}): {}",
+            self.view,
+            common::save_depth_failure(
+                &format!("pinholes/{what}_view{}", self.view),
+                SIZE,
+                SIZE,
+                &self.rendered,
+                &self.exact,
+            )
+        )
+    }
 }
 
 /// Renders `views` with `shell` on the GPU and counts leaks against the references of
@@ -74,14 +110,14 @@ fn count(
         Samples::Fixed(n) => n,
         Samples::Auto | Samples::Exact => panic!("the pinhole test uses the presets' fixed N"),
     };
-    let mut r = TetraRenderer::new(
+    let mut r = ShellRenderer::new(
         &t.device,
         &fl,
         shell,
         heights,
         scene.texture.as_ref(),
         &first,
-        TetraOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device),
     )
     .unwrap();
     let outs = fl.render_many(&mut r, views).unwrap();
@@ -107,14 +143,19 @@ fn count(
         interior_holes: 0,
         checked_depth: 0,
         worst_p99_exact: 0.0,
+        worst_p99_exact_undersampled: 0.0,
+        same_crossing_views: 0,
         worst_p99_rule: 0.0,
         worst_coverage_rule_pct: 0.0,
+        worst_exact: None,
+        first_leak: None,
     };
-    for (v, out) in views.iter().zip(&outs) {
+    for (k, (v, out)) in views.iter().zip(&outs).enumerate() {
         assert!(out.depth.iter().all(|d| !d.is_nan()), "NaN depth");
         let reference = exact.render(v);
         let holes = interior_holes(&reference.depth, &out.depth, SIZE);
         c.interior_holes += holes.len();
+        let leaks_before = c.leaks;
         for (x, y) in holes {
             if exact.must_hit_jittered(v, x, y, rule, 1.0 / 256.0) {
                 c.leaks += 1;
@@ -122,12 +163,37 @@ fn count(
                 c.undersampled += 1;
             }
         }
+        let images = || ViewImages {
+            view: k,
+            rendered: out.depth.clone(),
+            exact: reference.depth.clone(),
+        };
+        if c.leaks > leaks_before && c.first_leak.is_none() {
+            c.first_leak = Some(images());
+        }
         let e = depth_error(&reference.depth, &out.depth, SIZE);
         let rule_depth = exact.render_sampled(v, rule).depth;
         let er = depth_error(&rule_depth, &out.depth, SIZE);
+        // Where the rule itself (the CPU's sampled reference) finds another crossing than the
+        // exact one: farther from it than the bound.
+        let (mut both, mut other) = (0usize, 0usize);
+        for (a, b) in reference.depth.iter().zip(&rule_depth) {
+            if a.is_finite() && b.is_finite() {
+                both += 1;
+                other += ((a - b).abs() as f64 > bound) as usize;
+            }
+        }
         if e.hit_both > 0 {
             c.checked_depth += 1;
-            c.worst_p99_exact = c.worst_p99_exact.max(e.p99 / bound);
+            if other * 200 < both {
+                c.same_crossing_views += 1;
+                if c.worst_exact.is_none() || e.p99 / bound > c.worst_p99_exact {
+                    c.worst_exact = Some(images());
+                }
+                c.worst_p99_exact = c.worst_p99_exact.max(e.p99 / bound);
+            } else {
+                c.worst_p99_exact_undersampled = c.worst_p99_exact_undersampled.max(e.p99 / bound);
+            }
             c.worst_p99_rule = c.worst_p99_rule.max(er.p99 / bound);
             c.worst_coverage_rule_pct = c.worst_coverage_rule_pct.max(er.coverage_mismatch_pct);
         }
@@ -148,14 +214,57 @@ fn presets_have_no_leaks_from_fifty_views() {
         let shell = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
         let c = count(&t, &scene, shell, &truth, &views);
         eprintln!(
-            "{name}: {} views, interior holes {} = leaks {} + undersampled {}; worst p99 |Δdepth| / sample-spacing bound: {:.3} against the exact reference, {:.2e} against the rule (coverage {:.3} %)",
-            views.len(), c.interior_holes, c.leaks, c.undersampled, c.worst_p99_exact, c.worst_p99_rule, c.worst_coverage_rule_pct
+            "{name}: {} views, interior holes {} = leaks {} + undersampled {}; worst p99 |Δdepth| / sample-spacing bound: {:.3} against the exact reference ({} views where the rule finds the exact crossing; {:.3} in the {} others), {:.2e} against the rule (coverage {:.3} %)",
+            views.len(), c.interior_holes, c.leaks, c.undersampled, c.worst_p99_exact, c.same_crossing_views, c.worst_p99_exact_undersampled, views.len() - c.same_crossing_views, c.worst_p99_rule, c.worst_coverage_rule_pct
         );
-        assert_eq!(c.leaks, 0, "{name}: {} leaks", c.leaks);
+        assert_eq!(
+            c.leaks,
+            0,
+            "{name}: {} leaks{}",
+            c.leaks,
+            c.first_leak
+                .as_ref()
+                .map_or(String::new(), |v| v.save(&format!("{name}_first_leak")))
+        );
         assert!(
             c.checked_depth >= 45,
             "{name}: only {} views see the surface",
             c.checked_depth
+        );
+        // Against the exact reference the bound is the sample spacing itself (1.0 here, as
+        // the depths are over `bound`): where the renderer and the reference find the same
+        // crossing, the renderer's secant root and the exact root lie in the same bracketing
+        // sample interval, whose depth extent is at most the longest tetrahedron edge over
+        // N − 1 (a segment through a tetrahedron is no longer than its longest edge, and its
+        // depth extent no longer than the segment). The other errors are far smaller: f32
+        // depth (~1e-7 of the depth, orders of magnitude below the bound on these presets),
+        // the bilinear weights' quantisation (≤ 0.01 of the interval, the rule check below)
+        // and the entry tolerance (1e-3 height units, i.e. 1e-3·s of height, which a ray at
+        // angle θ to the surface turns into 1e-3·s/sin θ of depth: about 0.03·s at the
+        // orbit's lowest 2°, 0.02 (earth) to 0.11 (head) of the bound; smaller angles occur
+        // only at silhouettes). A pixel where the sampled rule finds another crossing than
+        // the exact one (a ridge thinner than the spacing) is off by more, and the 99th
+        // percentile leaves those out only while they are few: so the bound is asserted over
+        // the views where the rule (the CPU's, which the renderer follows to 1 % of the
+        // interval: the check below) finds another crossing at under 0.5 % of the pixels
+        // both hit, which leaves the renderer's own deviations the other 0.5 %. On crater's
+        // 2° and 6° views the rule misses crossings at 1.6–7 % of the hits (measured, p99 up
+        // to 13× the bound, the renderer's the same as the rule's), which only more or
+        // adaptive samples fix; the other presets and elevations stay under 0.5 % (measured:
+        // crater 28 of 50 views, the others all 50). At least half the views must qualify,
+        // so the assertion cannot pass by excluding them.
+        assert!(
+            c.same_crossing_views * 2 >= views.len(),
+            "{name}: the rule finds the exact crossing in only {} of {} views",
+            c.same_crossing_views,
+            views.len()
+        );
+        assert!(
+            c.worst_p99_exact <= 1.0,
+            "{name}: depth p99 against the exact reference {:.3}× the sample-spacing bound{}",
+            c.worst_p99_exact,
+            c.worst_exact.as_ref().map_or(String::new(), |v| v
+                .save(&format!("{name}_worst_p99_exact")))
         );
         // Against its own rule the renderer differs by rounding: the bilinear weights'
         // quantisation (2^-8 of a cell's relief) moves a secant root by about that fraction of

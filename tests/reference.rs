@@ -9,8 +9,8 @@ use tetradisp::reference::metrics::depth_error;
 use tetradisp::reference::smooth;
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::mesh::MeshRenderer;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
 use tetradisp::scene::{presets, Camera, Samples, Scene, SceneDesc};
 use tetradisp::shell::{Shell, ShellOptions};
@@ -55,7 +55,10 @@ const GRAZING_LOW: &str = "[camera]\neye = [-2.6, 0.35, 0.9]\ntarget = [0.0, 0.1
 /// (None: the analytic model says nothing there). Tolerance: the reference solves in f64
 /// but the shell comes from f32 vertices (relative 6e-8) and the depth is stored as f32;
 /// 1e-6·z bounds both with margin.
+/// On a failure the reference's and the analytic depth (NaN where not judged) go under
+/// target/ as `name` (`common::save_depth_failure`).
 fn check(
+    name: &str,
     map: HeightMap,
     s: f32,
     camera: &str,
@@ -69,25 +72,43 @@ fn check(
     let view = FrameView::from_scene(&sc);
     let img = r.render(&view);
     let cam = view.camera;
+    // The reference's own f64 ray: the analytic depth must not carry the f32 ray's
+    // rounding, which grazing views amplify past the tolerance.
+    let expected: Vec<Option<Option<f64>>> = (0..size * size)
+        .map(|i| {
+            let (e, d) = cam.pixel_ray(i % size, i / size, size, size);
+            analytic(e, d)
+        })
+        .collect();
+    let saved = || {
+        let image: Vec<f32> = expected
+            .iter()
+            .map(|a| match a {
+                Some(Some(z)) => *z as f32,
+                Some(None) => f32::INFINITY,
+                None => f32::NAN,
+            })
+            .collect();
+        common::save_depth_failure(name, size, size, &img.depth, &image)
+    };
     let mut checked = 0;
     for py in 0..size {
         for px in 0..size {
-            // The reference's own f64 ray: the analytic depth must not carry the f32 ray's
-            // rounding, which grazing views amplify past the tolerance.
-            let (e, d) = cam.pixel_ray(px, py, size, size);
             let got = img.depth[(py * size + px) as usize] as f64;
-            match analytic(e, d) {
+            match expected[(py * size + px) as usize] {
                 Some(Some(z)) => {
                     assert!(
                         (got - z).abs() <= 1e-6 * z,
-                        "pixel {px},{py}: reference {got}, analytic {z} (camera {:?})",
-                        cam.eye
+                        "pixel {px},{py}: reference {got}, analytic {z} (camera {:?}){}",
+                        cam.eye,
+                        saved()
                     );
                     checked += 1;
                 }
                 Some(None) => assert!(
                     got.is_infinite(),
-                    "pixel {px},{py}: reference hit at {got} where nothing is"
+                    "pixel {px},{py}: reference hit at {got} where nothing is{}",
+                    saved()
                 ),
                 None => {}
             }
@@ -122,9 +143,11 @@ fn misses_box(e: DVec3, d: DVec3, s: f64) -> bool {
 
 #[test]
 fn exact_reference_matches_constant_and_ramp_planes() {
-    for (camera, ramp_camera) in [(STEEP, STEEP), (GRAZING, GRAZING_LOW)] {
+    for (view, camera, ramp_camera) in [("steep", STEEP, STEEP), ("grazing", GRAZING, GRAZING_LOW)]
+    {
         let (c, s) = (0.35f64, 0.3f64);
         let n = check(
+            &format!("exact_reference_matches_constant_and_ramp_planes/constant_{view}"),
             HeightMap::from_fn(8, 8, Wrap::Clamp, |_, _| c as f32),
             s as f32,
             camera,
@@ -137,6 +160,7 @@ fn exact_reference_matches_constant_and_ramp_planes() {
         assert!(n > 300, "{n} pixels checked");
         // D = u between the outermost texel centres (u in [1/32, 31/32] for 16 texels).
         let n = check(
+            &format!("exact_reference_matches_constant_and_ramp_planes/ramp_{view}"),
             HeightMap::from_fn(16, 4, Wrap::Clamp, |u, _| u),
             s as f32,
             ramp_camera,
@@ -173,7 +197,7 @@ fn exact_reference_matches_constant_and_ramp_planes() {
 #[test]
 fn exact_reference_solves_a_single_bilinear_bump() {
     let t = [0.1f64, 0.9, 0.6, 0.2]; // texels (0,0), (1,0), (0,1), (1,1)
-    for camera in [STEEP, GRAZING] {
+    for (view, camera) in [("steep", STEEP), ("grazing", GRAZING)] {
         let s = 0.4f64;
         let map = HeightMap {
             width: 2,
@@ -181,7 +205,8 @@ fn exact_reference_solves_a_single_bilinear_bump() {
             data: t.iter().map(|&x| x as f32).collect(),
             wrap: Wrap::Clamp,
         };
-        let n = check(map, s as f32, camera, 128, |e, d| {
+        let name = format!("exact_reference_solves_a_single_bilinear_bump/{view}");
+        let n = check(&name, map, s as f32, camera, 128, |e, d| {
             // World (x, z) → uv = ((x + 1)/2, (z + 1)/2); cell coordinates fx = 2u − 1/2.
             let f = |z: f64| {
                 let p = e + d * z;
@@ -234,11 +259,11 @@ fn gpu_depth(t: &common::GpuTest, sc: &Scene, samples: u32) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
     let mut sc = sc.clone();
     sc.desc.render.samples = Samples::Fixed(samples);
-    let mut r = TetraRenderer::for_scene(
+    let mut r = ShellRenderer::for_scene(
         &t.device,
         &fl,
         &sc,
-        TetraOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device),
         false,
     )
     .unwrap()
@@ -262,8 +287,19 @@ fn gpu_converges_to_the_exact_reference() {
         let view = FrameView::from_scene(&sc);
         shell.drop_empty_tetrahedra(sc.heights.as_ref().unwrap(), view.entry_tolerance);
         let exact = ExactReference::new(&shell, sc.heights.as_ref().unwrap(), None).render(&view);
-        let e4 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 4), 128);
-        let e64 = depth_error(&exact.depth, &gpu_depth(&t, &sc, 64), 128);
+        let gpu4 = gpu_depth(&t, &sc, 4);
+        let gpu64 = gpu_depth(&t, &sc, 64);
+        let e4 = depth_error(&exact.depth, &gpu4, 128);
+        let e64 = depth_error(&exact.depth, &gpu64, 128);
+        let saved = |what: &str, gpu: &[f32]| {
+            common::save_depth_failure(
+                &format!("gpu_converges_to_the_exact_reference/{name}_{what}"),
+                128,
+                128,
+                gpu,
+                &exact.depth,
+            )
+        };
         let longest = shell
             .tetrahedra
             .iter()
@@ -279,20 +315,24 @@ fn gpu_converges_to_the_exact_reference() {
         eprintln!("{name}: N=4 {e4:?}\n{name}: N=64 {e64:?}\nbound {bound:.3e}");
         assert!(
             e64.mean < e4.mean,
-            "{name}: error did not fall with samples ({} → {})",
+            "{name}: error did not fall with samples ({} → {}){}{}",
             e4.mean,
-            e64.mean
+            e64.mean,
+            saved("N4", &gpu4),
+            saved("N64", &gpu64)
         );
         assert!(
             e64.mean <= bound && e64.p99 <= bound,
-            "{name}: N=64 error mean {} p99 {} above the sample-spacing bound {bound}",
+            "{name}: N=64 error mean {} p99 {} above the sample-spacing bound {bound}{}",
             e64.mean,
-            e64.p99
+            e64.p99,
+            saved("N64", &gpu64)
         );
         assert!(
             e64.coverage_mismatch_pct < 1.0,
-            "{name}: {} % coverage mismatch",
-            e64.coverage_mismatch_pct
+            "{name}: {} % coverage mismatch{}",
+            e64.coverage_mismatch_pct,
+            saved("N64", &gpu64)
         );
     }
     t.finish();
@@ -338,6 +378,15 @@ fn references_agree_on_a_flat_plane() {
         let mut mesh = MeshRenderer::new(&t.device, &fl.ring, &fine).unwrap();
         let out = fl.render_one(&mut mesh, &view).unwrap();
         let cam = view.camera;
+        let saved = || {
+            common::save_depth_failure(
+                "references_agree_on_a_flat_plane",
+                96,
+                96,
+                &out.depth,
+                &exact.depth,
+            )
+        };
         let (mut checked, mut mismatch) = (0, 0);
         for py in 0..96 {
             for px in 0..96 {
@@ -349,7 +398,8 @@ fn references_agree_on_a_flat_plane() {
                         let bound = s * (second / 8.0 + twist / 16.0) / d.y.abs() + 1e-5 * a;
                         assert!(
                             (a - b).abs() <= bound,
-                            "pixel {px},{py}: exact {a}, smooth {b}, bound {bound}"
+                            "pixel {px},{py}: exact {a}, smooth {b}, bound {bound}{}",
+                            saved()
                         );
                         checked += 1;
                     }
@@ -360,7 +410,11 @@ fn references_agree_on_a_flat_plane() {
         }
         assert!(checked > 3000, "{checked} pixels compared");
         // Coverage may differ only along the plane's outline (one pixel ring ≈ 4·96).
-        assert!(mismatch <= 4 * 96, "{mismatch} pixels differ in coverage");
+        assert!(
+            mismatch <= 4 * 96,
+            "{mismatch} pixels differ in coverage{}",
+            saved()
+        );
     }
     t.finish();
 }

@@ -7,8 +7,8 @@ mod common;
 
 use glam::{DVec3, Vec3};
 use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::heightmap::HeightMap;
 use tetradisp::scene::{Samples, Scene};
 
@@ -18,10 +18,10 @@ fn render_all(
     t: &common::GpuTest,
     sc: &Scene,
     views: &[FrameView],
-    options: TetraOptions,
+    options: RenderOptions,
 ) -> (Vec<RenderOutput>, Vec<usize>) {
     let mut fl = FrameLoop::new(&t.device, views[0].width, views[0].height).unwrap();
-    let mut r = TetraRenderer::for_scene(&t.device, &fl, sc, options, false)
+    let mut r = ShellRenderer::for_scene(&t.device, &fl, sc, options, false)
         .unwrap()
         .unwrap();
     let mut culled = Vec::new();
@@ -29,7 +29,7 @@ fn render_all(
         .iter()
         .map(|v| {
             let out = fl.render_one(&mut r, v).unwrap();
-            culled.push(r.counts.frustum_culled);
+            culled.push(r.counts().frustum_culled);
             out
         })
         .collect();
@@ -110,8 +110,8 @@ fn frustum_culling_never_removes_a_visible_prism() {
     let t = common::gpu();
     let sc = sphere();
     let views = sphere_views(&sc);
-    let on = TetraOptions::for_device(&t.device);
-    let off = TetraOptions {
+    let on = RenderOptions::for_device(&t.device);
+    let off = RenderOptions {
         frustum_cull: false,
         ..on
     };
@@ -138,15 +138,27 @@ fn frustum_culling_never_removes_a_visible_prism() {
                     .iter()
                     .zip(&b.depth)
                     .all(|(x, y)| x.to_bits() == y.to_bits()),
-            "view {k} ({:?} → {:?}) differs with culling ({} tetrahedra culled)",
+            "view {k} ({:?} → {:?}) differs with culling ({} tetrahedra culled){}{}",
             views[k].camera.eye,
             views[k].camera.target,
-            culled[k]
+            culled[k],
+            common::save_color_failure(
+                &format!("frustum_culling_never_removes_a_visible_prism/view{k}_color"),
+                &a.color,
+                &b.color
+            ),
+            common::save_depth_failure(
+                &format!("frustum_culling_never_removes_a_visible_prism/view{k}_depth"),
+                views[k].width,
+                views[k].height,
+                &a.depth,
+                &b.depth
+            )
         );
     }
     // Negative control: boxes shrunk by 30 % of their diagonal drop visible prisms, and the
     // comparison sees it.
-    let shrunk = TetraOptions {
+    let shrunk = RenderOptions {
         cluster_inflate: -0.3,
         ..on
     };
@@ -173,11 +185,11 @@ fn an_unchanged_view_reuses_the_decomposition() {
     let mut moved = view;
     moved.camera.eye = [1.2, 1.4, 1.7];
     let mut fl = FrameLoop::new(&t.device, 64, 64).unwrap();
-    let mut r = TetraRenderer::for_scene(
+    let mut r = ShellRenderer::for_scene(
         &t.device,
         &fl,
         &sc,
-        TetraOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device),
         false,
     )
     .unwrap()
@@ -185,9 +197,9 @@ fn an_unchanged_view_reuses_the_decomposition() {
     let decomposed = |out: &RenderOutput| out.report.cpu_ms("decompose").is_some();
     let uploaded = |out: &RenderOutput| out.report.gpu_ms("upload").is_some();
     let first = fl.render_one(&mut r, &view).unwrap();
-    assert!(!r.reused && decomposed(&first) && uploaded(&first));
+    assert!(!r.reused() && decomposed(&first) && uploaded(&first));
     let second = fl.render_one(&mut r, &view).unwrap();
-    assert!(r.reused, "the same view decomposed again");
+    assert!(r.reused(), "the same view decomposed again");
     assert!(
         !decomposed(&second) && !uploaded(&second),
         "report: {}",
@@ -200,15 +212,15 @@ fn an_unchanged_view_reuses_the_decomposition() {
     assert!(again.iter().all(|rep| rep.cpu_ms("decompose").is_none()));
     let changed = fl.render_one(&mut r, &moved).unwrap();
     assert!(
-        !r.reused && decomposed(&changed),
+        !r.reused() && decomposed(&changed),
         "a moved camera reused the old view"
     );
     assert!(changed.depth != first.depth);
     let changed_again = fl.render_one(&mut r, &moved).unwrap();
-    assert!(r.reused && changed_again.depth == changed.depth);
+    assert!(r.reused() && changed_again.depth == changed.depth);
     // And back: the original view decomposes again and draws what it drew first.
     let back = fl.render_one(&mut r, &view).unwrap();
-    assert!(!r.reused && back.color == first.color && back.depth == first.depth);
+    assert!(!r.reused() && back.color == first.color && back.depth == first.depth);
     drop(r);
     drop(fl);
     t.finish();
@@ -297,7 +309,7 @@ fn adaptive_sampling_hits_every_spike_a_ray_crosses() {
         let mut v = view;
         v.samples = samples;
         v.max_step = max_step;
-        render_all(&t, &sc, &[v], TetraOptions::for_device(&t.device))
+        render_all(&t, &sc, &[v], RenderOptions::for_device(&t.device))
             .0
             .remove(0)
             .depth

@@ -79,8 +79,22 @@ fn both_mappings_agree_on_a_plane() {
         "plane: max |Δdepth| {worst:.2e} over {checked} pixels, {mismatched} coverage mismatches"
     );
 
+    let saved = || {
+        common::save_depth_failure(
+            "both_mappings_agree_on_a_plane",
+            SIZE,
+            SIZE,
+            &smooth,
+            &affine,
+        )
+    };
     assert!(checked > 2000, "only {checked} pixels compared");
-    assert_eq!(mismatched, 0, "coverage differs away from silhouettes");
+    assert_eq!(
+        mismatched,
+        0,
+        "coverage differs away from silhouettes{}",
+        saved()
+    );
     let z_max = affine
         .iter()
         .copied()
@@ -89,7 +103,8 @@ fn both_mappings_agree_on_a_plane() {
     let bound = 8.0 * f32::EPSILON * z_max;
     assert!(
         worst <= bound,
-        "max |Δdepth| {worst:.3e} above {bound:.3e} (8 ulps of {z_max})"
+        "max |Δdepth| {worst:.3e} above {bound:.3e} (8 ulps of {z_max}){}",
+        saved()
     );
     t.finish();
 }
@@ -160,6 +175,8 @@ struct Against {
     worst_over_bound: f64,
     mean: f64,
     interior_misses: usize,
+    /// The closed form's depth (+inf where it misses), for the failure images.
+    closed_form: Vec<f32>,
 }
 
 /// GPU depth at N samples against the closed form. Bound per pixel: the secant root and the
@@ -182,6 +199,7 @@ fn against_closed_form(sc: &Scene, depth: &[f32], c: f64, n: u32) -> Against {
         worst_over_bound: 0.0,
         mean: 0.0,
         interior_misses: 0,
+        closed_form: Vec::new(),
     };
     let exact: Vec<Option<f64>> = (0..SIZE * SIZE)
         .map(|i| {
@@ -233,6 +251,7 @@ fn against_closed_form(sc: &Scene, depth: &[f32], c: f64, n: u32) -> Against {
         }
     }
     out.mean /= out.checked.max(1) as f64;
+    out.closed_form = exact_depth;
     out
 }
 
@@ -241,12 +260,17 @@ fn check_curved(name: &str, toml: &str, c: f64) {
     let t = common::gpu();
     let sc = scene(toml);
     let smooth_scene = with_mapping(&sc, Mapping::Smooth);
-    let smooth = against_closed_form(
-        &smooth_scene,
-        &render(&t, &smooth_scene, Samples::Fixed(N)),
-        c,
-        N,
-    );
+    let smooth_depth = render(&t, &smooth_scene, Samples::Fixed(N));
+    let smooth = against_closed_form(&smooth_scene, &smooth_depth, c, N);
+    let saved = |what: &str, depth: &[f32], closed_form: &[f32]| {
+        common::save_depth_failure(
+            &format!("smooth_mapping_closed_form/{name}_{what}"),
+            SIZE,
+            SIZE,
+            depth,
+            closed_form,
+        )
+    };
     eprintln!(
         "{name} smooth: {} pixels, mean |Δ| {:.2e}, {} over the bound (worst {:.2}× it), {} interior misses",
         smooth.checked, smooth.mean, smooth.over_bound, smooth.worst_over_bound, smooth.interior_misses
@@ -257,29 +281,31 @@ fn check_curved(name: &str, toml: &str, c: f64) {
         smooth.checked
     );
     assert_eq!(
-        smooth.interior_misses, 0,
-        "{name}: the smooth surface is missing where the closed form has it"
+        smooth.interior_misses,
+        0,
+        "{name}: the smooth surface is missing where the closed form has it{}",
+        saved("smooth", &smooth_depth, &smooth.closed_form)
     );
     assert_eq!(
-        smooth.over_bound, 0,
-        "{name}: depth off the closed form by more than the sample spacing"
+        smooth.over_bound,
+        0,
+        "{name}: depth off the closed form by more than the sample spacing{}",
+        saved("smooth", &smooth_depth, &smooth.closed_form)
     );
     // Negative control: the affine map's flat-faced surface is off the smooth one by the
     // tetrahedral distortion, far more than the sample spacing on these coarse meshes.
     let affine_scene = with_mapping(&sc, Mapping::Affine);
-    let affine = against_closed_form(
-        &smooth_scene,
-        &render(&t, &affine_scene, Samples::Fixed(N)),
-        c,
-        N,
-    );
+    let affine_depth = render(&t, &affine_scene, Samples::Fixed(N));
+    let affine = against_closed_form(&smooth_scene, &affine_depth, c, N);
     eprintln!(
         "{name} affine (negative control): mean |Δ| {:.2e}, {} of {} over the bound",
         affine.mean, affine.over_bound, affine.checked
     );
     assert!(
         affine.over_bound * 4 > affine.checked,
-        "{name}: the affine map passes the closed-form check, so it cannot tell the mappings apart"
+        "{name}: the affine map passes the closed-form check, so it cannot tell the mappings \
+         apart{}",
+        saved("affine", &affine_depth, &affine.closed_form)
     );
     t.finish();
 }
@@ -334,13 +360,13 @@ fn layer_flips(a: &[f32], b: &[f32], limit: f32) -> usize {
 /// reference::smooth) and the GPU by a sample interval, while a pixel past s/2 has met a
 /// different part of the surface (a bump of the relief present in one image and missing in
 /// the other). Negative control: without
-/// the hand-over (the renderer's `TetraOptions::handover` off; the CPU's shell stripped of its
+/// the hand-over (the renderer's `RenderOptions::handover` off; the CPU's shell stripped of its
 /// neighbours) all three miss bumps there.
 #[test]
 fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
     use tetradisp::reference::exact::ExactReference;
     use tetradisp::render::frame_loop::FrameLoop;
-    use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
+    use tetradisp::render::{RenderOptions, ShellRenderer};
     use tetradisp::shell::handover::NO_NEIGHBOUR;
     const N: u32 = 32;
     let t = common::gpu();
@@ -368,11 +394,13 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
         let exact = ExactReference::new(&exact_shell, heights, None).render(&view);
         let gpu = |traverse: bool| {
             let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-            let mut options = TetraOptions::for_device(&t.device);
+            let mut options = RenderOptions::for_device(&t.device);
             options.handover = hand_over;
-            options.traverse = traverse;
+            if traverse {
+                options.method = tetradisp::render::MethodId::Traverse;
+            }
             let mut r =
-                TetraRenderer::new(&t.device, &fl, shell(), heights, None, &view, options).unwrap();
+                ShellRenderer::new(&t.device, &fl, shell(), heights, None, &view, options).unwrap();
             fl.render_one(&mut r, &view).unwrap().depth
         };
         let (projected, traversed) = (gpu(false), gpu(true));
@@ -381,10 +409,29 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
             layer_flips(&tessellated, &projected, limit),
             layer_flips(&tessellated, &traversed, limit),
             projected.iter().filter(|z| z.is_finite()).count(),
+            [exact.depth, projected, traversed],
         )
     };
-    let (exact, gpu, traversal, hit) = flips(true);
-    let (exact_without, gpu_without, traversal_without, _) = flips(false);
+    let (exact, gpu, traversal, hit, images) = flips(true);
+    let (exact_without, gpu_without, traversal_without, _, images_without) = flips(false);
+    // The images against the tessellated reference, for a failure.
+    let saved = |images: &[Vec<f32>; 3], which: usize| {
+        let what = ["exact", "projected", "traversal"][which];
+        let hand_over = if std::ptr::eq(images, &images_without) {
+            "without_handover"
+        } else {
+            "with_handover"
+        };
+        common::save_depth_failure(
+            &format!(
+                "smooth_mapping_hands_points_over_to_the_neighbouring_prism/{hand_over}_{what}"
+            ),
+            view.width,
+            view.height,
+            &images[which],
+            &tessellated,
+        )
+    };
     eprintln!(
         "torus, {hit} pixels hit: pixels more than s/2 off the tessellated reference: exact \
          {exact}, GPU {gpu}, traversal {traversal}; without the hand-over (negative control): \
@@ -392,14 +439,29 @@ fn smooth_mapping_hands_points_over_to_the_neighbouring_prism() {
     );
     assert!(hit > 20_000, "only {hit} pixels hit");
     assert_eq!(
-        exact, 0,
-        "the exact smooth reference misses parts of the surface"
+        exact,
+        0,
+        "the exact smooth reference misses parts of the surface{}",
+        saved(&images, 0)
     );
-    assert_eq!(gpu, 0, "the smooth mapping misses parts of the surface");
-    assert_eq!(traversal, 0, "the traversal misses parts of the surface");
+    assert_eq!(
+        gpu,
+        0,
+        "the smooth mapping misses parts of the surface{}",
+        saved(&images, 1)
+    );
+    assert_eq!(
+        traversal,
+        0,
+        "the traversal misses parts of the surface{}",
+        saved(&images, 2)
+    );
     assert!(
         exact_without > 0 && gpu_without > 0 && traversal_without > 0,
-        "without the hand-over the images agree as well, so this view cannot show it"
+        "without the hand-over the images agree as well, so this view cannot show it{}{}{}",
+        saved(&images_without, 0),
+        saved(&images_without, 1),
+        saved(&images_without, 2)
     );
     t.finish();
 }

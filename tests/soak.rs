@@ -4,7 +4,7 @@
 
 mod common;
 
-use tetradisp::bench::soak;
+use tetradisp::diagnose::soak;
 use tetradisp::scene::presets;
 
 /// 1 kB per frame: 700× below the leak this guards against (~0.7 MB per frame, issue 9),

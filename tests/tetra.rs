@@ -6,8 +6,8 @@ mod common;
 
 use glam::{Mat3, Vec3};
 use tetradisp::render::frame_loop::{FrameLoop, RenderOutput};
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer, UploadMode};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer, UploadMode};
 use tetradisp::scene::{Camera, Scene};
 
 use common::scene;
@@ -31,10 +31,12 @@ fn render_views_with(
 ) -> Vec<RenderOutput> {
     let (w, h) = (views[0].width, views[0].height);
     let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
-    let mut options = TetraOptions::for_device(&t.device);
+    let mut options = RenderOptions::for_device(&t.device);
     options.upload = upload;
-    options.traverse = traverse;
-    let mut r = TetraRenderer::for_scene(&t.device, &frames, scene, options, false)
+    if traverse {
+        options.method = tetradisp::render::MethodId::Traverse;
+    }
+    let mut r = ShellRenderer::for_scene(&t.device, &frames, scene, options, false)
         .unwrap()
         .unwrap();
     views
@@ -69,32 +71,58 @@ enum Expect {
 
 /// Compares every pixel with `expected`; pixels next to a hit/miss change are boundary
 /// pixels (rasterisation of the footprint's edge) and are skipped. Returns pixels checked.
-fn check_plane(out: &RenderOutput, w: u32, h: u32, expected: impl Fn(u32, u32) -> Expect) -> usize {
+/// On a failure the rendered and analytic depth (NaN where not judged) go under target/ as
+/// `name` (`common::save_depth_failure`).
+fn check_plane(
+    name: &str,
+    out: &RenderOutput,
+    w: u32,
+    h: u32,
+    expected: impl Fn(u32, u32) -> Expect,
+) -> usize {
     let hit = |e: Expect| matches!(e, Expect::Hit(..));
+    let judged = |px: u32, py: u32| {
+        let e = expected(px, py);
+        let boundary = (-1i32..=1).any(|dy| {
+            (-1i32..=1)
+                .any(|dx| hit(expected((px as i32 + dx) as u32, (py as i32 + dy) as u32)) != hit(e))
+        });
+        (!boundary).then_some(e)
+    };
+    // The analytic image: the depth where a hit is expected, +inf where a miss is, NaN where
+    // nothing is judged.
+    let analytic: Vec<f32> = (0..h)
+        .flat_map(|py| (0..w).map(move |px| (px, py)))
+        .map(|(px, py)| {
+            let inner = px >= 1 && py >= 1 && px < w - 1 && py < h - 1;
+            match inner.then(|| judged(px, py)).flatten() {
+                Some(Expect::Hit(z, _)) => z,
+                Some(Expect::Miss) => f32::INFINITY,
+                _ => f32::NAN,
+            }
+        })
+        .collect();
+    let saved = || common::save_depth_failure(name, w, h, &out.depth, &analytic);
     let mut checked = 0;
     for py in 1..h - 1 {
         for px in 1..w - 1 {
-            let e = expected(px, py);
-            let boundary = (-1i32..=1).any(|dy| {
-                (-1i32..=1).any(|dx| {
-                    hit(expected((px as i32 + dx) as u32, (py as i32 + dy) as u32)) != hit(e)
-                })
-            });
-            if boundary {
+            let Some(e) = judged(px, py) else {
                 continue;
-            }
+            };
             let got = out.depth[(py * w + px) as usize];
             match e {
                 Expect::Hit(z, tol) => {
                     assert!(
                         (got - z).abs() <= tol,
-                        "pixel {px},{py}: depth {got}, analytic {z} (tolerance {tol})"
+                        "pixel {px},{py}: depth {got}, analytic {z} (tolerance {tol}){}",
+                        saved()
                     );
                     checked += 1;
                 }
                 Expect::Miss => assert!(
                     got.is_infinite(),
-                    "pixel {px},{py} outside the footprint has depth {got}"
+                    "pixel {px},{py} outside the footprint has depth {got}{}",
+                    saved()
                 ),
                 Expect::Skip => {}
             }
@@ -119,16 +147,22 @@ fn constant_height_plane_has_analytic_depth_and_footprint() {
             // h − D but for f32 rounding of h (~1e-7) over a difference of order the shell
             // half-thickness (5e-3): ~1e-5 of a segment no longer than ~0.02. The depth
             // buffer round trip (reverse-Z, f32) adds ~1e-7 relative. 1e-5·z bounds it all.
-            let n = check_plane(out, 96, 96, |px, py| {
-                let d = pixel_ray(&cam, 96, 96, px, py);
-                let z = (s * c - eye.y) / d.y;
-                let p = eye + d * z;
-                if z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0 {
-                    Expect::Hit(z, 1e-5 * z)
-                } else {
-                    Expect::Miss
-                }
-            });
+            let n = check_plane(
+                &format!("constant_height_plane_has_analytic_depth_and_footprint/{upload:?}"),
+                out,
+                96,
+                96,
+                |px, py| {
+                    let d = pixel_ray(&cam, 96, 96, px, py);
+                    let z = (s * c - eye.y) / d.y;
+                    let p = eye + d * z;
+                    if z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0 {
+                        Expect::Hit(z, 1e-5 * z)
+                    } else {
+                        Expect::Miss
+                    }
+                },
+            );
             assert!(n > 2000, "too few pixels checked: {n}");
         }
     }
@@ -155,20 +189,26 @@ fn linear_ramp_plane_has_analytic_depth() {
         // s·(1/n)·2^−bits in world height, which the ray turns into Δz = Δy / |d_y − s·d_x/2|.
         let bits = t.device.info.sub_texel_precision_bits;
         let dy_world = s / n as f32 * 2f32.powi(-(bits as i32));
-        let checked = check_plane(out, 96, 96, |px, py| {
-            let d = pixel_ray(&cam, 96, 96, px, py);
-            let rate = d.y - s * d.x / 2.0;
-            let z = (s * (eye.x + 1.0) / 2.0 - eye.y) / rate;
-            let p = eye + d * z;
-            let u = (p.x + 1.0) / 2.0;
-            if !(z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0) {
-                Expect::Miss
-            } else if (0.5 / n as f32..=1.0 - 0.5 / n as f32).contains(&u) {
-                Expect::Hit(z, 1e-5 * z + dy_world / rate.abs())
-            } else {
-                Expect::Skip
-            }
-        });
+        let checked = check_plane(
+            "linear_ramp_plane_has_analytic_depth",
+            out,
+            96,
+            96,
+            |px, py| {
+                let d = pixel_ray(&cam, 96, 96, px, py);
+                let rate = d.y - s * d.x / 2.0;
+                let z = (s * (eye.x + 1.0) / 2.0 - eye.y) / rate;
+                let p = eye + d * z;
+                let u = (p.x + 1.0) / 2.0;
+                if !(z > 0.0 && p.x.abs() <= 1.0 && p.z.abs() <= 1.0) {
+                    Expect::Miss
+                } else if (0.5 / n as f32..=1.0 - 0.5 / n as f32).contains(&u) {
+                    Expect::Hit(z, 1e-5 * z + dy_world / rate.abs())
+                } else {
+                    Expect::Skip
+                }
+            },
+        );
         assert!(checked > 1500, "too few pixels checked: {checked}");
     }
     t.finish();
@@ -350,7 +390,12 @@ fn presets_match_their_reference_images() {
             let err = tetradisp::reference::metrics::flip_mean(&expected, &out.color);
             assert!(
                 err <= THRESHOLD,
-                "{name}: mean FLIP {err} > {THRESHOLD} against {path}"
+                "{name}: mean FLIP {err} > {THRESHOLD} against {path}{}",
+                common::save_color_failure(
+                    &format!("presets_match_their_reference_images/{name}"),
+                    &out.color,
+                    &expected
+                )
             );
             // Negative control: the same frame with the relief 10 % higher (shell rebuilt).
             let mut desc = sc.desc.clone();
@@ -365,7 +410,12 @@ fn presets_match_their_reference_images() {
             let err_changed = tetradisp::reference::metrics::flip_mean(&expected, &changed.color);
             assert!(
                 err_changed > THRESHOLD,
-                "{name}: a 10 % taller relief went unnoticed (FLIP {err_changed})"
+                "{name}: a 10 % taller relief went unnoticed (FLIP {err_changed}){}",
+                common::save_color_failure(
+                    &format!("presets_match_their_reference_images/{name}_taller"),
+                    &changed.color,
+                    &expected
+                )
             );
             eprintln!("{name}: FLIP {err:.5}, with scale ×1.1: {err_changed:.5}");
         }

@@ -1,8 +1,10 @@
-// What the baseline renderers (render::baseline) share: the textures of set 1 and their push
-// constants (`BaselinePush` in src/render/baseline/mod.rs).
+// What the baseline renderers (render::method: tess, pom, prism) share: the textures of set 1
+// and their push constants (`BaselinePush` in src/layout/baseline.rs).
 #ifndef BASELINE_GLSL
 #define BASELINE_GLSL
 #include "frame.glsl"
+// END_FRAGMENT(): how a fragment that writes nothing ends (terminate, or --no-terminate).
+#include "end_fragment.glsl"
 
 layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 2) uniform sampler2D height_only;

@@ -2,17 +2,19 @@
 // map's bilinear cells, skipping every node of the cell min–max pyramid whose range the
 // segment's height range misses (maximum mipmaps, Tevs et al. 2008), and inside a cell the
 // first root of h − D is solved in closed form: along the ray D is a quadratic in t, h linear.
-// The CPU exact reference (src/reference/exact.rs, root_in_tet) does the same math in f64.
+// The CPU exact reference (src/reference/exact/mod.rs, affine_root_in_tet) does the same math
+// in f64.
 // Texels are fetched, not filtered: the sampler's 8-bit bilinear weights would be an error of
 // their own. Cell conventions: src/scene/cell_pyramid.rs.
 // Included by raycast.glsl after the height samplers.
 #ifndef EXACT_GLSL
 #define EXACT_GLSL
 
-layout(constant_id = 4) const bool INTERSECT_EXACT = false;
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
+layout(constant_id = SPEC_INTERSECT_EXACT) const bool INTERSECT_EXACT = false;
 // The map's address modes, as the sampler's (clamp otherwise).
-layout(constant_id = 5) const bool REPEAT_U = false;
-layout(constant_id = 6) const bool REPEAT_V = false;
+layout(constant_id = SPEC_REPEAT_U) const bool REPEAT_U = false;
+layout(constant_id = SPEC_REPEAT_V) const bool REPEAT_V = false;
 
 // (min, max) of the four texels of each cell; level k: over 2^k × 2^k cells.
 layout(set = 1, binding = 3) uniform sampler2D cell_pyramid;

@@ -1,6 +1,6 @@
 // Per-frame uniforms, shared by every renderer (set 0, binding 0).
-// Mirrored in Rust by `gpu::shaders::FrameUniforms`; a test compares the offsets that glslang
-// assigned (read back from the SPIR-V) with the Rust ones.
+// Mirrored in Rust by `layout::FrameUniforms` (src/layout/mod.rs); a test compares the
+// offsets that glslang assigned (read back from the SPIR-V) with the Rust ones.
 #ifndef FRAME_GLSL
 #define FRAME_GLSL
 

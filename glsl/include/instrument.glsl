@@ -2,13 +2,14 @@
 // pixel fragment invocations and samples) or records (INSTRUMENT 2: the probe, every
 // fragment on pixel (PROBE_X, PROBE_Y) with each sample's h − D) what its fragments did.
 // INSTRUMENT 0, the default, folds all of it away at pipeline creation.
-// Mirrored in Rust by `render::tetra::instrument` (layouts and flags).
+// Mirrored in Rust by `render::core::instrument` (layouts and flags).
 #ifndef INSTRUMENT_GLSL
 #define INSTRUMENT_GLSL
 
-layout(constant_id = 10) const int INSTRUMENT = 0;
-layout(constant_id = 11) const int PROBE_X = -1;
-layout(constant_id = 12) const int PROBE_Y = -1;
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
+layout(constant_id = SPEC_INSTRUMENT) const int INSTRUMENT = 0;
+layout(constant_id = SPEC_PROBE_X) const int PROBE_X = -1;
+layout(constant_id = SPEC_PROBE_Y) const int PROBE_Y = -1;
 
 // Probe buffer: word 0 counts the fragments that reached the probe (also past the last
 // record kept), records of PROBE_RECORD_WORDS words start at word PROBE_HEADER_WORDS.

@@ -4,7 +4,8 @@
 #ifndef PRISM_GLSL
 #define PRISM_GLSL
 
-layout(constant_id = 9) const bool MAPPING_SMOOTH = false;
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
+layout(constant_id = SPEC_MAPPING_SMOOTH) const bool MAPPING_SMOOTH = false;
 
 struct PrismData {
     vec4 p2;      // xyz: P2, w: the shell's geometric scale s
@@ -23,10 +24,10 @@ layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
 };
 
 // The hand-over to neighbouring prisms (smooth.glsl, handed_over), specialised in only where
-// some prism of the shell has an edge that needs it (TetraOptions::handover,
+// some prism of the shell has an edge that needs it (RenderOptions::handover,
 // Shell::handover): a few multiply-adds per sample, which llvmpipe runs whether a sample
 // needs them or not, and the prism's three records below.
-layout(constant_id = 14) const bool SMOOTH_HANDOVER = false;
+layout(constant_id = SPEC_SMOOTH_HANDOVER) const bool SMOOTH_HANDOVER = false;
 
 // Per prism, per edge k (opposite corner k), the fitted correction from the prism's own
 // (uv, h) beyond the edge to the neighbour's (src/shell/handover_fit.rs, src/layout:

@@ -4,23 +4,21 @@
 #define RAYCAST_GLSL
 #include "frame.glsl"
 
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
 // Samples per segment: N > 0 fixed (the paper's rule); 0 adaptive: one sample per MAX_STEP
 // texels of the segment's length in the height map's uv, between 2 and MAX_SAMPLES, so no
 // step is longer than MAX_STEP texels and short segments (the usual case) take few.
-layout(constant_id = 0) const int SAMPLES = 4;
-layout(constant_id = 2) const float MAX_STEP = 1.0;
-layout(constant_id = 3) const int MAX_SAMPLES = 64;
+layout(constant_id = SPEC_SAMPLES) const int SAMPLES = 4;
+layout(constant_id = SPEC_MAX_STEP) const float MAX_STEP = 1.0;
+layout(constant_id = SPEC_MAX_SAMPLES) const int MAX_SAMPLES = 64;
 
 // (dD/du, dD/dv, 0, D): the paper's combined texture. Sampled bilinear, base level.
 layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 1, binding = 2) uniform sampler2D height_only;
 
-// How a fragment that writes nothing ends: terminateInvocation by default; --no-terminate
-// demotes it to a helper instead (`discard` under Vulkan 1.3), a driver-debugging switch.
-layout(constant_id = 13) const bool TERMINATE = true;
-#define END_FRAGMENT() { if (TERMINATE) { terminateInvocation; } else { discard; } }
-
+// END_FRAGMENT(): how a fragment that writes nothing ends (terminate, or --no-terminate).
+#include "end_fragment.glsl"
 #include "instrument.glsl"
 #include "exact.glsl"
 
@@ -94,13 +92,40 @@ float march_plane(vec3 tf, vec3 tb, float c) {
     return clamp(d0 / (d0 - d1), 0.0, 1.0);
 }
 
+// The segment's march under the frame's mapping: march_smooth() through prism `prism` (zf, zb:
+// the segment's ends' view depths) under MAPPING_SMOOTH, else march(). `tex`: the hit's
+// (u, v, h).
+float march_mapped(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 tex) {
+    float t;
+    if (MAPPING_SMOOTH) {
+        t = march_smooth(tf, tb, zf, zb, prism, tex);
+    } else {
+        t = march(tf, tb);
+        tex = mix(tf, tb, t);
+    }
+    return t;
+}
+
+// A tetrahedron's segment: where the map is flat over it (flat_d ≥ 0) the surface is the
+// plane h = flat_d, march_plane(); else march_mapped().
+float march_tet(vec3 tf, vec3 tb, float flat_d, float zf, float zb, uint prism, out vec3 tex) {
+    float t;
+    if (flat_d >= 0.0) {
+        t = march_plane(tf, tb, flat_d);
+        tex = mix(tf, tb, t);
+    } else {
+        t = march_mapped(tf, tb, zf, zb, prism, tex);
+    }
+    return t;
+}
+
 // Per pixel the nearest hit so far, as the bits of its reverse-Z depth (non-negative floats
 // order like their bits): a fragment whose front point lies behind it cannot win the depth
 // test, so it skips its march. Speed only: a stale value (a hit not yet visible to this
 // invocation) means less skipping, never a wrong pixel, since the value is always the depth
 // of a hit that was really written.
 // Off where the device lacks fragmentStoresAndAtomics (or to measure its effect).
-layout(constant_id = 1) const bool EARLY_OUT = true;
+layout(constant_id = SPEC_EARLY_OUT) const bool EARLY_OUT = true;
 layout(set = 2, binding = 1, r32ui) uniform coherent uimage2D nearest_hit;
 
 bool behind_nearest_hit(float front_depth) {

@@ -3,9 +3,10 @@
 #define SHADING_GLSL
 #include "frame.glsl"
 
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
 // The shininess as a whole number, when it is one (a specialisation constant; 0 otherwise):
 // x^k by squaring is exact and far cheaper than pow's exp2/log2 on a CPU rasteriser.
-layout(constant_id = 8) const int SHININESS_INT = 0;
+layout(constant_id = SPEC_SHININESS_INT) const int SHININESS_INT = 0;
 
 float specular_power(float x) {
     if (SHININESS_INT <= 0) {

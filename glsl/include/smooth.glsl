@@ -231,10 +231,21 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
     return t_hit;
 }
 
-// march_smooth_with() for the segment's prism, read from the table (the projected tetrahedra
-// pass it from their vertex stage instead, tetra.vert).
+// The prism's table row: from the flat inputs PRISM_INPUTS where the including shader has
+// them (tetra.frag: its vertex stage read the row, tetra.vert), else from the table.
+PrismData prism_data(uint prism) {
+#ifdef PRISM_INPUTS
+    return PrismData(PRISM_INPUTS[0], PRISM_INPUTS[1], PRISM_INPUTS[2], PRISM_INPUTS[3],
+                     PRISM_INPUTS[4], PRISM_INPUTS[5], PRISM_INPUTS[6], PRISM_INPUTS[7],
+                     PRISM_INPUTS[8]);
+#else
+    return prisms[prism];
+#endif
+}
+
+// march_smooth_with() for the segment's prism (prism_data).
 float march_smooth(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 hit_tex) {
-    return march_smooth_with(prisms[prism], prism, tf, tb, zf, zb, hit_tex);
+    return march_smooth_with(prism_data(prism), prism, tf, tb, zf, zb, hit_tex);
 }
 
 #endif

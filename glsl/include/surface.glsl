@@ -5,10 +5,11 @@
 #define SURFACE_GLSL
 #include "frame.glsl"
 
+#include "spec_constants.glsl"  // SPEC_* IDs, generated from src/layout/spec_table.rs
 // Bump-mapped normal at texture point `uv`: N − s (D_u ∇u + D_v ∇v) with
 // N = sign · normalize(∇u × ∇v) (see src/shell/frame.rs), for the current scale s.
 // Off where the map is constant (its gradients are 0): the base normal, without the fetch.
-layout(constant_id = 7) const bool BUMP = true;
+layout(constant_id = SPEC_BUMP) const bool BUMP = true;
 
 vec3 surface_normal(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
     vec3 n0 = normalize(cross(grad_u, grad_v)) * sgn;

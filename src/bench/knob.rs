@@ -1,9 +1,9 @@
 //! The bench's per-method quality knobs: what each method sweeps, set on the renderer and
 //! named in the results.
 
-use crate::render::baseline::{BaselineSettings, Method};
-use crate::render::tetra::TetraRenderer;
+use crate::render::method::{BaselineSettings, KnobKind};
 use crate::render::FrameView;
+use crate::render::ShellRenderer;
 use crate::scene::Samples;
 
 /// One setting of a method's own quality knob: N (tetra, prism), pixels per generated edge
@@ -17,7 +17,7 @@ pub enum Knob {
 
 impl Knob {
     /// Sets the knob on `r`; returns the sampling rule the frame views carry.
-    pub fn apply(self, r: &mut TetraRenderer, view: &FrameView) -> (Samples, f32) {
+    pub fn apply(self, r: &mut ShellRenderer, view: &FrameView) -> (Samples, f32) {
         if let Knob::Samples(n, max_step) = self {
             return (n, max_step);
         }
@@ -31,28 +31,28 @@ impl Knob {
             Knob::Samples(Samples::Auto, m) => format!("auto/{m}"),
             Knob::Samples(Samples::Exact, _) => "exact".into(),
             Knob::PxPerEdge(_) | Knob::PomSteps(_) => {
-                let (method, settings) = self.settings();
-                settings.describe(method).unwrap_or_default()
+                let (kind, settings) = self.settings();
+                settings.describe(kind).unwrap_or_default()
             }
         }
     }
 
     /// A baseline knob as the settings it stands for.
-    fn settings(self) -> (Method, BaselineSettings) {
+    fn settings(self) -> (KnobKind, BaselineSettings) {
         let mut settings = BaselineSettings::default();
-        let method = match self {
-            Knob::Samples(..) => Method::Tetra,
+        let kind = match self {
+            Knob::Samples(..) => KnobKind::Samples,
             Knob::PxPerEdge(px) => {
                 settings.px_per_edge = px;
-                Method::Tess
+                KnobKind::PxPerEdge
             }
             Knob::PomSteps(max) => {
                 settings.pom_max = max;
                 // A quarter of the steps at normal incidence, at least 2 (never more than max).
                 settings.pom_min = (max / 4).max(2).min(max);
-                Method::Pom
+                KnobKind::PomSteps
             }
         };
-        (method, settings)
+        (kind, settings)
     }
 }

@@ -1,13 +1,11 @@
-//! Benchmarks: the frame loop with a sweep around it. Not tests: they report, they assert
-//! nothing about speed.
+//! Benchmarks: the frame loop with a sweep around it (`sweep`, `perf`), their statistics,
+//! reports and plots. Not tests: they report, they assert nothing about speed. The
+//! diagnostics (pixel probe, soak, stress) are in `diagnose`.
 
 pub mod distribution;
 pub mod knob;
 pub mod perf;
 pub mod plot;
-pub mod probe;
 pub mod report;
-pub mod soak;
 pub mod stats;
-pub mod stress;
 pub mod sweep;

@@ -13,8 +13,9 @@ use crate::layout::{NearVertex, PtVertex};
 use crate::pt::Decomposer;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
-use crate::render::tetra::{TetraOptions, TetraRenderer};
+use crate::render::method::MethodId;
 use crate::render::{FrameView, Renderer};
+use crate::render::{RenderOptions, ShellRenderer};
 use crate::scene::Scene;
 use crate::shell::Shell;
 use crate::{Error, Result};
@@ -42,7 +43,7 @@ pub fn decompose(scene: &Scene, threads: usize, reps: usize) -> Result<Decompose
         .build()
         .map_err(|e| Error::Runtime(format!("thread pool: {e}")))?;
     let vp = view.view_proj();
-    // Mesh order, as the renderer uses on CPU devices (see TetraOptions::front_to_back).
+    // Mesh order, as the renderer uses on CPU devices (see RenderOptions::front_to_back).
     let mut d = Decomposer::new(false);
     let counts = pool.install(|| d.classify(&shell, vp, view.camera.near, view.camera.far));
     let mut out = vec![PtVertex::default(); counts.vertices()];
@@ -84,10 +85,10 @@ pub struct FrameBreakdown {
     pub frustum_culled: usize,
     pub pt_triangles: usize,
     pub near_tetrahedra: usize,
+    /// The method (`render::method::METHODS`).
+    pub method: MethodId,
     /// Medians over the timed frames; a frame without the scope (reused decomposition,
     /// direct upload) counts as 0.
-    /// Where the decomposition ran ("cpu" or "gpu").
-    pub decompose: String,
     pub cpu_decompose_ms: f64,
     /// The compute decomposition's GPU time (0 on the CPU path).
     pub gpu_decompose_ms: f64,
@@ -108,13 +109,13 @@ pub struct FrameBreakdown {
     pub mesh_wall_fps: f64,
     /// Tetra GPU frame time over the plain mesh's, measured interleaved.
     pub ratio_to_mesh: f64,
-    /// The ceiling probe (the same ray cast over one full-screen layer, then the same
+    /// The ceiling (the same ray cast over one full-screen layer, then the same
     /// resolve): its frame, draw and resolve, and tetra's frame over its frame.
     pub ceiling_gpu_frame_ms: f64,
     pub ceiling_gpu_draw_ms: f64,
     pub ceiling_gpu_resolve_ms: f64,
     pub ratio_to_ceiling: f64,
-    /// A constant-colour full-screen pass in place of the ceiling probe's resolve (every
+    /// A constant-colour full-screen pass in place of the ceiling's resolve (every
     /// pixel covered), and the resolve over it: the resolve's cost beyond a plain pass.
     pub plain_pass_ms: f64,
     pub resolve_over_plain: f64,
@@ -130,17 +131,23 @@ fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> 
 pub fn frames(
     device: &std::sync::Arc<Device>,
     scene: &Scene,
-    options: TetraOptions,
+    options: RenderOptions,
     keep_empty: bool,
     rounds: usize,
     per_round: usize,
 ) -> Result<FrameBreakdown> {
     let view = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
-    let mut tetra = TetraRenderer::for_scene(device, &fl, scene, options, keep_empty)?
+    let mut tetra = ShellRenderer::for_scene(device, &fl, scene, options, keep_empty)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
-    let baseline = options.method != crate::render::baseline::Method::Tetra;
+    // The ceiling is the ray cast's: a baseline has no such layer (its columns stay
+    // empty). It is built once and swapped in for its frames.
+    let mut ceiling = if options.method.info().ray_cast && options.method != MethodId::Ceiling {
+        Some(tetra.build_method(MethodId::Ceiling)?)
+    } else {
+        None
+    };
     fl.run(&mut tetra, &view, 0, 5)?;
     fl.run(&mut mesh, &view, 0, 5)?;
     let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -154,17 +161,15 @@ pub fn frames(
             reports.extend(fl.run(r, &view, 0, per_round)?);
             *wall += t0.elapsed().as_secs_f64();
         }
-        // The ceiling probe is the ray cast's: a baseline has no such layer (its columns
-        // stay empty).
-        if baseline {
+        let Some(probe) = ceiling.take() else {
             continue;
-        }
-        tetra.set_probe(true);
+        };
+        let method = tetra.swap_method(probe)?;
         cr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
         tetra.set_plain_resolve(true);
         pr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
         tetra.set_plain_resolve(false);
-        tetra.set_probe(false);
+        ceiling = Some(tetra.swap_method(method)?);
     }
     let last = fl.render_one(&mut tetra, &view)?;
     let covered = last.color.pixels().filter(|p| p[3] > 0).count();
@@ -183,28 +188,22 @@ pub fn frames(
         width: view.width,
         height: view.height,
         samples: options
-            .baseline
-            .describe(options.method)
+            .settings
+            .describe(options.method.info().knob)
             .unwrap_or_else(|| view.samples.to_string()),
         base_triangles: scene.mesh.triangles.len(),
         tetrahedra: tetra.shell.tetrahedra.len(),
-        frustum_culled: tetra.counts.frustum_culled,
+        frustum_culled: tetra.counts().frustum_culled,
         // The GPU path's count is on the GPU: the draw pass's input-assembly primitives.
-        pt_triangles: if options.decompose == crate::render::tetra::Decompose::Gpu {
+        pt_triangles: if options.method == MethodId::TetraGpu {
             last.report
                 .pass_stats("draw")
                 .map_or(0, |s| s.input_assembly_primitives as usize)
         } else {
-            tetra.counts.triangles
+            tetra.counts().triangles
         },
-        near_tetrahedra: tetra.counts.near,
-        decompose: if baseline {
-            options.method.to_string()
-        } else if options.traverse {
-            "traverse".into()
-        } else {
-            format!("{:?}", options.decompose).to_lowercase()
-        },
+        near_tetrahedra: tetra.counts().near,
+        method: options.method,
         cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
         gpu_decompose_ms: medians(&tr, |r| r.gpu_ms("decompose").or(Some(0.0))).0,
         gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,

@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::bench::report::pareto;
+use crate::bench::stats::pareto;
 use crate::bench::sweep::ConfigResult;
-use crate::render::baseline::Method;
+use crate::render::method::{KnobKind, Marker, MethodId};
 use crate::{Error, Result};
 
 /// Where the PNG backend's text comes from (plotters draws glyphs with ab_glyph from a font
@@ -53,7 +53,7 @@ fn font() -> std::result::Result<(), String> {
 struct Series {
     preset: String,
     label: String,
-    method: Method,
+    method: MethodId,
     points: Vec<(f64, f64, String)>,
 }
 
@@ -68,7 +68,8 @@ fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<S
             continue;
         }
         let mut label = r.mode.to_string();
-        if shapes.len() > 1 && r.mode == Method::Tetra {
+        // The ray-casting methods come in shapes (mappings, refinements): one series each.
+        if shapes.len() > 1 && r.mode.info().knob == KnobKind::Samples {
             label = format!("{label} ({})", r.shape());
         }
         let point = (ms, e, r.sampling());
@@ -91,20 +92,14 @@ fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<S
 type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-/// Colour of a series: one per method, further ones for tetra's shapes by first appearance.
-fn color_of(labels: &[String], label: &str, method: Method) -> RGBColor {
-    match method {
-        Method::Tess => PALETTE[1],
-        Method::Pom => PALETTE[2],
-        Method::Prism => PALETTE[3],
-        Method::Tetra => {
-            let k = labels.iter().position(|l| l == label).unwrap_or(0);
-            if k == 0 {
-                PALETTE[0]
-            } else {
-                PALETTE[(3 + k) % PALETTE.len()]
-            }
-        }
+/// Colour of a series: the method's (its plot style in `render::method::METHODS`), and for
+/// the further shapes of a method (mappings, refinements) further colours by first
+/// appearance.
+fn color_of(shapes: &[String], label: &str, method: MethodId) -> RGBColor {
+    let own = PALETTE[method.info().plot.palette % PALETTE.len()];
+    match shapes.iter().position(|l| l == label) {
+        None | Some(0) => own,
+        Some(k) => PALETTE[(method.info().plot.palette + 3 + k) % PALETTE.len()],
     }
 }
 
@@ -126,12 +121,16 @@ fn draw<DB: DrawingBackend>(
     let root = root.titled(title, ("sans-serif", 20))?;
     let mut presets: Vec<&str> = all.iter().map(|s| s.preset.as_str()).collect();
     presets.dedup();
-    let mut tetra_labels: Vec<String> = all
-        .iter()
-        .filter(|s| s.method == Method::Tetra)
-        .map(|s| s.label.clone())
-        .collect();
-    tetra_labels.dedup();
+    // Per method, its series' labels in order of appearance (their shapes).
+    let shapes_of = |m: MethodId| {
+        let mut v: Vec<String> = all
+            .iter()
+            .filter(|s| s.method == m)
+            .map(|s| s.label.clone())
+            .collect();
+        v.dedup();
+        v
+    };
     let cols = (presets.len() as f64).sqrt().ceil().max(1.0) as usize;
     let rows = presets.len().div_ceil(cols);
     let panels = root.split_evenly((rows, cols));
@@ -157,7 +156,7 @@ fn draw<DB: DrawingBackend>(
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .draw()?;
         for s in here {
-            let color = color_of(&tetra_labels, &s.label, s.method);
+            let color = color_of(&shapes_of(s.method), &s.label, s.method);
             let xy: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
             let mut front = pareto(&xy);
             front.sort_by(|&a, &b| xy[a].0.total_cmp(&xy[b].0));
@@ -172,21 +171,26 @@ fn draw<DB: DrawingBackend>(
                 });
             let style = color.filled();
             for &(x, y) in &xy {
-                match s.method {
-                    Method::Tetra => {
+                match s.method.info().plot.marker {
+                    Marker::Circle => {
                         chart.draw_series(std::iter::once(Circle::new((x, y), 4, style)))?
                     }
-                    Method::Tess => {
+                    Marker::Triangle => {
                         chart.draw_series(std::iter::once(TriangleMarker::new((x, y), 6, style)))?
                     }
-                    Method::Pom => chart.draw_series(std::iter::once(Rectangle::new(
+                    Marker::Square => chart.draw_series(std::iter::once(Rectangle::new(
                         [(x / 1.02, y / 1.08), (x * 1.02, y * 1.08)],
                         style,
                     )))?,
-                    Method::Prism => chart.draw_series(std::iter::once(Cross::new(
+                    Marker::Cross => chart.draw_series(std::iter::once(Cross::new(
                         (x, y),
                         5,
                         color.stroke_width(2),
+                    )))?,
+                    Marker::Diamond => chart.draw_series(std::iter::once(Cross::new(
+                        (x, y),
+                        4,
+                        color.stroke_width(3),
                     )))?,
                 };
             }

@@ -16,21 +16,6 @@ macro_rules! out {
     }};
 }
 
-/// Indices of the configurations on the Pareto front of (time, error) within `group`:
-/// no other point is at least as fast and at least as accurate, and strictly one of them.
-pub fn pareto(points: &[(f64, f64)]) -> Vec<usize> {
-    (0..points.len())
-        .filter(|&i| {
-            let (t, e) = points[i];
-            t.is_finite()
-                && e.is_finite()
-                && !points
-                    .iter()
-                    .any(|&(t2, e2)| t2 <= t && e2 <= e && (t2 < t || e2 < e))
-        })
-        .collect()
-}
-
 /// p99 |Δdepth| / s against each reference (the equal-error tables' measure).
 fn p99_vs_exact(r: &ConfigResult) -> f64 {
     r.vs_exact.as_ref().map_or(f64::NAN, |e| {
@@ -50,8 +35,8 @@ pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/25
 /// Per target and reference, the cheapest configuration (GPU frame ms) of each method that
 /// reaches it, its ratio to tetra's cheapest, and the coverage mismatch beside it.
 fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
-    let mut methods: Vec<crate::render::baseline::Method> = rows.iter().map(|r| r.mode).collect();
-    methods.sort_by_key(|m| *m as u8);
+    let mut methods: Vec<crate::render::method::MethodId> = rows.iter().map(|r| r.mode).collect();
+    methods.sort();
     methods.dedup();
     // `\|` keeps the absolute-value bars from splitting the cell (GitHub-flavoured tables).
     out!(s, "| target p99 \\|Δdepth\\| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
@@ -79,7 +64,7 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
                     .min_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median))
             };
             let tetra_ms =
-                cheapest(crate::render::baseline::Method::Tetra).map(|r| r.gpu_frame_ms_median);
+                cheapest(crate::render::method::MethodId::Tetra).map(|r| r.gpu_frame_ms_median);
             for &m in &methods {
                 match cheapest(m) {
                     Some(r) => out!(
@@ -173,7 +158,7 @@ pub fn write_all(
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,path,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -191,7 +176,7 @@ fn csv(results: &[ConfigResult]) -> String {
         };
         out!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
             r.mode,
             r.quality,
@@ -205,7 +190,6 @@ fn csv(results: &[ConfigResult]) -> String {
             r.height,
             r.shell,
             r.upload,
-            r.path,
             r.tetrahedra,
             r.pt_triangles_mean,
             r.gpu_frame_ms_median,
@@ -254,8 +238,8 @@ fn markdown(
     };
     out!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, paths {:?}, mappings {:?} (smooth hand-over: {handover}), refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
-        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.paths, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, mappings {:?} (smooth hand-over: {handover}), refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
+        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
     );
     out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
@@ -357,14 +341,4 @@ fn markdown(
         }
     }
     s
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn pareto_front_keeps_only_undominated_points() {
-        let pts = [(1.0, 10.0), (2.0, 5.0), (3.0, 6.0), (4.0, 1.0), (2.0, 5.0)];
-        let f = super::pareto(&pts);
-        assert_eq!(f, vec![0, 1, 3, 4]);
-    }
 }

@@ -12,10 +12,10 @@ use crate::gpu::Device;
 use crate::reference::exact::ExactReference;
 use crate::reference::metrics::{depth_error, flip_mean, psnr};
 use crate::reference::smooth;
-use crate::render::baseline::Method;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::{DrawPath, TetraOptions, TetraRenderer, UploadMode};
+use crate::render::method::{KnobKind, MethodId, Opt};
 use crate::render::FrameView;
+use crate::render::{RenderOptions, ShellRenderer, UploadMode};
 use crate::scene::{presets, Samples, Scene};
 use crate::shell::{Mapping, Shell};
 use crate::{Error, Result};
@@ -32,18 +32,17 @@ pub struct SweepSpec {
     pub loose: Vec<bool>,
     /// Multipliers of each preset's displacement scale (shell thickness).
     pub scale_factors: Vec<f32>,
+    /// How tetra's triangles reach the GPU (swept for the methods that read it).
     pub uploads: Vec<UploadMode>,
-    /// How the shell is drawn (projected tetrahedra from the CPU or the GPU, or traversed).
-    pub paths: Vec<DrawPath>,
     /// Mappings of the shell (affine: the paper; smooth: through each prism's smooth shell).
     pub mappings: Vec<Mapping>,
-    /// The smooth mapping's hand-over (`TetraOptions::handover`); None: the default (on).
+    /// The smooth mapping's hand-over (`RenderOptions::handover`); None: the default (on).
     pub handover: Option<bool>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
     pub refine_to: Vec<Option<f32>>,
-    /// The methods compared (the paper's tetra and the baselines), each sweeping its own
-    /// knob: tetra and prism `samples`, tess `px_per_edge`, pom `pom_steps`.
-    pub modes: Vec<Method>,
+    /// The methods compared (`render::method::METHODS`), each sweeping its own knob: the
+    /// ray-casting ones and prism `samples`, tess `px_per_edge`, pom `pom_steps`.
+    pub modes: Vec<MethodId>,
     pub px_per_edge: Vec<f32>,
     pub pom_steps: Vec<u32>,
     pub views: usize,
@@ -83,14 +82,13 @@ pub struct ConfigResult {
     /// The adaptive rule's longest step (texels), when `samples` is auto.
     pub max_step: f32,
     /// The method, and its quality knob in words ("N=4", "8 px/edge", "8–32 steps").
-    pub mode: Method,
+    pub mode: MethodId,
     pub quality: String,
     pub subdivisions: String,
     pub width: u32,
     pub height: u32,
     pub shell: &'static str,
     pub upload: UploadMode,
-    pub path: DrawPath,
     pub mapping: Mapping,
     /// The refinement tolerance (units of s), when the base mesh was refined.
     pub refine_to: Option<f32>,
@@ -121,14 +119,13 @@ impl Default for ConfigResult {
             scale: 0.0,
             samples: Samples::Fixed(4),
             max_step: crate::scene::file::DEFAULT_MAX_STEP,
-            mode: Method::Tetra,
+            mode: MethodId::Tetra,
             quality: String::new(),
             subdivisions: String::new(),
             width: 0,
             height: 0,
             shell: "tight",
             upload: UploadMode::Staged,
-            path: DrawPath::Cpu,
             mapping: Mapping::Affine,
             refine_to: None,
             base_triangles: 0,
@@ -154,10 +151,8 @@ impl ConfigResult {
     /// The quality setting in words: "4" (fixed N), "auto/1" (adaptive, max step in
     /// texels), or a baseline's own knob ("tess 8 px/edge").
     pub fn sampling(&self) -> String {
-        match self.mode {
-            Method::Tess | Method::Pom => return format!("{} {}", self.mode, self.quality),
-            Method::Prism => return format!("prism {}", self.quality),
-            Method::Tetra => {}
+        if self.mode.info().knob != KnobKind::Samples || self.mode == MethodId::Prism {
+            return format!("{} {}", self.mode, self.quality);
         }
         match self.samples {
             Samples::Fixed(n) => n.to_string(),
@@ -168,13 +163,9 @@ impl ConfigResult {
 
     /// The shell's geometry in words: "affine", "smooth", "affine, refined to 0.001".
     pub fn shape(&self) -> String {
-        let shape = match self.refine_to {
+        match self.refine_to {
             None => self.mapping.to_string(),
             Some(e) => format!("{}, refined to {e}", self.mapping),
-        };
-        match self.path {
-            DrawPath::Cpu => shape,
-            p => format!("{shape}, {p}"),
         }
     }
 }
@@ -236,56 +227,42 @@ impl SweepSpec {
                 .mappings
                 .iter()
                 .map(|&m| {
-                    self.drawers()
+                    self.modes
                         .iter()
-                        .map(|&(_, method)| self.knobs(method, m).len())
+                        .map(|&method| self.knobs(method, m).len())
                         .sum::<usize>()
                 })
                 .sum::<usize>()
     }
 
-    /// (draw path, method) pairs: tetra along every path, each baseline once.
-    pub fn drawers(&self) -> Vec<(DrawPath, Method)> {
-        let mut out = Vec::new();
-        for &m in &self.modes {
-            if m == Method::Tetra {
-                out.extend(self.paths.iter().map(|&p| (p, m)));
-            } else {
-                out.push((DrawPath::Cpu, m));
-            }
-        }
-        out
-    }
-
-    /// The (upload, knob) settings `method` sweeps under `mapping`: tetra every upload and
-    /// sampling rule, prism the rules (drawn from static buffers, no upload), tess and pom
-    /// their own knob.
-    pub fn knobs(&self, method: Method, mapping: Mapping) -> Vec<(UploadMode, Knob)> {
-        let rules = || {
-            self.sample_rules()
+    /// The (upload, knob) settings `method` sweeps under `mapping`: its own knob (the
+    /// sampling rules, px/edge or pom steps), and every upload where it reads the upload.
+    pub fn knobs(&self, method: MethodId, mapping: Mapping) -> Vec<(UploadMode, Knob)> {
+        let info = method.info();
+        let knobs: Vec<Knob> = match info.knob {
+            KnobKind::Samples => self
+                .sample_rules()
                 .into_iter()
-                .filter(move |(n, _)| supported(*n, mapping))
+                .filter(|(n, _)| supported(*n, mapping))
                 .map(|(n, m)| Knob::Samples(n, m))
-        };
-        let first = self.uploads[0];
-        match method {
-            Method::Tetra => self
-                .uploads
-                .iter()
-                .flat_map(|&u| rules().map(move |k| (u, k)))
                 .collect(),
-            Method::Prism => rules().map(|k| (first, k)).collect(),
-            Method::Tess => self
+            KnobKind::PxPerEdge => self
                 .px_per_edge
                 .iter()
-                .map(|&p| (first, Knob::PxPerEdge(p)))
+                .map(|&p| Knob::PxPerEdge(p))
                 .collect(),
-            Method::Pom => self
-                .pom_steps
-                .iter()
-                .map(|&p| (first, Knob::PomSteps(p)))
-                .collect(),
-        }
+            KnobKind::PomSteps => self.pom_steps.iter().map(|&p| Knob::PomSteps(p)).collect(),
+            KnobKind::None => Vec::new(),
+        };
+        let uploads: &[UploadMode] = if info.accepts(Opt::Upload) {
+            &self.uploads
+        } else {
+            &self.uploads[..1]
+        };
+        uploads
+            .iter()
+            .flat_map(|&u| knobs.iter().map(move |&k| (u, k)))
+            .collect()
     }
 
     /// (samples, max step) of every sampling configuration: each fixed N once, "auto" once
@@ -378,21 +355,20 @@ pub fn run(
                             Some(smooth) => Some(references(&scene, &views, smooth.clone())?),
                             None => None,
                         };
-                        for (path, method) in spec.drawers() {
+                        for &method in &spec.modes {
                             let mut fl = FrameLoop::new(device, size.0, size.1)?;
                             // The bench times the whole frame, decomposition included, also where
                             // a view repeats over its frames.
-                            let mut options = TetraOptions {
+                            let mut options = RenderOptions {
                                 reuse: false,
                                 method,
-                                ..TetraOptions::for_device(device)
+                                ..RenderOptions::for_device(device)
                             };
-                            path.apply(&mut options);
                             if let Some(h) = spec.handover {
                                 options.handover = h;
                             }
                             let mut r =
-                                TetraRenderer::for_scene(device, &fl, &scene, options, false)?
+                                ShellRenderer::for_scene(device, &fl, &scene, options, false)?
                                     .ok_or_else(|| {
                                         Error::input(format!("{name} has no displacement"))
                                     })?;
@@ -420,7 +396,6 @@ pub fn run(
                                     height: size.1,
                                     shell: if loose { "loose" } else { "tight" },
                                     upload,
-                                    path,
                                     mapping,
                                     refine_to,
                                     base_triangles: scene.mesh.triangles.len(),
@@ -456,7 +431,7 @@ struct Measured {
 
 fn measure(
     fl: &mut FrameLoop,
-    r: &mut TetraRenderer,
+    r: &mut ShellRenderer,
     views: &[FrameView],
     n: Samples,
     max_step: f32,
@@ -472,7 +447,7 @@ fn measure(
         v.max_step = max_step;
         frames.extend(fl.run(r, &v, spec.warmup, spec.frames)?);
         let out = fl.render_one(r, &v)?;
-        tris.push(r.counts.triangles as f64);
+        tris.push(r.counts().triangles as f64);
         fs.push(
             out.report
                 .pass_stats("draw")

@@ -5,6 +5,13 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// The specialisation-constant table (`src/layout/spec_table.rs`), the one source of the IDs:
+/// every compile serves `#include "spec_constants.glsl"` from it.
+#[allow(dead_code)]
+pub mod spec {
+    include!("../layout/spec_table.rs");
+}
+
 /// Stage of a shader, picked from its file extension.
 #[allow(dead_code)] // used by build.rs, not by every includer
 pub fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
@@ -78,7 +85,14 @@ pub fn compile(
     let includes = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
     let include_dir = include_dir.to_path_buf();
     let seen = includes.clone();
+    let generated = spec::spec_glsl();
     options.set_include_callback(move |requested, _kind, requester, _depth| {
+        if requested == spec::SPEC_INCLUDE {
+            return Ok(shaderc::ResolvedInclude {
+                resolved_name: format!("{requested} (generated from src/layout/spec_table.rs)"),
+                content: generated.clone(),
+            });
+        }
         let requester_dir = Path::new(requester)
             .parent()
             .map(Path::to_path_buf)

@@ -3,8 +3,9 @@
 use std::path::PathBuf;
 
 use crate::bench::{report, sweep};
-use crate::cli::{check_validation, parse_size, preset_scene, Cli};
-use crate::render::tetra::UploadMode;
+use crate::cli::{check_validation, parse_size, preset_scene, values, Cli};
+use crate::render::method::MethodId;
+use crate::render::UploadMode;
 use crate::{Error, Result};
 
 #[derive(clap::Args)]
@@ -30,28 +31,27 @@ pub struct BenchArgs {
     pub sizes: Vec<(u32, u32)>,
     /// Shells: tight and/or loose.
     #[arg(long, default_value = "tight", value_delimiter = ',')]
-    pub shell: Vec<String>,
+    pub shells: Vec<String>,
     /// Multipliers of each preset's displacement scale (thicker shells).
     #[arg(long, default_value = "1", value_delimiter = ',')]
     pub scale_factors: Vec<f32>,
-    #[arg(long, default_value = "staged", value_delimiter = ',', value_enum)]
-    pub upload: Vec<UploadMode>,
+    /// tetra: how its triangles reach the GPU, staged and/or direct (the methods that read
+    /// no upload take the first).
+    #[arg(long, default_value = "staged", value_delimiter = ',', value_parser = values::upload())]
+    pub uploads: Vec<UploadMode>,
     /// Shell mappings: affine (the paper) and/or smooth.
-    #[arg(long, default_value = "affine", value_delimiter = ',', value_enum)]
+    #[arg(long, default_value = "affine", value_delimiter = ',', value_parser = values::mapping())]
     pub mappings: Vec<crate::shell::Mapping>,
     /// The smooth mapping's hand-over to neighbouring prisms, on|off (default on; see
     /// `render --handover`).
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
     pub handover: Option<bool>,
-    /// How the shell is drawn: cpu (projected tetrahedra decomposed on the CPU, the paper),
-    /// gpu (decomposed in a compute shader), traverse (single-pass traversal).
-    #[arg(long, default_value = "cpu", value_delimiter = ',', value_enum)]
-    pub paths: Vec<crate::render::tetra::DrawPath>,
-    /// Methods compared at equal error: tetra (the paper; along every --paths) and the
-    /// baselines tess, pom and prism, each sweeping its own quality knob (tetra and prism
-    /// --samples, tess --px-per-edge, pom --pom-steps).
-    #[arg(long, default_value = "tetra", value_delimiter = ',', value_enum)]
-    pub modes: Vec<crate::render::baseline::Method>,
+    /// Methods compared at equal error (names as `render --mode`, or all), each sweeping its
+    /// own quality knob: the ray-casting methods and prism --samples, tess --px-per-edge,
+    /// pom --pom-steps.
+    #[arg(long, default_value = "tetra", value_delimiter = ',',
+          value_parser = values::method_or_all())]
+    pub modes: Vec<Option<MethodId>>,
     /// tess: target projected lengths of a generated edge (pixels) to sweep.
     #[arg(long, default_value = "16,8,4", value_delimiter = ',')]
     pub px_per_edge: Vec<f32>,
@@ -99,13 +99,13 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         preset_scene(p)?;
     }
     let loose = a
-        .shell
+        .shells
         .iter()
         .map(|s| match s.as_str() {
             "tight" => Ok(false),
             "loose" => Ok(true),
             other => Err(Error::input(format!(
-                "--shell {other:?}: expected tight or loose"
+                "--shells {other:?}: expected tight or loose"
             ))),
         })
         .collect::<Result<Vec<_>>>()?;
@@ -145,11 +145,10 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         ("--presets", a.presets.is_empty()),
         ("--samples", a.samples.is_empty()),
         ("--sizes", a.sizes.is_empty()),
-        ("--shell", loose.is_empty()),
+        ("--shells", loose.is_empty()),
         ("--scale-factors", a.scale_factors.is_empty()),
-        ("--upload", a.upload.is_empty()),
+        ("--uploads", a.uploads.is_empty()),
         ("--mappings", a.mappings.is_empty()),
-        ("--paths", a.paths.is_empty()),
         ("--refine-to", a.refine_to.is_empty()),
         ("--modes", a.modes.is_empty()),
         ("--px-per-edge", a.px_per_edge.is_empty()),
@@ -159,6 +158,13 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             return Err(Error::input(format!("{what} needs at least one value")));
         }
     }
+    // `all`: every method the shell renderer draws (the bench's frames are the shell's).
+    let modes = values::expand_methods(&a.modes, |m| m.info().build.is_some());
+    if let Some(m) = modes.iter().find(|m| m.info().build.is_none()) {
+        return Err(Error::input(format!(
+            "--modes {m}: the bench sweeps the shell renderer's methods"
+        )));
+    }
     Ok(sweep::SweepSpec {
         presets: a.presets.clone(),
         samples: a.samples.clone(),
@@ -167,12 +173,11 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         sizes: a.sizes.clone(),
         loose,
         scale_factors: a.scale_factors.clone(),
-        uploads: a.upload.clone(),
-        paths: a.paths.clone(),
+        uploads: a.uploads.clone(),
         mappings: a.mappings.clone(),
         handover: a.handover,
         refine_to: a.refine_to.clone(),
-        modes: a.modes.clone(),
+        modes,
         px_per_edge: a.px_per_edge.clone(),
         pom_steps: a.pom_steps.clone(),
         views: a.views,

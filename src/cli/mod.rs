@@ -15,6 +15,7 @@ pub mod shaders;
 pub mod shell;
 pub mod soak;
 pub mod stress;
+pub mod values;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -35,8 +36,9 @@ pub struct Cli {
     /// Enable the Khronos validation layer (messages are printed to stderr; any message makes
     /// the command exit non-zero). Bare `--validate` adds synchronisation validation;
     /// `--validate=sync,gpu-assisted,best-practices` names the features.
-    #[arg(long, global = true, value_enum, num_args = 0..=1, require_equals = true,
-          value_delimiter = ',', default_missing_value = "sync", value_name = "MODES")]
+    #[arg(long, global = true, value_parser = values::validation_mode(), num_args = 0..=1,
+          require_equals = true, value_delimiter = ',', default_missing_value = "sync",
+          value_name = "MODES")]
     pub validate: Option<Vec<crate::gpu::ValidationMode>>,
     /// Driver switch: drop the ray cast's conservative-depth layout (`depth_less`).
     #[arg(long, global = true)]
@@ -138,7 +140,7 @@ pub struct SceneArgs {
     pub loose_shell: bool,
     /// How points inside a prism map to texture space: "affine" per tetrahedron (the paper)
     /// or "smooth" (through the prism's smooth shell; overrides the scene).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = values::mapping())]
     pub mapping: Option<crate::shell::Mapping>,
     /// Split base triangles until each one's tetrahedral distortion is at most E·s (the
     /// alternative to --mapping smooth; see README).

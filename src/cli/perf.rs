@@ -5,8 +5,7 @@ use std::path::PathBuf;
 use crate::bench::perf;
 use crate::cli::output::{self, Kind};
 use crate::cli::{check_validation, parse_size, preset_scene, Cli};
-use crate::render::baseline::Method;
-use crate::render::tetra::UploadMode;
+use crate::render::method::MethodId;
 use crate::scene::presets;
 use crate::{Error, Result};
 
@@ -25,7 +24,7 @@ pub enum PerfCommand {
         subdivisions: Vec<u32>,
     },
     /// Frame breakdown per preset (CPU decomposition, upload, draw, resolve, fragments),
-    /// interleaved in one run with the plain base mesh and the ceiling probe.
+    /// interleaved in one run with the plain base mesh and the ceiling.
     Frames(FramesArgs),
 }
 
@@ -50,9 +49,6 @@ pub struct FramesArgs {
     /// Frames per renderer per round.
     #[arg(long, default_value_t = 10)]
     frames: usize,
-    /// How triangles reach the GPU (default: direct on unified memory, else staged).
-    #[arg(long, value_enum)]
-    upload: Option<UploadMode>,
     /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
@@ -69,32 +65,17 @@ pub struct FramesArgs {
     /// eye lowered to 8° over the base plane).
     #[arg(long, value_enum, default_value_t = PerfView::Preset)]
     view: PerfView,
-    /// Draw the retained decomposition on repeated frames (the frames of a run share one
-    /// view, so this measures frames that decompose nothing; off: every frame decomposes).
-    #[arg(long)]
-    reuse: bool,
-    /// Classify every tetrahedron, without culling clusters outside the frustum first.
-    #[arg(long)]
-    no_frustum_cull: bool,
-    /// Smooth mapping: the hand-over to neighbouring prisms, on|off (see `render --handover`).
-    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
-    handover: Option<bool>,
-    /// Keep the tetrahedra that cannot hold a hit (to count what dropping them saves).
-    #[arg(long)]
-    keep_empty: bool,
-    /// How the shell is drawn, one row per value: cpu (the paper's CPU decomposition), gpu
-    /// (decomposition in a compute shader, indirect draw), traverse (the single-pass
-    /// traversal from the boundary faces).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu")]
-    decompose: Vec<crate::render::tetra::DrawPath>,
-    /// Methods, one row each per preset: tetra (along every --decompose path) and the
-    /// baselines tess, pom and prism (their knobs below; prism takes --samples).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "tetra")]
-    modes: Vec<crate::render::baseline::Method>,
+    /// Methods, one row each per preset (names as `render --mode`, or all): each is timed
+    /// interleaved with the plain mesh and, for the ray-casting ones, the ceiling.
+    #[arg(long, value_parser = crate::cli::values::method_or_all(), value_delimiter = ',',
+          default_value = "tetra")]
+    modes: Vec<Option<MethodId>>,
+    /// The options of the methods (as `render`'s; each refused for a method that ignores
+    /// it). Upload default: direct on unified memory, else staged; reuse default off.
     #[command(flatten)]
-    baseline: crate::cli::render::BaselineArgs,
+    method: crate::cli::render::MethodArgs,
     /// The shell's mapping (default: each preset's own, affine).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::cli::values::mapping())]
     mapping: Option<crate::shell::Mapping>,
     /// Also write the results as JSON.
     #[arg(long)]
@@ -186,6 +167,17 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
         scenes.push(desc.build(&label, std::path::Path::new("."))?);
     }
+    // `all`: every method the shell renderer draws (the plain mesh is every row's
+    // companion already).
+    let methods = crate::cli::values::expand_methods(&a.modes, |m| m.info().build.is_some());
+    for &m in &methods {
+        if m.info().build.is_none() {
+            return Err(Error::input(format!(
+                "--modes {m}: perf frames times the shell renderer's methods (the plain mesh is in every row)"
+            )));
+        }
+    }
+    a.method.check_list(&methods)?;
     let device = cli.device()?;
     println!(
         "device: {} ({}), {}",
@@ -197,41 +189,32 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
-    println!("| preset | decompose | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
+    println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
     println!(
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
-    let settings = a.baseline.settings()?;
-    let mut drawers = Vec::new();
-    for &m in &a.modes {
-        if m == Method::Tetra {
-            drawers.extend(a.decompose.iter().map(|&d| (d, m)));
-        } else {
-            drawers.push((crate::render::tetra::DrawPath::Cpu, m));
-        }
-    }
-    for (scene, (decompose, method)) in scenes
+    for (scene, method) in scenes
         .iter()
-        .flat_map(|s| drawers.iter().map(move |d| (s, *d)))
+        .flat_map(|s| methods.iter().map(move |m| (s, *m)))
     {
-        let mut options = crate::render::tetra::TetraOptions::for_device(&device);
-        decompose.apply(&mut options);
-        options.method = method;
-        options.baseline = settings;
-        if let Some(u) = a.upload {
-            options.upload = u;
+        let device_default = crate::render::RenderOptions::for_device(&device);
+        let mut options = a.method.options_in_list(method, device_default, false)?;
+        if a.method.upload.is_none() {
+            options.upload = device_default.upload;
         }
-        options.reuse = a.reuse;
-        options.frustum_cull = !a.no_frustum_cull;
-        if let Some(h) = a.handover {
-            options.handover = h;
-        }
-        let r = perf::frames(&device, scene, options, a.keep_empty, a.rounds, a.frames)?;
+        let r = perf::frames(
+            &device,
+            scene,
+            options,
+            a.method.keep_empty,
+            a.rounds,
+            a.frames,
+        )?;
         println!(
             "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",
             r.preset,
-            r.decompose,
+            r.method,
             r.width,
             r.height,
             r.samples,

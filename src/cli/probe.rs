@@ -1,4 +1,4 @@
-//! `tetradisp probe`: every tetrahedron fragment on one pixel's ray (see `bench::probe`).
+//! `tetradisp probe`: every tetrahedron fragment on one pixel's ray (see `diagnose::probe`).
 
 use std::path::PathBuf;
 
@@ -36,7 +36,7 @@ pub fn run(cli: &Cli, args: &ProbeArgs) -> Result<()> {
         output::check(p, Kind::Json, "--json")?;
     }
     let device = cli.device()?;
-    let report = crate::bench::probe::probe(&device, &scene, args.pixel.0, args.pixel.1)?;
+    let report = crate::diagnose::probe::probe(&device, &scene, args.pixel.0, args.pixel.1)?;
     let mut files = Outputs::default();
     if let Some(p) = &args.json {
         let json = serde_json::to_string_pretty(&report)

@@ -4,15 +4,14 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::cli::output::{self, Kind, Outputs};
-use crate::cli::{check_validation, load_scene, Cli, SceneArgs};
+use crate::cli::{check_validation, load_scene, values, Cli, SceneArgs};
 use crate::gpu::Device;
 use crate::image_io;
-use crate::render::baseline::{BaselineSettings, Method, PomRefine};
+use crate::render::core::instrument::Instrument;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
-use crate::render::tetra::instrument::Instrument;
-use crate::render::tetra::{Decompose, TetraOptions, TetraRenderer, UploadMode};
-use crate::render::{FrameView, Renderer};
+use crate::render::method::{BaselineSettings, MethodId, Opt, PomRefine, UploadMode};
+use crate::render::{FrameView, RenderOptions, Renderer, ShellRenderer};
 use crate::scene::Scene;
 use crate::{Error, Result};
 
@@ -23,37 +22,11 @@ pub struct RenderArgs {
     /// Colour output (PNG); default `<scene>.png`.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Renderer.
-    #[arg(long, value_enum, default_value_t = Mode::Tetra)]
-    pub mode: Mode,
-    /// How the per-frame triangles reach the GPU.
-    #[arg(long, value_enum, default_value_t = UploadMode::Staged)]
-    pub upload: UploadMode,
-    /// Overlay the tetrahedra's edges.
-    #[arg(long)]
-    pub wireframe: bool,
-    /// Emission order of the tetrahedra (default: front-to-back on GPUs, mesh order on CPU
-    /// devices, where early depth is off anyway).
-    #[arg(long, value_enum)]
-    pub order: Option<Order>,
-    /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
-    #[arg(long)]
-    pub keep_empty: bool,
-    /// Decompose every frame, also when the view did not change (by default an unchanged
-    /// view draws the retained decomposition: no decomposition, no upload).
-    #[arg(long)]
-    pub no_reuse: bool,
-    /// Where the per-frame decomposition runs: the CPU (the paper) or a compute shader
-    /// (static shell buffers, indirect draw, no per-frame upload).
-    #[arg(long, value_enum, default_value_t = Decompose::Cpu)]
-    pub decompose: Decompose,
-    /// Classify every tetrahedron, without culling clusters outside the frustum first.
-    #[arg(long)]
-    pub no_frustum_cull: bool,
-    /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the
-    /// neighbour prism (on|off, default on). Off misses parts of the relief on coarse meshes.
-    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
-    pub handover: Option<bool>,
+    /// The draw method (one of the table in README's "Methods").
+    #[arg(long, value_parser = values::method(), default_value = "tetra")]
+    pub mode: MethodId,
+    #[command(flatten)]
+    pub method: MethodArgs,
     /// Depth output: view-axis distance per pixel, PFM.
     #[arg(long)]
     pub depth_out: Option<PathBuf>,
@@ -73,55 +46,177 @@ pub struct RenderArgs {
     /// Also write a heat map of the reported frame: fragment-shader invocations or ray
     /// samples per pixel of the ray cast, with its colour scale written into the image
     /// (counted by one specialisation of the shader; the frame is timed as instrumented).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = values::heatmap_kind())]
     pub heatmap: Option<crate::heatmap::HeatmapKind>,
     /// Where the heat map goes (default `<output>-<kind>.png`).
     #[arg(long)]
     pub heatmap_out: Option<PathBuf>,
-    #[command(flatten)]
-    pub baseline: BaselineArgs,
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     pub dump_scene: bool,
 }
 
-/// The baselines' quality knobs (`render::baseline`).
-#[derive(clap::Args, Clone, Copy, Debug)]
+/// The options that only some methods read (each method's row of `render::method::METHODS`
+/// lists its own); one given to a method that ignores it exits 2. Shared by `render` and
+/// `perf frames`.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct MethodArgs {
+    /// tetra: how the per-frame triangles reach the GPU (default staged).
+    #[arg(long, value_parser = values::upload())]
+    pub upload: Option<UploadMode>,
+    /// Overlay the tetrahedra's edges.
+    #[arg(long)]
+    pub wireframe: bool,
+    /// tetra: emission order of the tetrahedra (default front-to-back).
+    #[arg(long, value_enum)]
+    pub order: Option<Order>,
+    /// Keep tetrahedra that cannot contain the surface (for comparison; same image, slower).
+    #[arg(long)]
+    pub keep_empty: bool,
+    /// tetra: draw the retained decomposition while the view does not change, on|off (no
+    /// decomposition, no upload; default on for render, off for perf frames, whose frames
+    /// share one view).
+    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
+    pub reuse: Option<bool>,
+    /// tetra: classify every tetrahedron, without culling clusters outside the frustum first.
+    #[arg(long)]
+    pub no_frustum_cull: bool,
+    /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the
+    /// neighbour prism (on|off, default on). Off misses parts of the relief on coarse meshes.
+    #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
+    pub handover: Option<bool>,
+    #[command(flatten)]
+    pub baseline: BaselineArgs,
+}
+
+impl MethodArgs {
+    /// The options the user gave (for `MethodInfo::check`).
+    pub fn given(&self) -> Vec<Opt> {
+        let b = &self.baseline;
+        [
+            (self.upload.is_some(), Opt::Upload),
+            (self.wireframe, Opt::Wireframe),
+            (self.order.is_some(), Opt::Order),
+            (self.keep_empty, Opt::KeepEmpty),
+            (self.reuse.is_some(), Opt::Reuse),
+            (self.no_frustum_cull, Opt::FrustumCull),
+            (self.handover.is_some(), Opt::Handover),
+            (b.px_per_edge.is_some(), Opt::PxPerEdge),
+            (b.pom_min.is_some() || b.pom_max.is_some(), Opt::PomSteps),
+            (b.pom_refine.is_some(), Opt::PomRefine),
+        ]
+        .into_iter()
+        .filter_map(|(given, o)| given.then_some(o))
+        .collect()
+    }
+
+    /// That `method` reads every option given, and the knobs' values.
+    pub fn check(&self, method: MethodId) -> Result<()> {
+        method.info().check(&self.given()).map_err(Error::input)?;
+        self.baseline.settings().map(|_| ())
+    }
+
+    /// For a list of methods (`--modes`): every option given is read by at least one of them
+    /// (the others ignore it, as their rows say), and the knobs' values.
+    pub fn check_list(&self, methods: &[MethodId]) -> Result<()> {
+        for o in self.given() {
+            if !methods.iter().any(|m| m.info().accepts(o)) {
+                let names: Vec<&str> = methods.iter().map(|m| m.name()).collect();
+                return Err(Error::input(format!(
+                    "{} has no effect with --modes {}: no method of the list reads it",
+                    o.flag(),
+                    names.join(",")
+                )));
+            }
+        }
+        self.baseline.settings().map(|_| ())
+    }
+
+    /// `base` with these options applied for `method` of a checked list: the options it
+    /// ignores are left at `base`'s.
+    pub fn options_in_list(
+        &self,
+        method: MethodId,
+        base: RenderOptions,
+        default_reuse: bool,
+    ) -> Result<RenderOptions> {
+        Ok(self.apply(method, base, default_reuse)?)
+    }
+
+    /// `base` with these options applied for `method` (checked against its row first).
+    pub fn options(
+        &self,
+        method: MethodId,
+        base: RenderOptions,
+        default_reuse: bool,
+    ) -> Result<RenderOptions> {
+        self.check(method)?;
+        self.apply(method, base, default_reuse)
+    }
+
+    fn apply(
+        &self,
+        method: MethodId,
+        base: RenderOptions,
+        default_reuse: bool,
+    ) -> Result<RenderOptions> {
+        let mut o = base.with_method(method);
+        o.settings = self.baseline.settings()?;
+        o.upload = self.upload.unwrap_or(UploadMode::Staged);
+        o.wireframe = self.wireframe;
+        o.reuse = self.reuse.unwrap_or(default_reuse);
+        o.frustum_cull = !self.no_frustum_cull;
+        if let Some(h) = self.handover {
+            o.handover = h;
+        }
+        if let Some(order) = self.order {
+            o.front_to_back = order == Order::FrontToBack;
+        }
+        Ok(o)
+    }
+}
+
+/// The baselines' quality knobs (`render::method`: tess, pom).
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
 pub struct BaselineArgs {
-    /// tess: target projected length of a generated edge, pixels (levels are clamped to the
-    /// device's maxTessellationGenerationLevel).
-    #[arg(long, default_value_t = 8.0, value_name = "PX")]
-    pub px_per_edge: f32,
-    /// pom: linear steps at normal incidence.
-    #[arg(long, default_value_t = 8)]
-    pub pom_min: u32,
-    /// pom: linear steps at grazing incidence.
-    #[arg(long, default_value_t = 32)]
-    pub pom_max: u32,
-    /// pom: how the bracketing steps are refined.
-    #[arg(long, value_enum, default_value_t = PomRefine::Secant)]
-    pub pom_refine: PomRefine,
+    /// tess: target projected length of a generated edge, pixels (default 8; levels are
+    /// clamped to the device's maxTessellationGenerationLevel).
+    #[arg(long, value_name = "PX")]
+    pub px_per_edge: Option<f32>,
+    /// pom: linear steps at normal incidence (default 8).
+    #[arg(long)]
+    pub pom_min: Option<u32>,
+    /// pom: linear steps at grazing incidence (default 32).
+    #[arg(long)]
+    pub pom_max: Option<u32>,
+    /// pom: how the bracketing steps are refined (default secant).
+    #[arg(long, value_parser = values::pom_refine())]
+    pub pom_refine: Option<PomRefine>,
 }
 
 impl BaselineArgs {
     pub fn settings(&self) -> Result<BaselineSettings> {
-        if !(self.px_per_edge.is_finite() && self.px_per_edge > 0.0) {
+        let d = BaselineSettings::default();
+        let px_per_edge = self.px_per_edge.unwrap_or(d.px_per_edge);
+        let (pom_min, pom_max) = (
+            self.pom_min.unwrap_or(d.pom_min),
+            self.pom_max.unwrap_or(d.pom_max),
+        );
+        if !(px_per_edge.is_finite() && px_per_edge > 0.0) {
             return Err(Error::input(format!(
-                "--px-per-edge {}: must be a positive number of pixels",
-                self.px_per_edge
+                "--px-per-edge {px_per_edge}: must be a positive number of pixels"
             )));
         }
-        if self.pom_min == 0 || self.pom_max < self.pom_min {
+        if pom_min == 0 || pom_max < pom_min {
             return Err(Error::input(format!(
-                "--pom-min {} --pom-max {}: need 1 ≤ min ≤ max",
-                self.pom_min, self.pom_max
+                "--pom-min {pom_min} --pom-max {pom_max}: need 1 ≤ min ≤ max"
             )));
         }
         Ok(BaselineSettings {
-            px_per_edge: self.px_per_edge,
-            pom_min: self.pom_min,
-            pom_max: self.pom_max,
-            pom_refine: self.pom_refine,
+            px_per_edge,
+            pom_min,
+            pom_max,
+            pom_refine: self.pom_refine.unwrap_or(d.pom_refine),
         })
     }
 }
@@ -132,87 +227,46 @@ pub enum Order {
     Mesh,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mode {
-    /// The paper's §4: projected tetrahedra with a per-pixel ray cast.
-    Tetra,
-    /// The plain base mesh, Phong lit (no displacement).
-    Mesh,
-    /// The shell's tetrahedra walked per pixel from its boundary faces (one fragment per
-    /// pixel and entry instead of one per crossed tetrahedron).
-    Traverse,
-    /// Baseline: hardware tessellation of the base mesh (--px-per-edge).
-    Tess,
-    /// Baseline: parallax occlusion mapping on the shell's top (--pom-min/--pom-max).
-    Pom,
-    /// Baseline: the paper's §3 prisms, eight flat-assumed triangles each (N samples).
-    Prism,
-}
-
-impl Mode {
-    /// The method drawing the shell (None: the plain mesh).
-    pub fn method(self) -> Option<Method> {
-        match self {
-            Mode::Tetra | Mode::Traverse => Some(Method::Tetra),
-            Mode::Mesh => None,
-            Mode::Tess => Some(Method::Tess),
-            Mode::Pom => Some(Method::Pom),
-            Mode::Prism => Some(Method::Prism),
-        }
-    }
-}
-
-/// The renderer `args` ask for (the plain mesh for a scene without displacement).
-pub fn make_renderer(
-    device: &Arc<Device>,
-    frames: &FrameLoop,
-    scene: &Scene,
-    args: &RenderArgs,
-) -> Result<Box<dyn Renderer>> {
-    if let Some(r) = make_tetra(device, frames, scene, args)? {
-        return Ok(Box::new(r));
-    }
-    Ok(Box::new(MeshRenderer::new(
-        device,
-        &frames.ring,
-        &scene.mesh,
-    )?))
-}
-
-/// The tetrahedral renderer `args` ask for; None for `--mode mesh` or a scene without
+/// The shell renderer `args` ask for; None for `--mode mesh` or a scene without
 /// displacement (said on stderr).
-pub fn make_tetra(
+pub fn make_shell_renderer(
     device: &Arc<Device>,
     frames: &FrameLoop,
     scene: &Scene,
     args: &RenderArgs,
-) -> Result<Option<TetraRenderer>> {
-    if let Some(method) = args.mode.method() {
-        let mut options = TetraOptions::for_device(device);
-        options.method = method;
-        options.baseline = args.baseline.settings()?;
-        options.traverse = args.mode == Mode::Traverse;
-        options.upload = args.upload;
-        options.wireframe = args.wireframe;
-        options.reuse = !args.no_reuse;
-        options.frustum_cull = !args.no_frustum_cull;
-        if let Some(h) = args.handover {
-            options.handover = h;
-        }
-        options.decompose = args.decompose;
-        if let Some(order) = args.order {
-            options.front_to_back = order == Order::FrontToBack;
-        }
-        if let Some(r) = TetraRenderer::for_scene(device, frames, scene, options, args.keep_empty)?
-        {
-            return Ok(Some(r));
-        }
-        eprintln!(
-            "note: scene {} has no displacement; drawing the plain mesh",
-            scene.name
-        );
+) -> Result<Option<ShellRenderer>> {
+    let options = args
+        .method
+        .options(args.mode, RenderOptions::for_device(device), true)?;
+    if args.mode.info().build.is_none() {
+        return Ok(None);
     }
+    if let Some(r) =
+        ShellRenderer::for_scene(device, frames, scene, options, args.method.keep_empty)?
+    {
+        return Ok(Some(r));
+    }
+    eprintln!(
+        "note: scene {} has no displacement; drawing the plain mesh",
+        scene.name
+    );
     Ok(None)
+}
+
+/// What a render draws with: the shell renderer (whose instruments the heat map reads) or
+/// the plain mesh.
+enum Drawn {
+    Shell(ShellRenderer),
+    Mesh(MeshRenderer),
+}
+
+impl Drawn {
+    fn renderer(&mut self) -> &mut dyn Renderer {
+        match self {
+            Drawn::Shell(r) => r,
+            Drawn::Mesh(m) => m,
+        }
+    }
 }
 
 /// `<output stem>-<kind>.png` beside the colour output.
@@ -260,41 +314,36 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     });
     if let Some(p) = &heatmap_path {
         output::check(p, Kind::Png, "--heatmap-out")?;
-        if !matches!(args.mode, Mode::Tetra | Mode::Traverse) {
-            return Err(Error::input(
-                "--heatmap counts the ray cast: use --mode tetra or traverse",
-            ));
-        }
+        args.mode
+            .info()
+            .check(&[Opt::Heatmap])
+            .map_err(Error::input)?;
     }
+    // Checked before any work, also where the scene turns out to have no displacement.
+    args.method.check(args.mode)?;
     let view = FrameView::from_scene(&scene);
     let device = cli.device()?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
-    let mut renderer: Box<dyn Renderer> = if args.heatmap.is_some() {
-        Box::new(make_tetra(&device, &frames, &scene, args)?.ok_or_else(|| {
-            Error::input(format!(
+    let mut drawn = match make_shell_renderer(&device, &frames, &scene, args)? {
+        Some(r) => Drawn::Shell(r),
+        None if args.heatmap.is_some() => {
+            return Err(Error::input(format!(
                 "--heatmap: scene {} has no displacement",
                 scene.name
-            ))
-        })?)
-    } else {
-        make_renderer(&device, &frames, &scene, args)?
+            )))
+        }
+        None => Drawn::Mesh(MeshRenderer::new(&device, &frames.ring, &scene.mesh)?),
     };
-    frames.run(renderer.as_mut(), &view, 0, args.warmup)?;
-    let timed = frames.run(renderer.as_mut(), &view, 0, args.frames)?;
-    let mut heat = None;
-    if let Some(kind) = args.heatmap {
-        let tetra = renderer
-            .as_tetra()
-            .ok_or_else(|| Error::Runtime("--heatmap needs the tetrahedral renderer".into()))?;
-        tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
-        heat = Some(kind);
+    frames.run(drawn.renderer(), &view, 0, args.warmup)?;
+    let timed = frames.run(drawn.renderer(), &view, 0, args.frames)?;
+    if let (Some(_), Drawn::Shell(r)) = (args.heatmap, &mut drawn) {
+        r.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
     }
-    let out = frames.render_one(renderer.as_mut(), &view)?;
+    let out = frames.render_one(drawn.renderer(), &view)?;
     let mut files = Outputs::default();
     let mut heat_line = None;
-    if let (Some(kind), Some(path)) = (heat, &heatmap_path) {
-        let tetra = renderer.as_tetra().expect("checked above");
-        let (fragments, samples) = tetra
+    if let (Some(kind), Some(path), Drawn::Shell(shell)) = (args.heatmap, &heatmap_path, &drawn) {
+        let (fragments, samples) = shell
             .instrument()
             .and_then(|i| i.heatmap())
             .ok_or_else(|| Error::Runtime("the heat map's counts went missing".into()))?;
@@ -335,7 +384,7 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
         let tmp = files.temp(p);
         std::fs::write(&tmp, json).map_err(|e| Error::file(p, format!("writing: {e}")))?;
     }
-    drop(renderer);
+    drop(drawn);
     drop(frames);
     check_validation(&device)?;
     files.commit()?;

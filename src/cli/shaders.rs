@@ -10,8 +10,8 @@ use ash::vk;
 use crate::cli::{check_validation, load_scene, Cli, SceneArgs};
 use crate::gpu::{shaders, Device};
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::{TetraOptions, TetraRenderer};
 use crate::render::FrameView;
+use crate::render::{RenderOptions, ShellRenderer};
 use crate::{Error, Result};
 
 #[derive(clap::Args)]
@@ -67,11 +67,11 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
     device.capture_executables();
     let view = FrameView::from_scene(scene);
     let mut frames = FrameLoop::new(device, view.width, view.height)?;
-    let mut renderer = TetraRenderer::for_scene(
+    let mut renderer = ShellRenderer::for_scene(
         device,
         &frames,
         scene,
-        TetraOptions::for_device(device),
+        RenderOptions::for_device(device),
         false,
     )?
     .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;

@@ -1,8 +1,8 @@
 //! `tetradisp soak`: thousands of frames with validation (synchronisation included) on,
 //! resident memory sampled along the way; fails on growth or on any validation message.
 
-use crate::bench::soak;
 use crate::cli::{load_scene, Cli, SceneArgs};
+use crate::diagnose::soak;
 use crate::gpu::{Device, DeviceOptions, InstanceOptions};
 use crate::{Error, Result};
 

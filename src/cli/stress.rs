@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use crate::bench::stress;
 use crate::cli::Cli;
+use crate::diagnose::stress;
 use crate::gpu::{Device, DeviceOptions, InstanceOptions};
 use crate::{Error, Result};
 

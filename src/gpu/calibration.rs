@@ -74,14 +74,14 @@ impl Device {
 }
 
 /// GPU scopes' ticks on the CPU clock: by the frame's calibration, else (a stated
-/// approximation) with the frame's first timestamp placed at the submit time.
+/// approximation) with the frame's first timestamp placed at the submit time. `period` (ns
+/// a tick) and `mask` (the timestamps' valid bits) are the timer's.
 pub fn align_to_cpu_clock(
     ticks: &[[u64; 2]],
     calibration: Option<Calibration>,
     submit_ns: u64,
-    timer: &crate::gpu::timing::GpuTimer,
+    (period, mask): (f64, u64),
 ) -> Vec<[u64; 2]> {
-    let (period, mask) = (timer.period_ns(), timer.valid_mask());
     let anchor = calibration.or_else(|| {
         ticks.first().map(|t| Calibration {
             gpu_ticks: t[0],

@@ -233,7 +233,7 @@ impl FrameContext {
             &collected.ticks,
             calibration,
             f.submit_ns,
-            &self.gpu,
+            (self.gpu.period_ns(), self.gpu.valid_mask()),
         );
         if crate::trace::enabled() {
             crate::trace::gpu_frame(

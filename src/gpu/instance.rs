@@ -96,7 +96,7 @@ pub struct Instance {
 }
 
 /// What the validation layer checks besides its core checks (`--validate=…`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ValidationMode {
     /// Synchronisation validation: hazards between commands, submissions and the host (on
     /// whenever no mode is named).
@@ -233,8 +233,15 @@ impl Instance {
         let (debug_utils, messenger) = if has_debug_utils {
             let du = ash::ext::debug_utils::Instance::new(&entry, &raw);
             // SAFETY: `messenger_info`'s user data (the log) lives as long as `Instance`.
-            let m = unsafe { du.create_debug_utils_messenger(&messenger_info, None) }?;
-            (Some(du), m)
+            match unsafe { du.create_debug_utils_messenger(&messenger_info, None) } {
+                Ok(m) => (Some(du), m),
+                Err(e) => {
+                    // No `Instance` owns `raw` yet, so its Drop would not run: destroy it here.
+                    // SAFETY: nothing was created from `raw` (the messenger failed).
+                    unsafe { raw.destroy_instance(None) };
+                    return Err(e.into());
+                }
+            }
         } else {
             (None, vk::DebugUtilsMessengerEXT::null())
         };

@@ -25,6 +25,9 @@ mod op {
     pub const TYPE_POINTER: u32 = 32;
     pub const VARIABLE: u32 = 59;
     pub const DECORATE: u32 = 71;
+    pub const SPEC_CONSTANT_TRUE: u32 = 48;
+    pub const SPEC_CONSTANT_FALSE: u32 = 49;
+    pub const SPEC_CONSTANT: u32 = 50;
     pub const MEMBER_DECORATE: u32 = 72;
 }
 
@@ -36,6 +39,7 @@ mod decoration {
     pub const BINDING: u32 = 33;
     pub const DESCRIPTOR_SET: u32 = 34;
     pub const OFFSET: u32 = 35;
+    pub const SPEC_ID: u32 = 1;
 }
 
 mod storage {
@@ -84,6 +88,8 @@ pub struct Module {
     member_offsets: HashMap<(u32, u32), u32>,
     types: HashMap<u32, Type>,
     variables: Vec<(u32, u32, u32)>,
+    /// Specialisation constants: (result id, result type, opcode).
+    spec_constants: Vec<(u32, u32, u32)>,
 }
 
 fn string_at(words: &[u32]) -> String {
@@ -119,6 +125,7 @@ impl Module {
             member_offsets: HashMap::new(),
             types: HashMap::new(),
             variables: Vec::new(),
+            spec_constants: Vec::new(),
         };
         let mut i = 5;
         while i < w.len() {
@@ -183,6 +190,9 @@ impl Module {
                     m.types.insert(arg(1), Type::Pointer(arg(3)));
                 }
                 op::VARIABLE => m.variables.push((arg(2), arg(1), arg(3))),
+                op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE | op::SPEC_CONSTANT => {
+                    m.spec_constants.push((arg(2), arg(1), w[i] & 0xffff))
+                }
                 _ => {
                     if (21..=39).contains(&(w[i] & 0xffff)) {
                         m.types.entry(arg(1)).or_insert(Type::Other);
@@ -206,6 +216,27 @@ impl Module {
         self.decorations
             .get(&id)
             .is_some_and(|v| v.iter().any(|(k, _)| *k == d))
+    }
+
+    /// The specialisation constants the module declares: (SpecId, scalar type), sorted by
+    /// SpecId. A constant without a SpecId (none glslang emits) is left out.
+    pub fn spec_constants(&self) -> Vec<(u32, crate::layout::spec::SpecKind)> {
+        use crate::layout::spec::SpecKind;
+        let mut out: Vec<_> = self
+            .spec_constants
+            .iter()
+            .filter_map(|&(id, ty, opcode)| {
+                let spec_id = self.decoration(id, decoration::SPEC_ID)?;
+                let kind = match (opcode, self.types.get(&ty)) {
+                    (op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE, _) => SpecKind::Bool,
+                    (_, Some(Type::Scalar(ScalarKind::Float))) => SpecKind::Float,
+                    _ => SpecKind::Int,
+                };
+                Some((spec_id, kind))
+            })
+            .collect();
+        out.sort_by_key(|(id, _)| *id);
+        out
     }
 
     /// Member name → byte offset of the struct type named `name` (None when absent). A

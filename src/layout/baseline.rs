@@ -1,4 +1,4 @@
-//! Vertex streams of the baseline renderers (`render::baseline`): the base mesh that
+//! Vertex streams of the baseline renderers (`render::method`: tess, pom, prism): the base mesh that
 //! tessellation and parallax occlusion mapping draw, and the prisms of the paper's §3.
 
 use std::mem::{offset_of, size_of};

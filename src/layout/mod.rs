@@ -11,6 +11,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 mod baseline;
+pub mod spec;
 pub use baseline::{BaseVertex, BaselinePush, PrismVertex, BASELINE_PUSH_MEMBERS};
 
 /// Mirror of `FrameUniforms` in `glsl/include/frame.glsl` (std140: every member is a vec4 or
@@ -400,7 +401,7 @@ pub const TEXTURE_SET: &[SetBinding] = &[
 /// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
 /// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
-/// heat-map counts or probe records, `render::tetra::instrument`), the traversal's face
+/// heat-map counts or probe records, `render::core::instrument`), the traversal's face
 /// adjacency (4, `shell::adjacency`) and the smooth mapping's hand-over table (5,
 /// [`HandoverEdge`]).
 pub const RAYCAST_SET: &[SetBinding] = &[

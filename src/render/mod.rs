@@ -1,11 +1,18 @@
 //! Renderers behind one small interface: the frame loop (`render::frame_loop`) owns the
 //! target, the frame contexts and the timing; a renderer only prepares and draws, and asks
 //! the frame for its per-frame memory.
+//!
+//! The shell is drawn by the renderer core (`core::ShellRenderer`), which holds one draw
+//! method (`method`, one file each, one table `method::METHODS`); the plain base mesh has a
+//! renderer of its own (`mesh`).
 
-pub mod baseline;
+pub mod core;
 pub mod frame_loop;
 pub mod mesh;
-pub mod tetra;
+pub mod method;
+
+pub use self::core::{RenderOptions, ShellRenderer};
+pub use method::{MethodId, UploadMode};
 
 use glam::Mat4;
 
@@ -142,10 +149,6 @@ pub trait Renderer {
     /// The frame's rendering into `target` (colour and depth), after `prepare`: the
     /// renderer opens and closes its own passes (a deferred one needs more than one).
     fn record(&mut self, frame: &mut Frame, target: &OffscreenTarget, view: &FrameView);
-    /// The tetrahedral renderer behind this one, for its instruments (heat map, probe).
-    fn as_tetra(&mut self) -> Option<&mut tetra::TetraRenderer> {
-        None
-    }
 }
 
 #[cfg(test)]

@@ -1,12 +1,14 @@
-//! Shared test harness: every Vulkan test runs with validation on, and any message fails it.
+//! Shared test harness: every Vulkan test runs with validation on, and any message fails it;
+//! a failed image comparison leaves its actual, expected and difference images under
+//! target/tmp/test-failures/ (`save_color_failure`, `save_depth_failure`) and names them.
 #![allow(dead_code)]
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use tetradisp::gpu::{Device, DeviceOptions, InstanceOptions, MessageLog};
 use tetradisp::render::frame_loop::FrameLoop;
-use tetradisp::render::tetra::{TetraOptions, TetraRenderer};
 use tetradisp::render::FrameView;
+use tetradisp::render::{RenderOptions, ShellRenderer};
 use tetradisp::scene::{Scene, SceneDesc};
 
 pub mod sphere;
@@ -97,11 +99,11 @@ impl GpuTest {
 /// depth, view-axis distance per pixel, +inf where nothing was hit.
 pub fn render_depth(t: &GpuTest, scene: &Scene, view: &FrameView) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-    let mut r = TetraRenderer::for_scene(
+    let mut r = ShellRenderer::for_scene(
         &t.device,
         &fl,
         scene,
-        TetraOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device),
         false,
     )
     .unwrap()
@@ -115,4 +117,192 @@ pub fn scene(toml: &str) -> Scene {
         .unwrap()
         .build("test", std::path::Path::new("."))
         .unwrap()
+}
+
+/// Where a failed image comparison leaves its images: `target/tmp/test-failures/<name>/`
+/// (Cargo's CARGO_TARGET_TMPDIR for integration tests). `name` is the test's name and case
+/// (`/` makes sub-folders); anything but ASCII letters, digits, `-`, `_` and `/` becomes `_`.
+pub fn failure_dir(name: &str) -> std::path::PathBuf {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_/".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let mut dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("test-failures");
+    for part in clean.split('/').filter(|p| !p.is_empty()) {
+        dir.push(part);
+    }
+    dir
+}
+
+/// The paths written (or why not), as the tail of an assertion message.
+fn failure_note(dir: &std::path::Path, written: Vec<Result<std::path::PathBuf, String>>) -> String {
+    let lines: Vec<String> = written
+        .into_iter()
+        .map(|w| match w {
+            Ok(p) => format!("  {}", p.display()),
+            Err(e) => format!("  (not written: {e})"),
+        })
+        .collect();
+    format!(
+        "\nactual, expected and difference images in {}:\n{}",
+        dir.display(),
+        lines.join("\n")
+    )
+}
+
+fn save_png<P: image::PixelWithColorType>(
+    dir: &std::path::Path,
+    file: &str,
+    img: &image::ImageBuffer<P, Vec<P::Subpixel>>,
+) -> Result<std::path::PathBuf, String>
+where
+    [P::Subpixel]: image::EncodableLayout,
+{
+    let path = dir.join(file);
+    img.save_with_format(&path, image::ImageFormat::Png)
+        .map(|_| path.clone())
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// On a failed colour comparison: writes `actual.png`, `expected.png` and `difference.png`
+/// (|Δ| per RGB channel, magenta where only one of them is covered, i.e. alpha differs) under
+/// [`failure_dir`] and returns their paths for the assertion message. Never panics (a failure
+/// to write is reported in the message), so it can stand in the message of the assertion it
+/// documents: `assert!` evaluates its message only when it fails, e.g.
+/// `assert!(err <= t, "… {}", common::save_color_failure("test/case", &actual, &expected))`.
+pub fn save_color_failure(
+    name: &str,
+    actual: &image::RgbaImage,
+    expected: &image::RgbaImage,
+) -> String {
+    let dir = failure_dir(name);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        return format!("\n(failure images not written: {}: {e})", dir.display());
+    }
+    let mut written = vec![
+        save_png(&dir, "actual.png", actual),
+        save_png(&dir, "expected.png", expected),
+    ];
+    if actual.dimensions() == expected.dimensions() {
+        let diff = image::RgbaImage::from_fn(actual.width(), actual.height(), |x, y| {
+            let (a, e) = (actual.get_pixel(x, y), expected.get_pixel(x, y));
+            if (a[3] > 0) != (e[3] > 0) {
+                image::Rgba([255, 0, 255, 255])
+            } else {
+                image::Rgba([
+                    a[0].abs_diff(e[0]),
+                    a[1].abs_diff(e[1]),
+                    a[2].abs_diff(e[2]),
+                    255,
+                ])
+            }
+        });
+        written.push(save_png(&dir, "difference.png", &diff));
+    } else {
+        written.push(Err(format!(
+            "difference: sizes differ, {:?} actual vs {:?} expected",
+            actual.dimensions(),
+            expected.dimensions()
+        )));
+    }
+    failure_note(&dir, written)
+}
+
+/// On a failed depth comparison (`width`·`height` depths, row 0 at the top, +inf where
+/// nothing was hit; NaN in `expected` where it says nothing): writes `actual.pfm`,
+/// `expected.pfm` and `difference.pfm` (|Δ| where both hit, +inf where only one does, 0 where
+/// neither, NaN where `expected` is NaN) with `tetradisp::image_io::write_pfm`, and PNGs of
+/// each for a quick look (depth as grey over the two images' common range, nearer brighter,
+/// background black; the difference as `reference::metrics::depth_error_image`'s magma
+/// scaled to its largest |Δ|, magenta where coverage differs, grey where `expected` is NaN),
+/// under [`failure_dir`]; returns the paths for the assertion message. Never panics; use it
+/// in the message of the assertion (see [`save_color_failure`]).
+pub fn save_depth_failure(
+    name: &str,
+    width: u32,
+    height: u32,
+    actual: &[f32],
+    expected: &[f32],
+) -> String {
+    let dir = failure_dir(name);
+    let n = (width * height) as usize;
+    if actual.len() != n || expected.len() != n {
+        return format!(
+            "\n(failure images not written: {} actual and {} expected depths for {width}×{height})",
+            actual.len(),
+            expected.len()
+        );
+    }
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        return format!("\n(failure images not written: {}: {e})", dir.display());
+    }
+    let pfm = |file: &str, data: &[f32]| {
+        let path = dir.join(file);
+        tetradisp::image_io::write_pfm(&path, width, height, data)
+            .map(|_| path.clone())
+            .map_err(|e| e.to_string())
+    };
+    let difference: Vec<f32> = actual
+        .iter()
+        .zip(expected)
+        .map(|(&a, &e)| match (a.is_finite(), e.is_finite()) {
+            _ if e.is_nan() || a.is_nan() => f32::NAN,
+            (true, true) => (a - e).abs(),
+            (false, false) => 0.0,
+            _ => f32::INFINITY,
+        })
+        .collect();
+    let finite = actual
+        .iter()
+        .chain(expected)
+        .copied()
+        .filter(|d| d.is_finite());
+    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), d| {
+        (l.min(d), h.max(d))
+    });
+    let grey = |data: &[f32]| {
+        image::RgbImage::from_fn(width, height, |x, y| {
+            let d = data[(y * width + x) as usize];
+            if d.is_nan() {
+                image::Rgb([255, 0, 255])
+            } else if !d.is_finite() {
+                image::Rgb([0, 0, 0])
+            } else {
+                let t = if hi > lo { (d - lo) / (hi - lo) } else { 0.0 };
+                let v = (255.0 - 200.0 * t).round() as u8;
+                image::Rgb([v, v, v])
+            }
+        })
+    };
+    let max = difference
+        .iter()
+        .copied()
+        .filter(|d| d.is_finite())
+        .fold(0.0f32, f32::max);
+    let mut diff_png =
+        tetradisp::reference::metrics::depth_error_image(expected, actual, width, height, max);
+    for (i, e) in expected.iter().enumerate() {
+        if e.is_nan() {
+            let (x, y) = (i as u32 % width, i as u32 / width);
+            diff_png.put_pixel(x, y, image::Rgb([64, 64, 64]));
+        }
+    }
+    let written = vec![
+        pfm("actual.pfm", actual),
+        pfm("expected.pfm", expected),
+        pfm("difference.pfm", &difference),
+        save_png(&dir, "actual.png", &grey(actual)),
+        save_png(&dir, "expected.png", &grey(expected)),
+        save_png(&dir, "difference.png", &diff_png),
+    ];
+    format!(
+        "{} (largest |Δ| where both hit: {max:.3e})",
+        failure_note(&dir, written)
+    )
 }

@@ -13,10 +13,10 @@ use serde::Serialize;
 use crate::gpu::target::view_depth_from_reverse_z;
 use crate::gpu::Device;
 use crate::reference::exact::ExactReference;
+use crate::render::core::instrument::{self, Instrument, ProbeRecord};
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::instrument::{self, Instrument, ProbeRecord};
-use crate::render::tetra::{TetraOptions, TetraRenderer};
 use crate::render::FrameView;
+use crate::render::{RenderOptions, ShellRenderer};
 use crate::scene::Scene;
 use crate::{Error, Result};
 
@@ -61,11 +61,11 @@ pub fn probe(device: &Arc<Device>, scene: &Scene, px: u32, py: u32) -> Result<Pr
         )));
     }
     let mut frames = FrameLoop::new(device, view.width, view.height)?;
-    let mut renderer = TetraRenderer::for_scene(
+    let mut renderer = ShellRenderer::for_scene(
         device,
         &frames,
         scene,
-        TetraOptions::for_device(device),
+        RenderOptions::for_device(device),
         false,
     )?
     .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;

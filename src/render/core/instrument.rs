@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::gpu::memory::{memory_barrier, Buffer};
 use crate::gpu::{Device, GpuError};
-use crate::render::tetra::pipelines::InstrumentKey;
+use crate::render::core::pipelines::InstrumentKey;
 
 // Mirrors of glsl/include/instrument.glsl (the probe test reads records the GPU wrote, so a
 // mismatch shows as garbage there).

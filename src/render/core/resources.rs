@@ -1,6 +1,8 @@
-//! The tetrahedral renderer's static resources: the height + gradient texture, the colour
-//! texture, the height alone and the cell min–max pyramid (set 1), the per-tetrahedron table of the near-plane path (set 2), their set
-//! layouts and descriptor sets. Built once per shell.
+//! The renderer core's static resources: the height + gradient texture, the colour texture,
+//! the height alone and the cell min–max pyramid (set 1), the prism and hand-over tables of
+//! the smooth mapping (set 2), their set layouts and descriptor sets. Built once per shell
+//! and shared by every method; a method's own tables (the tetrahedra of the near-plane
+//! paths, the traversal's adjacency) are the method's, bound into set 2 by `bind_method`.
 
 use std::sync::Arc;
 
@@ -11,11 +13,12 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
-use crate::layout::{HandoverEdge, PrismData, TetData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
+use crate::layout::{HandoverEdge, PrismData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
+use crate::render::method::MethodBindings;
 use crate::scene::cell_pyramid::CellPyramid;
 use crate::scene::heightmap::{HeightMap, Wrap};
 use crate::shell::handover_fit::PrismHandover;
-use crate::shell::{tetra, Prism, Shell};
+use crate::shell::{Prism, Shell};
 use glam::Vec3;
 
 pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
@@ -27,31 +30,6 @@ pub fn wrap_modes(w: Wrap) -> (vk::SamplerAddressMode, vk::SamplerAddressMode) {
         }
     };
     (m(w.repeats_u()), m(w.repeats_v()))
-}
-
-/// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
-/// the shading frames of its four vertices).
-pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> TetData {
-    let mut d = TetData {
-        meta: [prism, id, flat.to_bits(), 0],
-        ..Default::default()
-    };
-    if let Some(g) = tetra::geometry(&shell.vertices, t) {
-        for (m, p) in g.planes.iter().enumerate() {
-            d.planes[m] = p.as_vec4().into();
-        }
-        let (tex, bary) = (g.tex.transpose(), g.bary.transpose());
-        for r in 0..3 {
-            d.tex_rows[r] = tex.col(r).as_vec4().into();
-            d.bary_rows[r] = bary.col(r).as_vec4().into();
-        }
-    }
-    for (k, &i) in t.iter().enumerate() {
-        let f = shell.frame_of(i);
-        d.grad_u[k] = f.grad_u.extend(f.sign).into();
-        d.grad_v[k] = f.grad_v.extend(0.0).into();
-    }
-    d
 }
 
 /// The smooth mapping's table entry of one prism (see [`PrismData`]).
@@ -93,7 +71,7 @@ pub fn handover_edges(h: &PrismHandover) -> [HandoverEdge; 3] {
     })
 }
 
-pub struct TetraResources {
+pub struct CoreResources {
     /// The renderer's own copy of the frame set layout (identically defined, so compatible
     /// with every frame ring's sets): pipelines built later never depend on a ring's life.
     pub frame_layout: Owned<vk::DescriptorSetLayout>,
@@ -106,13 +84,12 @@ pub struct TetraResources {
     /// Why the exact intersection is not available for this map (its cell grid too large).
     pub exact_unavailable: Option<String>,
     pub color: Texture,
-    _tet_table: Buffer,
     _prism_table: Buffer,
     _handover_table: Buffer,
     instrument_placeholder: Buffer,
 }
 
-impl TetraResources {
+impl CoreResources {
     pub fn new(
         device: &Arc<Device>,
         shell: &Shell,
@@ -201,15 +178,6 @@ impl TetraResources {
             },
             "colour texture",
         )?;
-        let table: Vec<TetData> = shell
-            .tetrahedra
-            .iter()
-            .zip(shell.prism_of.iter().zip(&shell.tet_id))
-            .enumerate()
-            .map(|(ti, (t, (&p, &id)))| {
-                tet_data(shell, t, p, id, shell.flat.get(ti).copied().unwrap_or(-1.0))
-            })
-            .collect();
         let mut prisms: Vec<PrismData> = shell
             .prisms
             .iter()
@@ -236,18 +204,11 @@ impl TetraResources {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             "prism table",
         )?;
-        let tet_table = Buffer::with_data(
-            device,
-            bytemuck::cast_slice(&table),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            "tetrahedron table",
-        )?;
-        let frame_layout =
-            device.create_descriptor_set_layout(FRAME_SET, "tetra frame set layout")?;
+        let frame_layout = device.create_descriptor_set_layout(FRAME_SET, "frame set layout")?;
         let texture_layout =
-            device.create_descriptor_set_layout(TEXTURE_SET, "tetra texture set layout")?;
+            device.create_descriptor_set_layout(TEXTURE_SET, "texture set layout")?;
         let raycast_layout =
-            device.create_descriptor_set_layout(RAYCAST_SET, "tetra ray-cast set layout")?;
+            device.create_descriptor_set_layout(RAYCAST_SET, "ray-cast set layout")?;
         let sets = DescriptorSets::new(
             device,
             &[
@@ -261,7 +222,6 @@ impl TetraResources {
         sets.write_image(0, 1, color.view(), color.sampler());
         sets.write_image(0, 2, height_only.view(), height_only.sampler());
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
-        sets.write_buffer(1, 0, vk::DescriptorType::STORAGE_BUFFER, tet_table.raw());
         sets.write_buffer(1, 2, vk::DescriptorType::STORAGE_BUFFER, prism_table.raw());
         sets.write_buffer(
             1,
@@ -284,14 +244,16 @@ impl TetraResources {
             vk::DescriptorType::STORAGE_BUFFER,
             instrument_placeholder.raw(),
         );
-        // The traversal's adjacency (binding 4) is built only for --mode traverse; the
-        // placeholder stands in (never read) otherwise.
-        sets.write_buffer(
-            1,
-            4,
-            vk::DescriptorType::STORAGE_BUFFER,
-            instrument_placeholder.raw(),
-        );
+        // The methods' tables (bindings 0 and 4) are bound with the method; the placeholder
+        // stands in (never read) for a method without them.
+        for binding in [0, 4] {
+            sets.write_buffer(
+                1,
+                binding,
+                vk::DescriptorType::STORAGE_BUFFER,
+                instrument_placeholder.raw(),
+            );
+        }
         Ok(Self {
             frame_layout,
             texture_layout,
@@ -302,7 +264,6 @@ impl TetraResources {
             _cell_pyramid: cell_pyramid,
             exact_unavailable,
             color,
-            _tet_table: tet_table,
             _prism_table: prism_table,
             _handover_table: handover_table,
             instrument_placeholder,
@@ -324,10 +285,18 @@ impl TetraResources {
             .write_buffer(1, 3, vk::DescriptorType::STORAGE_BUFFER, buffer);
     }
 
-    /// Points the traversal's adjacency binding at `buffer`.
-    pub fn bind_neighbours(&self, buffer: vk::Buffer) {
-        self.sets
-            .write_buffer(1, 4, vk::DescriptorType::STORAGE_BUFFER, buffer);
+    /// Points the method's bindings of the ray-cast set at its tables (the placeholder where
+    /// it has none). No frame may be using the set.
+    pub fn bind_method(&self, bindings: MethodBindings) {
+        let placeholder = self.instrument_placeholder.raw();
+        for (binding, buffer) in [(0, bindings.tetrahedra), (4, bindings.neighbours)] {
+            self.sets.write_buffer(
+                1,
+                binding,
+                vk::DescriptorType::STORAGE_BUFFER,
+                buffer.unwrap_or(placeholder),
+            );
+        }
     }
 
     pub fn bind_instrument_placeholder(&self) {

@@ -12,7 +12,8 @@ use crate::gpu::owned::Owned;
 use crate::gpu::pipeline::{Pipeline, PipelineCache, PipelineDesc};
 use crate::gpu::target::{begin_attachments, OffscreenTarget};
 use crate::gpu::{shaders, Device, GpuError};
-use crate::layout::GBUFFER_SET;
+use crate::layout::{spec, GBUFFER_SET};
+use crate::render::core::pipelines::PipelineRef;
 
 /// G-buffer format: 8 bytes a pixel (packed normal and uv, glsl/include/raycast.glsl). The
 /// depth buffer holds the hit's depth; the resolve reads it as its coverage.
@@ -128,11 +129,8 @@ impl GBuffer {
         })
     }
 
-    /// The resolve pipeline of `variant` (built on first use): (pipeline, layout).
-    pub fn resolve_pipeline(
-        &mut self,
-        variant: ResolveVariant,
-    ) -> Result<(vk::Pipeline, vk::PipelineLayout), GpuError> {
+    /// The resolve pipeline of `variant` (built on first use).
+    pub fn resolve_pipeline(&mut self, variant: ResolveVariant) -> Result<PipelineRef, GpuError> {
         let (device, layouts) = (
             &self.device,
             [self.frame_layout, self.texture_layout, self.layout.raw()],
@@ -145,7 +143,10 @@ impl GBuffer {
             };
             let mut desc = PipelineDesc::new(name, shaders::FULLSCREEN_VERT, frag);
             desc.set_layouts = layouts.to_vec();
-            desc.constants = vec![(0, v.color_texture as u32), (8, v.shininess_int)];
+            desc.constants = vec![
+                (spec::id::COLOR_TEXTURE, v.color_texture as u32),
+                (spec::id::SHININESS_INT, v.shininess_int),
+            ];
             // Read-only depth test against the ray cast's hits: the full-screen triangle lies
             // at depth 0 (the cleared "nothing"), so LESS passes exactly where a hit was
             // written, and early depth rejection skips the background.
@@ -154,7 +155,7 @@ impl GBuffer {
             desc.depth_compare = vk::CompareOp::LESS;
             Pipeline::new(device, &desc)
         })?;
-        Ok((p.raw(), p.layout()))
+        Ok(PipelineRef::of(p))
     }
 
     /// The nearest-hit image's view (for the ray-cast set).
@@ -241,7 +242,7 @@ impl GBuffer {
         frame: &mut Frame,
         target: &OffscreenTarget,
         texture_set: vk::DescriptorSet,
-        (pipeline, layout): (vk::Pipeline, vk::PipelineLayout),
+        PipelineRef { pipeline, layout }: PipelineRef,
     ) {
         let cmd = frame.cmd();
         target.end_rendering(cmd);

@@ -18,7 +18,7 @@ use crate::gpu::frames::Frame;
 use crate::gpu::memory::{memory_barrier, Buffer};
 use crate::gpu::staging::Region;
 use crate::gpu::{Device, GpuError};
-use crate::render::tetra::emission::Emitted;
+use crate::render::method::emission::Emitted;
 use crate::render::FrameView;
 
 /// What the decomposition of a view depends on besides the shell: the projection of the

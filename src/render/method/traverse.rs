@@ -1,4 +1,4 @@
-//! `--mode traverse`: the single-pass tetrahedral traversal (glsl/traverse.frag). Built
+//! `traverse`: the single-pass tetrahedral traversal (glsl/traverse.frag). Built
 //! once per shell: the face adjacency (`shell::adjacency`) and the boundary faces as
 //! triangles. Per frame only the tetrahedra the near plane cuts are found on the CPU (a
 //! projection of w alone) and staged as their four faces; nothing is decomposed.
@@ -10,9 +10,16 @@ use glam::Vec4;
 
 use crate::gpu::frames::Frame;
 use crate::gpu::memory::Buffer;
+use crate::gpu::pipeline::PipelineDesc;
+use crate::gpu::shaders;
 use crate::gpu::staging::Region;
 use crate::gpu::{Device, GpuError};
 use crate::layout::NearVertex;
+use crate::pt::DecomposeCounts;
+use crate::render::method::tet_table::TetTable;
+use crate::render::method::{
+    BuildContext, Draw, DrawCount, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
+};
 use crate::render::FrameView;
 use crate::shell::adjacency;
 use crate::shell::tetra::FACES;
@@ -133,5 +140,102 @@ impl Traversal {
             }
         }
         Ok((staged.region, self.cut.len()))
+    }
+}
+
+/// The method: the walk's static tables and the near-plane path's tetrahedron table.
+pub struct Traverse {
+    traversal: Traversal,
+    table: TetTable,
+}
+
+pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
+    let tets = ctx.shell.tetrahedra.len();
+    // The tetrahedron table, the adjacency (16 B a tetrahedron) and at most all four faces
+    // of every tetrahedron as boundary (4 × 3 × 16 B).
+    ctx.device.check_budget(
+        TetTable::bytes(tets) + tets as u64 * (16 + 192),
+        &format!("the traversal of a shell of {tets} tetrahedra"),
+    )?;
+    Ok(Box::new(Traverse {
+        traversal: Traversal::new(ctx.device, ctx.shell)?,
+        table: TetTable::new(ctx.device, ctx.shell)?,
+    }))
+}
+
+impl DrawMethod for Traverse {
+    fn id(&self) -> MethodId {
+        MethodId::Traverse
+    }
+
+    fn prepare(
+        &mut self,
+        ctx: PrepareContext<'_>,
+        frame: &mut Frame,
+        view: &FrameView,
+    ) -> crate::Result<Prepared> {
+        let mut pipelines = [None; 2];
+        for (k, near) in [false, true].into_iter().enumerate() {
+            let stage = if near {
+                "tetra traverse near-plane"
+            } else {
+                "tetra traverse boundary"
+            };
+            pipelines[k] = Some(ctx.pipelines.get(stage, ctx.variant, |name| {
+                let mut desc =
+                    PipelineDesc::new(name, shaders::TETRA_NEAR_VERT, shaders::TRAVERSE_FRAG)
+                        .vertices::<NearVertex>();
+                // Boundary faces turned towards the eye start the walks from outside; the
+                // cut tetrahedra's faces turned away (one per pixel of each) from inside.
+                desc.cull_mode = if near {
+                    vk::CullModeFlags::FRONT
+                } else {
+                    vk::CullModeFlags::BACK
+                };
+                desc
+            })?);
+        }
+        let [Some(boundary), Some(near)] = pipelines else {
+            unreachable!("both pipelines were built above")
+        };
+        frame.cpu().begin("near-plane cut");
+        let staged = self.traversal.stage_near(frame, ctx.shell, view);
+        frame.cpu().end();
+        let (near_faces, cut) = staged?;
+        let mut draws = Vec::with_capacity(2);
+        for (pipeline, vertices, count) in [
+            (
+                boundary,
+                self.traversal.boundary(),
+                self.traversal.boundary_vertices,
+            ),
+            (near, near_faces, 12 * cut as u32),
+        ] {
+            if count > 0 {
+                draws.push(Draw {
+                    pipeline,
+                    vertices,
+                    indices: None,
+                    count: DrawCount::Vertices(count),
+                    push: None,
+                });
+            }
+        }
+        Ok(Prepared {
+            counts: DecomposeCounts {
+                tetrahedra: ctx.shell.tetrahedra.len(),
+                near: cut,
+                ..Default::default()
+            },
+            reused: false,
+            draws,
+        })
+    }
+
+    fn bindings(&self) -> MethodBindings {
+        MethodBindings {
+            tetrahedra: Some(self.table.raw()),
+            neighbours: Some(self.traversal.neighbours.raw()),
+        }
     }
 }

@@ -13,8 +13,8 @@ use crate::gpu::Device;
 use crate::reference::exact::{ExactReference, SampledRule};
 use crate::reference::metrics::interior_holes;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::{TetraOptions, TetraRenderer};
 use crate::render::FrameView;
+use crate::render::{RenderOptions, ShellRenderer};
 use crate::scene::{load_scene, Scene};
 use crate::shell::Shell;
 use crate::{Error, Result};
@@ -263,7 +263,7 @@ fn render_checked(device: &Arc<Device>, scene: &Scene, res: &mut CaseResult) -> 
         .ok_or_else(|| Error::input("the case has no displacement"))?;
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
     let mut r =
-        TetraRenderer::for_scene(device, &fl, scene, TetraOptions::for_device(device), false)?
+        ShellRenderer::for_scene(device, &fl, scene, RenderOptions::for_device(device), false)?
             .ok_or_else(|| Error::input("the case has no displacement"))?;
     let out = fl.render_one(&mut r, &view)?;
     drop(r);

@@ -16,7 +16,8 @@ use crate::render::FrameView;
 use crate::shell::Shell;
 
 /// How triangles reach the GPU.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum UploadMode {
     /// Copy the host-visible staging into device-local memory (what a discrete GPU needs).
     Staged,
@@ -149,48 +150,6 @@ impl Emission {
             vertices,
             indices,
             near,
-            indirect: None,
-        })
-    }
-}
-
-impl Emission {
-    /// The ceiling probe's geometry instead of the decomposition: one full-screen layer (two
-    /// triangles) whose every pixel carries the segment from height 1 down to 0 while u
-    /// advances 4 texels of `map_width` (a segment as long as the presets' tetrahedra give a
-    /// 45° ray), uv spanning the map across the screen. The same ray-cast shader then runs
-    /// exactly once per pixel, with no triangle setup to speak of: the cost floor of a frame.
-    pub fn emit_probe(&mut self, frame: &mut Frame, map_width: u32) -> Result<Emitted, GpuError> {
-        let du = 4.0 / map_width.max(1) as f32;
-        let vertices = frame.stage::<PtVertex>(4)?;
-        for (k, v) in vertices.data.iter_mut().enumerate() {
-            let (x, y) = ((k & 1) as f32, (k >> 1) as f32);
-            let (u, vv) = (x * (1.0 - du), y);
-            *v = PtVertex {
-                clip: [x * 2.0 - 1.0, y * 2.0 - 1.0, 0.5, 1.0],
-                front_tex: [u, vv, 1.0],
-                back_w: 1.0,
-                back_tex: [u + du, vv, 0.0],
-                sign: 1.0,
-                grad_u: [1.0, 0.0, 0.0],
-                grad_v: [0.0, 0.0, 1.0],
-                flat: -1.0,
-                tetrahedron: 0,
-            };
-        }
-        let indices = frame.stage::<u32>(6)?;
-        indices.data.copy_from_slice(&[0, 1, 2, 1, 3, 2]);
-        Ok(Emitted {
-            counts: DecomposeCounts {
-                tetrahedra: 1,
-                class1: 1,
-                triangles: 2,
-                vertices: 4,
-                ..Default::default()
-            },
-            vertices: vertices.region,
-            indices: indices.region,
-            near: Region::EMPTY,
             indirect: None,
         })
     }

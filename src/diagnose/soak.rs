@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use crate::gpu::Device;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::tetra::{TetraOptions, TetraRenderer};
 use crate::render::FrameView;
+use crate::render::{RenderOptions, ShellRenderer};
 use crate::scene::Scene;
 use crate::{Error, Result};
 
@@ -62,7 +62,7 @@ pub fn run(
     let base = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, base.width, base.height)?;
     let mut r =
-        TetraRenderer::for_scene(device, &fl, scene, TetraOptions::for_device(device), false)?
+        ShellRenderer::for_scene(device, &fl, scene, RenderOptions::for_device(device), false)?
             .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let target = Vec3::from(base.camera.target);
     let eye = Vec3::from(base.camera.eye) - target;

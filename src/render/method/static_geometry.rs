@@ -1,55 +1,25 @@
-//! The methods the paper's renderer is measured against, drawn into the same G-buffer and
-//! shaded by the same resolve as the tetrahedral renderer (so images, depth and timing scopes
-//! compare like for like): hardware tessellation of the base mesh (`tess`), parallax
-//! occlusion mapping on it (`pom`, Tatarchuk 2006) and the paper's own §3 prism renderer
-//! (`prism`). `TetraRenderer` owns one of them in place of its projected tetrahedra and
-//! builds its pipelines (`tetra::pipelines`).
-
-pub mod geometry;
+//! The static geometry of the methods the paper's renderer is measured against (tess, pom,
+//! prism): built once from the base mesh and the shell, drawn every frame into the core's
+//! G-buffer with the method's pipeline and knobs, so that images, depth and timing scopes
+//! compare like for like with the ray cast.
 
 use std::sync::Arc;
 
 use ash::vk;
 
 use crate::gpu::memory::Buffer;
+use crate::gpu::staging::Region;
 use crate::gpu::{Device, GpuError};
 use crate::layout::BaselinePush;
+use crate::pt::DecomposeCounts;
+use crate::render::core::pipelines::{InstrumentKey, PipelineRef, RaycastVariant};
+use crate::render::method::geometry;
+use crate::render::method::{Draw, DrawCount, KnobKind, Prepared};
 use crate::scene::Mesh;
 use crate::shell::Shell;
 
-/// How a displaced mesh is drawn: the paper's method or one of the baselines.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// Projected tetrahedra with the per-pixel ray cast (the paper's §4).
-    Tetra,
-    /// Hardware tessellation, vertices displaced along the interpolated normal.
-    Tess,
-    /// Parallax occlusion mapping on the shell's top (no silhouettes).
-    Pom,
-    /// The paper's §3: each prism's eight boundary triangles, flat faces assumed.
-    Prism,
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl Method {
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Tetra => "tetra",
-            Method::Tess => "tess",
-            Method::Pom => "pom",
-            Method::Prism => "prism",
-        }
-    }
-}
-
 /// How POM refines the bracket its linear search found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PomRefine {
     /// One secant step between the two bracketing samples (Tatarchuk's choice).
@@ -86,20 +56,19 @@ impl Default for BaselineSettings {
 }
 
 impl BaselineSettings {
-    /// The knob `method` reads, in words ("8 px/edge", "8–32 steps"); None for the methods
-    /// that take the frame's sampling rule (tetra, prism).
-    pub fn describe(&self, method: Method) -> Option<String> {
-        match method {
-            Method::Tess => Some(format!("{} px/edge", self.px_per_edge)),
-            Method::Pom => Some(format!("{}–{} steps", self.pom_min, self.pom_max)),
-            Method::Tetra | Method::Prism => None,
+    /// The knob of `kind` in words ("8 px/edge", "8–32 steps"); None for the methods that
+    /// take the frame's sampling rule.
+    pub fn describe(&self, kind: KnobKind) -> Option<String> {
+        match kind {
+            KnobKind::PxPerEdge => Some(format!("{} px/edge", self.px_per_edge)),
+            KnobKind::PomSteps => Some(format!("{}–{} steps", self.pom_min, self.pom_max)),
+            KnobKind::Samples | KnobKind::None => None,
         }
     }
 }
 
-/// One baseline's static geometry and settings.
-pub struct Baseline {
-    pub method: Method,
+/// One baseline's static geometry and knobs.
+pub struct StaticGeometry {
     pub settings: BaselineSettings,
     vertices: Buffer,
     indices: Buffer,
@@ -125,39 +94,39 @@ fn triangle_domain_vertices(level: u32) -> u32 {
 /// pixels in one draw and none in draws of 16 patches; the limit matches the draw module's
 /// 16-bit vertex indices). There each draw holds at most what the largest level keeps under
 /// it; elsewhere one draw holds all.
-fn patches_per_draw(device: &Device, method: Method) -> u32 {
-    if method != Method::Tess || device.info.device_type != "cpu" {
+fn patches_per_draw(device: &Device, tessellated: bool) -> u32 {
+    if !tessellated || device.info.device_type != "cpu" {
         return u32::MAX / 3;
     }
     let level = device.limits.max_tessellation_generation_level.max(1);
     (65_535 / triangle_domain_vertices(level)).max(1)
 }
 
-impl Baseline {
+/// What a baseline's vertex buffer holds.
+pub enum Vertices {
+    /// The base mesh (tess, pom: `geometry::base_mesh`).
+    BaseMesh,
+    /// Each prism's eight boundary faces (prism: `geometry::prisms`).
+    Prisms,
+}
+
+impl StaticGeometry {
+    /// `name` labels the buffers; `tessellated`: drawn as patches by the tessellator.
     pub fn new(
         device: &Arc<Device>,
-        method: Method,
+        name: &str,
+        vertices: Vertices,
+        tessellated: bool,
         settings: BaselineSettings,
         mesh: &Mesh,
         shell: &Shell,
     ) -> Result<Self, GpuError> {
-        let name = method.name();
-        let (vertex_bytes, indices, incomplete) = match method {
-            Method::Tetra => {
-                return Err(GpuError::Limit(
-                    "the tetrahedral renderer is not a baseline".into(),
-                ))
-            }
-            Method::Tess | Method::Pom => {
-                if method == Method::Tess && !device.features.tessellation_shader {
-                    return Err(GpuError::Limit(
-                        "--mode tess: the device has no tessellation shaders".into(),
-                    ));
-                }
+        let (vertex_bytes, indices, incomplete) = match vertices {
+            Vertices::BaseMesh => {
                 let (v, i) = geometry::base_mesh(mesh, shell);
                 (bytemuck::cast_slice(&v).to_vec(), i, 0)
             }
-            Method::Prism => {
+            Vertices::Prisms => {
                 let (v, i, incomplete) = geometry::prisms(mesh, shell);
                 (bytemuck::cast_slice(&v).to_vec(), i, incomplete)
             }
@@ -177,14 +146,13 @@ impl Baseline {
             &format!("{name} indices"),
         )?;
         Ok(Self {
-            method,
             settings,
             vertices,
             indices: indices_buf,
             index_count: indices.len() as u32,
             max_level: device.limits.max_tessellation_generation_level.max(1) as f32,
             incomplete_prisms: incomplete,
-            patches_per_draw: patches_per_draw(device, method),
+            patches_per_draw: patches_per_draw(device, tessellated),
         })
     }
 
@@ -207,47 +175,52 @@ impl Baseline {
         }
     }
 
-    /// Records the draw inside the G-buffer pass with `pipeline` and the bound `sets`.
-    pub fn record(
-        &self,
-        device: &Device,
-        cmd: vk::CommandBuffer,
-        pipeline: (vk::Pipeline, vk::PipelineLayout),
-        sets: &[vk::DescriptorSet],
-    ) {
-        if self.index_count == 0 {
-            return;
+    /// This frame's draw with `pipeline` (none for an empty mesh), and its counts.
+    pub fn prepared(&self, pipeline: PipelineRef) -> Prepared {
+        let draws = (self.index_count > 0)
+            .then(|| Draw {
+                pipeline,
+                vertices: Region {
+                    buffer: self.vertices.raw(),
+                    offset: 0,
+                    size: self.vertices.size(),
+                },
+                indices: Some(Region {
+                    buffer: self.indices.raw(),
+                    offset: 0,
+                    size: self.indices.size(),
+                }),
+                count: DrawCount::Indexed {
+                    count: self.index_count,
+                    chunk: 3 * self.patches_per_draw,
+                },
+                push: Some(self.push()),
+            })
+            .into_iter()
+            .collect();
+        Prepared {
+            counts: DecomposeCounts {
+                triangles: self.primitives(),
+                ..Default::default()
+            },
+            reused: false,
+            draws,
         }
-        let d = &device.raw;
-        let push = self.push();
-        // SAFETY: inside the G-buffer rendering; the buffers are this baseline's (the renderer
-        // defers their destruction past the frames that use them), the pipeline its cache's.
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.0);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipeline.1,
-                0,
-                sets,
-                &[],
-            );
-            d.cmd_push_constants(
-                cmd,
-                pipeline.1,
-                vk::ShaderStageFlags::ALL_GRAPHICS,
-                0,
-                bytemuck::bytes_of(&push),
-            );
-            d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.raw()], &[0]);
-            d.cmd_bind_index_buffer(cmd, self.indices.raw(), 0, vk::IndexType::UINT32);
-            let chunk = 3 * self.patches_per_draw;
-            let mut first = 0;
-            while first < self.index_count {
-                let count = chunk.min(self.index_count - first);
-                d.cmd_draw_indexed(cmd, count, 1, first, 0, 0);
-                first += count;
-            }
-        }
+    }
+}
+
+/// The variant a baseline that reads only the bump and termination switches is built for:
+/// the rest is normalised away, so that an N sweep does not rebuild it.
+pub fn shading_only(variant: RaycastVariant) -> RaycastVariant {
+    RaycastVariant {
+        samples: 0,
+        max_step_1024: 0,
+        max_samples: 0,
+        early_out: false,
+        exact: false,
+        smooth: false,
+        handover: false,
+        instrument: InstrumentKey::default(),
+        ..variant
     }
 }

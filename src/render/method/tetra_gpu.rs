@@ -1,5 +1,5 @@
-//! `--decompose gpu`: the per-frame decomposition in a compute shader (glsl/decompose.comp)
-//! instead of on the CPU, the paper's "future hardware". The shell's vertices and
+//! `tetra-gpu`: the projected tetrahedra with the per-frame decomposition in a compute shader
+//! (glsl/decompose.comp) instead of on the CPU, the paper's "future hardware". The shell's vertices and
 //! tetrahedra live in static buffers uploaded once; each frame one dispatch projects the
 //! vertices and one classifies every tetrahedron and writes its triangles (or its near-plane
 //! faces), taking output slots with atomic counters that are also the two indirect draws.
@@ -23,6 +23,12 @@ use crate::layout::{
     DecomposePush, DecomposeTet, DecomposeVertex, NearVertex, PtVertex, DECOMPOSE_COUNTERS,
     DECOMPOSE_SET,
 };
+use crate::pt::DecomposeCounts;
+use crate::render::method::emission::Emitted;
+use crate::render::method::tet_table::TetTable;
+use crate::render::method::{
+    tetra, BuildContext, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
+};
 use crate::render::FrameView;
 use crate::shell::Shell;
 
@@ -32,12 +38,11 @@ pub struct GpuDecomposer {
     device: Arc<Device>,
     _set_layout: Owned<vk::DescriptorSetLayout>,
     layout: Owned<vk::PipelineLayout>,
-    project: Owned<vk::Pipeline>,
-    classify: Owned<vk::Pipeline>,
+    /// The projection of the vertices, then the classification and emission.
+    passes: [Owned<vk::Pipeline>; 2],
     sets: DescriptorSets,
-    _vertices: Buffer,
-    _tets: Buffer,
-    _clip: Buffer,
+    /// The shell's vertices and tetrahedra, and the vertices' clip positions.
+    _inputs: [Buffer; 3],
     pub out_vertices: Buffer,
     pub out_indices: Buffer,
     pub out_near: Buffer,
@@ -55,7 +60,7 @@ fn pipeline(
 ) -> Result<Owned<vk::Pipeline>, GpuError> {
     let module = device.create_shader_module(shaders::DECOMPOSE_COMP, &format!("{name} cs"))?;
     let entries = [vk::SpecializationMapEntry {
-        constant_id: 0,
+        constant_id: crate::layout::spec::id::DECOMPOSE_PASS,
         offset: 0,
         size: 4,
     }];
@@ -79,7 +84,7 @@ impl GpuDecomposer {
     pub fn new(device: &Arc<Device>, shell: &Shell) -> Result<Self, GpuError> {
         if !device.features.shader_float64 {
             return Err(GpuError::Limit(format!(
-                "--decompose gpu evaluates the CPU's f64 predicate and needs shaderFloat64, which {} lacks",
+                "--mode tetra-gpu evaluates the CPU's f64 predicate and needs shaderFloat64, which {} lacks",
                 device.info.name
             )));
         }
@@ -196,12 +201,9 @@ impl GpuDecomposer {
             device: device.clone(),
             _set_layout: set_layout,
             layout,
-            project,
-            classify,
+            passes: [project, classify],
             sets,
-            _vertices: vertices,
-            _tets: tets_buf,
-            _clip: clip,
+            _inputs: [vertices, tets_buf, clip],
             out_vertices,
             out_indices,
             out_near,
@@ -270,8 +272,8 @@ impl GpuDecomposer {
         );
         let set = [self.sets.set(0)];
         for (pipeline, count, scope) in [
-            (self.project.raw(), self.vertex_count, "project"),
-            (self.classify.raw(), self.tet_count, "classify"),
+            (self.passes[0].raw(), self.vertex_count, "project"),
+            (self.passes[1].raw(), self.tet_count, "classify"),
         ] {
             let p = push(count);
             frame.gpu_begin(scope);
@@ -323,5 +325,71 @@ impl GpuDecomposer {
 
     pub fn tetrahedra(&self) -> usize {
         self.tet_count as usize
+    }
+}
+
+/// A whole buffer as a region (the decomposition's outputs).
+fn whole(b: &Buffer) -> crate::gpu::staging::Region {
+    crate::gpu::staging::Region {
+        buffer: b.raw(),
+        offset: 0,
+        size: b.size(),
+    }
+}
+
+/// The method: the decomposer and the near-plane path's tetrahedron table.
+pub struct TetraGpu {
+    decomposer: GpuDecomposer,
+    table: TetTable,
+}
+
+pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
+    let n = ctx.shell.tetrahedra.len().max(1) as u64;
+    ctx.device.check_budget(
+        TetTable::bytes(ctx.shell.tetrahedra.len()) + n * (5 * 80 + 12 * 4 + 12 * 16),
+        &format!("the GPU decomposition of a shell of {n} tetrahedra"),
+    )?;
+    Ok(Box::new(TetraGpu {
+        decomposer: GpuDecomposer::new(ctx.device, ctx.shell)?,
+        table: TetTable::new(ctx.device, ctx.shell)?,
+    }))
+}
+
+impl DrawMethod for TetraGpu {
+    fn id(&self) -> MethodId {
+        MethodId::TetraGpu
+    }
+
+    fn prepare(
+        &mut self,
+        ctx: PrepareContext<'_>,
+        frame: &mut Frame,
+        view: &FrameView,
+    ) -> crate::Result<Prepared> {
+        let pipelines = tetra::pipelines(ctx.pipelines, ctx.variant)?;
+        let g = &self.decomposer;
+        g.record(frame, view);
+        let emitted = Emitted {
+            counts: DecomposeCounts {
+                tetrahedra: g.tetrahedra(),
+                ..Default::default()
+            },
+            vertices: whole(&g.out_vertices),
+            indices: whole(&g.out_indices),
+            near: whole(&g.out_near),
+            indirect: Some(g.counters.raw()),
+        };
+        Ok(Prepared {
+            counts: emitted.counts,
+            reused: false,
+            draws: tetra::draws(&emitted, pipelines),
+        })
+    }
+
+    fn bindings(&self) -> MethodBindings {
+        MethodBindings {
+            tetrahedra: Some(self.table.raw()),
+            neighbours: None,
+        }
     }
 }

@@ -1,0 +1,70 @@
+//! What the renderer core is built with: the method it draws and the options the methods
+//! read (each method's row of `render::method::METHODS` says which).
+
+use crate::gpu::Device;
+use crate::render::method::{BaselineSettings, MethodId, UploadMode};
+
+#[derive(Clone, Copy, Debug)]
+pub struct RenderOptions {
+    /// The draw method (`render::method`).
+    pub method: MethodId,
+    /// tetra: how the CPU's triangles reach the GPU.
+    pub upload: UploadMode,
+    pub wireframe: bool,
+    /// tetra: emit tetrahedra nearest first, so that the nearest hit of a pixel tends to be
+    /// found first and the fragments behind it take the early-out (glsl/include/raycast.glsl).
+    pub front_to_back: bool,
+    /// Fragments behind the pixel's nearest hit so far skip their march (where the device
+    /// has fragment stores and atomics). Speed only; the image is the same.
+    pub early_out: bool,
+    /// tetra: skip clusters of tetrahedra outside the view frustum before projecting and
+    /// classifying them (`pt::cull`). Speed only; the image is the same.
+    pub frustum_cull: bool,
+    /// tetra: keep the last decomposition on the device and draw it again while the view
+    /// does not change (`method::retained`): one copy per changed frame, none for an
+    /// unchanged one.
+    pub reuse: bool,
+    /// The baselines' quality knobs (tess, pom).
+    pub settings: BaselineSettings,
+    /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
+    /// them to show that a wrong box changes the image).
+    pub cluster_inflate: f32,
+    /// Under the smooth mapping: map the samples that a prism's own map places beyond its
+    /// edges through the neighbour's fitted correction (`shell::handover_fit`,
+    /// glsl/include/smooth.glsl `handed_over`). Built into the ray cast only where some edge
+    /// of the shell needs it (`Shell::handover`). Default on.
+    pub handover: bool,
+}
+
+impl RenderOptions {
+    /// Defaults for `device`, drawing `tetra`: direct drawing from the staging ring where
+    /// all memory is device-local and host-visible (lavapipe, integrated GPUs: the copy buys
+    /// nothing), a staged copy elsewhere; front-to-back order everywhere (with the
+    /// nearest-hit early-out it pays also where early depth rejection is off); the smooth
+    /// mapping's hand-over everywhere (its fitted correction costs a few multiply-adds per
+    /// sample: measured on llvmpipe, 1.06–1.21× the smooth frame without it on the torus
+    /// preset).
+    pub fn for_device(device: &Device) -> Self {
+        Self {
+            method: MethodId::Tetra,
+            upload: if device.info.unified_memory {
+                UploadMode::Direct
+            } else {
+                UploadMode::Staged
+            },
+            wireframe: false,
+            front_to_back: true,
+            early_out: false,
+            frustum_cull: true,
+            reuse: true,
+            settings: BaselineSettings::default(),
+            cluster_inflate: 0.0,
+            handover: true,
+        }
+    }
+
+    /// The same options drawing `method`.
+    pub fn with_method(self, method: MethodId) -> Self {
+        Self { method, ..self }
+    }
+}

@@ -1,0 +1,77 @@
+//! The per-tetrahedron table (set 2, binding 0) that the near-plane paths read
+//! (glsl/tetra_near.frag, glsl/traverse.frag): each tetrahedron's face planes, its affine
+//! world → texture and world → barycentric maps, and its vertices' shading frames. 304 bytes
+//! a tetrahedron, so only the methods that cast through single tetrahedra build it (tetra,
+//! tetra-gpu, traverse); pom, tess, prism and the ceiling do not.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::gpu::memory::Buffer;
+use crate::gpu::{Device, GpuError};
+use crate::layout::TetData;
+use crate::shell::{tetra, Shell};
+
+/// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
+/// the shading frames of its four vertices).
+pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> TetData {
+    let mut d = TetData {
+        meta: [prism, id, flat.to_bits(), 0],
+        ..Default::default()
+    };
+    if let Some(g) = tetra::geometry(&shell.vertices, t) {
+        for (m, p) in g.planes.iter().enumerate() {
+            d.planes[m] = p.as_vec4().into();
+        }
+        let (tex, bary) = (g.tex.transpose(), g.bary.transpose());
+        for r in 0..3 {
+            d.tex_rows[r] = tex.col(r).as_vec4().into();
+            d.bary_rows[r] = bary.col(r).as_vec4().into();
+        }
+    }
+    for (k, &i) in t.iter().enumerate() {
+        let f = shell.frame_of(i);
+        d.grad_u[k] = f.grad_u.extend(f.sign).into();
+        d.grad_v[k] = f.grad_v.extend(0.0).into();
+    }
+    d
+}
+
+/// The table on the device.
+pub struct TetTable {
+    buffer: Buffer,
+}
+
+impl TetTable {
+    pub fn new(device: &Arc<Device>, shell: &Shell) -> Result<Self, GpuError> {
+        let _span = crate::trace::span("build: tetrahedron table");
+        let table: Vec<TetData> = shell
+            .tetrahedra
+            .iter()
+            .zip(shell.prism_of.iter().zip(&shell.tet_id))
+            .enumerate()
+            .map(|(ti, (t, (&p, &id)))| {
+                tet_data(shell, t, p, id, shell.flat.get(ti).copied().unwrap_or(-1.0))
+            })
+            .collect();
+        Ok(Self {
+            buffer: Buffer::with_data(
+                device,
+                bytemuck::cast_slice(&table),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                "tetrahedron table",
+            )?,
+        })
+    }
+
+    pub fn raw(&self) -> vk::Buffer {
+        self.buffer.raw()
+    }
+
+    /// Bytes of the table for a shell of `tetrahedra`, for the budget check before it is
+    /// built.
+    pub fn bytes(tetrahedra: usize) -> u64 {
+        tetrahedra as u64 * std::mem::size_of::<TetData>() as u64
+    }
+}
