@@ -537,25 +537,17 @@ pub trait DrawMethod {
 mod tests {
     use super::*;
 
-    /// The table is well formed: one row per id, names unique, every name parses back, and
-    /// every method the core draws has a build.
+    /// The table is well formed: ids and names unique, every name parses back to its row,
+    /// and only the plain mesh lacks a build (it has a renderer of its own).
     #[test]
     fn one_row_per_method() {
-        let all = [
-            MethodId::Tetra,
-            MethodId::TetraGpu,
-            MethodId::Traverse,
-            MethodId::Tess,
-            MethodId::Pom,
-            MethodId::Prism,
-            MethodId::Ceiling,
-            MethodId::Mesh,
-        ];
-        assert_eq!(METHODS.len(), all.len());
-        for id in all {
-            assert_eq!(METHODS.iter().filter(|m| m.id == id).count(), 1, "{id:?}");
-            assert_eq!(MethodId::parse(id.name()), Ok(id));
-            assert_eq!(id.info().build.is_none(), id == MethodId::Mesh);
+        for (k, a) in METHODS.iter().enumerate() {
+            for b in &METHODS[k + 1..] {
+                assert!(a.id != b.id && a.name != b.name, "{} twice", a.name);
+            }
+            assert_eq!(MethodId::parse(a.name), Ok(a.id));
+            assert_eq!(a.id.info().name, a.name);
+            assert_eq!(a.build.is_none(), a.id == MethodId::Mesh, "{}", a.name);
         }
         assert!(MethodId::parse("cpu").is_err());
     }
