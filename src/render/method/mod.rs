@@ -22,6 +22,7 @@ pub mod prism;
 pub mod retained;
 pub mod static_geometry;
 pub mod tess;
+pub mod tet_faces;
 pub mod tet_table;
 pub mod tetra;
 pub mod tetra_gpu;
@@ -55,6 +56,7 @@ pub enum MethodId {
     Pom,
     Prism,
     Ceiling,
+    TetFaces,
     Mesh,
 }
 
@@ -271,6 +273,26 @@ pub const METHODS: &[MethodInfo] = &[
         plot: PlotStyle {
             palette: 6,
             marker: Marker::Diamond,
+        },
+    },
+    MethodInfo {
+        id: MethodId::TetFaces,
+        name: "tet-faces",
+        summary: "every tetrahedron's faces, clipped per fragment; no per-frame work",
+        knob: KnobKind::Samples,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Heatmap,
+        ],
+        ray_cast: true,
+        keeps_empty: false,
+        build: Some(tet_faces::build),
+        plot: PlotStyle {
+            palette: 8,
+            marker: Marker::Triangle,
         },
     },
     MethodInfo {
