@@ -16,8 +16,9 @@ fn crater(size: u32) -> Scene {
 
 /// Every method the core draws (prism too: no preset's tight shell has a tetrahedron that
 /// cannot hold a hit, so its shell is whole).
-const SWITCHED: [MethodId; 7] = [
+const SWITCHED: [MethodId; 8] = [
     MethodId::TetraGpu,
+    MethodId::TetFaces,
     MethodId::Traverse,
     MethodId::Tess,
     MethodId::Pom,

@@ -1,5 +1,5 @@
-//! Vertex streams of the baseline renderers (`render::method`: tess, pom, prism): the base mesh that
-//! tessellation and parallax occlusion mapping draw, and the prisms of the paper's §3.
+//! Vertex streams of the baseline methods (`render::method`: tess, pom, prism): the base mesh
+//! that tessellation and parallax occlusion mapping draw, and the prisms of the paper's §3.
 
 use std::mem::{offset_of, size_of};
 
@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::{attr, Attribute, VertexLayout};
 
-/// Vertex of the base mesh with its shell bounds and shading frame (`glsl/base.vert`,
+/// Vertex of the base mesh with its shell bounds and shading frame (`glsl/pom.vert`,
 /// `glsl/tess.vert`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]

@@ -522,6 +522,16 @@ pub struct MethodBindings {
     pub neighbours: Option<vk::Buffer>,
 }
 
+impl MethodBindings {
+    /// The bindings of a method whose only table is the tetrahedron table.
+    pub fn tetrahedra(table: &tet_table::TetTable) -> Self {
+        Self {
+            tetrahedra: Some(table.raw()),
+            neighbours: None,
+        }
+    }
+}
+
 /// One way of drawing the shell into the core's G-buffer.
 pub trait DrawMethod {
     fn id(&self) -> MethodId;

@@ -19,15 +19,7 @@ pub struct Pom {
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     Ok(Box::new(Pom {
-        geometry: StaticGeometry::new(
-            ctx.device,
-            "pom",
-            Vertices::BaseMesh,
-            false,
-            ctx.options.settings,
-            ctx.mesh(MethodId::Pom)?,
-            ctx.shell,
-        )?,
+        geometry: StaticGeometry::for_method(ctx, MethodId::Pom, Vertices::BaseMesh, false)?,
     }))
 }
 

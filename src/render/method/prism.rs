@@ -20,15 +20,7 @@ pub struct Prism {
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     Ok(Box::new(Prism {
-        geometry: StaticGeometry::new(
-            ctx.device,
-            "prism",
-            Vertices::Prisms,
-            false,
-            ctx.options.settings,
-            ctx.mesh(MethodId::Prism)?,
-            ctx.shell,
-        )?,
+        geometry: StaticGeometry::for_method(ctx, MethodId::Prism, Vertices::Prisms, false)?,
     }))
 }
 

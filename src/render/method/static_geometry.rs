@@ -102,6 +102,26 @@ fn patches_per_draw(device: &Device, tessellated: bool) -> u32 {
     (65_535 / triangle_domain_vertices(level)).max(1)
 }
 
+impl StaticGeometry {
+    /// The geometry of `method` from the build context (its base mesh, shell and knobs).
+    pub fn for_method(
+        ctx: &crate::render::method::BuildContext,
+        method: crate::render::method::MethodId,
+        vertices: Vertices,
+        tessellated: bool,
+    ) -> crate::Result<Self> {
+        Ok(Self::new(
+            ctx.device,
+            method.name(),
+            vertices,
+            tessellated,
+            ctx.options.settings,
+            ctx.mesh(method)?,
+            ctx.shell,
+        )?)
+    }
+}
+
 /// What a baseline's vertex buffer holds.
 pub enum Vertices {
     /// The base mesh (tess, pom: `geometry::base_mesh`).

@@ -23,15 +23,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
         );
     }
     Ok(Box::new(Tess {
-        geometry: StaticGeometry::new(
-            ctx.device,
-            "tess",
-            Vertices::BaseMesh,
-            true,
-            ctx.options.settings,
-            ctx.mesh(MethodId::Tess)?,
-            ctx.shell,
-        )?,
+        geometry: StaticGeometry::for_method(ctx, MethodId::Tess, Vertices::BaseMesh, true)?,
     }))
 }
 

@@ -96,9 +96,6 @@ impl DrawMethod for TetFaces {
     }
 
     fn bindings(&self) -> MethodBindings {
-        MethodBindings {
-            tetrahedra: Some(self.table.raw()),
-            neighbours: None,
-        }
+        MethodBindings::tetrahedra(&self.table)
     }
 }

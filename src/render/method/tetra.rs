@@ -159,10 +159,7 @@ impl DrawMethod for ProjectedTetrahedra {
     }
 
     fn bindings(&self) -> MethodBindings {
-        MethodBindings {
-            tetrahedra: Some(self.table.raw()),
-            neighbours: None,
-        }
+        MethodBindings::tetrahedra(&self.table)
     }
 
     fn set_upload(&mut self, upload: UploadMode) {

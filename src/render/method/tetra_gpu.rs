@@ -387,9 +387,6 @@ impl DrawMethod for TetraGpu {
     }
 
     fn bindings(&self) -> MethodBindings {
-        MethodBindings {
-            tetrahedra: Some(self.table.raw()),
-            neighbours: None,
-        }
+        MethodBindings::tetrahedra(&self.table)
     }
 }
