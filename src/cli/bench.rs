@@ -158,8 +158,11 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             return Err(Error::input(format!("{what} needs at least one value")));
         }
     }
-    // `all`: every method the shell renderer draws (the bench's frames are the shell's).
-    let modes = values::expand_methods(&a.modes, |m| m.info().build.is_some());
+    // `all`: every method the shell renderer draws that renders the scene (the bench's
+    // frames are the shell's, and its errors are against the scene's references).
+    let modes = values::expand_methods(&a.modes, |m| {
+        m.info().build.is_some() && m.info().renders_scene
+    });
     if let Some(m) = modes.iter().find(|m| m.info().build.is_none()) {
         return Err(Error::input(format!(
             "--modes {m}: the bench sweeps the shell renderer's methods"

@@ -146,6 +146,9 @@ pub struct MethodInfo {
     /// Its shell keeps the tetrahedra that cannot hold a hit (prism casts through whole
     /// prisms).
     pub keeps_empty: bool,
+    /// It draws the scene (the ceiling draws a synthetic layer: a cost, with no error to
+    /// measure against the references; the bench's `all` leaves it out).
+    pub renders_scene: bool,
     /// None: not drawn by the renderer core (the plain mesh has a renderer of its own).
     pub build: Option<Build>,
     pub plot: PlotStyle,
@@ -173,6 +176,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(tetra::build),
         plot: PlotStyle {
             palette: 0,
@@ -193,6 +197,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(tetra_gpu::build),
         plot: PlotStyle {
             palette: 4,
@@ -213,6 +218,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(traverse::build),
         plot: PlotStyle {
             palette: 5,
@@ -227,6 +233,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::PxPerEdge, Opt::Wireframe],
         ray_cast: false,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(tess::build),
         plot: PlotStyle {
             palette: 1,
@@ -241,6 +248,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::PomSteps, Opt::PomRefine, Opt::Wireframe],
         ray_cast: false,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(pom::build),
         plot: PlotStyle {
             palette: 2,
@@ -255,6 +263,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::Samples, Opt::Handover, Opt::Wireframe],
         ray_cast: false,
         keeps_empty: true,
+        renders_scene: true,
         build: Some(prism::build),
         plot: PlotStyle {
             palette: 3,
@@ -269,6 +278,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: RAY_CAST_OPTS,
         ray_cast: true,
         keeps_empty: false,
+        renders_scene: false,
         build: Some(ceiling::build),
         plot: PlotStyle {
             palette: 6,
@@ -289,6 +299,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        renders_scene: true,
         build: Some(tet_faces::build),
         plot: PlotStyle {
             palette: 8,
@@ -303,6 +314,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[],
         ray_cast: false,
         keeps_empty: false,
+        renders_scene: true,
         build: None,
         plot: PlotStyle {
             palette: 7,
