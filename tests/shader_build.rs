@@ -96,7 +96,7 @@ fn project_shaders_compile_with_includes() {
                 "{display} (optimised: {optimize}): SPIR-V magic"
             );
             assert!(
-                out.spirv.len() % 4 == 0 && out.spirv.len() > 20,
+                out.spirv.len().is_multiple_of(4) && out.spirv.len() > 20,
                 "{display}: {} bytes of SPIR-V",
                 out.spirv.len()
             );

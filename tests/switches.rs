@@ -60,7 +60,7 @@ mod end_fragment {
 
     /// The module's words (little-endian); an error unless it is SPIR-V.
     pub fn words(bytes: &[u8]) -> Result<Vec<u32>, String> {
-        if bytes.len() % 4 != 0 {
+        if !bytes.len().is_multiple_of(4) {
             return Err(format!("{} bytes: not whole words", bytes.len()));
         }
         let w: Vec<u32> = bytes
@@ -185,8 +185,9 @@ mod end_fragment {
                 };
                 if let Some((result, operand)) = negated {
                     if let Some(&p) = polarity.get(&operand) {
-                        if !polarity.contains_key(&result) {
-                            polarity.insert(result, !p);
+                        if let std::collections::hash_map::Entry::Vacant(e) = polarity.entry(result)
+                        {
+                            e.insert(!p);
                             grew = true;
                         }
                     }

@@ -140,7 +140,7 @@ impl MethodArgs {
         base: RenderOptions,
         default_reuse: bool,
     ) -> Result<RenderOptions> {
-        Ok(self.apply(method, base, default_reuse)?)
+        self.apply(method, base, default_reuse)
     }
 
     /// `base` with these options applied for `method` (checked against its row first).
@@ -256,15 +256,15 @@ pub fn make_shell_renderer(
 /// What a render draws with: the shell renderer (whose instruments the heat map reads) or
 /// the plain mesh.
 enum Drawn {
-    Shell(ShellRenderer),
-    Mesh(MeshRenderer),
+    Shell(Box<ShellRenderer>),
+    Mesh(Box<MeshRenderer>),
 }
 
 impl Drawn {
     fn renderer(&mut self) -> &mut dyn Renderer {
         match self {
-            Drawn::Shell(r) => r,
-            Drawn::Mesh(m) => m,
+            Drawn::Shell(r) => r.as_mut(),
+            Drawn::Mesh(m) => m.as_mut(),
         }
     }
 }
@@ -325,14 +325,18 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     let device = cli.device()?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
     let mut drawn = match make_shell_renderer(&device, &frames, &scene, args)? {
-        Some(r) => Drawn::Shell(r),
+        Some(r) => Drawn::Shell(Box::new(r)),
         None if args.heatmap.is_some() => {
             return Err(Error::input(format!(
                 "--heatmap: scene {} has no displacement",
                 scene.name
             )))
         }
-        None => Drawn::Mesh(MeshRenderer::new(&device, &frames.ring, &scene.mesh)?),
+        None => Drawn::Mesh(Box::new(MeshRenderer::new(
+            &device,
+            &frames.ring,
+            &scene.mesh,
+        )?)),
     };
     frames.run(drawn.renderer(), &view, 0, args.warmup)?;
     let timed = frames.run(drawn.renderer(), &view, 0, args.frames)?;
