@@ -531,3 +531,86 @@ fn render_writes_every_timed_frame_as_csv() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--frames"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Arguments that are wrong in themselves exit 2 before any work, and the message names the
+/// flag: negative numbers reach the flag's own parser (not clap's "unexpected argument"),
+/// contradictory sampling flags are refused, and the soak's own arguments are checked (a NaN
+/// limit would accept any growth). Control: the same flags with valid values run.
+#[test]
+fn hostile_arguments_name_their_flag() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("a.png");
+    let png = png.to_str().unwrap();
+    for (args, named) in [
+        (vec!["--device", "-1", "devices"], "--device"),
+        (vec!["render", "--samples", "-1", "-o", png], "--samples"),
+        (
+            vec!["render", "--refine-to", "-1", "-o", png],
+            "--refine-to",
+        ),
+        (vec!["probe", "--pixel", "-1,5"], "--pixel"),
+        (vec!["render", "-o", ".png"], "no name"),
+        (
+            vec![
+                "render",
+                "--intersect",
+                "sampled",
+                "--samples",
+                "exact",
+                "-o",
+                png,
+            ],
+            "--intersect sampled --samples exact",
+        ),
+        (vec!["soak", "--max-growth", "nan"], "--max-growth"),
+        (vec!["soak", "--max-growth=-1e9"], "--max-growth"),
+        (vec!["soak", "--frames", "2"], "--frames 2 --points 20"),
+        (vec!["soak", "--points", "1"], "--points"),
+    ] {
+        let out = tetradisp().args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(named),
+            "{args:?} must name {named:?}: {stderr}"
+        );
+        assert!(
+            !stderr.contains("unexpected argument"),
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(
+        !std::path::Path::new(png).exists(),
+        "a refused run wrote its image"
+    );
+    // Control: valid values of the same flags run.
+    let out = tetradisp()
+        .args([
+            "render",
+            "--size",
+            "16x16",
+            "--warmup",
+            "0",
+            "--samples",
+            "2",
+        ])
+        .args(["--intersect", "sampled", "--refine-to", "0.5", "-o", png])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = tetradisp()
+        .args(["probe", "--size", "16x16", "--pixel", "3,5"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -26,8 +26,11 @@ use crate::gpu::{Device, DeviceOptions, InstanceOptions};
 use crate::scene::{load_scene as load_scene_file, presets, Scene};
 use crate::{Error, Result};
 
+// Numbers may be negative on every command (`--device -1`, `--pixel -1,5`): they reach the
+// flag's own parser, whose message names the flag, instead of clap's "unexpected argument".
 #[derive(Parser)]
 #[command(
+    allow_negative_numbers = true,
     name = "tetradisp",
     version,
     about = "Per-pixel displacement mapping with projected tetrahedra on Vulkan"
@@ -66,42 +69,54 @@ pub struct Cli {
 #[derive(Subcommand)]
 pub enum Command {
     /// List Vulkan devices and what this project depends on.
+    #[command(allow_negative_numbers = true)]
     Devices {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
     },
     /// List the built-in scenes.
+    #[command(allow_negative_numbers = true)]
     Scenes,
     /// Render one frame to PNG (and optionally depth to PFM) and print its frame report.
+    #[command(allow_negative_numbers = true)]
     Render(render::RenderArgs),
     /// Sweep configurations (presets, samples, subdivisions, sizes, shells, uploads) over an
     /// orbit of views: GPU time per pass and error against both references; writes
     /// results.json, results.csv, report.md and plot.svg. With no arguments: about a minute.
+    #[command(allow_negative_numbers = true)]
     Bench(bench::BenchArgs),
     /// The renderer's own performance: decomposition throughput and per-preset frame breakdown.
+    #[command(allow_negative_numbers = true)]
     Perf {
         #[command(subcommand)]
         what: perf::PerfCommand,
     },
     /// Render a reference: the exact tetrahedral surface solved on the CPU, or the smooth
     /// displaced surface tessellated on the GPU, to PNG and PFM.
+    #[command(allow_negative_numbers = true)]
     Reference(reference::ReferenceArgs),
     /// Error metrics between two outputs: depth (PFM) and optionally colour (PNG).
+    #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
     /// Thousands of frames with an orbiting camera under validation (synchronisation
     /// included): resident memory must stay flat and the layers silent.
+    #[command(allow_negative_numbers = true)]
     Soak(soak::SoakArgs),
     /// The stress suite: adversarial scenes (grazing, inside, thin, thick, negative, tiny,
     /// huge, bad input) and the outcome each must have, at full size.
+    #[command(allow_negative_numbers = true)]
     Stress(stress::StressArgs),
     /// Every tetrahedron fragment on one pixel's ray, as the GPU ran it: front and back
     /// points, each sample's h − D, the hit, the depth test, and the exact root beside them.
+    #[command(allow_negative_numbers = true)]
     Probe(probe::ProbeArgs),
     /// The shaders: SPIR-V of every stage to a folder (--dump-spirv DIR) and each pipeline's
     /// executable statistics from the driver (--stats, VK_KHR_pipeline_executable_properties).
+    #[command(allow_negative_numbers = true)]
     Shaders(shaders::ShadersArgs),
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
+    #[command(allow_negative_numbers = true)]
     Shell {
         #[command(flatten)]
         scene: SceneArgs,
@@ -224,6 +239,12 @@ pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
             return Err(Error::input(format!(
                 "--intersect exact takes no samples, but --samples {n} was given"
             )));
+        }
+        (Some(Intersect::Sampled), Some(crate::scene::Samples::Exact)) => {
+            return Err(Error::input(
+                "--intersect sampled --samples exact: exact is the other intersection; give \
+                 --samples N|auto with --intersect sampled, or --intersect exact alone",
+            ));
         }
         (Some(Intersect::Exact), _) => scene.desc.render.samples = crate::scene::Samples::Exact,
         (Some(Intersect::Sampled), None)

@@ -39,6 +39,16 @@ pub fn check(path: &Path, kind: Kind, flag: &str) -> Result<()> {
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     let want = kind.extensions();
+    // `.png` alone is a hidden file without an extension (Path::extension gives None).
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    if let Some(hidden) = name.strip_prefix('.') {
+        if want.iter().any(|w| hidden.eq_ignore_ascii_case(w)) {
+            return Err(bad(format!(
+                "the file has an extension but no name: give one, like out.{}",
+                want[0]
+            )));
+        }
+    }
     if !ext.as_deref().is_some_and(|e| want.contains(&e)) {
         return Err(bad(format!("the file name must end in .{}", want[0])));
     }

@@ -12,6 +12,7 @@ use crate::{Error, Result};
 #[derive(clap::Subcommand)]
 pub enum PerfCommand {
     /// Tetrahedra per second of the per-frame decomposition, on one core and on all cores.
+    #[command(allow_negative_numbers = true)]
     Decompose {
         /// Presets, comma separated.
         #[arg(long, default_value = "crater,earth", value_delimiter = ',')]
@@ -25,6 +26,7 @@ pub enum PerfCommand {
     },
     /// Frame breakdown per preset (CPU decomposition, upload, draw, resolve, fragments),
     /// interleaved in one run with the plain base mesh and the ceiling.
+    #[command(allow_negative_numbers = true)]
     Frames(FramesArgs),
 }
 

@@ -10,8 +10,9 @@ use crate::{Error, Result};
 pub struct ProbeArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// The pixel X,Y (framebuffer coordinates, 0,0 at the top left).
-    #[arg(long, value_parser = parse_pixel)]
+    /// The pixel X,Y (framebuffer coordinates, 0,0 at the top left). A leading '-' is the
+    /// value's (its parser names the flag), not another flag.
+    #[arg(long, value_parser = parse_pixel, allow_hyphen_values = true)]
     pub pixel: (u32, u32),
     /// The report as JSON too.
     #[arg(long)]

@@ -28,9 +28,7 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
         scene.desc.render.width = 64;
         scene.desc.render.height = 64;
     }
-    if args.frames == 0 {
-        return Err(Error::input("--frames must be at least 1"));
-    }
+    check(args)?;
     // Validation is the point of a soak: always on, with synchronisation validation.
     let device = Device::new(&DeviceOptions {
         instance: InstanceOptions {
@@ -77,6 +75,31 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
         return Err(Error::Runtime(format!(
             "resident memory grew {:.0} bytes per frame (limit {})",
             r.growth_bytes_per_frame, args.max_growth
+        )));
+    }
+    Ok(())
+}
+
+/// The soak's own arguments, before any work: the growth is a line fitted through the RSS
+/// samples, so it needs at least two samples, each at least a frame apart; a limit that is
+/// NaN would accept everything and a negative one nothing.
+fn check(args: &SoakArgs) -> Result<()> {
+    if !(args.max_growth.is_finite() && args.max_growth >= 0.0) {
+        return Err(Error::input(format!(
+            "--max-growth {}: must be a finite number of bytes per frame, ≥ 0",
+            args.max_growth
+        )));
+    }
+    if args.points < 2 {
+        return Err(Error::input(format!(
+            "--points {}: the growth is fitted through the samples, so at least 2",
+            args.points
+        )));
+    }
+    if args.frames < args.points {
+        return Err(Error::input(format!(
+            "--frames {} --points {}: need at least one frame per sample",
+            args.frames, args.points
         )));
     }
     Ok(())
