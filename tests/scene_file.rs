@@ -204,3 +204,43 @@ fn presets_dump_to_toml_that_rebuilds_them() {
         assert_eq!(a.heights.map(|h| h.data), b.heights.map(|h| h.data));
     }
 }
+
+/// Fixed-length arrays are read strictly (serde alone took the first N numbers of a longer
+/// array and dropped the rest) and a procedural parameter must be finite: each error names
+/// the line or the key. Control: the same file with the right values loads.
+#[test]
+fn wrong_length_arrays_and_non_finite_values_are_refused() {
+    let d = TempDir::new("arrays");
+    let plane = "[mesh]\nkind = \"plane\"\n[displacement]\nprocedural = \"sine\"\nscale = 0.1\n";
+    for (name, text, named) in [
+        (
+            "eye.toml",
+            format!("{plane}[camera]\neye = [1, 1, 1, 5, 5]\ntarget = [0, 0, 0]\n"),
+            "expected 3 numbers, found 5",
+        ),
+        (
+            "light.toml",
+            format!("{plane}{CAMERA}[light]\ndirection = [0, 1, 0, 1]\n"),
+            "expected 3 numbers, found 4",
+        ),
+        (
+            "albedo.toml",
+            format!("{plane}{CAMERA}[light]\nalbedo = [0.5, 0.5, nan]\n"),
+            "not a finite number",
+        ),
+        (
+            "param.toml",
+            format!("{plane}param = inf\n{CAMERA}"),
+            "param = inf must be a finite number",
+        ),
+    ] {
+        let msg = err_of(&d, name, &text);
+        assert!(msg.contains(named), "{name}: {msg}");
+        assert!(msg.contains(name) || msg.contains("line"), "{name}: {msg}");
+    }
+    let ok = d.write(
+        "ok.toml",
+        &format!("{plane}param = 3.0\n{CAMERA}[light]\ndirection = [0, 1, 0]\nalbedo = [0.5, 0.5, 0.5]\n"),
+    );
+    assert!(load_scene(&ok).is_ok());
+}

@@ -6,9 +6,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
+    #[serde(deserialize_with = "crate::scene::fixed::finite")]
     pub eye: [f32; 3],
+    #[serde(deserialize_with = "crate::scene::fixed::finite")]
     pub target: [f32; 3],
-    #[serde(default = "default_up")]
+    #[serde(
+        default = "default_up",
+        deserialize_with = "crate::scene::fixed::finite"
+    )]
     pub up: [f32; 3],
     #[serde(default = "default_fov")]
     pub fov_y_deg: f32,
@@ -143,13 +148,16 @@ impl Camera {
 #[serde(deny_unknown_fields, default)]
 pub struct Light {
     /// Direction towards the light (need not be unit length).
+    #[serde(deserialize_with = "crate::scene::fixed::finite")]
     pub direction: [f32; 3],
+    #[serde(deserialize_with = "crate::scene::fixed::finite")]
     pub color: [f32; 3],
     pub ambient: f32,
     pub diffuse: f32,
     pub specular: f32,
     pub shininess: f32,
     /// Surface colour where no colour texture is given.
+    #[serde(deserialize_with = "crate::scene::fixed::finite")]
     pub albedo: [f32; 3],
 }
 

@@ -158,9 +158,9 @@ pub struct TextureDesc {
     /// Colour PNG/JPEG, relative to the scene file or `@assets/NAME`.
     pub map: String,
     /// Its own uv set: uv_texture = uv · uv_scale + uv_offset.
-    #[serde(default = "one2")]
+    #[serde(default = "one2", deserialize_with = "crate::scene::fixed::finite")]
     pub uv_scale: [f32; 2],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::scene::fixed::finite")]
     pub uv_offset: [f32; 2],
 }
 
@@ -504,6 +504,9 @@ impl DisplacementDesc {
                     return Err(format!("resolution = {n} must be within 2..=8192"));
                 }
                 let param = self.param;
+                if let Some(x) = param.filter(|x| !x.is_finite()) {
+                    return Err(format!("param = {x} must be a finite number"));
+                }
                 match p.as_str() {
                     "half-donut" => procedural::half_donut(n),
                     "crater" => procedural::crater(n),

@@ -4,6 +4,7 @@ pub mod assets;
 pub mod camera;
 pub mod cell_pyramid;
 pub mod file;
+pub mod fixed;
 pub mod generators;
 pub mod heightmap;
 pub mod mesh;
