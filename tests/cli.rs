@@ -614,3 +614,57 @@ fn hostile_arguments_name_their_flag() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `compare` refuses inputs that are not depths (NaN, zero, negative; +inf is "no surface")
+/// and a scale whose reciprocal overflows, naming the file and pixel or the flag; exit 2.
+/// Control: the same files with valid depths compare.
+#[test]
+fn compare_refuses_what_is_not_a_depth() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-cmpin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, d: &[f32]| {
+        let p = dir.join(name);
+        tetradisp::image_io::write_pfm(&p, 2, 2, d).unwrap();
+        p
+    };
+    let good = write("good.pfm", &[1.0, 2.0, f32::INFINITY, 3.0]);
+    let nan = write("nan.pfm", &[f32::NAN; 4]);
+    let negative = write("neg.pfm", &[1.0, -2.0, 1.0, 1.0]);
+    for (test, named) in [(&nan, "nan.pfm"), (&negative, "neg.pfm")] {
+        let out = tetradisp()
+            .arg("compare")
+            .arg(&good)
+            .arg(test)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(named) && stderr.contains("not depths"),
+            "{stderr}"
+        );
+    }
+    let out = tetradisp()
+        .arg("compare")
+        .arg(&good)
+        .arg(&good)
+        .args(["--scale", "1e-320"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--scale"), "{stderr}");
+    let out = tetradisp()
+        .arg("compare")
+        .arg(&good)
+        .arg(&good)
+        .args(["--scale", "0.1"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

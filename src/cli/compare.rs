@@ -32,9 +32,12 @@ fn read_png(path: &std::path::Path) -> Result<image::RgbaImage> {
 
 pub fn run(args: &CompareArgs) -> Result<()> {
     if let Some(s) = args.scale {
-        if !(s.is_finite() && s > 0.0) {
+        // Errors are divided by s: one whose reciprocal overflows (a subnormal) would print inf.
+        if !(s.is_finite() && s > 0.0 && (1.0 / s).is_finite()) {
             return Err(Error::input(format!(
-                "--scale {s}: the displacement scale must be a positive finite number"
+                "--scale {s}: the displacement scale must be a positive finite number whose \
+                 reciprocal is finite (at least {:e})",
+                f64::MIN_POSITIVE
             )));
         }
     }
@@ -43,6 +46,8 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     }
     let (w, h, a) = image_io::read_pfm(&args.reference)?;
     let (w2, h2, b) = image_io::read_pfm(&args.test)?;
+    check_depths(&args.reference, w, &a)?;
+    check_depths(&args.test, w2, &b)?;
     if (w, h) != (w2, h2) {
         return Err(Error::input(format!(
             "{} is {w}×{h} but {} is {w2}×{h2}",
@@ -95,4 +100,31 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             .map_err(|e| Error::file(p, format!("writing PNG: {e}")))?;
     }
     Ok(())
+}
+
+/// A depth file holds view-axis distances: positive where a surface was hit, +inf where none
+/// (DESIGN §4). NaN, zero, negative or −inf values are not depths, and would turn the metrics
+/// into "100 % mismatch" or nonsense instead of an error.
+fn check_depths(path: &std::path::Path, width: u32, depth: &[f32]) -> Result<()> {
+    let bad = depth
+        .iter()
+        .position(|&d| !(d > 0.0 && (d.is_finite() || d == f32::INFINITY)));
+    match bad {
+        None => Ok(()),
+        Some(i) => {
+            let n = depth
+                .iter()
+                .filter(|&&d| !(d > 0.0 && (d.is_finite() || d == f32::INFINITY)))
+                .count();
+            let w = width.max(1) as usize;
+            Err(Error::input(format!(
+                "{}: {n} value(s) are not depths (positive distances, or +inf for no surface); \
+                 the first, {}, at pixel ({}, {}) counted from the top left",
+                path.display(),
+                depth[i],
+                i % w,
+                i / w
+            )))
+        }
+    }
 }
