@@ -542,7 +542,11 @@ fn hostile_arguments_name_their_flag() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("a.png");
     let png = png.to_str().unwrap();
+    let afile = dir.join("afile");
+    std::fs::write(&afile, "").unwrap();
+    let afile = afile.to_str().unwrap();
     for (args, named) in [
+        (vec!["stress", "--size", "16", "--out", afile], "--out"),
         (vec!["--device", "-1", "devices"], "--device"),
         (vec!["render", "--samples", "-1", "-o", png], "--samples"),
         (
