@@ -130,8 +130,16 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             "--px-per-edge {p}: must be a positive number of pixels"
         )));
     }
-    if a.pom_steps.contains(&0) {
-        return Err(Error::input("--pom-steps must be positive"));
+    if let Some(n) = a
+        .pom_steps
+        .iter()
+        .find(|&&n| n == 0 || n > crate::render::method::POM_MAX_STEPS)
+    {
+        return Err(Error::input(format!(
+            "--pom-steps {n}: must be within 1..={} (one step per texel along the largest \
+             map's diagonal)",
+            crate::render::method::POM_MAX_STEPS
+        )));
     }
     if a.views == 0 {
         return Err(Error::input("--views must be at least 1"));

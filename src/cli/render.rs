@@ -10,7 +10,9 @@ use crate::image_io;
 use crate::render::core::instrument::Instrument;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
-use crate::render::method::{BaselineSettings, MethodId, Opt, PomRefine, UploadMode};
+use crate::render::method::{
+    BaselineSettings, MethodId, Opt, PomRefine, UploadMode, POM_MAX_STEPS,
+};
 use crate::render::{FrameView, RenderOptions, Renderer, ShellRenderer};
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -207,9 +209,10 @@ impl BaselineArgs {
                 "--px-per-edge {px_per_edge}: must be a positive number of pixels"
             )));
         }
-        if pom_min == 0 || pom_max < pom_min {
+        if pom_min == 0 || pom_max < pom_min || pom_max > POM_MAX_STEPS {
             return Err(Error::input(format!(
-                "--pom-min {pom_min} --pom-max {pom_max}: need 1 ≤ min ≤ max"
+                "--pom-min {pom_min} --pom-max {pom_max}: need 1 ≤ min ≤ max ≤ {POM_MAX_STEPS} \
+                 (one step per texel along the largest map's diagonal)"
             )));
         }
         Ok(BaselineSettings {

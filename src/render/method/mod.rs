@@ -44,7 +44,7 @@ use crate::scene::Mesh;
 use crate::shell::Shell;
 
 pub use emission::UploadMode;
-pub use static_geometry::{BaselineSettings, PomRefine, POM_BISECTIONS};
+pub use static_geometry::{BaselineSettings, PomRefine, POM_BISECTIONS, POM_MAX_STEPS};
 
 /// Every draw method, by the name it has on every command.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

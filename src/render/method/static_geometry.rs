@@ -28,6 +28,12 @@ pub enum PomRefine {
     Binary,
 }
 
+/// The most linear steps pom takes: one step per texel along the diagonal of the largest
+/// map the loader accepts (`MAX_MAP_SIDE` 16384, diagonal ≈ 23,170 texels), rounded up to a
+/// power of two. A finer step is shorter than a texel, where the bilinear map adds nothing,
+/// and the count stays far from the shader's i32 limit.
+pub const POM_MAX_STEPS: u32 = 32_768;
+
 /// Bisections of `--pom-refine binary`: the bracket shrinks to 1/256 of a step, below the
 /// texel at every step count the bench sweeps.
 pub const POM_BISECTIONS: i32 = 8;
