@@ -547,6 +547,18 @@ fn hostile_arguments_name_their_flag() {
     let afile = afile.to_str().unwrap();
     for (args, named) in [
         (vec!["stress", "--size", "16", "--out", afile], "--out"),
+        (
+            vec![
+                "bench",
+                "--presets",
+                "crater",
+                "--scale-factors",
+                "1e30",
+                "--out",
+                afile,
+            ],
+            "--scale-factors",
+        ),
         (vec!["--device", "-1", "devices"], "--device"),
         (vec!["render", "--samples", "-1", "-o", png], "--samples"),
         (

@@ -287,7 +287,8 @@ fn supported(samples: Samples, mapping: Mapping) -> bool {
     !(samples == Samples::Exact && mapping == Mapping::Smooth)
 }
 
-fn scene_variant(
+/// A preset as one configuration of the sweep draws it.
+pub fn scene_variant(
     name: &str,
     subdivisions: Option<u32>,
     size: (u32, u32),

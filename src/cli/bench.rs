@@ -166,6 +166,24 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             return Err(Error::input(format!("{what} needs at least one value")));
         }
     }
+    // Every scene variant the flags make must build, before any work: an error names the
+    // flags that made it (a scale factor's scene error would otherwise name only the scene
+    // key, after the configurations before it ran).
+    let subdivisions: Vec<Option<u32>> = if a.subdivisions.is_empty() {
+        vec![None]
+    } else {
+        a.subdivisions.iter().map(|&n| Some(n)).collect()
+    };
+    for p in &a.presets {
+        for &sub in &subdivisions {
+            for &f in &a.scale_factors {
+                sweep::scene_variant(p, sub, a.sizes[0], false, f).map_err(|e| {
+                    let sub = sub.map_or(String::new(), |n| format!(" --subdivisions {n}"));
+                    Error::input(format!("--presets {p}{sub} --scale-factors {f}: {e}"))
+                })?;
+            }
+        }
+    }
     // `all`: every method the shell renderer draws that renders the scene (the bench's
     // frames are the shell's, and its errors are against the scene's references).
     let modes = values::expand_methods(&a.modes, |m| {
