@@ -229,6 +229,12 @@ fn wrong_length_arrays_and_non_finite_values_are_refused() {
             "not a finite number",
         ),
         (
+            // Once "eye and target coincide": the f32 length of their difference overflowed.
+            "far.toml",
+            format!("{plane}[camera]\neye = [1.7e20, 1, 1]\ntarget = [0, 0, 0]\n"),
+            "must lie within ±1e18",
+        ),
+        (
             "param.toml",
             format!("{plane}param = inf\n{CAMERA}"),
             "param = inf must be a finite number",

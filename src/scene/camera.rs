@@ -118,6 +118,20 @@ impl Camera {
         if !eye.is_finite() || !dir.is_finite() || !Vec3::from(self.up).is_finite() {
             return Err("camera vectors must be finite".into());
         }
+        // Lengths square the coordinates: f32 overflows beyond ~1.8e19, and the eye 1.7e20
+        // from its target was then called "coincident". 1e18 leaves a factor 3 for sums.
+        const MAX_COORDINATE: f32 = 1e18;
+        let far_out = [self.eye, self.target]
+            .iter()
+            .flatten()
+            .chain(&[dir.x, dir.y, dir.z])
+            .any(|c| c.abs() > MAX_COORDINATE);
+        if far_out {
+            return Err(format!(
+                "camera eye and target must lie within ±{MAX_COORDINATE:e} of the origin and of \
+                 each other (f32 squares of larger coordinates overflow)"
+            ));
+        }
         // Relative to the coordinates' size: a scene 1e-6 across has eye and target close
         // together, which is only small; f32 must still separate them by ~16 ulps.
         let scale = eye.length().max(Vec3::from(self.target).length());
