@@ -30,7 +30,8 @@ const MAX_PFM_SIDE: u64 = 16384;
 /// Reads a one-channel PFM; returns (width, height, values with row 0 at the top). Any
 /// malformed input is an error that names the file; nothing here panics.
 pub fn read_pfm(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::file(path, format!("reading: {e}")))?;
+    let bytes = crate::input::read(path, crate::input::Limit::Pfm)
+        .map_err(|e| Error::file(path, format!("reading: {e}")))?;
     parse_pfm(&bytes).map_err(|m| Error::file(path, m))
 }
 

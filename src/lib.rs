@@ -16,7 +16,8 @@
 //! - [`reference`]: the exact CPU ray caster and the smooth reference, and error metrics.
 //! - [`bench`]: sweeps, the perf tables, statistics, reports and plots.
 //! - [`diagnose`]: the pixel probe, the soak and the stress suite.
-//! - [`heatmap`], [`image_io`], [`trace`]: heat-map images, PNG/PFM files, Chrome traces.
+//! - [`heatmap`], [`image_io`], [`input`], [`trace`]: heat-map images, PNG/PFM files,
+//!   bounded reads of user-given files, Chrome traces.
 //! - [`cli`]: the `tetradisp` command: one module per command, the flags' spellings.
 #![deny(unsafe_op_in_unsafe_fn)]
 
@@ -27,6 +28,7 @@ pub mod error;
 pub mod gpu;
 pub mod heatmap;
 pub mod image_io;
+pub mod input;
 pub mod layout;
 pub mod pt;
 pub mod reference;

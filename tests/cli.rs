@@ -684,3 +684,78 @@ fn compare_refuses_what_is_not_a_depth() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Inputs that are not regular files exit 2 at once instead of blocking (a FIFO with no
+/// writer) or reading until memory runs out (`/dev/zero`): as the scene file and as a depth
+/// file of `compare`. Each run must end within 20 s (a blocked read would never end; the
+/// child is killed and the test fails). Control: a regular scene file renders.
+#[test]
+fn pipes_and_devices_are_refused_at_once() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("scene.toml");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0, "mkfifo");
+    let png = dir.join("a.png");
+    let runs: Vec<Vec<std::ffi::OsString>> = vec![
+        vec![
+            "render".into(),
+            "--scene".into(),
+            fifo.clone().into(),
+            "-o".into(),
+            png.clone().into(),
+        ],
+        vec![
+            "render".into(),
+            "--scene".into(),
+            "/dev/zero".into(),
+            "-o".into(),
+            png.clone().into(),
+        ],
+        vec!["compare".into(), "/dev/zero".into(), fifo.clone().into()],
+    ];
+    for args in runs {
+        let mut child = tetradisp()
+            .args(&args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t0.elapsed() > std::time::Duration::from_secs(20) {
+                child.kill().unwrap();
+                panic!("{args:?} did not end within 20 s");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        assert_eq!(status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("not a regular file"), "{args:?}: {stderr}");
+    }
+    let scene = dir.join("ok.toml");
+    let text = tetradisp()
+        .args(["render", "--preset", "crater", "--dump-scene"])
+        .output()
+        .unwrap()
+        .stdout;
+    std::fs::write(&scene, text).unwrap();
+    let out = tetradisp()
+        .args(["render", "--size", "16x16", "--warmup", "0", "--scene"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -25,7 +25,7 @@ pub struct CompareArgs {
 }
 
 fn read_png(path: &std::path::Path) -> Result<image::RgbaImage> {
-    Ok(image::open(path)
+    Ok(crate::input::read_image(path)
         .map_err(|e| Error::file(path, format!("not a readable image: {e}")))?
         .to_rgba8())
 }

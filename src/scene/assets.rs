@@ -43,7 +43,9 @@ pub(crate) fn resolve(name: &str, base: &Path) -> Result<Result<&'static [u8], P
 pub(crate) fn load_image(name: &str, base: &Path) -> Result<image::DynamicImage, String> {
     match resolve(name, base)? {
         Ok(bytes) => image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}")),
-        Err(path) => image::open(&path).map_err(|e| format!("{}: {e}", path.display())),
+        Err(path) => {
+            crate::input::read_image(&path).map_err(|e| format!("{}: {e}", path.display()))
+        }
     }
 }
 

@@ -531,8 +531,10 @@ impl DisplacementDesc {
 
 /// Reads and builds a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path)
+    let bytes = crate::input::read(path, crate::input::Limit::Scene)
         .map_err(|e| SceneError::Io(format!("{}: {e}", path.display())))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| SceneError::Io(format!("{}: not UTF-8 text", path.display())))?;
     let desc = SceneDesc::from_toml(&text, &path.display().to_string())?;
     let base = path.parent().unwrap_or(Path::new("."));
     let name = path

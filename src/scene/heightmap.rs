@@ -114,7 +114,7 @@ impl HeightMap {
             path: path.display().to_string(),
             message,
         };
-        let img = image::open(path).map_err(|e| err(e.to_string()))?;
+        let img = crate::input::read_image(path).map_err(err)?;
         Self::from_image(&img, channel, wrap).map_err(err)
     }
 

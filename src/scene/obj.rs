@@ -27,9 +27,9 @@ pub fn load_obj(path: &Path) -> Result<Mesh, ObjError> {
     let p = path.display().to_string();
     // tobj reads lines as UTF-8 and reports anything else as a bare "read error"; read the
     // file first so that a missing or binary file gets a message that says so.
-    let bytes = std::fs::read(path).map_err(|e| ObjError::Load {
+    let bytes = crate::input::read(path, crate::input::Limit::Obj).map_err(|e| ObjError::Load {
         path: p.clone(),
-        message: e.to_string(),
+        message: e,
     })?;
     load_obj_bytes(&bytes, &p)
 }
