@@ -246,6 +246,21 @@ impl Scene {
         let Some(heights) = &self.heights else {
             return Ok(());
         };
+        if self.scale() == 0.0 {
+            return Ok(()); // a flat shell has no distortion to refine
+        }
+        // The distortion is a distance in the shell's f32 geometry, in units of s: below a
+        // few ulps of the mesh's extent it is rounding, which no split removes, and the
+        // refinement would only run all its rounds to the triangle limit before giving up.
+        let extent = crate::shell::mesh_extent(&self.mesh) as f64;
+        let resolvable = 4.0 * f32::EPSILON as f64 * extent / (self.scale().abs() as f64);
+        if (tolerance as f64) < resolvable {
+            return Err(format!(
+                "{tolerance} is below what f32 geometry resolves for this mesh and scale \
+                 ({resolvable:.1e}: 4 ulps of the mesh's extent {extent:.3} over s = {})",
+                self.scale()
+            ));
+        }
         let sh = &self.desc.shell;
         let (mesh, stats) = crate::shell::refine::refine(
             &self.mesh,
