@@ -545,7 +545,26 @@ fn hostile_arguments_name_their_flag() {
     let afile = dir.join("afile");
     std::fs::write(&afile, "").unwrap();
     let afile = afile.to_str().unwrap();
+    let same = dir.join("same.json");
+    let same = same.to_str().unwrap();
     for (args, named) in [
+        // Two outputs on one file: the trace would overwrite the report.
+        (
+            vec!["--trace", same, "render", "--report", same, "-o", png],
+            "--report and --trace both write",
+        ),
+        (
+            vec![
+                "render",
+                "--heatmap",
+                "fragments",
+                "--heatmap-out",
+                png,
+                "-o",
+                png,
+            ],
+            "-o and --heatmap-out both write",
+        ),
         (vec!["stress", "--size", "16", "--out", afile], "--out"),
         (
             vec![

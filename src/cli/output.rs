@@ -27,6 +27,36 @@ impl Kind {
     }
 }
 
+/// Two outputs of one command on the same file: the later would overwrite the earlier (a
+/// trace over the report). `outputs` are (flag, path); paths are compared as the OS would
+/// open them (relative to the working folder, `.` and `..` folded, symlinked folders
+/// resolved where the folder exists).
+pub fn check_distinct(outputs: &[(&str, &Path)]) -> Result<()> {
+    let key = |p: &Path| {
+        let abs = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            std::env::current_dir().unwrap_or_default().join(p)
+        };
+        let (dir, name) = (abs.parent().map(Path::to_path_buf), abs.file_name());
+        match (dir.and_then(|d| d.canonicalize().ok()), name) {
+            (Some(d), Some(n)) => d.join(n),
+            _ => abs,
+        }
+    };
+    for (k, (flag_a, a)) in outputs.iter().enumerate() {
+        for (flag_b, b) in &outputs[k + 1..] {
+            if key(a) == key(b) {
+                return Err(Error::input(format!(
+                    "{flag_a} and {flag_b} both write {}: give each output its own file",
+                    a.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Checks `path` for a `kind` output: an existing folder, no folder of that name, the
 /// right extension.
 pub fn check(path: &Path, kind: Kind, flag: &str) -> Result<()> {

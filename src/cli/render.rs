@@ -324,6 +324,19 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     }
     // Checked before any work, also where the scene turns out to have no displacement.
     args.method.check(args.mode)?;
+    let mut outputs: Vec<(&str, &std::path::Path)> = vec![("-o", output.as_path())];
+    for (flag, p) in [
+        ("--depth-out", args.depth_out.as_deref()),
+        ("--report", args.report.as_deref()),
+        ("--csv", args.csv.as_deref()),
+        ("--heatmap-out", heatmap_path.as_deref()),
+        ("--trace", cli.trace.as_deref()),
+    ] {
+        if let Some(p) = p {
+            outputs.push((flag, p));
+        }
+    }
+    output::check_distinct(&outputs)?;
     let view = FrameView::from_scene(&scene);
     let device = cli.device()?;
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
