@@ -566,6 +566,18 @@ fn hostile_arguments_name_their_flag() {
             "-o and --heatmap-out both write",
         ),
         (vec!["stress", "--size", "16", "--out", afile], "--out"),
+        // The scene is checked before the SPIR-V folder is written (the assert below).
+        (
+            vec![
+                "shaders",
+                "--dump-spirv",
+                png,
+                "--stats",
+                "--preset",
+                "bogus",
+            ],
+            "bogus",
+        ),
         (
             vec![
                 "bench",

@@ -33,6 +33,15 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
     if args.dump_spirv.is_none() && !args.stats {
         return Err(Error::input("give --dump-spirv DIR and/or --stats"));
     }
+    if args.ir && !args.stats {
+        return Err(Error::input("--ir prints with --stats: give both"));
+    }
+    // The scene first: a bad --preset must fail before the SPIR-V folder is written.
+    let scene = if args.stats {
+        Some(load_scene(&args.scene, "crater")?)
+    } else {
+        None
+    };
     if let Some(dir) = &args.dump_spirv {
         std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, format!("creating: {e}")))?;
         for (name, spirv) in shaders::ALL {
@@ -46,8 +55,7 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
             dir.display()
         );
     }
-    if args.stats {
-        let scene = load_scene(&args.scene, "crater")?;
+    if let Some(scene) = scene {
         let device = cli.device()?;
         stats(&device, &scene, args.ir)?;
         check_validation(&device)?;
