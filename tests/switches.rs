@@ -573,10 +573,8 @@ fn unguard_one(words: &[u32], report: &Report) -> Vec<u32> {
 ///   boolean (one termination and its demotion become reachable without TERMINATE), and pom
 ///   also with a guard's sides swapped, and with a guard's demotion removed (OpNop in place of
 ///   OpDemoteToHelperInvocation, OpUnreachable in place of OpKill): the same words otherwise;
-/// - stages compiled offline from tests/data/end_fragment_bypass.frag (tests/data/README.md):
-///   one miss that bypasses END_FRAGMENT() with a bare terminateInvocation, and one whose
-///   `discard` the compiler turned into OpTerminateInvocation (glslang 12 under SPIR-V 1.6),
-///   with which --no-terminate would do nothing; the same source without the bypass passes.
+/// - pom with a guard's demotion turned into OpTerminateInvocation, as glslang 12 compiles
+///   `discard` under SPIR-V 1.6: with it --no-terminate would do nothing.
 #[test]
 fn the_terminate_check_rejects_a_termination_outside_the_switch() {
     for name in MAY_MISS {
@@ -628,49 +626,31 @@ fn the_terminate_check_rejects_a_termination_outside_the_switch() {
         r.problems
     );
 
-    // Compiled controls.
-    let fixture = |file: &str, bytes: &[u8]| {
-        let words = module_words(file, bytes);
-        let r = check(file, &words);
-        eprintln!(
-            "{file}: {} terminations ({} guarded), {} demotions ({} guarded): {:?}",
-            r.terminations, r.guarded_terminations, r.demotions, r.guarded_demotions, r.problems
-        );
-        r
-    };
-    let guarded = fixture(
-        "end_fragment_guarded.spv",
-        include_bytes!("data/end_fragment_guarded.spv"),
-    );
-    assert!(guarded.ok(), "{:?}", guarded.problems);
+    // The no-op switch: a guard's demotion turned into a termination (what Debian's glslang
+    // 12 emits for `discard` under SPIR-V 1.6), so both sides terminate and --no-terminate
+    // would change nothing. The same word count, so the offsets of the rest stay.
+    let demote = find(&pom, |i| i.opcode == op::DEMOTE_TO_HELPER_INVOCATION)
+        .expect("pom demotes with OpDemoteToHelperInvocation (shaderc's glslang)");
+    // The demotion does not end its block, a termination does: the demotion becomes a
+    // no-op and the block's closing OpBranch (2 words) a no-op and the termination.
+    let mut noop = pom.clone();
+    let mut at = demote.at + 1;
+    while noop[at] & 0xffff != op::BRANCH {
+        at += (noop[at] >> 16) as usize;
+    }
+    assert_eq!(noop[at] >> 16, 2, "OpBranch is two words");
+    noop[demote.at] = (1 << 16) | op::NOP;
+    noop[at] = (1 << 16) | op::NOP;
+    noop[at + 1] = (1 << 16) | op::TERMINATE_INVOCATION;
+    let r = check("pom.frag (discard as a termination)", &noop);
+    assert!(!r.ok(), "a switch whose false side terminates passes");
     assert_eq!(
-        (
-            guarded.terminations,
-            guarded.guarded_terminations,
-            guarded.guarded_demotions
-        ),
-        (1, 1, 1)
+        (r.terminations, r.demotions),
+        (base.terminations + 1, base.demotions - 1)
     );
-    let bypassed = fixture(
-        "end_fragment_bypassed.spv",
-        include_bytes!("data/end_fragment_bypassed.spv"),
-    );
-    assert!(!bypassed.ok(), "a bare terminateInvocation passes");
-    assert_eq!(
-        (bypassed.terminations, bypassed.guarded_terminations),
-        (2, 1),
-        "{:?}",
-        bypassed.problems
-    );
-    let noop = fixture(
-        "end_fragment_noop.spv",
-        include_bytes!("data/end_fragment_noop.spv"),
-    );
-    assert!(!noop.ok(), "a switch whose false side terminates passes");
-    assert_eq!((noop.terminations, noop.demotions), (2, 0));
     assert!(
-        noop.problems.iter().any(|p| p.contains("false side")),
+        r.problems.iter().any(|p| p.contains("false side")),
         "{:?}",
-        noop.problems
+        r.problems
     );
 }
