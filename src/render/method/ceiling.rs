@@ -63,13 +63,14 @@ impl DrawMethod for CeilingProbe {
                 ..Default::default()
             },
             reused: false,
-            draws: vec![Draw {
+            draws: std::iter::once(Draw {
                 pipeline: raycast,
                 vertices: vertices.region,
                 indices: Some(indices.region),
                 count: DrawCount::Indexed { count: 6, chunk: 6 },
                 push: None,
-            }],
+            })
+            .collect(),
         })
     }
 }

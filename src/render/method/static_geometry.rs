@@ -7,14 +7,19 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use crate::gpu::frames::Frame;
 use crate::gpu::memory::Buffer;
+use crate::gpu::pipeline::PipelineDesc;
 use crate::gpu::staging::Region;
 use crate::gpu::{Device, GpuError};
 use crate::layout::BaselinePush;
 use crate::pt::DecomposeCounts;
 use crate::render::core::pipelines::{InstrumentKey, PipelineRef, RaycastVariant};
 use crate::render::method::geometry;
-use crate::render::method::{Draw, DrawCount, KnobKind, Prepared};
+use crate::render::method::{
+    BuildContext, Draw, DrawCount, DrawMethod, KnobKind, MethodId, PrepareContext, Prepared,
+};
+use crate::render::FrameView;
 use crate::scene::Mesh;
 use crate::shell::Shell;
 
@@ -81,8 +86,6 @@ pub struct StaticGeometry {
     index_count: u32,
     /// The device's largest tessellation level.
     max_level: f32,
-    /// Prisms whose tetrahedra were incomplete (their faces drawn as found).
-    pub incomplete_prisms: usize,
     /// Triangles or patches per draw call (see [`patches_per_draw`]).
     patches_per_draw: u32,
 }
@@ -108,15 +111,28 @@ fn patches_per_draw(device: &Device, tessellated: bool) -> u32 {
     (65_535 / triangle_domain_vertices(level)).max(1)
 }
 
-impl StaticGeometry {
-    /// The geometry of `method` from the build context (its base mesh, shell and knobs).
-    pub fn for_method(
-        ctx: &crate::render::method::BuildContext,
-        method: crate::render::method::MethodId,
+/// A baseline method (tess, pom, prism): its static geometry drawn with one pipeline, whose
+/// stages its own file describes.
+pub struct Baseline {
+    id: MethodId,
+    geometry: StaticGeometry,
+    describe: for<'a> fn(&'a str) -> PipelineDesc<'a>,
+    /// What of the frame's ray-cast specialisation the stages read (a variant they ignore
+    /// would rebuild the pipeline for nothing).
+    variant: fn(RaycastVariant) -> RaycastVariant,
+}
+
+impl Baseline {
+    /// `method`'s geometry from the build context (its base mesh, shell and knobs).
+    pub fn build(
+        ctx: &BuildContext,
+        method: MethodId,
         vertices: Vertices,
         tessellated: bool,
-    ) -> crate::Result<Self> {
-        Ok(Self::new(
+        describe: for<'a> fn(&'a str) -> PipelineDesc<'a>,
+        variant: fn(RaycastVariant) -> RaycastVariant,
+    ) -> crate::Result<Box<dyn DrawMethod>> {
+        let geometry = StaticGeometry::new(
             ctx.device,
             method.name(),
             vertices,
@@ -124,7 +140,40 @@ impl StaticGeometry {
             ctx.options.settings,
             ctx.mesh(method)?,
             ctx.shell,
-        )?)
+        )?;
+        Ok(Box::new(Self {
+            id: method,
+            geometry,
+            describe,
+            variant,
+        }))
+    }
+}
+
+impl DrawMethod for Baseline {
+    fn id(&self) -> MethodId {
+        self.id
+    }
+
+    fn prepare(
+        &mut self,
+        ctx: PrepareContext<'_>,
+        _frame: &mut Frame,
+        _view: &FrameView,
+    ) -> crate::Result<Prepared> {
+        let describe = self.describe;
+        let pipeline = ctx
+            .pipelines
+            .get(self.id.name(), (self.variant)(ctx.variant), |name| {
+                let mut d = describe(name);
+                d.push_constant_bytes = std::mem::size_of::<BaselinePush>() as u32;
+                d
+            })?;
+        Ok(self.geometry.prepared(pipeline))
+    }
+
+    fn set_settings(&mut self, settings: BaselineSettings) {
+        self.geometry.settings = settings;
     }
 }
 
@@ -147,14 +196,15 @@ impl StaticGeometry {
         mesh: &Mesh,
         shell: &Shell,
     ) -> Result<Self, GpuError> {
-        let (vertex_bytes, indices, incomplete) = match vertices {
+        // The count of incomplete prisms is geometry's test's; nothing here reads it.
+        let (vertex_bytes, indices) = match vertices {
             Vertices::BaseMesh => {
                 let (v, i) = geometry::base_mesh(mesh, shell);
-                (bytemuck::cast_slice(&v).to_vec(), i, 0)
+                (bytemuck::cast_slice(&v).to_vec(), i)
             }
             Vertices::Prisms => {
-                let (v, i, incomplete) = geometry::prisms(mesh, shell);
-                (bytemuck::cast_slice(&v).to_vec(), i, incomplete)
+                let (v, i, _incomplete) = geometry::prisms(mesh, shell);
+                (bytemuck::cast_slice(&v).to_vec(), i)
             }
         };
         // Written once at load and read every frame: host-visible memory is device-local on
@@ -177,7 +227,6 @@ impl StaticGeometry {
             indices: indices_buf,
             index_count: indices.len() as u32,
             max_level: device.limits.max_tessellation_generation_level.max(1) as f32,
-            incomplete_prisms: incomplete,
             patches_per_draw: patches_per_draw(device, tessellated),
         })
     }

@@ -21,7 +21,8 @@ use crate::render::method::emission::{Emission, Emitted, UploadMode};
 use crate::render::method::retained::{Retained, ViewKey};
 use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
-    BuildContext, Draw, DrawCount, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
+    BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodBindings, MethodId, PrepareContext,
+    Prepared,
 };
 use crate::render::FrameView;
 
@@ -86,8 +87,8 @@ pub fn pipelines(
 }
 
 /// The draws of a decomposition: its triangles (indexed), then its near-plane faces.
-pub fn draws(e: &Emitted, (raycast, near): (PipelineRef, PipelineRef)) -> Vec<Draw> {
-    let mut out = Vec::with_capacity(2);
+pub fn draws(e: &Emitted, (raycast, near): (PipelineRef, PipelineRef)) -> Draws {
+    let mut out = Draws::default();
     if e.counts.triangles > 0 || e.indirect.is_some() {
         out.push(Draw {
             pipeline: raycast,

@@ -18,7 +18,8 @@ use crate::layout::NearVertex;
 use crate::pt::DecomposeCounts;
 use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
-    BuildContext, Draw, DrawCount, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
+    BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodBindings, MethodId, PrepareContext,
+    Prepared,
 };
 use crate::render::FrameView;
 use crate::shell::adjacency;
@@ -202,7 +203,7 @@ impl DrawMethod for Traverse {
         let staged = self.traversal.stage_near(frame, ctx.shell, view);
         frame.cpu().end();
         let (near_faces, cut) = staged?;
-        let mut draws = Vec::with_capacity(2);
+        let mut draws = Draws::default();
         for (pipeline, vertices, count) in [
             (
                 boundary,

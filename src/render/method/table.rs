@@ -1,0 +1,396 @@
+//! The one table of methods ([`METHODS`]): each method's name on every command, its knob, the
+//! options it reads, how it is built and its plot style. The CLI, the bench, the perf tables
+//! and the plots read it; a new method is a file beside this one and a row here.
+
+use super::{ceiling, pom, prism, tess, tet_faces, tetra, tetra_gpu, traverse};
+use super::{BuildContext, DrawMethod};
+
+/// Every draw method, by the name it has on every command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MethodId {
+    Tetra,
+    TetraGpu,
+    Traverse,
+    Tess,
+    Pom,
+    Prism,
+    Ceiling,
+    TetFaces,
+    Mesh,
+}
+
+/// A method's own quality knob: what the bench sweeps for it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KnobKind {
+    /// The frame's ray sampling: N, auto or exact (`--samples`).
+    Samples,
+    /// tess: target projected length of a generated edge (`--px-per-edge`).
+    PxPerEdge,
+    /// pom: linear steps (`--pom-min`/`--pom-max`; the bench sweeps `--pom-steps`).
+    PomSteps,
+    /// No knob (the plain mesh).
+    None,
+}
+
+/// An option that only some methods read. A command given one that its method ignores
+/// exits 2 and names both (`MethodInfo::check`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Opt {
+    Upload,
+    Reuse,
+    Order,
+    FrustumCull,
+    KeepEmpty,
+    Wireframe,
+    Heatmap,
+    Handover,
+    Samples,
+    PxPerEdge,
+    PomSteps,
+    PomRefine,
+}
+
+impl Opt {
+    /// The flag that sets it (as `render` spells it).
+    pub fn flag(self) -> &'static str {
+        match self {
+            Opt::Upload => "--upload",
+            Opt::Reuse => "--reuse",
+            Opt::Order => "--order",
+            Opt::FrustumCull => "--no-frustum-cull",
+            Opt::KeepEmpty => "--keep-empty",
+            Opt::Wireframe => "--wireframe",
+            Opt::Heatmap => "--heatmap",
+            Opt::Handover => "--handover",
+            Opt::Samples => "--samples",
+            Opt::PxPerEdge => "--px-per-edge",
+            Opt::PomSteps => "--pom-min/--pom-max",
+            Opt::PomRefine => "--pom-refine",
+        }
+    }
+}
+
+/// Marker of a method's points in the bench plots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    Circle,
+    Triangle,
+    Square,
+    Cross,
+    Diamond,
+}
+
+/// How a method is drawn in the plots: a palette index and a marker.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlotStyle {
+    pub palette: usize,
+    pub marker: Marker,
+}
+
+/// What builds a method's part of the renderer.
+pub type Build = fn(&BuildContext) -> crate::Result<Box<dyn DrawMethod>>;
+
+/// One row of the table.
+pub struct MethodInfo {
+    pub id: MethodId,
+    /// The one spelling on every command.
+    pub name: &'static str,
+    pub summary: &'static str,
+    pub knob: KnobKind,
+    /// The options it reads besides its knob's.
+    pub accepts: &'static [Opt],
+    /// It casts the tetrahedral ray (so it has the ray cast's instruments and a ceiling
+    /// of the same shader).
+    pub ray_cast: bool,
+    /// Its shell keeps the tetrahedra that cannot hold a hit (prism casts through whole
+    /// prisms).
+    pub keeps_empty: bool,
+    /// It draws the scene (the ceiling draws a synthetic layer: a cost, with no error to
+    /// measure against the references; the bench's `all` leaves it out).
+    pub renders_scene: bool,
+    /// None: not drawn by the renderer core (the plain mesh has a renderer of its own).
+    pub build: Option<Build>,
+    pub plot: PlotStyle,
+}
+
+const RAY_CAST_OPTS: &[Opt] = &[Opt::Samples, Opt::Handover, Opt::Wireframe, Opt::KeepEmpty];
+
+/// The methods. The order is the order of the tables and of `--modes all`.
+pub const METHODS: &[MethodInfo] = &[
+    MethodInfo {
+        id: MethodId::Tetra,
+        name: "tetra",
+        summary: "projected tetrahedra decomposed on the CPU every frame (the paper's §4)",
+        knob: KnobKind::Samples,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Upload,
+            Opt::Reuse,
+            Opt::Order,
+            Opt::FrustumCull,
+            Opt::Heatmap,
+        ],
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(tetra::build),
+        plot: PlotStyle {
+            palette: 0,
+            marker: Marker::Circle,
+        },
+    },
+    MethodInfo {
+        id: MethodId::TetraGpu,
+        name: "tetra-gpu",
+        summary: "projected tetrahedra decomposed in a compute shader, drawn indirectly",
+        knob: KnobKind::Samples,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Heatmap,
+        ],
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(tetra_gpu::build),
+        plot: PlotStyle {
+            palette: 4,
+            marker: Marker::Circle,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Traverse,
+        name: "traverse",
+        summary: "the shell's tetrahedra walked per pixel from its boundary faces",
+        knob: KnobKind::Samples,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Heatmap,
+        ],
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(traverse::build),
+        plot: PlotStyle {
+            palette: 5,
+            marker: Marker::Diamond,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Tess,
+        name: "tess",
+        summary: "hardware tessellation of the base mesh, displaced along the normals",
+        knob: KnobKind::PxPerEdge,
+        accepts: &[Opt::PxPerEdge, Opt::Wireframe],
+        ray_cast: false,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(tess::build),
+        plot: PlotStyle {
+            palette: 1,
+            marker: Marker::Triangle,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Pom,
+        name: "pom",
+        summary: "parallax occlusion mapping on the shell's top (no silhouettes)",
+        knob: KnobKind::PomSteps,
+        accepts: &[Opt::PomSteps, Opt::PomRefine, Opt::Wireframe],
+        ray_cast: false,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(pom::build),
+        plot: PlotStyle {
+            palette: 2,
+            marker: Marker::Square,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Prism,
+        name: "prism",
+        summary: "the paper's §3: each prism's eight boundary faces, flat faces assumed",
+        knob: KnobKind::Samples,
+        accepts: &[Opt::Samples, Opt::Handover, Opt::Wireframe],
+        ray_cast: false,
+        keeps_empty: true,
+        renders_scene: true,
+        build: Some(prism::build),
+        plot: PlotStyle {
+            palette: 3,
+            marker: Marker::Cross,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Ceiling,
+        name: "ceiling",
+        summary: "ceiling: one full-screen layer of the same ray cast, one fragment a pixel",
+        knob: KnobKind::Samples,
+        accepts: RAY_CAST_OPTS,
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: false,
+        build: Some(ceiling::build),
+        plot: PlotStyle {
+            palette: 6,
+            marker: Marker::Diamond,
+        },
+    },
+    MethodInfo {
+        id: MethodId::TetFaces,
+        name: "tet-faces",
+        summary: "every tetrahedron's faces, clipped per fragment; no per-frame work",
+        knob: KnobKind::Samples,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Heatmap,
+        ],
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(tet_faces::build),
+        plot: PlotStyle {
+            palette: 8,
+            marker: Marker::Triangle,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Mesh,
+        name: "mesh",
+        summary: "the plain base mesh, Phong lit (no displacement)",
+        knob: KnobKind::None,
+        accepts: &[],
+        ray_cast: false,
+        keeps_empty: false,
+        renders_scene: true,
+        build: None,
+        plot: PlotStyle {
+            palette: 7,
+            marker: Marker::Square,
+        },
+    },
+];
+
+impl MethodId {
+    /// Its row of [`METHODS`].
+    pub fn info(self) -> &'static MethodInfo {
+        METHODS
+            .iter()
+            .find(|m| m.id == self)
+            .expect("every method has a row")
+    }
+
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+
+    /// The method spelled `name` on the command line.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        METHODS
+            .iter()
+            .find(|m| m.name == name)
+            .map(|m| m.id)
+            .ok_or_else(|| {
+                let names: Vec<&str> = METHODS.iter().map(|m| m.name).collect();
+                format!("unknown method {name:?}: one of {}", names.join(", "))
+            })
+    }
+
+    /// Every method's name, in table order.
+    pub fn names() -> Vec<&'static str> {
+        METHODS.iter().map(|m| m.name).collect()
+    }
+}
+
+impl MethodInfo {
+    /// Whether it reads `opt` (its knob's options included).
+    pub fn accepts(&self, opt: Opt) -> bool {
+        self.accepts.contains(&opt)
+    }
+
+    /// The first of `given` (options the user set) that this method ignores, as the message
+    /// a command exits 2 with: both flags named.
+    pub fn check(&self, given: &[Opt]) -> Result<(), String> {
+        match given.iter().find(|o| !self.accepts(**o)) {
+            None => Ok(()),
+            Some(o) => Err(format!(
+                "{} has no effect with --mode {}: it is read only by {}",
+                o.flag(),
+                self.name,
+                readers(*o)
+            )),
+        }
+    }
+}
+
+/// The methods that read `opt`, in words.
+fn readers(opt: Opt) -> String {
+    let names: Vec<&str> = METHODS
+        .iter()
+        .filter(|m| m.accepts(opt))
+        .map(|m| m.name)
+        .collect();
+    if names.is_empty() {
+        "no method".into()
+    } else {
+        names.join(", ")
+    }
+}
+
+impl std::fmt::Display for MethodId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for MethodId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table is well formed: ids and names unique, every name parses back to its row,
+    /// and only the plain mesh lacks a build (it has a renderer of its own).
+    #[test]
+    fn one_row_per_method() {
+        for (k, a) in METHODS.iter().enumerate() {
+            for b in &METHODS[k + 1..] {
+                assert!(a.id != b.id && a.name != b.name, "{} twice", a.name);
+            }
+            assert_eq!(MethodId::parse(a.name), Ok(a.id));
+            assert_eq!(a.id.info().name, a.name);
+            assert_eq!(a.build.is_none(), a.id == MethodId::Mesh, "{}", a.name);
+        }
+        assert!(MethodId::parse("cpu").is_err());
+    }
+
+    /// An option a method ignores is refused with both flags named; one it reads passes.
+    #[test]
+    fn ignored_options_name_both_flags() {
+        let pom = MethodId::Pom.info();
+        let e = pom.check(&[Opt::PomSteps, Opt::Upload]).unwrap_err();
+        assert!(e.contains("--upload") && e.contains("--mode pom"), "{e}");
+        assert!(e.contains("tetra"), "says who reads it: {e}");
+        assert!(pom.check(&[Opt::PomSteps, Opt::PomRefine]).is_ok());
+        assert!(MethodId::Traverse.info().check(&[Opt::Upload]).is_err());
+        assert!(MethodId::Tetra
+            .info()
+            .check(&[Opt::Upload, Opt::Reuse])
+            .is_ok());
+    }
+}
