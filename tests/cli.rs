@@ -532,6 +532,24 @@ fn render_writes_every_timed_frame_as_csv() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Runs `cmd` and asserts it exits 2 (a user error); returns its stderr.
+fn refused(cmd: &mut std::process::Command) -> String {
+    let out = cmd.output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{cmd:?}: {stderr}");
+    stderr
+}
+
+/// Runs `cmd` and asserts it succeeds.
+fn runs(cmd: &mut std::process::Command) {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{cmd:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Arguments that are wrong in themselves exit 2 before any work, and the message names the
 /// flag: negative numbers reach the flag's own parser (not clap's "unexpected argument"),
 /// contradictory sampling flags are refused, and the soak's own arguments are checked (a NaN
@@ -632,33 +650,20 @@ fn hostile_arguments_name_their_flag() {
         "a refused run wrote its image"
     );
     // Control: valid values of the same flags run.
-    let out = tetradisp()
-        .args([
-            "render",
-            "--size",
-            "16x16",
-            "--warmup",
-            "0",
-            "--samples",
-            "2",
-        ])
-        .args(["--intersect", "sampled", "--refine-to", "0.5", "-o", png])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    runs(
+        tetradisp()
+            .args([
+                "render",
+                "--size",
+                "16x16",
+                "--warmup",
+                "0",
+                "--samples",
+                "2",
+            ])
+            .args(["--intersect", "sampled", "--refine-to", "0.5", "-o", png]),
     );
-    let out = tetradisp()
-        .args(["probe", "--size", "16x16", "--pixel", "3,5"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    runs(tetradisp().args(["probe", "--size", "16x16", "--pixel", "3,5"]));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -678,40 +683,26 @@ fn compare_refuses_what_is_not_a_depth() {
     let nan = write("nan.pfm", &[f32::NAN; 4]);
     let negative = write("neg.pfm", &[1.0, -2.0, 1.0, 1.0]);
     for (test, named) in [(&nan, "nan.pfm"), (&negative, "neg.pfm")] {
-        let out = tetradisp()
-            .arg("compare")
-            .arg(&good)
-            .arg(test)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        let stderr = refused(tetradisp().arg("compare").arg(&good).arg(test));
         assert!(
             stderr.contains(named) && stderr.contains("not depths"),
             "{stderr}"
         );
     }
-    let out = tetradisp()
-        .arg("compare")
-        .arg(&good)
-        .arg(&good)
-        .args(["--scale", "1e-320"])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let stderr = refused(
+        tetradisp()
+            .arg("compare")
+            .arg(&good)
+            .arg(&good)
+            .args(["--scale", "1e-320"]),
+    );
     assert!(stderr.contains("--scale"), "{stderr}");
-    let out = tetradisp()
-        .arg("compare")
-        .arg(&good)
-        .arg(&good)
-        .args(["--scale", "0.1"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    runs(
+        tetradisp()
+            .arg("compare")
+            .arg(&good)
+            .arg(&good)
+            .args(["--scale", "0.1"]),
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

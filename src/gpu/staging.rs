@@ -35,6 +35,15 @@ impl Region {
         offset: 0,
         size: 0,
     };
+
+    /// All of `buffer` (static geometry and tables a method owns).
+    pub fn whole(buffer: &Buffer) -> Region {
+        Region {
+            buffer: buffer.raw(),
+            offset: 0,
+            size: buffer.size(),
+        }
+    }
 }
 
 struct Block {

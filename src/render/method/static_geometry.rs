@@ -255,16 +255,8 @@ impl StaticGeometry {
         let draws = (self.index_count > 0)
             .then(|| Draw {
                 pipeline,
-                vertices: Region {
-                    buffer: self.vertices.raw(),
-                    offset: 0,
-                    size: self.vertices.size(),
-                },
-                indices: Some(Region {
-                    buffer: self.indices.raw(),
-                    offset: 0,
-                    size: self.indices.size(),
-                }),
+                vertices: Region::whole(&self.vertices),
+                indices: Some(Region::whole(&self.indices)),
                 count: DrawCount::Indexed {
                     count: self.index_count,
                     chunk: 3 * self.patches_per_draw,

@@ -73,11 +73,7 @@ impl DrawMethod for TetFaces {
         let draws = (self.vertex_count > 0)
             .then(|| Draw {
                 pipeline: near,
-                vertices: Region {
-                    buffer: self.faces.raw(),
-                    offset: 0,
-                    size: self.faces.size(),
-                },
+                vertices: Region::whole(&self.faces),
                 indices: None,
                 count: DrawCount::Vertices(self.vertex_count),
                 push: None,

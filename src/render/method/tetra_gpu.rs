@@ -18,6 +18,7 @@ use crate::gpu::descriptors::DescriptorSets;
 use crate::gpu::frames::Frame;
 use crate::gpu::memory::{memory_barrier, Buffer};
 use crate::gpu::owned::Owned;
+use crate::gpu::staging::Region;
 use crate::gpu::{shaders, Device, GpuError};
 use crate::layout::{
     DecomposePush, DecomposeTet, DecomposeVertex, NearVertex, PtVertex, DECOMPOSE_COUNTERS,
@@ -328,15 +329,6 @@ impl GpuDecomposer {
     }
 }
 
-/// A whole buffer as a region (the decomposition's outputs).
-fn whole(b: &Buffer) -> crate::gpu::staging::Region {
-    crate::gpu::staging::Region {
-        buffer: b.raw(),
-        offset: 0,
-        size: b.size(),
-    }
-}
-
 /// The method: the decomposer and the near-plane path's tetrahedron table.
 pub struct TetraGpu {
     decomposer: GpuDecomposer,
@@ -374,9 +366,9 @@ impl DrawMethod for TetraGpu {
                 tetrahedra: g.tetrahedra(),
                 ..Default::default()
             },
-            vertices: whole(&g.out_vertices),
-            indices: whole(&g.out_indices),
-            near: whole(&g.out_near),
+            vertices: Region::whole(&g.out_vertices),
+            indices: Region::whole(&g.out_indices),
+            near: Region::whole(&g.out_near),
             indirect: Some(g.counters.raw()),
         };
         Ok(Prepared {

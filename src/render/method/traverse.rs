@@ -93,11 +93,7 @@ impl Traversal {
     }
 
     pub fn boundary(&self) -> Region {
-        Region {
-            buffer: self.boundary.raw(),
-            offset: 0,
-            size: self.boundary.size(),
-        }
+        Region::whole(&self.boundary)
     }
 
     /// Stages the four faces of every tetrahedron with a vertex in front of the near plane
