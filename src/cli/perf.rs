@@ -200,11 +200,12 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         .iter()
         .flat_map(|s| methods.iter().map(move |m| (s, *m)))
     {
-        let device_default = crate::render::RenderOptions::for_device(&device);
-        let mut options = a.method.options_in_list(method, device_default, false)?;
-        if a.method.upload.is_none() {
-            options.upload = device_default.upload;
-        }
+        // perf frames' defaults: the device's upload, every frame decomposes (no reuse).
+        let defaults = crate::render::RenderOptions {
+            reuse: false,
+            ..crate::render::RenderOptions::for_device(&device)
+        };
+        let options = a.method.apply(method, defaults)?;
         let r = perf::frames(
             &device,
             scene,

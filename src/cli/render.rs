@@ -134,39 +134,14 @@ impl MethodArgs {
         self.baseline.settings().map(|_| ())
     }
 
-    /// `base` with these options applied for `method` of a checked list: the options it
-    /// ignores are left at `base`'s.
-    pub fn options_in_list(
-        &self,
-        method: MethodId,
-        base: RenderOptions,
-        default_reuse: bool,
-    ) -> Result<RenderOptions> {
-        self.apply(method, base, default_reuse)
-    }
-
-    /// `base` with these options applied for `method` (checked against its row first).
-    pub fn options(
-        &self,
-        method: MethodId,
-        base: RenderOptions,
-        default_reuse: bool,
-    ) -> Result<RenderOptions> {
-        self.check(method)?;
-        self.apply(method, base, default_reuse)
-    }
-
-    fn apply(
-        &self,
-        method: MethodId,
-        base: RenderOptions,
-        default_reuse: bool,
-    ) -> Result<RenderOptions> {
+    /// `base` (the command's defaults) with the options given applied for `method` (checked
+    /// against its row, or for a list by `check_list`, first).
+    pub fn apply(&self, method: MethodId, base: RenderOptions) -> Result<RenderOptions> {
         let mut o = base.with_method(method);
         o.settings = self.baseline.settings()?;
-        o.upload = self.upload.unwrap_or(UploadMode::Staged);
+        o.upload = self.upload.unwrap_or(base.upload);
         o.wireframe = self.wireframe;
-        o.reuse = self.reuse.unwrap_or(default_reuse);
+        o.reuse = self.reuse.unwrap_or(base.reuse);
         o.frustum_cull = !self.no_frustum_cull;
         if let Some(h) = self.handover {
             o.handover = h;
@@ -238,9 +213,15 @@ pub fn make_shell_renderer(
     scene: &Scene,
     args: &RenderArgs,
 ) -> Result<Option<ShellRenderer>> {
-    let options = args
-        .method
-        .options(args.mode, RenderOptions::for_device(device), true)?;
+    args.method.check(args.mode)?;
+    // render's defaults: the staged upload on every device (what `--upload` has always
+    // defaulted to here, unlike perf frames' device default), reuse on.
+    let defaults = RenderOptions {
+        upload: UploadMode::Staged,
+        reuse: true,
+        ..RenderOptions::for_device(device)
+    };
+    let options = args.method.apply(args.mode, defaults)?;
     if args.mode.info().build.is_none() {
         return Ok(None);
     }
