@@ -7,6 +7,7 @@
 // ray: no silhouettes, and wrong where the surface curves under the ray — what the coverage
 // and depth errors against the references measure.
 #extension GL_EXT_terminate_invocation : require
+#extension GL_EXT_demote_to_helper_invocation : require
 #include "baseline.glsl"
 #include "surface.glsl"
 

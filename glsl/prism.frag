@@ -7,6 +7,7 @@
 // flat and the maps affine: where they are not, the entry and exit disagree — the error the
 // authors dropped the method for.
 #extension GL_EXT_terminate_invocation : require
+#extension GL_EXT_demote_to_helper_invocation : require
 #include "frame.glsl"
 
 layout(location = 0) in vec3 v_tex;

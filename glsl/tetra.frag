@@ -2,6 +2,7 @@
 // Misses terminate instead of demoting to helpers: nothing after the march needs
 // derivatives, and terminated lanes skip the normal and G-buffer work helpers would do.
 #extension GL_EXT_terminate_invocation : require
+#extension GL_EXT_demote_to_helper_invocation : require
 // The prism's row and its hand-over's records, read by the vertex stage (tetra.vert;
 // smooth.glsl, prism_data and handover_edge).
 layout(location = 7) flat in vec4 v_prism[9];

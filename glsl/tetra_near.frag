@@ -2,6 +2,7 @@
 // Misses terminate instead of demoting to helpers: nothing after the march needs
 // derivatives, and terminated lanes skip the normal and G-buffer work helpers would do.
 #extension GL_EXT_terminate_invocation : require
+#extension GL_EXT_demote_to_helper_invocation : require
 // Near-plane tetrahedra: the view ray is intersected with the tetrahedron's four planes,
 // its entry clamped to the near plane (the camera may be inside), then marched as usual.
 #include "raycast.glsl"

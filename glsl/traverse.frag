@@ -9,6 +9,7 @@
 // boundary face facing the eye: its own fragment walks from there, and the depth test keeps
 // the nearest hit (no peeling needed).
 #extension GL_EXT_terminate_invocation : require
+#extension GL_EXT_demote_to_helper_invocation : require
 #include "raycast.glsl"
 #include "tet.glsl"
 

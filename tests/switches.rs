@@ -1,10 +1,10 @@
 //! The `--no-terminate` driver switch, read from the SPIR-V of every fragment stage: it can
 //! only do something if every fragment that writes nothing ends through END_FRAGMENT()
 //! (glsl/include/end_fragment.glsl: `if (TERMINATE) { terminateInvocation; } else
-//! { discard; }`), i.e. if every OpTerminateInvocation is reachable only through the true side
+//! { demote; }`), i.e. if every OpTerminateInvocation is reachable only through the true side
 //! of a branch on the TERMINATE specialisation constant (`layout::spec::id::TERMINATE`, which
 //! the switch sets to false) and the false side of that branch demotes (OpKill, or
-//! OpDemoteToHelperInvocation: what glslang emits for `discard` under SPIR-V 1.6). The image
+//! OpDemoteToHelperInvocation: what `demote` compiles to). The image
 //! test in tests/instruments.rs cannot see this: a switch that does nothing keeps the depth
 //! too. No GPU needed.
 
@@ -630,7 +630,7 @@ fn the_terminate_check_rejects_a_termination_outside_the_switch() {
     // 12 emits for `discard` under SPIR-V 1.6), so both sides terminate and --no-terminate
     // would change nothing. The same word count, so the offsets of the rest stay.
     let demote = find(&pom, |i| i.opcode == op::DEMOTE_TO_HELPER_INVOCATION)
-        .expect("pom demotes with OpDemoteToHelperInvocation (shaderc's glslang)");
+        .expect("pom demotes with OpDemoteToHelperInvocation");
     // The demotion does not end its block, a termination does: the demotion becomes a
     // no-op and the block's closing OpBranch (2 words) a no-op and the termination.
     let mut noop = pom.clone();

@@ -50,7 +50,7 @@ pub struct Cli {
     /// test then uses the front face, so the image is not the surface.
     #[arg(long, global = true)]
     pub early_fragment_tests: bool,
-    /// Driver switch: fragments that miss demote to helpers (`discard`) instead of
+    /// Driver switch: fragments that miss demote to helpers (`demote`) instead of
     /// terminating.
     #[arg(long, global = true)]
     pub no_terminate: bool,

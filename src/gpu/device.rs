@@ -328,9 +328,13 @@ impl Device {
         let mut v13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true)
-            // glslang maps `discard` to OpDemoteToHelperInvocation for Vulkan 1.3 (core there).
+            // END_FRAGMENT's `demote` and `terminateInvocation` (core in Vulkan 1.3).
             .shader_demote_to_helper_invocation(true)
-            .shader_terminate_invocation(true);
+            .shader_terminate_invocation(true)
+            // Debian's glslang 12 declares every compute stage's workgroup size with
+            // OpExecutionModeId LocalSizeId under SPIR-V 1.6, which needs maintenance4 (a
+            // feature every Vulkan 1.3 device supports); shaderc's glslang 15 emits LocalSize.
+            .maintenance4(true);
         // SAFETY: enumeration on a physical device of this instance.
         let extensions = unsafe { instance.raw.enumerate_device_extension_properties(physical) }?;
         let has_extension = |name: &CStr| {

@@ -15,7 +15,7 @@ pub struct DriverSwitches {
     /// Force early fragment tests. Diagnostic only: the depth test then uses the front face's
     /// depth and the written hit depth is ignored, so the image is no longer the surface.
     pub early_fragment_tests: bool,
-    /// Misses demote to helpers (`discard`) instead of terminating.
+    /// Misses demote to helpers (`demote`) instead of terminating.
     pub no_terminate: bool,
 }
 
