@@ -6,7 +6,7 @@
 //! quadratic, so h − D is one too and its first root is solved in closed form (f64).
 //! The difference to the GPU renderer is therefore its sampling error alone.
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat4, DVec2, DVec3, DVec4};
 use rayon::prelude::*;
 
 use crate::render::FrameView;
@@ -16,6 +16,7 @@ use crate::shell::{tetra, Shell};
 mod sampled;
 mod shading;
 mod smooth;
+mod texture;
 
 pub use sampled::{SampledImage, SampledRule};
 
@@ -62,7 +63,7 @@ pub struct ExactReference<'a> {
     shell: &'a Shell,
     heights: &'a HeightMap,
     gradients: Vec<[f32; 2]>,
-    texture: Option<&'a image::RgbaImage>,
+    texture: Option<texture::ColorTexture>,
     tets: Vec<Tet>,
     order: Vec<usize>,
     nodes: Vec<Node>,
@@ -107,7 +108,9 @@ impl<'a> ExactReference<'a> {
             shell,
             heights,
             gradients: heights.sobel_gradients(),
-            texture,
+            texture: texture.map(|img| {
+                texture::ColorTexture::new(img, heights.wrap.repeats_u(), heights.wrap.repeats_v())
+            }),
             order: (0..tets.len()).collect(),
             tets,
             nodes: Vec::new(),
@@ -436,29 +439,43 @@ impl<'a> ExactReference<'a> {
         let (w, h) = (view.width, view.height);
         let cam = view.camera;
         let tol = view.entry_tolerance as f64;
-        let rows: Vec<Vec<(f32, [u8; 4])>> = (0..h)
+        // First what the G-buffer holds (depth, normal, uv), then the resolve: the colour
+        // texture's footprint needs the neighbours' uv.
+        let hits: Vec<Option<(f32, DVec3, DVec3, DVec2)>> = (0..h)
             .into_par_iter()
-            .map(|py| {
+            .flat_map_iter(|py| {
                 let mut hits = Vec::new();
                 (0..w)
                     .map(|px| {
                         let (eye, d) = cam.pixel_ray(px, py, w, h);
-                        match self.first_hit(eye, d, cam.near as f64, tol, &mut hits) {
-                            Some((z, ti)) => {
-                                (z as f32, self.shade(&self.tets[ti], eye + d * z, d, view))
-                            }
-                            None => (f32::INFINITY, [0, 0, 0, 0]),
-                        }
+                        let (z, ti) = self.first_hit(eye, d, cam.near as f64, tol, &mut hits)?;
+                        let (nrm, tex) = self.surface(&self.tets[ti], eye + d * z, view);
+                        Some((z as f32, nrm, d, tex))
                     })
-                    .collect()
+                    .collect::<Vec<_>>()
             })
             .collect();
+        let albedo = match (&self.texture, view.texture_uv) {
+            (Some(t), Some(uvt)) => {
+                let gbuffer: Vec<_> = hits
+                    .iter()
+                    .map(|hit| hit.map(|(.., tex)| texture::gbuffer_uv(tex)))
+                    .collect();
+                t.albedo(&gbuffer, w, h, uvt)
+            }
+            _ => vec![Some(DVec3::from(view.light.albedo.map(|a| a as f64))); hits.len()],
+        };
         let mut depth = Vec::with_capacity((w * h) as usize);
         let mut color = image::RgbaImage::new(w, h);
-        for (py, row) in rows.into_iter().enumerate() {
-            for (px, (z, c)) in row.into_iter().enumerate() {
-                depth.push(z);
-                color.put_pixel(px as u32, py as u32, image::Rgba(c));
+        for (i, (hit, albedo)) in hits.iter().zip(&albedo).enumerate() {
+            let (px, py) = (i as u32 % w, i as u32 / w);
+            match (hit, albedo) {
+                (Some((z, nrm, d, _)), Some(a)) => {
+                    depth.push(*z);
+                    let c = shading::shade_pixel(*nrm, *d, *a, view);
+                    color.put_pixel(px, py, image::Rgba(c));
+                }
+                _ => depth.push(f32::INFINITY),
             }
         }
         ExactImage {

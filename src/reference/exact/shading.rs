@@ -1,15 +1,15 @@
-//! The exact reference's shading: the GPU's frames, bump normal, Phong and colour texture,
-//! evaluated in f64 at the exact hit.
+//! The exact reference's shading: the GPU's frames, bump normal and Phong, evaluated in f64
+//! at the exact hit (the colour texture's filtering is in texture.rs).
 
-use glam::{DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec3};
 
 use super::{ExactReference, Tet};
 use crate::render::FrameView;
 
 impl ExactReference<'_> {
-    /// The GPU's shading at a hit: frames interpolated with the tetrahedron's barycentrics,
-    /// bump normal from the bilinear Sobel gradients, Phong, colour texture bilinear.
-    pub(super) fn shade(&self, t: &Tet, x: DVec3, d: DVec3, view: &FrameView) -> [u8; 4] {
+    /// What the GPU's G-buffer holds of a hit: the bump-mapped normal (frames interpolated
+    /// with the tetrahedron's barycentrics, bilinear Sobel gradients) and the height-map uv.
+    pub(super) fn surface(&self, t: &Tet, x: DVec3, view: &FrameView) -> (DVec3, DVec2) {
         let b4 = t.bary * x.extend(1.0);
         let wts = [b4.x, b4.y, b4.z, 1.0 - b4.x - b4.y - b4.z];
         let (mut gu, mut gv) = (DVec3::ZERO, DVec3::ZERO);
@@ -23,29 +23,7 @@ impl ExactReference<'_> {
         let (du, dv) = self.bilinear_gradient(tex.x, tex.y);
         let n0 = gu.cross(gv).normalize() * sgn;
         let nrm = (n0 - (gu * du + gv * dv) * view.scale as f64).normalize();
-        let albedo = match self.texture {
-            Some(img) if view.texture_uv.is_some() => {
-                let uvt = view.texture_uv.unwrap_or([1.0, 1.0, 0.0, 0.0]);
-                sample_rgb(
-                    img,
-                    tex.x * uvt[0] as f64 + uvt[2] as f64,
-                    tex.y * uvt[1] as f64 + uvt[3] as f64,
-                    self.heights.wrap.repeats_u(),
-                )
-            }
-            _ => view.light.albedo.map(|a| a as f64).into(),
-        };
-        let c = phong(nrm, -d.normalize(), albedo, view);
-        let enc = |l: f64| {
-            let l = l.clamp(0.0, 1.0);
-            let s = if l <= 0.0031308 {
-                l * 12.92
-            } else {
-                1.055 * l.powf(1.0 / 2.4) - 0.055
-            };
-            (s * 255.0).round() as u8
-        };
-        [enc(c.x), enc(c.y), enc(c.z), 255]
+        (nrm, tex.truncate())
     }
 
     fn bilinear_gradient(&self, u: f64, v: f64) -> (f64, f64) {
@@ -79,35 +57,19 @@ impl ExactReference<'_> {
     }
 }
 
-fn sample_rgb(img: &image::RgbaImage, u: f64, v: f64, repeat_u: bool) -> DVec3 {
-    let (w, h) = img.dimensions();
-    let x = u * w as f64 - 0.5;
-    let y = v * h as f64 - 0.5;
-    let (x0, y0) = (x.floor(), y.floor());
-    let (fx, fy) = (x - x0, y - y0);
-    let lin = |c: u8| {
-        let s = c as f64 / 255.0;
-        if s <= 0.04045 {
-            s / 12.92
+/// The resolve's colour of a pixel: Phong with `albedo` (linear), sRGB-encoded.
+pub(super) fn shade_pixel(nrm: DVec3, d: DVec3, albedo: DVec3, view: &FrameView) -> [u8; 4] {
+    let c = phong(nrm, -d.normalize(), albedo, view);
+    let enc = |l: f64| {
+        let l = l.clamp(0.0, 1.0);
+        let s = if l <= 0.0031308 {
+            l * 12.92
         } else {
-            ((s + 0.055) / 1.055).powf(2.4)
-        }
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
     };
-    let px = |i: i64, j: i64| {
-        let xi = if repeat_u {
-            i.rem_euclid(w as i64)
-        } else {
-            i.clamp(0, w as i64 - 1)
-        } as u32;
-        let yj = j.clamp(0, h as i64 - 1) as u32;
-        let p = img.get_pixel(xi, yj);
-        DVec3::new(lin(p[0]), lin(p[1]), lin(p[2]))
-    };
-    let (i, j) = (x0 as i64, y0 as i64);
-    px(i, j) * (1.0 - fx) * (1.0 - fy)
-        + px(i + 1, j) * fx * (1.0 - fy)
-        + px(i, j + 1) * (1.0 - fx) * fy
-        + px(i + 1, j + 1) * fx * fy
+    [enc(c.x), enc(c.y), enc(c.z), 255]
 }
 
 fn phong(n: DVec3, v: DVec3, albedo: DVec3, view: &FrameView) -> DVec3 {
