@@ -116,6 +116,9 @@ fn preset_views(name: &str) -> (tetradisp::scene::Scene, Vec<FrameView>) {
     let mut scene = presets::scene(name).unwrap();
     scene.desc.render.width = 96;
     scene.desc.render.height = 96;
+    // The paper's fixed N, not the presets' default (auto): the negative controls below add
+    // one sample to move the secant roots.
+    scene.desc.render.samples = Samples::Fixed(4);
     let base = FrameView::from_scene(&scene);
     let mut views = orbit(&base, 3);
     let mut cut = base;

@@ -8,12 +8,14 @@ use tetradisp::render::core::instrument::Instrument;
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::FrameView;
 use tetradisp::render::{RenderOptions, ShellRenderer};
-use tetradisp::scene::{presets, Scene};
+use tetradisp::scene::{presets, Samples, Scene};
 
 fn preset(name: &str, size: u32) -> Scene {
     let mut sc = presets::scene(name).unwrap();
     sc.desc.render.width = size;
     sc.desc.render.height = size;
+    // The paper's fixed N (the presets' default is auto): the counts below are bounded by it.
+    sc.desc.render.samples = Samples::Fixed(4);
     sc
 }
 

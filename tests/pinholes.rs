@@ -208,6 +208,9 @@ fn presets_have_no_leaks_from_fifty_views() {
         let mut scene = presets::scene(name).unwrap();
         scene.desc.render.width = SIZE;
         scene.desc.render.height = SIZE;
+        // The paper's fixed N: the depth bounds below are its sample spacing (the presets'
+        // default is auto, whose spacing differs per segment).
+        scene.desc.render.samples = Samples::Fixed(4);
         let view = FrameView::from_scene(&scene);
         let views = orbit(&view);
         let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
@@ -294,6 +297,9 @@ fn a_lowered_bound_is_caught() {
     let mut scene = presets::scene("crater").unwrap();
     scene.desc.render.width = SIZE;
     scene.desc.render.height = SIZE;
+    // The paper's fixed N: the depth bounds below are its sample spacing (the presets'
+    // default is auto, whose spacing differs per segment).
+    scene.desc.render.samples = Samples::Fixed(4);
     let view = FrameView::from_scene(&scene);
     let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
     let mut broken = Shell::for_scene(&scene, None).unwrap();

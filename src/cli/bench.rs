@@ -20,7 +20,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "2,4,8,16", value_delimiter = ',')]
     pub samples: Vec<crate::scene::Samples>,
     /// With "auto" in --samples: the longest steps between samples (texels) to sweep.
-    #[arg(long, default_value = "1", value_delimiter = ',')]
+    #[arg(long, default_value = "0.25", value_delimiter = ',')]
     pub max_steps: Vec<f32>,
     /// Base-mesh subdivisions (plane: n × n quads; cylinder/sphere: n around × n/2 along);
     /// default: each preset's own.

@@ -145,7 +145,10 @@ impl Default for RenderDesc {
         Self {
             width: 500,
             height: 500,
-            samples: Samples::Fixed(4),
+            // Not the paper's N = 4 (`samples = 4` keeps it): its undersampling streaks the
+            // ridges of crater and earth. auto with quarter-texel steps is the cheapest one
+            // rule measured to keep every preset within s/256 (docs/defaults.md).
+            samples: Samples::Auto,
             max_step: DEFAULT_MAX_STEP,
             max_samples: DEFAULT_MAX_SAMPLES,
         }

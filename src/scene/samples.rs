@@ -3,7 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
-pub const DEFAULT_MAX_STEP: f32 = 1.0;
+/// auto's longest step, a quarter texel: the largest measured with which the default rule
+/// (`auto`) keeps every preset within s/256 of the exact surface off depth edges, over four
+/// orbit views (half a texel leaves earth at s/218; docs/defaults.md).
+pub const DEFAULT_MAX_STEP: f32 = 0.25;
 pub const DEFAULT_MAX_SAMPLES: u32 = 64;
 
 /// How many ray samples a fragment takes.
