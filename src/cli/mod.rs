@@ -59,6 +59,12 @@ pub struct Cli {
     /// the device has VK_EXT_calibrated_timestamps).
     #[arg(long, global = true, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+    /// RenderDoc frame capture of frames FRAMES (an index N or a range A-B, from 0, counted
+    /// over every frame the command draws, warm-up included) into FILE (default
+    /// `<command>-frame<N>.rdc`); render, bench, perf frames and soak. Needs the process
+    /// started under RenderDoc (`renderdoccmd capture -w -d . tetradisp …`).
+    #[arg(long, global = true, value_name = "FRAMES[:FILE]")]
+    pub capture: Option<crate::gpu::capture::CaptureRequest>,
     /// Physical device index (see `tetradisp devices`); overrides TETRADISP_DEVICE.
     #[arg(long, global = true)]
     pub device: Option<usize>,
@@ -144,7 +150,7 @@ pub struct SceneArgs {
     /// --samples exact).
     #[arg(long, value_enum)]
     pub intersect: Option<Intersect>,
-    /// With --samples auto: the longest step between samples, in texels (default 1).
+    /// With --samples auto: the longest step between samples, in texels (default 0.25).
     #[arg(long)]
     pub max_step: Option<f32>,
     /// With --samples auto: the most samples a fragment takes (default 64).
@@ -212,7 +218,67 @@ impl Cli {
 
     /// The device the command runs on.
     pub fn device(&self) -> Result<Arc<Device>> {
-        Ok(Device::new(&self.device_options())?)
+        let device = Device::new(&self.device_options())?;
+        self.arm_capture(&device)?;
+        Ok(device)
+    }
+
+    /// Attaches `--capture` to `device`'s instance (exit 2 without RenderDoc); every
+    /// command that makes its own device for a frame loop calls it.
+    pub fn arm_capture(&self, device: &Device) -> Result<()> {
+        let Some(request) = &self.capture else {
+            return Ok(());
+        };
+        let first = request.frames.start;
+        let comments = format!(
+            "tetradisp {}\ncommand line: {}\ndevice: {} ({})",
+            env!("CARGO_PKG_VERSION"),
+            std::env::args().collect::<Vec<_>>().join(" "),
+            device.info.name,
+            device.info.driver_info
+        );
+        crate::gpu::capture::arm(
+            request.clone(),
+            device.instance.raw.handle(),
+            &PathBuf::from(format!("{}-frame{first}.rdc", self.command.name())),
+            comments,
+        )
+    }
+}
+
+impl Command {
+    /// The command's name as typed (for messages and default file names).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Command::Devices { .. } => "devices",
+            Command::Scenes => "scenes",
+            Command::Render(_) => "render",
+            Command::Bench(_) => "bench",
+            Command::Perf {
+                what: perf::PerfCommand::Frames(_),
+            } => "perf-frames",
+            Command::Perf { .. } => "perf",
+            Command::Reference(_) => "reference",
+            Command::Compare(_) => "compare",
+            Command::Soak(_) => "soak",
+            Command::Stress(_) => "stress",
+            Command::Probe(_) => "probe",
+            Command::Shaders(_) => "shaders",
+            Command::Shell { .. } => "shell",
+        }
+    }
+
+    /// Whether the command runs a frame loop that `--capture` can bracket.
+    pub fn runs_frames(&self) -> bool {
+        matches!(
+            self,
+            Command::Render(_)
+                | Command::Bench(_)
+                | Command::Soak(_)
+                | Command::Perf {
+                    what: perf::PerfCommand::Frames(_)
+                }
+        )
     }
 }
 
@@ -287,6 +353,31 @@ pub fn check_validation(device: &Device) -> Result<()> {
 
 /// Runs the parsed command (recording a trace around it under `--trace`).
 pub fn run(cli: &Cli) -> Result<()> {
+    if let Some(request) = &cli.capture {
+        if !cli.command.runs_frames() {
+            return Err(Error::input(format!(
+                "--capture: `{}` draws no frames to capture (render, bench, perf frames and soak do)",
+                cli.command.name()
+            )));
+        }
+        if let Some(f) = &request.file {
+            output::check(f, output::Kind::Rdc, "--capture")?;
+        }
+    }
+    run_with_trace(cli)?;
+    if let Some(done) = crate::gpu::capture::finish() {
+        let (written, path) = done?;
+        std::fs::rename(&written, &path)
+            .map_err(|e| Error::file(&path, format!("moving RenderDoc's capture here: {e}")))?;
+        eprintln!(
+            "capture: {} (open it with qrenderdoc, or replay it with python3-renderdoc)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+fn run_with_trace(cli: &Cli) -> Result<()> {
     let Some(path) = &cli.trace else {
         return run_command(cli);
     };

@@ -14,6 +14,8 @@ pub enum Kind {
     Pfm,
     Json,
     Csv,
+    /// A RenderDoc capture.
+    Rdc,
 }
 
 impl Kind {
@@ -23,6 +25,7 @@ impl Kind {
             Kind::Pfm => &["pfm"],
             Kind::Json => &["json"],
             Kind::Csv => &["csv"],
+            Kind::Rdc => &["rdc"],
         }
     }
 }
@@ -112,13 +115,15 @@ impl Outputs {
         tmp
     }
 
-    /// Renames every temporary into place.
-    pub fn commit(mut self) -> Result<()> {
+    /// Renames every temporary into place; returns the paths written, in order.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        let mut written = Vec::new();
         for (tmp, path) in std::mem::take(&mut self.pending) {
             std::fs::rename(&tmp, &path)
                 .map_err(|e| Error::file(&path, format!("writing: {e}")))?;
+            written.push(path);
         }
-        Ok(())
+        Ok(written)
     }
 }
 
@@ -128,4 +133,10 @@ impl Drop for Outputs {
             let _ = std::fs::remove_file(tmp);
         }
     }
+}
+
+/// The line that tells the user where a command's files went.
+pub fn wrote(paths: &[PathBuf]) -> String {
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    format!("wrote {}", names.join(", "))
 }

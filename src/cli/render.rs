@@ -320,6 +320,15 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     output::check_distinct(&outputs)?;
     let view = FrameView::from_scene(&scene);
     let device = cli.device()?;
+    crate::gpu::capture::comment(&format!(
+        "scene: {}; method: {}; samples: {}; size: {}x{}; switches: {:?}",
+        scene.name,
+        args.mode.info().name,
+        scene.desc.render.samples,
+        view.width,
+        view.height,
+        device.switches
+    ));
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
     let mut drawn = match make_shell_renderer(&device, &frames, &scene, args)? {
         Some(r) => Drawn::Shell(Box::new(r)),
@@ -388,7 +397,7 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     drop(drawn);
     drop(frames);
     check_validation(&device)?;
-    files.commit()?;
+    let written = files.commit()?;
     println!("{}", out.report);
     if let Some(l) = heat_line {
         println!("{l}");
@@ -396,5 +405,40 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     if !timed.is_empty() {
         println!("{}", crate::bench::distribution::summary(&timed));
     }
+    println!("{}", output::wrote(&written));
+    println!("{}", next_commands(args, &scene.name, &output));
     Ok(())
+}
+
+/// One line of what to run next on the same scene: time against error (presets), and the
+/// exact reference to judge this image by.
+fn next_commands(args: &RenderArgs, name: &str, output: &std::path::Path) -> String {
+    let mut pick = match (&args.scene.preset, &args.scene.scene) {
+        (_, Some(file)) => format!("--scene {}", file.display()),
+        (Some(p), None) => format!("--preset {p}"),
+        (None, None) => format!("--preset {name}"),
+    };
+    if let Some((w, h)) = args.scene.size {
+        pick += &format!(" --size {w}x{h}");
+    }
+    let bench = if args.scene.scene.is_none() {
+        format!("`tetradisp bench --presets {name}` (time against error) · ")
+    } else {
+        String::new()
+    };
+    let (depth, again) = match &args.depth_out {
+        Some(d) => (d.display().to_string(), String::new()),
+        None => {
+            let d = output.with_extension("pfm").display().to_string();
+            let again = format!(
+                "`tetradisp render {pick} -o {} --depth-out {d}`, ",
+                output.display()
+            );
+            (d, again)
+        }
+    };
+    format!(
+        "next: {bench}`tetradisp reference {pick} -o ref.png --depth-out ref.pfm`, {again}`tetradisp compare ref.pfm {depth} --images ref.png {}` (how far this image is from the exact surface)",
+        output.display()
+    )
 }

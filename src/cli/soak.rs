@@ -39,6 +39,7 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
         device_index: cli.device,
         switches: cli.switches(),
     })?;
+    cli.arm_capture(&device)?;
     eprintln!(
         "soak: {} at {}×{}, {} frames after {} warm-up, validation + synchronisation validation on",
         scene.name,

@@ -87,6 +87,30 @@ fn cstr_field(bytes: &[std::ffi::c_char]) -> String {
         .into_owned()
 }
 
+/// RenderDoc 1.24 reports a Vulkan 1.3 device as 1.2 when it lacks
+/// bufferDeviceAddressCaptureReplay (lavapipe does), so that applications that need buffer
+/// device addresses stay on 1.2 (renderdoc/driver/vulkan/wrappers/vk_get_funcs.cpp,
+/// ClampPhysDevAPIVersion). tetradisp uses none; under RenderDoc such a device stays usable
+/// when it reports every Vulkan 1.3 feature tetradisp enables (`--capture`, gpu::capture).
+fn clamped_by_renderdoc(instance: &Instance, pd: vk::PhysicalDevice, api_version: u32) -> bool {
+    if api_version != vk::API_VERSION_1_2 || !crate::gpu::capture::renderdoc_loaded() {
+        return false;
+    }
+    let mut v13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v13);
+    // SAFETY: a feature query on a physical device of this instance (1.3 instance).
+    unsafe { instance.raw.get_physical_device_features2(pd, &mut f2) };
+    [
+        v13.dynamic_rendering,
+        v13.synchronization2,
+        v13.shader_demote_to_helper_invocation,
+        v13.shader_terminate_invocation,
+        v13.maintenance4,
+    ]
+    .iter()
+    .all(|&f| f == vk::TRUE)
+}
+
 /// Describes every physical device the loader reports.
 pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo)>, GpuError> {
     // SAFETY: enumeration on a live instance.
@@ -141,7 +165,9 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
             memory_types: memory.memory_type_count,
             unified_memory: unified,
             graphics_queue_family: graphics.map(|g| g as u32),
-            usable: graphics.is_some() && props.api_version >= vk::API_VERSION_1_3,
+            usable: graphics.is_some()
+                && (props.api_version >= vk::API_VERSION_1_3
+                    || clamped_by_renderdoc(instance, pd, props.api_version)),
         };
         out.push((pd, info));
     }

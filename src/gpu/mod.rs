@@ -10,6 +10,7 @@
 
 pub mod breadcrumbs;
 pub mod calibration;
+pub mod capture;
 pub mod debug;
 pub mod deferred;
 pub mod descriptors;

@@ -67,6 +67,7 @@ impl FrameLoop {
         view: &FrameView,
         readback: bool,
     ) -> Result<Option<RetiredFrame>> {
+        crate::gpu::capture::before_frame();
         let (mut frame, retired) = self.ring.begin()?;
         frame.set_uniforms(&view.uniforms())?;
         frame.cpu().begin("prepare");
@@ -80,6 +81,7 @@ impl FrameLoop {
         }
         frame.cpu().end();
         frame.submit()?;
+        crate::gpu::capture::after_frame()?;
         Ok(retired)
     }
 
