@@ -234,12 +234,19 @@ pub fn write(
         y_label,
     )
     .map_err(|e| Error::file(&svg, format!("drawing: {e}")))?;
+    // Drawn into a buffer and encoded by the project's own `image`: plotters' PNG encoder
+    // would build a second, older `image` (and `png`) crate just for this file.
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     draw(
-        BitMapBackend::new(&png, SIZE).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
         &all,
         title,
         y_label,
     )
     .map_err(|e| Error::file(&png, format!("drawing: {e}")))?;
+    image::RgbImage::from_raw(SIZE.0, SIZE.1, rgb)
+        .ok_or_else(|| Error::Runtime("plot buffer of the wrong size".into()))?
+        .save(&png)
+        .map_err(|e| Error::file(&png, format!("writing: {e}")))?;
     Ok(vec![svg, png])
 }
