@@ -115,7 +115,7 @@ fn text_w(n: usize, s: u32) -> u32 {
 
 /// Draws `text` at scale `s`, stopping before the first glyph that would cross `limit`, so a
 /// narrow image gets a truncated title rather than clipped half-glyphs.
-fn draw_text(img: &mut RgbaImage, x: u32, y: u32, s: u32, text: &str, limit: u32) {
+pub(crate) fn draw_text(img: &mut RgbaImage, x: u32, y: u32, s: u32, text: &str, limit: u32) {
     for (i, c) in text.chars().enumerate() {
         let gx = x.saturating_add((i as u32).saturating_mul(4 * s));
         if gx.saturating_add(3 * s) > limit.min(img.width()) {

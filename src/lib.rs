@@ -36,5 +36,6 @@ pub mod render;
 pub mod scene;
 pub mod shell;
 pub mod trace;
+pub mod viewer;
 
 pub use error::{Error, Result};

@@ -16,6 +16,7 @@ pub mod shell;
 pub mod soak;
 pub mod stress;
 pub mod values;
+pub mod view;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -121,6 +122,10 @@ pub enum Command {
     /// executable statistics from the driver (--stats, VK_KHR_pipeline_executable_properties).
     #[command(allow_negative_numbers = true)]
     Shaders(shaders::ShadersArgs),
+    /// The interactive viewer: a window showing the frame `render` writes, every method and
+    /// switch on a key, a HUD with live GPU timings, scripted input for tests and demos.
+    #[command(allow_negative_numbers = true)]
+    View(view::ViewArgs),
     /// Build a scene's shell and print its statistics (prisms, tetrahedra, volume, time).
     #[command(allow_negative_numbers = true)]
     Shell {
@@ -201,9 +206,11 @@ impl Cli {
                 validation: self.validate.is_some(),
                 modes: self.validate.clone().unwrap_or_default(),
                 echo_messages: self.validate.is_some(),
+                surface_extensions: Vec::new(),
             },
             device_index: self.device,
             switches: self.switches(),
+            swapchain: false,
         }
     }
 
@@ -265,6 +272,7 @@ impl Command {
             Command::Probe(_) => "probe",
             Command::Shaders(_) => "shaders",
             Command::Shell { .. } => "shell",
+            Command::View(_) => "view",
         }
     }
 
@@ -273,6 +281,7 @@ impl Command {
         matches!(
             self,
             Command::Render(_)
+                | Command::View(_)
                 | Command::Bench(_)
                 | Command::Soak(_)
                 | Command::Perf {
@@ -433,6 +442,7 @@ fn run_command(cli: &Cli) -> Result<()> {
         }
         Command::Render(args) => render::run(cli, args),
         Command::Shell { scene } => shell::run(scene),
+        Command::View(args) => view::run(cli, args),
         Command::Perf { what } => perf::run(cli, what),
         Command::Bench(args) => bench::run(cli, args),
         Command::Reference(args) => reference::run(cli, args),

@@ -35,9 +35,11 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
             validation: true,
             modes: cli.validate.clone().unwrap_or_default(),
             echo_messages: true,
+            surface_extensions: Vec::new(),
         },
         device_index: cli.device,
         switches: cli.switches(),
+        swapchain: false,
     })?;
     cli.arm_capture(&device)?;
     eprintln!(

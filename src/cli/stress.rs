@@ -39,9 +39,11 @@ pub fn run(cli: &Cli, args: &StressArgs) -> Result<()> {
             validation: true,
             modes: cli.validate.clone().unwrap_or_default(),
             echo_messages: false,
+            surface_extensions: Vec::new(),
         },
         device_index: cli.device,
         switches: cli.switches(),
+        swapchain: false,
     })?;
     println!("| case | expected | result | ms |");
     println!("|---|---|---|---:|");

@@ -219,6 +219,8 @@ pub struct DeviceOptions {
     pub device_index: Option<usize>,
     /// Driver-debugging switches every renderer on this device honours.
     pub switches: crate::gpu::switches::DriverSwitches,
+    /// Enable VK_KHR_swapchain (the viewer); offscreen commands leave it off.
+    pub swapchain: bool,
 }
 
 /// Counts every object creation and memory allocation (a "fault point") and can make the
@@ -382,6 +384,15 @@ impl Device {
                 f.pipeline_executable_info == vk::TRUE
             };
         let mut device_extensions = Vec::new();
+        if options.swapchain {
+            if !has_extension(ash::khr::swapchain::NAME) {
+                return Err(GpuError::Unsuitable(format!(
+                    "{} (no VK_KHR_swapchain: it cannot present to a window)",
+                    info.name
+                )));
+            }
+            device_extensions.push(ash::khr::swapchain::NAME.as_ptr());
+        }
         if calibrated {
             device_extensions.push(ash::ext::calibrated_timestamps::NAME.as_ptr());
         }

@@ -552,13 +552,37 @@ impl<'a> Frame<'a> {
 
     /// Ends recording and submits; the results come back from a later `begin` or `finish`.
     pub fn submit(self) -> Result<(), GpuError> {
+        self.submit_presenting(None)
+    }
+
+    /// Like [`Self::submit`], for a frame that draws into a swapchain image: the submission
+    /// waits for `(acquired, stage)` before `stage` and signals `rendered` when it is done
+    /// (the present waits for it).
+    pub fn submit_presenting(
+        self,
+        present: Option<(vk::Semaphore, vk::PipelineStageFlags2, vk::Semaphore)>,
+    ) -> Result<(), GpuError> {
         let ctx = self.ctx;
         let cmd = ctx.cmd;
         ctx.gpu.end(cmd);
         ctx.breadcrumbs.finish(&self.device, cmd);
         ctx.cpu.begin("submit");
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        let (waits, signals) = match present {
+            Some((acquired, stage, rendered)) => (
+                vec![vk::SemaphoreSubmitInfo::default()
+                    .semaphore(acquired)
+                    .stage_mask(stage)],
+                vec![vk::SemaphoreSubmitInfo::default()
+                    .semaphore(rendered)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)],
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
+        let submit = [vk::SubmitInfo2::default()
+            .command_buffer_infos(&cmds)
+            .wait_semaphore_infos(&waits)
+            .signal_semaphore_infos(&signals)];
         // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire).
         unsafe {
             self.device.raw.end_command_buffer(cmd)?;

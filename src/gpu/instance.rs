@@ -116,6 +116,9 @@ pub struct InstanceOptions {
     pub modes: Vec<ValidationMode>,
     /// Print each debug message to stderr as it arrives.
     pub echo_messages: bool,
+    /// Instance extensions a window surface needs (`ash_window::enumerate_required_extensions`;
+    /// empty offscreen).
+    pub surface_extensions: Vec<&'static CStr>,
 }
 
 impl Instance {
@@ -150,7 +153,11 @@ impl Instance {
         } else {
             vec![]
         };
-        let mut ext_names = Vec::new();
+        let mut ext_names: Vec<*const std::ffi::c_char> = options
+            .surface_extensions
+            .iter()
+            .map(|e| e.as_ptr())
+            .collect();
         if has_debug_utils {
             ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
         }

@@ -23,6 +23,7 @@ pub mod pipeline;
 pub mod shaders;
 pub mod spirv;
 pub mod staging;
+pub mod swapchain;
 pub mod switches;
 pub mod target;
 pub mod texture;

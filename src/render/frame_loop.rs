@@ -2,7 +2,10 @@
 
 use std::sync::Arc;
 
+use ash::vk;
+
 use crate::gpu::frames::{FrameRing, RetiredFrame, DEFAULT_FRAMES_IN_FLIGHT};
+use crate::gpu::swapchain::{Acquired, Swapchain};
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::timing::FrameReport;
 use crate::gpu::Device;
@@ -13,6 +16,16 @@ pub struct FrameLoop {
     pub device: Arc<Device>,
     pub ring: FrameRing,
     pub target: OffscreenTarget,
+}
+
+/// Pixels copied over the presented image after the blit (the viewer's HUD): `width` ×
+/// `height` texels in the swapchain's byte order, at (x, y).
+pub struct Overlay {
+    pub pixels: Vec<u32>,
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
 }
 
 /// What a single rendered frame gives back.
@@ -83,6 +96,77 @@ impl FrameLoop {
         frame.submit()?;
         crate::gpu::capture::after_frame()?;
         Ok(retired)
+    }
+
+    /// Records and submits one frame and shows it in `swapchain`: the frame `frame` draws,
+    /// then the blit into the acquired image (GPU scope "present") and `overlay`'s copy
+    /// (scope "hud"), then the present. Where the swapchain is out of date or the window
+    /// minimised, the frame is drawn offscreen only and `shown` is false (the caller
+    /// re-creates the swapchain).
+    pub fn present_frame(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        view: &FrameView,
+        swapchain: &mut Swapchain,
+        overlay: Option<&Overlay>,
+    ) -> Result<(Option<RetiredFrame>, bool)> {
+        crate::gpu::capture::before_frame();
+        let (mut frame, retired) = self.ring.begin()?;
+        frame.set_uniforms(&view.uniforms())?;
+        frame.cpu().begin("prepare");
+        let prepared = renderer.prepare(&mut frame, view);
+        frame.cpu().end();
+        prepared?;
+        frame.cpu().begin("record");
+        renderer.record(&mut frame, &self.target, view);
+        let acquired = if swapchain.ready() && !swapchain.stale {
+            swapchain.acquire()?
+        } else {
+            Acquired::OutOfDate
+        };
+        let shown = match acquired {
+            Acquired::Image { index, semaphore } => {
+                frame.breadcrumb("present");
+                frame.gpu_begin("present");
+                swapchain.record_blit(
+                    frame.cmd(),
+                    self.target.color.raw(),
+                    self.target.extent,
+                    index,
+                );
+                frame.gpu_end();
+                if let Some(o) = overlay {
+                    let staged = frame.stage::<u32>(o.pixels.len())?;
+                    staged.data.copy_from_slice(&o.pixels);
+                    frame.gpu_begin("hud");
+                    swapchain.record_overlay(
+                        frame.cmd(),
+                        index,
+                        staged.region.buffer,
+                        staged.region.offset,
+                        (o.x, o.y, o.width, o.height),
+                    );
+                    frame.gpu_end();
+                }
+                swapchain.record_to_present(frame.cmd(), index);
+                frame.cpu().end();
+                frame.submit_presenting(Some((
+                    semaphore,
+                    vk::PipelineStageFlags2::ALL_TRANSFER,
+                    swapchain.rendered(index),
+                )))?;
+                swapchain.present(index)?;
+                true
+            }
+            Acquired::OutOfDate => {
+                swapchain.stale = true;
+                frame.cpu().end();
+                frame.submit()?;
+                false
+            }
+        };
+        crate::gpu::capture::after_frame()?;
+        Ok((retired, shown))
     }
 
     /// Renders `warmup + frames` frames through the ring and returns the reports of the

@@ -31,9 +31,11 @@ pub fn gpu() -> GpuTest {
             validation: true,
             modes: Vec::new(),
             echo_messages: true,
+            surface_extensions: Vec::new(),
         },
         device_index: None,
         switches: Default::default(),
+        swapchain: false,
     };
     let device = match Device::new(&options) {
         Ok(d) => d,

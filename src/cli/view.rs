@@ -1,0 +1,75 @@
+//! `tetradisp view`: the interactive viewer (src/viewer/).
+
+use std::path::PathBuf;
+
+use crate::cli::{load_scene, values, Cli, SceneArgs};
+use crate::gpu::swapchain::PresentMode;
+use crate::render::method::MethodId;
+use crate::viewer::script::Script;
+use crate::viewer::ViewConfig;
+use crate::{Error, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PresentArg {
+    Fifo,
+    Mailbox,
+    Immediate,
+}
+
+#[derive(clap::Args)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// The draw method to start with (`m` and `n` switch through the table).
+    #[arg(long, value_parser = values::method(), default_value = "tetra")]
+    pub mode: MethodId,
+    /// Swapchain present mode (default: mailbox where the surface offers it, else fifo).
+    #[arg(long, value_enum)]
+    pub present: Option<PresentArg>,
+    /// Timed input events to replay (see src/viewer/script.rs): keys, drags, wheel, resize,
+    /// minimise, restore, quit.
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Exit after this many drawn frames.
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// On exit (and on the `o` key), write the current view here as `render` would: PNG, PFM
+    /// and frame report beside it, and print the view as a scene file.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+}
+
+pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
+    let scene = load_scene(&args.scene, "crater")?;
+    if args.mode.info().build.is_none() {
+        return Err(Error::input(format!(
+            "--mode {}: the viewer draws the shell renderer's methods",
+            args.mode.info().name
+        )));
+    }
+    if let Some(p) = &args.screenshot {
+        crate::cli::output::check(p, crate::cli::output::Kind::Png, "--screenshot")?;
+    }
+    let script = args.script.as_deref().map(Script::load).transpose()?;
+    if args.frames == Some(0) {
+        return Err(Error::input(
+            "--frames 0: the viewer draws at least one frame",
+        ));
+    }
+    let present = args.present.map(|p| match p {
+        PresentArg::Fifo => PresentMode::Fifo,
+        PresentArg::Mailbox => PresentMode::Mailbox,
+        PresentArg::Immediate => PresentMode::Immediate,
+    });
+    crate::viewer::run(ViewConfig {
+        scene,
+        scene_path: args.scene.scene.clone(),
+        method: args.mode,
+        present,
+        script,
+        frames: args.frames,
+        screenshot: args.screenshot.clone(),
+        device: cli.device_options(),
+        capture: cli.capture.clone(),
+    })
+}

@@ -1,0 +1,640 @@
+//! `tetradisp view`: the interactive viewer. A window (winit, X11) whose swapchain shows the
+//! frame `render` writes: the same renderer core, the same offscreen target, G-buffer and
+//! resolve, then one blit into the swapchain image and the HUD's copy
+//! (`FrameLoop::present_frame`). The frame keeps the size `--size` gives; the window shows it
+//! scaled to its own size. Every method of the table, the knob, the sampling rule and the
+//! wireframe switch on keys (script.rs lists them); mouse drags orbit and pan, the wheel
+//! zooms, the arrow keys fly. `p` prints the view as a scene file, so `render --scene`
+//! reproduces it, and `o` writes a screenshot (PNG, PFM, frame report) as `render` would.
+
+pub mod camera;
+pub mod hud;
+pub mod script;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key as WKey, NamedKey};
+use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::window::{Window, WindowId};
+
+use crate::cli::output::{self, Kind, Outputs};
+use crate::gpu::swapchain::{PresentMode, Swapchain};
+use crate::gpu::{Device, DeviceOptions};
+use crate::image_io;
+use crate::render::frame_loop::FrameLoop;
+use crate::render::method::{MethodId, METHODS};
+use crate::render::{FrameView, RenderOptions, ShellRenderer};
+use crate::scene::{Samples, Scene};
+use crate::{Error, Result};
+
+use camera::OrbitCamera;
+use hud::Hud;
+use script::{Event, Key, Script};
+
+/// What `view` was asked for.
+pub struct ViewConfig {
+    pub scene: Scene,
+    /// Where a scene file came from (printed views refer to it), None for a preset.
+    pub scene_path: Option<PathBuf>,
+    pub method: MethodId,
+    pub present: Option<PresentMode>,
+    pub script: Option<Script>,
+    /// Exit after this many drawn frames.
+    pub frames: Option<u64>,
+    /// Write a screenshot here when the viewer exits (and where the `o` key writes).
+    pub screenshot: Option<PathBuf>,
+    pub device: DeviceOptions,
+    /// `--capture`: armed on the device once the window made it.
+    pub capture: Option<crate::gpu::capture::CaptureRequest>,
+}
+
+/// The live state once the window exists.
+/// Fields drop in order: the swapchain (and its surface) before the window it was made for.
+struct Live {
+    swapchain: Swapchain,
+    renderer: ShellRenderer,
+    frames: FrameLoop,
+    device: Arc<Device>,
+    window: Arc<Window>,
+    keeps_empty: bool,
+    wireframe: bool,
+}
+
+struct App {
+    config: ViewConfig,
+    live: Option<Live>,
+    camera: OrbitCamera,
+    view: FrameView,
+    method: MethodId,
+    hud: Hud,
+    /// Loop iterations (the script's clock) and frames drawn.
+    tick: u64,
+    drawn: u64,
+    drawn_minimised: u64,
+    minimised: bool,
+    last_frame: Option<Instant>,
+    /// Mouse state: the buttons held and the last cursor position.
+    left: bool,
+    right: bool,
+    cursor: Option<(f64, f64)>,
+    screenshots: u32,
+    note: Option<String>,
+    error: Option<Error>,
+    /// When the oldest input not yet shown arrived, and the CPU ms from each input to the
+    /// submit of the frame that shows it.
+    pending_input: Option<Instant>,
+    input_to_submit_ms: Vec<f64>,
+}
+
+/// The methods the viewer cycles through: every row the renderer core draws.
+fn methods() -> Vec<MethodId> {
+    METHODS
+        .iter()
+        .filter(|m| m.build.is_some())
+        .map(|m| m.id)
+        .collect()
+}
+
+pub fn run(config: ViewConfig) -> Result<()> {
+    let event_loop = EventLoop::new().map_err(|e| {
+        Error::input(format!(
+            "view: no window system ({e}); run it under X11 (DISPLAY), e.g. `xvfb-run -a tetradisp view`"
+        ))
+    })?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let view = FrameView::from_scene(&config.scene);
+    let mut app = App {
+        camera: OrbitCamera::new(view.camera),
+        method: config.method,
+        view,
+        config,
+        live: None,
+        hud: Hud::new(),
+        tick: 0,
+        drawn: 0,
+        drawn_minimised: 0,
+        minimised: false,
+        last_frame: None,
+        left: false,
+        right: false,
+        cursor: None,
+        screenshots: 0,
+        note: None,
+        error: None,
+        pending_input: None,
+        input_to_submit_ms: Vec::new(),
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| Error::Runtime(format!("view: the event loop failed: {e}")))?;
+    if let Some(e) = app.error {
+        return Err(e);
+    }
+    if let Some(live) = &app.live {
+        crate::cli::check_validation(&live.device)?;
+    }
+    eprintln!(
+        "view: {} frames drawn; {} loop ticks, {} frames drawn while minimised",
+        app.drawn, app.tick, app.drawn_minimised
+    );
+    let passes: Vec<String> = app
+        .hud
+        .pass_stats()
+        .iter()
+        .map(|(p, m, q)| format!("{p} {m:.3} (p95 {q:.3})"))
+        .collect();
+    eprintln!(
+        "view: GPU ms over the last 120 frames: {}",
+        passes.join(", ")
+    );
+    let mut lat = app.input_to_submit_ms.clone();
+    lat.sort_by(f64::total_cmp);
+    if !lat.is_empty() {
+        eprintln!(
+            "view: CPU ms from an input to the submit of the frame that shows it: median {:.3}, max {:.3} over {} inputs",
+            lat[lat.len() / 2],
+            lat[lat.len() - 1],
+            lat.len()
+        );
+    }
+    Ok(())
+}
+
+impl App {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: Error) {
+        self.error.get_or_insert(e);
+        event_loop.exit();
+    }
+
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let (w, h) = (self.view.width, self.view.height);
+        let window = Arc::new(
+            event_loop
+                .create_window(
+                    Window::default_attributes()
+                        .with_title(format!("tetradisp — {}", self.config.scene.name))
+                        .with_inner_size(PhysicalSize::new(w, h)),
+                )
+                .map_err(|e| Error::Runtime(format!("view: creating the window: {e}")))?,
+        );
+        let display = window
+            .display_handle()
+            .map_err(|e| Error::Runtime(format!("view: display handle: {e}")))?
+            .as_raw();
+        let handle = window
+            .window_handle()
+            .map_err(|e| Error::Runtime(format!("view: window handle: {e}")))?
+            .as_raw();
+        let mut options = self.config.device.clone();
+        options.swapchain = true;
+        options.instance.surface_extensions = ash_window::enumerate_required_extensions(display)
+            .map_err(|e| Error::Runtime(format!("view: surface extensions: {e}")))?
+            .iter()
+            // SAFETY: ash-window returns pointers to static NUL-terminated extension names.
+            .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) })
+            .collect();
+        let device = Device::new(&options)?;
+        if let Some(request) = &self.config.capture {
+            crate::gpu::capture::arm(
+                request.clone(),
+                device.instance.raw.handle(),
+                &PathBuf::from(format!("view-frame{}.rdc", request.frames.start)),
+                format!(
+                    "tetradisp view\ncommand line: {}\ndevice: {} ({})\nscene: {}; method: {}",
+                    std::env::args().collect::<Vec<_>>().join(" "),
+                    device.info.name,
+                    device.info.driver_info,
+                    self.config.scene.name,
+                    self.method.info().name
+                ),
+            )?;
+        }
+        let frames = FrameLoop::new(&device, w, h)?;
+        let keeps_empty = self.method.info().keeps_empty;
+        let renderer = build_renderer(
+            &device,
+            &frames,
+            &self.config.scene,
+            self.method,
+            keeps_empty,
+            false,
+        )?;
+        let size = window.inner_size();
+        let swapchain = Swapchain::new(
+            &device,
+            display,
+            handle,
+            (size.width, size.height),
+            self.config.present,
+            crate::gpu::frames::DEFAULT_FRAMES_IN_FLIGHT,
+        )?;
+        eprintln!(
+            "view: {} on {} ({}), {}×{} frames, present mode {:?}, swapchain {:?}",
+            self.config.scene.name,
+            device.info.name,
+            device.info.driver_info,
+            w,
+            h,
+            swapchain.present_mode,
+            swapchain.format
+        );
+        self.live = Some(Live {
+            window,
+            device,
+            frames,
+            renderer,
+            swapchain,
+            keeps_empty,
+            wireframe: false,
+        });
+        Ok(())
+    }
+
+    fn status(&self) -> Vec<String> {
+        let Some(live) = &self.live else {
+            return Vec::new();
+        };
+        let mut s = vec![
+            format!(
+                "{} {}  samples {}",
+                self.config.scene.name,
+                self.method.info().name,
+                self.view.samples
+            ),
+            format!("{} {}", live.device.info.name, live.device.info.driver_info),
+        ];
+        if live.wireframe {
+            s.push("wireframe".into());
+        }
+        if let Some(n) = &self.note {
+            s.push(n.clone());
+        }
+        s
+    }
+
+    fn apply(&mut self, event_loop: &ActiveEventLoop, e: Event) -> Result<()> {
+        self.pending_input.get_or_insert_with(Instant::now);
+        match e {
+            Event::Key(k) => self.key(event_loop, k)?,
+            Event::Drag(dx, dy) => self.camera.orbit(dx, dy),
+            Event::Pan(dx, dy) => self.camera.pan(dx, dy),
+            Event::Wheel(s) => self.camera.zoom(s),
+            Event::Resize(w, h) => {
+                if let Some(l) = &self.live {
+                    let _ = l.window.request_inner_size(PhysicalSize::new(w, h));
+                }
+            }
+            // Without a window manager (Xvfb) a window is never really iconified: the script
+            // stands in for the WM's notification as well as asking the window.
+            Event::Minimise => {
+                if let Some(l) = &self.live {
+                    l.window.set_minimized(true);
+                }
+                self.minimised = true;
+            }
+            Event::Restore => {
+                if let Some(l) = &self.live {
+                    l.window.set_minimized(false);
+                }
+                self.minimised = false;
+            }
+            Event::Quit => self.finish(event_loop)?,
+        }
+        Ok(())
+    }
+
+    fn key(&mut self, event_loop: &ActiveEventLoop, k: Key) -> Result<()> {
+        let all = methods();
+        let at = all.iter().position(|&m| m == self.method).unwrap_or(0);
+        match k {
+            Key::NextMethod => self.switch_method(all[(at + 1) % all.len()])?,
+            Key::PreviousMethod => self.switch_method(all[(at + all.len() - 1) % all.len()])?,
+            Key::KnobUp | Key::KnobDown => {
+                let n = match self.view.samples {
+                    Samples::Fixed(n) => n,
+                    _ => 4,
+                };
+                let n = if k == Key::KnobUp {
+                    n + 1
+                } else {
+                    n.saturating_sub(1)
+                };
+                self.view.samples = Samples::Fixed(n.clamp(1, 1024));
+            }
+            Key::Auto => self.view.samples = Samples::Auto,
+            Key::Exact => self.view.samples = Samples::Exact,
+            Key::Wireframe => {
+                let live = self.live.as_mut().expect("keys arrive after the window");
+                let on = !live.wireframe;
+                live.renderer = build_renderer(
+                    &live.device,
+                    &live.frames,
+                    &self.config.scene,
+                    self.method,
+                    live.keeps_empty,
+                    on,
+                )?;
+                live.wireframe = on;
+            }
+            Key::Hud => self.hud.on = !self.hud.on,
+            Key::PrintView => self.print_view(),
+            Key::Screenshot => {
+                let path = self
+                    .config
+                    .screenshot
+                    .clone()
+                    .unwrap_or_else(|| PathBuf::from(format!("view-{}.png", self.screenshots)));
+                self.screenshots += 1;
+                self.screenshot(&path)?;
+            }
+            Key::Forward => self.camera.fly(1.0, 0.0),
+            Key::Back => self.camera.fly(-1.0, 0.0),
+            Key::Left => self.camera.fly(0.0, -1.0),
+            Key::Right => self.camera.fly(0.0, 1.0),
+            Key::Quit => self.finish(event_loop)?,
+        }
+        Ok(())
+    }
+
+    /// Switches the live renderer; a method that needs the empty tetrahedra kept (prism)
+    /// rebuilds it between frames, and the HUD says so.
+    fn switch_method(&mut self, m: MethodId) -> Result<()> {
+        let live = self.live.as_mut().expect("keys arrive after the window");
+        let t0 = Instant::now();
+        if m.info().keeps_empty != live.keeps_empty {
+            live.keeps_empty = m.info().keeps_empty;
+            live.renderer = build_renderer(
+                &live.device,
+                &live.frames,
+                &self.config.scene,
+                m,
+                live.keeps_empty,
+                live.wireframe,
+            )?;
+            self.note = Some(format!(
+                "rebuilt the shell for {} in {:.0} ms",
+                m.info().name,
+                t0.elapsed().as_secs_f64() * 1e3
+            ));
+        } else {
+            live.renderer.set_method(m)?;
+            self.note = Some(format!(
+                "switched to {} in {:.0} ms (pipelines build on first use)",
+                m.info().name,
+                t0.elapsed().as_secs_f64() * 1e3
+            ));
+        }
+        self.method = m;
+        Ok(())
+    }
+
+    fn current_view(&self) -> FrameView {
+        FrameView {
+            camera: self.camera.camera(),
+            ..self.view
+        }
+    }
+
+    /// The view as a scene file `render --scene` reads, between two marker lines.
+    fn print_view(&self) {
+        let mut desc = self.config.scene.desc.clone();
+        desc.camera = self.camera.camera();
+        desc.render.samples = self.view.samples;
+        let from = match &self.config.scene_path {
+            Some(p) => format!("scene file {}", p.display()),
+            None => format!("preset {}", self.config.scene.name),
+        };
+        let wireframe = match &self.live {
+            Some(l) if l.wireframe => " --wireframe",
+            _ => "",
+        };
+        println!(
+            "# view begin: {from}; reproduce with `tetradisp render --scene FILE --mode {}{wireframe}`\n{}# view end",
+            self.method.info().name,
+            desc.to_toml()
+        );
+    }
+
+    /// The current view as `render` writes it: PNG, PFM beside it and the frame report,
+    /// renamed into place together.
+    fn screenshot(&mut self, png: &Path) -> Result<()> {
+        output::check(png, Kind::Png, "--screenshot")?;
+        let view = self.current_view();
+        let live = self.live.as_mut().expect("a screenshot needs the window");
+        let out = live.frames.render_one(&mut live.renderer, &view)?;
+        let mut files = Outputs::default();
+        image_io::write_png(&files.temp(png), &out.color)?;
+        let pfm = png.with_extension("pfm");
+        image_io::write_pfm(&files.temp(&pfm), view.width, view.height, &out.depth)?;
+        let json = png.with_extension("json");
+        let report = serde_json::to_string_pretty(&out.report)
+            .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
+        std::fs::write(files.temp(&json), report).map_err(|e| Error::file(&json, e))?;
+        let written = files.commit()?;
+        eprintln!("view: screenshot: {}", output::wrote(&written));
+        Ok(())
+    }
+
+    fn finish(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        if let Some(p) = self.config.screenshot.clone() {
+            self.screenshot(&p)?;
+            self.print_view();
+        }
+        event_loop.exit();
+        Ok(())
+    }
+
+    fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let due = match &mut self.config.script {
+            Some(s) => s.due(self.tick),
+            None => Vec::new(),
+        };
+        self.tick += 1;
+        for e in due {
+            self.apply(event_loop, e)?;
+        }
+        if self.minimised {
+            // Nothing drawn; a script still needs its clock, anything else waits for input.
+            if self.config.script.is_some() {
+                event_loop.set_control_flow(ControlFlow::WaitUntil(
+                    Instant::now() + std::time::Duration::from_millis(16),
+                ));
+            } else {
+                event_loop.set_control_flow(ControlFlow::Wait);
+            }
+            return Ok(());
+        }
+        event_loop.set_control_flow(ControlFlow::Poll);
+        let view = self.current_view();
+        let status = self.status();
+        let Some(live) = self.live.as_mut() else {
+            return Ok(());
+        };
+        if live.swapchain.stale || !live.swapchain.ready() {
+            let s = live.window.inner_size();
+            live.swapchain.recreate((s.width, s.height))?;
+            if !live.swapchain.ready() {
+                return Ok(()); // zero-sized: nothing to draw into
+            }
+        }
+        let bgra = live.swapchain.format == ash::vk::Format::B8G8R8A8_SRGB;
+        let overlay = self.hud.overlay(&status, bgra, live.swapchain.extent.width);
+        let (retired, _shown) = live.frames.present_frame(
+            &mut live.renderer,
+            &view,
+            &mut live.swapchain,
+            overlay.as_ref(),
+        )?;
+        if let Some(t) = self.pending_input.take() {
+            self.input_to_submit_ms
+                .push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        if let Some(r) = retired {
+            self.hud.push(r.report);
+        }
+        let now = Instant::now();
+        if let Some(t) = self.last_frame.replace(now) {
+            self.hud.push_frame_time((now - t).as_secs_f64());
+        }
+        self.drawn += 1;
+        if self.minimised {
+            self.drawn_minimised += 1;
+        }
+        if self.config.frames.is_some_and(|n| self.drawn >= n) {
+            self.finish(event_loop)?;
+        }
+        Ok(())
+    }
+}
+
+/// The shell renderer for `method`, with render's defaults (staged upload, reuse on).
+fn build_renderer(
+    device: &Arc<Device>,
+    frames: &FrameLoop,
+    scene: &Scene,
+    method: MethodId,
+    keeps_empty: bool,
+    wireframe: bool,
+) -> Result<ShellRenderer> {
+    let options = RenderOptions {
+        upload: crate::render::UploadMode::Staged,
+        reuse: true,
+        wireframe,
+        ..RenderOptions::for_device(device)
+    }
+    .with_method(method);
+    ShellRenderer::for_scene(device, frames, scene, options, keeps_empty)?.ok_or_else(|| {
+        Error::input(format!(
+            "view: scene {} has no displacement (nothing for the shell renderer to draw)",
+            scene.name
+        ))
+    })
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.live.is_none() {
+            if let Err(e) = self.start(event_loop) {
+                self.fail(event_loop, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if matches!(
+            event,
+            WindowEvent::KeyboardInput { .. }
+                | WindowEvent::MouseWheel { .. }
+                | WindowEvent::CursorMoved { .. }
+        ) {
+            self.pending_input.get_or_insert_with(Instant::now);
+        }
+        let r = match event {
+            WindowEvent::CloseRequested => self.finish(event_loop),
+            WindowEvent::Resized(size) => {
+                // Zero-sized is how a minimised window reports itself.
+                self.minimised = size.width == 0 || size.height == 0;
+                match self.live.as_mut() {
+                    Some(l) if !self.minimised => l
+                        .swapchain
+                        .recreate((size.width, size.height))
+                        .map_err(Error::from),
+                    _ => Ok(()),
+                }
+            }
+            WindowEvent::Occluded(hidden) => {
+                self.minimised = hidden;
+                Ok(())
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let down = state == ElementState::Pressed;
+                match button {
+                    MouseButton::Left => self.left = down,
+                    MouseButton::Right => self.right = down,
+                    _ => {}
+                }
+                Ok(())
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let Some((x, y)) = self.cursor.replace((position.x, position.y)) {
+                    let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
+                    if self.left {
+                        self.camera.orbit(dx, dy);
+                    } else if self.right {
+                        self.camera.pan(dx, dy);
+                    }
+                }
+                Ok(())
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                self.camera.zoom(steps);
+                Ok(())
+            }
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                let name = match &event.logical_key {
+                    WKey::Named(NamedKey::ArrowUp) => Some("up".to_string()),
+                    WKey::Named(NamedKey::ArrowDown) => Some("down".to_string()),
+                    WKey::Named(NamedKey::ArrowLeft) => Some("left".to_string()),
+                    WKey::Named(NamedKey::ArrowRight) => Some("right".to_string()),
+                    WKey::Named(NamedKey::Escape) => Some("escape".to_string()),
+                    WKey::Character(c) => Some(c.to_string()),
+                    _ => None,
+                };
+                match name.as_deref().and_then(Key::parse) {
+                    Some(k) => self.key(event_loop, k),
+                    None => Ok(()),
+                }
+            }
+            _ => Ok(()),
+        };
+        if let Err(e) = r {
+            self.fail(event_loop, e);
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.live.is_none() || self.error.is_some() {
+            return;
+        }
+        if let Err(e) = self.draw(event_loop) {
+            self.fail(event_loop, e);
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        // The swapchain (and its surface) go before the window they were made for.
+        if let Some(live) = self.live.as_mut() {
+            let _ = live.device.wait_idle();
+        }
+    }
+}

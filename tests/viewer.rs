@@ -1,0 +1,267 @@
+//! The viewer under Xvfb (started here, on a free display; a machine without Xvfb fails
+//! this test, it does not skip), lavapipe presenting through X11, validation on with
+//! synchronisation validation. A script orbits, toggles the wireframe, raises N, switches
+//! through every method of the table, resizes the window to 1×1 and back, minimises and
+//! restores, hides the HUD and takes a screenshot. Then:
+//! - the screenshot equals `render` of the view the viewer printed, bit for bit: both are
+//!   `FrameLoop::render_one` of the same renderer core, options and camera bits;
+//! - the X server's own root window (`xwd -root`) shows the screenshot's pixels where the
+//!   window is: the frame is blitted 1:1 (NEAREST) from the sRGB offscreen target into an
+//!   sRGB swapchain image, so the bytes are unchanged; the bound is exact, and the same
+//!   capture against the preset's unorbited view is the negative control;
+//! - nothing was drawn while minimised.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const W: u32 = 200;
+const H: u32 = 160;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_tetradisp")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// An Xvfb of its own, killed on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        let base = 100 + std::process::id() % 400;
+        for n in base..base + 50 {
+            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+                || Path::new(&format!("/tmp/.X{n}-lock")).exists()
+            {
+                continue;
+            }
+            let mut child = Command::new("Xvfb")
+                .arg(format!(":{n}"))
+                .args(["-screen", "0", "640x480x24", "-nolisten", "tcp"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("Xvfb: install it with tools/setup (Debian: xvfb)");
+            let socket = format!("/tmp/.X11-unix/X{n}");
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(10) {
+                if Path::new(&socket).exists() {
+                    return Self {
+                        child,
+                        display: format!(":{n}"),
+                    };
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("Xvfb :{n} did not open {socket} within 10 s");
+        }
+        panic!("no free X display between :{base} and :{}", base + 50);
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The pixels at the window's place of an `xwd -root` dump (32-bit TrueColor, as Xvfb's
+/// depth-24 screen writes it), as RGB.
+fn root_window_rgb(display: &str, w: u32, h: u32) -> Vec<[u8; 3]> {
+    let out = Command::new("xwd")
+        .args(["-root", "-silent", "-display", display])
+        .output()
+        .expect("xwd: install it with tools/setup (Debian: x11-apps)");
+    assert!(
+        out.status.success(),
+        "xwd: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = out.stdout;
+    let word = |i: usize| u32::from_be_bytes(d[4 * i..4 * i + 4].try_into().unwrap());
+    let (header, byte_order, bpp, bpl) = (word(0), word(7), word(11), word(12));
+    let (rm, gm, bm, ncolors) = (word(14), word(15), word(16), word(19));
+    assert_eq!(
+        bpp, 32,
+        "an xwd dump of a depth-24 screen has 32-bit pixels"
+    );
+    assert_eq!((rm, gm, bm), (0xff0000, 0xff00, 0xff), "TrueColor masks");
+    let data = &d[(header + ncolors * 12) as usize..];
+    let mut px = Vec::with_capacity((w * h) as usize);
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let at = y * bpl as usize + x * 4;
+            let b: [u8; 4] = data[at..at + 4].try_into().unwrap();
+            let v = if byte_order == 0 {
+                u32::from_le_bytes(b)
+            } else {
+                u32::from_be_bytes(b)
+            };
+            px.push([(v >> 16) as u8, (v >> 8) as u8, v as u8]);
+        }
+    }
+    px
+}
+
+fn rgb(png: &Path) -> Vec<[u8; 3]> {
+    image::open(png)
+        .unwrap_or_else(|e| panic!("{}: {e}", png.display()))
+        .to_rgb8()
+        .pixels()
+        .map(|p| p.0)
+        .collect()
+}
+
+/// The last view the viewer printed (between its marker lines).
+fn printed_view(stdout: &str) -> String {
+    let start = stdout
+        .rfind("# view begin")
+        .expect("the viewer printed a view");
+    let body = &stdout[start..];
+    let body = &body[body.find('\n').unwrap() + 1..];
+    body[..body.find("# view end").expect("the view's end marker")].to_string()
+}
+
+#[test]
+fn the_viewer_shows_the_frame_render_writes() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer");
+    // Ticks are loop iterations (frames while not minimised). Every method of the table is
+    // eight `m` presses from tetra back to tetra.
+    let mut script = String::from("2 drag 60 -15\n4 wheel 1\n6 key l\n8 key ]\n10 key ]\n");
+    for k in 0..8 {
+        script += &format!("{} key m\n", 12 + 2 * k);
+    }
+    script +=
+        "30 resize 1 1\n34 resize 200 160\n40 minimise\n50 restore\n56 key h\n58 key o\n400 quit\n";
+    let script_path = dir.join("script.txt");
+    std::fs::write(&script_path, &script).unwrap();
+    let shot = dir.join("shot.png");
+    let mut viewer = Command::new(bin())
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args(["--validate", "view", "--preset", "crater"])
+        .args(["--size", &format!("{W}x{H}")])
+        .arg("--script")
+        .arg(&script_path)
+        .arg("--screenshot")
+        .arg(&shot)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The `o` key's screenshot exists from tick 58 on; the view does not change after it, so
+    // the window shows that frame until the quit at tick 400.
+    let t0 = Instant::now();
+    while !shot.exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(240),
+            "no screenshot after 240 s"
+        );
+        if let Some(status) = viewer.try_wait().unwrap() {
+            let out = viewer.wait_with_output().unwrap();
+            panic!(
+                "the viewer exited ({status}) before its screenshot: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    let root = root_window_rgb(&x.display, W, H);
+    let out = viewer.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "view failed: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    assert!(
+        stderr.contains(", 0 frames drawn while minimised"),
+        "a minimised window drew: {stderr}"
+    );
+
+    // The screenshot against render of the printed view (the wireframe on; the printed file
+    // carries the samples the two `]` set: N = 6).
+    let scene = dir.join("printed.toml");
+    std::fs::write(&scene, printed_view(&stdout)).unwrap();
+    let r = Command::new(bin())
+        .current_dir(&dir)
+        .args([
+            "--validate",
+            "render",
+            "--scene",
+            "printed.toml",
+            "--wireframe",
+        ])
+        .args(["-o", "render.png", "--depth-out", "render.pfm"])
+        .output()
+        .unwrap();
+    assert!(
+        r.status.success(),
+        "render: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let shot_rgb = rgb(&shot);
+    assert_eq!(
+        shot_rgb,
+        rgb(&dir.join("render.png")),
+        "screenshot ≠ render of the printed view"
+    );
+    let (_, _, a) = tetradisp::image_io::read_pfm(&dir.join("shot.pfm")).unwrap();
+    let (_, _, b) = tetradisp::image_io::read_pfm(&dir.join("render.pfm")).unwrap();
+    assert_eq!(
+        a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        "depth differs"
+    );
+    assert!(
+        a.iter().filter(|d| d.is_finite()).count() > 5000,
+        "the view sees the surface"
+    );
+
+    // What the X server shows is the screenshot.
+    let differing = root.iter().zip(&shot_rgb).filter(|(p, q)| p != q).count();
+    assert_eq!(
+        differing, 0,
+        "{differing} pixels of the window differ from the screenshot"
+    );
+    // Negative control: the preset's own view (before the orbit) is not what it shows.
+    let r = Command::new(bin())
+        .current_dir(&dir)
+        .args(["render", "--preset", "crater", "--wireframe"])
+        .args(["--size", &format!("{W}x{H}"), "-o", "unorbited.png"])
+        .output()
+        .unwrap();
+    assert!(r.status.success());
+    let other = rgb(&dir.join("unorbited.png"));
+    let differing = root.iter().zip(&other).filter(|(p, q)| p != q).count();
+    assert!(
+        differing > 1000,
+        "the root capture matches another view too ({differing} px differ)"
+    );
+}
+
+/// Without an X server the viewer exits 2 and says how to run it.
+#[test]
+fn the_viewer_without_a_display_says_so() {
+    let out = Command::new(bin())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["view", "--frames", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("xvfb-run"), "{stderr}");
+}
