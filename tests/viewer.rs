@@ -37,7 +37,10 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Self {
-        let base = 100 + std::process::id() % 400;
+        // Tests of this binary run in parallel: each takes its own numbers.
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let base = 100 + (std::process::id() % 200) * 8
+            + NEXT.fetch_add(4, std::sync::atomic::Ordering::SeqCst);
         for n in base..base + 50 {
             if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
                 || Path::new(&format!("/tmp/.X{n}-lock")).exists()
@@ -54,6 +57,9 @@ impl Xvfb {
             let socket = format!("/tmp/.X11-unix/X{n}");
             let t0 = Instant::now();
             while t0.elapsed() < Duration::from_secs(10) {
+                if child.try_wait().unwrap().is_some() {
+                    break; // lost the display to another server: try the next number
+                }
                 if Path::new(&socket).exists() {
                     return Self {
                         child,
@@ -63,7 +69,9 @@ impl Xvfb {
                 std::thread::sleep(Duration::from_millis(50));
             }
             let _ = child.kill();
-            let _ = child.wait();
+            if child.wait().is_ok_and(|s| s.code().is_some()) {
+                continue;
+            }
             panic!("Xvfb :{n} did not open {socket} within 10 s");
         }
         panic!("no free X display between :{base} and :{}", base + 50);
@@ -264,4 +272,70 @@ fn the_viewer_without_a_display_says_so() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("xvfb-run"), "{stderr}");
+}
+
+/// Live reload: a broken edit of the scene file keeps the last good scene and says why (the
+/// file and the key); a good edit is loaded and drawn. Read from the viewer's stderr while
+/// it runs; the viewer is stopped once both have been seen.
+#[test]
+fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
+    use std::io::BufRead;
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-reload");
+    let dump = Command::new(bin())
+        .args(["render", "--preset", "crater", "--size", "48x48", "--dump-scene"])
+        .output()
+        .unwrap();
+    assert!(dump.status.success());
+    let good = String::from_utf8(dump.stdout).unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, &good).unwrap();
+    std::fs::write(dir.join("script.txt"), "100000 quit\n").unwrap();
+    let mut viewer = Command::new(bin())
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args(["--validate", "view", "--scene", "scene.toml", "--script", "script.txt"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let stderr = viewer.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut seen = Vec::new();
+    let mut wait_for = |what: &str, seen: &mut Vec<String>| -> String {
+        let t0 = Instant::now();
+        loop {
+            let left = Duration::from_secs(120).saturating_sub(t0.elapsed());
+            match rx.recv_timeout(left) {
+                Ok(l) => {
+                    seen.push(l.clone());
+                    if l.contains(what) {
+                        return l;
+                    }
+                }
+                Err(_) => panic!("no {what:?} on the viewer's stderr: {seen:#?}"),
+            }
+        }
+    };
+    wait_for("view: scene on", &mut seen);
+    // mtimes have a coarse granularity on some file systems: make each edit newer.
+    std::thread::sleep(Duration::from_millis(1100));
+    std::fs::write(&scene, good.replace("scale = ", "scale = \"not a number\" #")).unwrap();
+    let failed = wait_for("reload failed", &mut seen);
+    assert!(failed.contains("scene.toml"), "the message names the file: {failed}");
+    std::thread::sleep(Duration::from_millis(1100));
+    assert!(good.contains("samples = \"auto\""), "{good}");
+    std::fs::write(&scene, good.replace("samples = \"auto\"", "samples = 7")).unwrap();
+    wait_for("view: reloaded scene", &mut seen);
+    let _ = viewer.kill();
+    let _ = viewer.wait();
+    let all = seen.join("\n");
+    assert!(!all.contains("vulkan:"), "validation messages: {all}");
 }

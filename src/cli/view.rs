@@ -61,7 +61,12 @@ pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
         PresentArg::Mailbox => PresentMode::Mailbox,
         PresentArg::Immediate => PresentMode::Immediate,
     });
+    let reload: Option<crate::viewer::Reload> = args.scene.scene.as_ref().map(|_| {
+        let scene_args = args.scene.clone();
+        Box::new(move || load_scene(&scene_args, "crater")) as crate::viewer::Reload
+    });
     crate::viewer::run(ViewConfig {
+        reload,
         scene,
         scene_path: args.scene.scene.clone(),
         method: args.mode,

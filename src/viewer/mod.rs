@@ -37,8 +37,13 @@ use camera::OrbitCamera;
 use hud::Hud;
 use script::{Event, Key, Script};
 
+/// Loads the scene again (the same file and command-line overrides): live reload.
+pub type Reload = Box<dyn Fn() -> Result<Scene>>;
+
 /// What `view` was asked for.
 pub struct ViewConfig {
+    /// Where an edit of the scene file or its maps is reloaded from (None for a preset).
+    pub reload: Option<Reload>,
     pub scene: Scene,
     /// Where a scene file came from (printed views refer to it), None for a preset.
     pub scene_path: Option<PathBuf>,
@@ -64,6 +69,7 @@ struct Live {
     window: Arc<Window>,
     keeps_empty: bool,
     wireframe: bool,
+    switches: crate::gpu::switches::DriverSwitches,
 }
 
 struct App {
@@ -90,6 +96,38 @@ struct App {
     /// submit of the frame that shows it.
     pending_input: Option<Instant>,
     input_to_submit_ms: Vec<f64>,
+    /// The scene file and its maps, with the modification times last loaded.
+    watched: Vec<(PathBuf, Option<std::time::SystemTime>)>,
+}
+
+/// The files a scene was read from: the scene file and the maps it names (not built-in
+/// assets), relative to its folder.
+fn watched_files(
+    scene: &Scene,
+    path: Option<&Path>,
+) -> Vec<(PathBuf, Option<std::time::SystemTime>)> {
+    let Some(path) = path else {
+        return Vec::new();
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut files = vec![path.to_path_buf()];
+    let maps = [
+        scene.desc.displacement.as_ref().and_then(|d| d.map.clone()),
+        scene.desc.texture.as_ref().map(|t| t.map.clone()),
+    ];
+    files.extend(
+        maps.into_iter()
+            .flatten()
+            .filter(|m| !m.starts_with('@'))
+            .map(|m| dir.join(m)),
+    );
+    files
+        .into_iter()
+        .map(|f| {
+            let t = std::fs::metadata(&f).and_then(|m| m.modified()).ok();
+            (f, t)
+        })
+        .collect()
 }
 
 /// The methods the viewer cycles through: every row the renderer core draws.
@@ -129,7 +167,9 @@ pub fn run(config: ViewConfig) -> Result<()> {
         error: None,
         pending_input: None,
         input_to_submit_ms: Vec::new(),
+        watched: Vec::new(),
     };
+    app.watched = watched_files(&app.config.scene, app.config.scene_path.as_deref());
     event_loop
         .run_app(&mut app)
         .map_err(|e| Error::Runtime(format!("view: the event loop failed: {e}")))?;
@@ -252,6 +292,7 @@ impl App {
             swapchain,
             keeps_empty,
             wireframe: false,
+            switches: self.config.device.switches,
         });
         Ok(())
     }
@@ -271,6 +312,10 @@ impl App {
         ];
         if live.wireframe {
             s.push("wireframe".into());
+        }
+        let names = live.switches.names();
+        if !names.is_empty() {
+            s.push(format!("switches {}", names.join(" ")));
         }
         if let Some(n) = &self.note {
             s.push(n.clone());
@@ -343,6 +388,17 @@ impl App {
                 live.wireframe = on;
             }
             Key::Hud => self.hud.on = !self.hud.on,
+            Key::NoConservativeDepth | Key::EarlyFragmentTests | Key::NoTerminate => {
+                let live = self.live.as_mut().expect("keys arrive after the window");
+                let mut sw = live.switches;
+                match k {
+                    Key::NoConservativeDepth => sw.no_conservative_depth ^= true,
+                    Key::EarlyFragmentTests => sw.early_fragment_tests ^= true,
+                    _ => sw.no_terminate ^= true,
+                }
+                live.switches = sw;
+                live.renderer.set_switches(sw);
+            }
             Key::PrintView => self.print_view(),
             Key::Screenshot => {
                 let path = self
@@ -391,6 +447,56 @@ impl App {
             ));
         }
         self.method = m;
+        Ok(())
+    }
+
+    /// Live reload: when the scene file or one of its maps changed, load it again and build
+    /// its renderer; an edit that does not load keeps the last good scene and says why.
+    fn reload_if_changed(&mut self) -> Result<()> {
+        let changed = self
+            .watched
+            .iter()
+            .any(|(f, t)| std::fs::metadata(f).and_then(|m| m.modified()).ok() != *t);
+        let (Some(reload), true) = (&self.config.reload, changed) else {
+            return Ok(());
+        };
+        let loaded = reload();
+        // Whatever the outcome, this edit has been seen.
+        let path = self.config.scene_path.clone();
+        match loaded {
+            Err(e) => {
+                for (f, t) in &mut self.watched {
+                    *t = std::fs::metadata(&*f).and_then(|m| m.modified()).ok();
+                }
+                eprintln!("view: reload failed, keeping the last good scene: {e}");
+                self.note = Some(format!("reload failed: {e}"));
+            }
+            Ok(scene) => {
+                let live = self.live.as_mut().expect("reloads run after the window");
+                let (w, h) = (scene.desc.render.width, scene.desc.render.height);
+                if (w, h) != (self.view.width, self.view.height) {
+                    live.frames = FrameLoop::new(&live.device, w, h)?;
+                }
+                live.renderer = build_renderer(
+                    &live.device,
+                    &live.frames,
+                    &scene,
+                    self.method,
+                    live.keeps_empty,
+                    live.wireframe,
+                )?;
+                live.renderer.set_switches(live.switches);
+                let camera = self.camera.camera();
+                self.view = FrameView {
+                    camera,
+                    ..FrameView::from_scene(&scene)
+                };
+                self.watched = watched_files(&scene, path.as_deref());
+                eprintln!("view: reloaded {}", scene.name);
+                self.note = Some(format!("reloaded {}", scene.name));
+                self.config.scene = scene;
+            }
+        }
         Ok(())
     }
 
@@ -458,6 +564,9 @@ impl App {
         self.tick += 1;
         for e in due {
             self.apply(event_loop, e)?;
+        }
+        if self.tick % 15 == 0 {
+            self.reload_if_changed()?;
         }
         if self.minimised {
             // Nothing drawn; a script still needs its clock, anything else waits for input.

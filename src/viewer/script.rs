@@ -38,6 +38,11 @@ pub enum Key {
     PrintView,
     /// `o`: write a screenshot (PNG, PFM, frame report).
     Screenshot,
+    /// `1`, `2`, `3`: the driver switches --no-conservative-depth, --early-fragment-tests
+    /// and --no-terminate.
+    NoConservativeDepth,
+    EarlyFragmentTests,
+    NoTerminate,
     /// The arrow keys fly (the letters are taken by the switches above).
     Forward,
     Back,
@@ -59,6 +64,9 @@ impl Key {
             "h" => Key::Hud,
             "p" => Key::PrintView,
             "o" => Key::Screenshot,
+            "1" => Key::NoConservativeDepth,
+            "2" => Key::EarlyFragmentTests,
+            "3" => Key::NoTerminate,
             "up" => Key::Forward,
             "down" => Key::Back,
             "left" => Key::Left,
