@@ -309,7 +309,7 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
         }
     });
     let mut seen = Vec::new();
-    let mut wait_for = |what: &str, seen: &mut Vec<String>| -> String {
+    let wait_for = |what: &str, seen: &mut Vec<String>| -> String {
         let t0 = Instant::now();
         loop {
             let left = Duration::from_secs(120).saturating_sub(t0.elapsed());

@@ -565,7 +565,7 @@ impl App {
         for e in due {
             self.apply(event_loop, e)?;
         }
-        if self.tick % 15 == 0 {
+        if self.tick.is_multiple_of(15) {
             self.reload_if_changed()?;
         }
         if self.minimised {
