@@ -39,7 +39,8 @@ impl Xvfb {
     fn start() -> Self {
         // Tests of this binary run in parallel: each takes its own numbers.
         static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let base = 100 + (std::process::id() % 200) * 8
+        let base = 100
+            + (std::process::id() % 200) * 8
             + NEXT.fetch_add(4, std::sync::atomic::Ordering::SeqCst);
         for n in base..base + 50 {
             if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
@@ -283,7 +284,14 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
     let x = Xvfb::start();
     let dir = fresh_dir("viewer-reload");
     let dump = Command::new(bin())
-        .args(["render", "--preset", "crater", "--size", "48x48", "--dump-scene"])
+        .args([
+            "render",
+            "--preset",
+            "crater",
+            "--size",
+            "48x48",
+            "--dump-scene",
+        ])
         .output()
         .unwrap();
     assert!(dump.status.success());
@@ -294,7 +302,14 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
     let mut viewer = Command::new(bin())
         .current_dir(&dir)
         .env("DISPLAY", &x.display)
-        .args(["--validate", "view", "--scene", "scene.toml", "--script", "script.txt"])
+        .args([
+            "--validate",
+            "view",
+            "--scene",
+            "scene.toml",
+            "--script",
+            "script.txt",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -302,7 +317,10 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
     let (tx, rx) = std::sync::mpsc::channel::<String>();
     let stderr = viewer.stderr.take().unwrap();
     std::thread::spawn(move || {
-        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(|l| l.ok())
+        {
             if tx.send(line).is_err() {
                 break;
             }
@@ -327,9 +345,16 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
     wait_for("view: scene on", &mut seen);
     // mtimes have a coarse granularity on some file systems: make each edit newer.
     std::thread::sleep(Duration::from_millis(1100));
-    std::fs::write(&scene, good.replace("scale = ", "scale = \"not a number\" #")).unwrap();
+    std::fs::write(
+        &scene,
+        good.replace("scale = ", "scale = \"not a number\" #"),
+    )
+    .unwrap();
     let failed = wait_for("reload failed", &mut seen);
-    assert!(failed.contains("scene.toml"), "the message names the file: {failed}");
+    assert!(
+        failed.contains("scene.toml"),
+        "the message names the file: {failed}"
+    );
     std::thread::sleep(Duration::from_millis(1100));
     assert!(good.contains("samples = \"auto\""), "{good}");
     std::fs::write(&scene, good.replace("samples = \"auto\"", "samples = 7")).unwrap();
@@ -338,4 +363,78 @@ fn an_edited_scene_file_is_reloaded_and_a_broken_edit_is_kept_out() {
     let _ = viewer.wait();
     let all = seen.join("\n");
     assert!(!all.contains("vulkan:"), "validation messages: {all}");
+}
+
+/// Camera paths: keyframes recorded by a script run (`k`, `--record-path`) replay as the
+/// same views. `render --camera-path … --path-time t` at each keyframe's time (what
+/// `bench --camera-path` samples through the same `CameraPath`) gives the depth of the
+/// screenshot taken at that keyframe, bit for bit; between keyframes it does not (the
+/// negative control: the view moved).
+#[test]
+fn a_recorded_camera_path_replays_the_same_views() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-path");
+    let script = "1 key h\n2 key k\n3 key o\n5 drag 80 20\n8 key k\n9 key o\n12 wheel 2\n14 key k\n15 key o\n20 quit\n";
+    std::fs::write(dir.join("script.txt"), script).unwrap();
+    let out = Command::new(bin())
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args([
+            "--validate",
+            "view",
+            "--preset",
+            "crater",
+            "--size",
+            "64x64",
+        ])
+        .args(["--script", "script.txt", "--record-path", "path.json"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "view: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    let path = tetradisp::scene::camera_path::CameraPath::load(&dir.join("path.json")).unwrap();
+    assert_eq!(path.keyframes.len(), 3);
+    let depth_at = |t: f64, name: &str| {
+        let r = Command::new(bin())
+            .current_dir(&dir)
+            .args(["render", "--preset", "crater", "--size", "64x64"])
+            .args(["--camera-path", "path.json", "--path-time", &t.to_string()])
+            .args([
+                "-o",
+                &format!("{name}.png"),
+                "--depth-out",
+                &format!("{name}.pfm"),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "render: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        tetradisp::image_io::read_pfm(&dir.join(format!("{name}.pfm")))
+            .unwrap()
+            .2
+    };
+    let bits = |v: &[f32]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+    for (i, k) in path.keyframes.iter().enumerate() {
+        let shot = tetradisp::image_io::read_pfm(&dir.join(format!("view-{i}.pfm")))
+            .unwrap()
+            .2;
+        assert_eq!(
+            bits(&depth_at(k.t, &format!("key{i}"))),
+            bits(&shot),
+            "keyframe {i}"
+        );
+    }
+    let between = (path.keyframes[0].t + path.keyframes[1].t) / 2.0;
+    let shot0 = tetradisp::image_io::read_pfm(&dir.join("view-0.pfm"))
+        .unwrap()
+        .2;
+    assert_ne!(
+        bits(&depth_at(between, "between")),
+        bits(&shot0),
+        "the path did not move"
+    );
 }

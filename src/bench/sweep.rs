@@ -23,6 +23,8 @@ use crate::{Error, Result};
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
     pub presets: Vec<String>,
+    /// A camera flight instead of the orbit: `views` cameras at equal steps of its time.
+    pub camera_path: Option<crate::scene::camera_path::CameraPath>,
     pub samples: Vec<Samples>,
     /// Longest steps (texels) the adaptive entries of `samples` sweep over.
     pub max_steps: Vec<f32>,
@@ -332,7 +334,14 @@ pub fn run(
                 {
                     let preset_scene = scene_variant(name, sub, size, loose, factor)?;
                     let base = FrameView::from_scene(&preset_scene);
-                    let views = orbit(&base, spec.views.max(1));
+                    let views = match &spec.camera_path {
+                        Some(path) => path
+                            .sample(spec.views.max(1))
+                            .into_iter()
+                            .map(|camera| FrameView { camera, ..base })
+                            .collect(),
+                        None => orbit(&base, spec.views.max(1)),
+                    };
                     // The smooth reference is the preset mesh's smooth shell, whatever
                     // mapping or refinement a row renders it with.
                     let smooth_refs = if spec.errors {

@@ -62,9 +62,12 @@ pub struct BenchArgs {
     /// none,0.001.
     #[arg(long, default_value = "none", value_delimiter = ',', value_parser = parse_refine)]
     pub refine_to: Vec<Option<f32>>,
-    /// Views on the camera orbit.
+    /// Views on the camera orbit (or on the --camera-path, at equal steps of its time).
     #[arg(long, default_value_t = 4)]
     pub views: usize,
+    /// A camera flight (JSON keyframes, as `view --record-path` writes) instead of the orbit.
+    #[arg(long)]
+    pub camera_path: Option<std::path::PathBuf>,
     /// Warm-up frames per view.
     #[arg(long, default_value_t = 3)]
     pub warmup: usize,
@@ -195,6 +198,11 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         )));
     }
     Ok(sweep::SweepSpec {
+        camera_path: a
+            .camera_path
+            .as_deref()
+            .map(crate::scene::camera_path::CameraPath::load)
+            .transpose()?,
         presets: a.presets.clone(),
         samples: a.samples.clone(),
         max_steps: a.max_steps.clone(),

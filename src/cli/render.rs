@@ -56,6 +56,13 @@ pub struct RenderArgs {
     /// Print the scene as TOML (a file that reproduces it) and exit.
     #[arg(long)]
     pub dump_scene: bool,
+    /// Render the camera of this flight (JSON keyframes, `view --record-path`) at
+    /// --path-time instead of the scene's.
+    #[arg(long, requires = "path_time")]
+    pub camera_path: Option<PathBuf>,
+    /// Seconds into --camera-path (a keyframe's own time gives its camera exactly).
+    #[arg(long, requires = "camera_path")]
+    pub path_time: Option<f64>,
 }
 
 /// The options that only some methods read (each method's row of `render::method::METHODS`
@@ -267,7 +274,15 @@ fn default_heatmap_path(output: &std::path::Path, kind: crate::heatmap::HeatmapK
 }
 
 pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
-    let scene = load_scene(&args.scene, "crater")?;
+    let mut scene = load_scene(&args.scene, "crater")?;
+    if let (Some(p), Some(t)) = (&args.camera_path, args.path_time) {
+        if !t.is_finite() {
+            return Err(Error::input(format!(
+                "--path-time {t}: a finite time in seconds"
+            )));
+        }
+        scene.desc.camera = crate::scene::camera_path::CameraPath::load(p)?.camera_at(t);
+    }
     if args.dump_scene {
         print!("{}", scene.desc.to_toml());
         return Ok(());

@@ -37,6 +37,13 @@ pub struct ViewArgs {
     /// and frame report beside it, and print the view as a scene file.
     #[arg(long)]
     pub screenshot: Option<PathBuf>,
+    /// Write the keyframes the `k` key records here on exit (JSON; `view --play`,
+    /// `bench --camera-path` and `render --camera-path` replay them).
+    #[arg(long)]
+    pub record_path: Option<PathBuf>,
+    /// Follow this camera path and exit at its end.
+    #[arg(long)]
+    pub play: Option<PathBuf>,
 }
 
 pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
@@ -51,6 +58,14 @@ pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
         crate::cli::output::check(p, crate::cli::output::Kind::Png, "--screenshot")?;
     }
     let script = args.script.as_deref().map(Script::load).transpose()?;
+    if let Some(p) = &args.record_path {
+        crate::cli::output::check(p, crate::cli::output::Kind::Json, "--record-path")?;
+    }
+    let play = args
+        .play
+        .as_deref()
+        .map(crate::scene::camera_path::CameraPath::load)
+        .transpose()?;
     if args.frames == Some(0) {
         return Err(Error::input(
             "--frames 0: the viewer draws at least one frame",
@@ -75,6 +90,8 @@ pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
         frames: args.frames,
         screenshot: args.screenshot.clone(),
         device: cli.device_options(),
+        record_path: args.record_path.clone(),
+        play,
         capture: cli.capture.clone(),
     })
 }

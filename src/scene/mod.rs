@@ -2,6 +2,7 @@
 
 pub mod assets;
 pub mod camera;
+pub mod camera_path;
 pub mod cell_pyramid;
 pub mod file;
 pub mod fixed;

@@ -55,6 +55,10 @@ pub struct ViewConfig {
     /// Write a screenshot here when the viewer exits (and where the `o` key writes).
     pub screenshot: Option<PathBuf>,
     pub device: DeviceOptions,
+    /// Where the keyframes the `k` key records go when the viewer exits.
+    pub record_path: Option<PathBuf>,
+    /// A flight to follow (the camera keys then do nothing); the viewer exits at its end.
+    pub play: Option<crate::scene::camera_path::CameraPath>,
     /// `--capture`: armed on the device once the window made it.
     pub capture: Option<crate::gpu::capture::CaptureRequest>,
 }
@@ -98,7 +102,13 @@ struct App {
     input_to_submit_ms: Vec<f64>,
     /// The scene file and its maps, with the modification times last loaded.
     watched: Vec<(PathBuf, Option<std::time::SystemTime>)>,
+    recorded: crate::scene::camera_path::CameraPath,
+    started: Instant,
 }
+
+/// The clock of scripted runs and flights: ticks at a nominal 30 per second, so a script
+/// records and replays the same times on a machine of any speed.
+const TICKS_PER_SECOND: f64 = 30.0;
 
 /// The files a scene was read from: the scene file and the maps it names (not built-in
 /// assets), relative to its folder.
@@ -168,6 +178,8 @@ pub fn run(config: ViewConfig) -> Result<()> {
         pending_input: None,
         input_to_submit_ms: Vec::new(),
         watched: Vec::new(),
+        recorded: Default::default(),
+        started: Instant::now(),
     };
     app.watched = watched_files(&app.config.scene, app.config.scene_path.as_deref());
     event_loop
@@ -388,6 +400,23 @@ impl App {
                 live.wireframe = on;
             }
             Key::Hud => self.hud.on = !self.hud.on,
+            Key::Keyframe => {
+                let t = self.time();
+                let t = match self.recorded.keyframes.last() {
+                    Some(k) if t <= k.t => k.t + 1.0 / TICKS_PER_SECOND,
+                    _ => t,
+                };
+                self.recorded
+                    .keyframes
+                    .push(crate::scene::camera_path::Keyframe {
+                        t,
+                        camera: self.camera.camera(),
+                    });
+                self.note = Some(format!(
+                    "keyframe {} at {t:.2} s",
+                    self.recorded.keyframes.len()
+                ));
+            }
             Key::NoConservativeDepth | Key::EarlyFragmentTests | Key::NoTerminate => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
                 let mut sw = live.switches;
@@ -500,6 +529,15 @@ impl App {
         Ok(())
     }
 
+    /// Seconds on the path clock: ticks for scripts and flights, the wall clock otherwise.
+    fn time(&self) -> f64 {
+        if self.config.script.is_some() || self.config.play.is_some() {
+            self.tick.saturating_sub(1) as f64 / TICKS_PER_SECOND
+        } else {
+            self.started.elapsed().as_secs_f64()
+        }
+    }
+
     fn current_view(&self) -> FrameView {
         FrameView {
             camera: self.camera.camera(),
@@ -548,6 +586,17 @@ impl App {
     }
 
     fn finish(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        if let Some(p) = self.config.record_path.clone() {
+            let mut files = Outputs::default();
+            std::fs::write(files.temp(&p), self.recorded.to_json())
+                .map_err(|e| Error::file(&p, format!("writing: {e}")))?;
+            let written = files.commit()?;
+            eprintln!(
+                "view: {} keyframes: {}",
+                self.recorded.keyframes.len(),
+                output::wrote(&written)
+            );
+        }
         if let Some(p) = self.config.screenshot.clone() {
             self.screenshot(&p)?;
             self.print_view();
@@ -567,6 +616,13 @@ impl App {
         }
         if self.tick.is_multiple_of(15) {
             self.reload_if_changed()?;
+        }
+        if let Some(path) = &self.config.play {
+            let t = self.time();
+            self.camera = OrbitCamera::new(path.camera_at(t));
+            if t > path.duration() {
+                return self.finish(event_loop);
+            }
         }
         if self.minimised {
             // Nothing drawn; a script still needs its clock, anything else waits for input.

@@ -34,6 +34,8 @@ pub enum Key {
     Wireframe,
     /// `h`: the HUD on and off.
     Hud,
+    /// `k`: add the current camera to the recorded path (`--record-path`).
+    Keyframe,
     /// `p`: print the view as a scene file.
     PrintView,
     /// `o`: write a screenshot (PNG, PFM, frame report).
@@ -62,6 +64,7 @@ impl Key {
             "e" => Key::Exact,
             "l" => Key::Wireframe,
             "h" => Key::Hud,
+            "k" => Key::Keyframe,
             "p" => Key::PrintView,
             "o" => Key::Screenshot,
             "1" => Key::NoConservativeDepth,
