@@ -41,7 +41,7 @@ struct Api {
     _get_capture_file_path_template: *const c_void,
     get_num_captures: unsafe extern "C" fn() -> u32,
     get_capture: unsafe extern "C" fn(u32, *mut c_char, *mut u32, *mut u64) -> u32,
-    _trigger_capture: *const c_void,
+    trigger_capture: unsafe extern "C" fn(),
     _is_target_control_connected: *const c_void,
     _launch_replay_ui: *const c_void,
     _set_active_window: *const c_void,
@@ -278,6 +278,15 @@ impl FrameCapture {
 fn path_cstring(p: &Path) -> Result<CString> {
     CString::new(p.as_os_str().as_encoded_bytes())
         .map_err(|_| Error::file(p, "a capture path with a NUL byte"))
+}
+
+/// Asks RenderDoc to capture the next presented frame (the viewer's capture key; RenderDoc
+/// sees the viewer's presents as frame boundaries). Exit 2 without RenderDoc, as --capture.
+pub fn trigger_next_presented_frame() -> Result<()> {
+    let api = load_api()?;
+    // SAFETY: a call without arguments on RenderDoc's table.
+    unsafe { (api.trigger_capture)() };
+    Ok(())
 }
 
 /// Whether RenderDoc has injected its library into this process.

@@ -400,6 +400,14 @@ impl App {
                 live.wireframe = on;
             }
             Key::Hud => self.hud.on = !self.hud.on,
+            Key::Capture => match crate::gpu::capture::trigger_next_presented_frame() {
+                Ok(()) => self.note = Some("renderdoc: capturing the next frame".into()),
+                // Not fatal in a viewer: the HUD says how to get RenderDoc.
+                Err(e) => {
+                    eprintln!("view: {e}");
+                    self.note = Some("capture: start the viewer under renderdoccmd".into());
+                }
+            },
             Key::Keyframe => {
                 let t = self.time();
                 let t = match self.recorded.keyframes.last() {

@@ -36,6 +36,8 @@ pub enum Key {
     Hud,
     /// `k`: add the current camera to the recorded path (`--record-path`).
     Keyframe,
+    /// `c`: a RenderDoc capture of the next presented frame (under RenderDoc only).
+    Capture,
     /// `p`: print the view as a scene file.
     PrintView,
     /// `o`: write a screenshot (PNG, PFM, frame report).
@@ -65,6 +67,7 @@ impl Key {
             "l" => Key::Wireframe,
             "h" => Key::Hud,
             "k" => Key::Keyframe,
+            "c" => Key::Capture,
             "p" => Key::PrintView,
             "o" => Key::Screenshot,
             "1" => Key::NoConservativeDepth,
