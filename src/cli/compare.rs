@@ -95,9 +95,12 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         } else {
             1.0
         };
+        // Written under a temporary name and renamed, as every output (one transaction).
+        let mut files = output::Outputs::default();
         metrics::depth_error_image(&a, &b, w, h, max)
-            .save_with_format(p, image::ImageFormat::Png)
+            .save_with_format(files.temp(p), image::ImageFormat::Png)
             .map_err(|e| Error::file(p, format!("writing PNG: {e}")))?;
+        println!("{} (|Δdepth| heat map)", output::wrote(&files.commit()?));
     }
     Ok(())
 }

@@ -64,12 +64,13 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
                 image_io::write_pfm(&files.temp(p), view.width, view.height, &img.depth)?;
             }
             check_validation(&device)?;
-            files.commit()?;
+            let written = files.commit()?;
             println!(
                 "{}: smooth-shell reference in {:.0} ms",
                 scene.name,
                 t0.elapsed().as_secs_f64() * 1e3
             );
+            println!("{}", output::wrote(&written));
         }
         RefKind::Exact => {
             let shell = Shell::for_scene(&scene, Some(view.entry_tolerance))
@@ -80,7 +81,7 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
             if let Some(p) = &args.depth_out {
                 image_io::write_pfm(&files.temp(p), img.width, img.height, &img.depth)?;
             }
-            files.commit()?;
+            let written = files.commit()?;
             let hits = img.depth.iter().filter(|d| d.is_finite()).count();
             println!(
                 "{}: exact reference {}×{} in {:.0} ms ({} threads), {hits} pixels hit",
@@ -90,6 +91,7 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
                 t0.elapsed().as_secs_f64() * 1e3,
                 rayon::current_num_threads()
             );
+            println!("{}", output::wrote(&written));
         }
     }
     Ok(())
