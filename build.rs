@@ -17,6 +17,7 @@ fn main() {
         .map(|p| p == "release")
         .unwrap_or(false);
 
+    build_identity(&manifest);
     println!("cargo:rerun-if-changed=glsl");
     println!("cargo:rerun-if-changed=glsl/include");
     println!("cargo:rerun-if-changed=src/build_support/shader_compile.rs");
@@ -84,4 +85,41 @@ fn write_if_changed(path: &Path, content: &str) {
     if std::fs::read_to_string(path).ok().as_deref() != Some(content) {
         std::fs::write(path, content).expect("write shaders.rs");
     }
+}
+
+/// What the binary reports about its own build (`bench::environment`): the git commit and
+/// whether the tree had changes when this script last ran (re-run on a commit or checkout,
+/// not on every edit), and the compiler.
+fn build_identity(manifest: &Path) {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(manifest)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "HEAD"])
+        .unwrap_or_else(|| "unknown: not built from a git checkout".into());
+    let dirty = match git(&["status", "--porcelain", "--untracked-files=no"]) {
+        Some(s) => (!s.is_empty()).to_string(),
+        None => "unknown: not built from a git checkout".into(),
+    };
+    println!("cargo:rustc-env=TETRADISP_GIT_COMMIT={commit}");
+    println!("cargo:rustc-env=TETRADISP_GIT_DIRTY={dirty}");
+    for f in [".git/HEAD", ".git/logs/HEAD"] {
+        if manifest.join(f).exists() {
+            println!("cargo:rerun-if-changed={f}");
+        }
+    }
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let version = std::process::Command::new(rustc)
+        .arg("-V")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown: rustc -V failed".into());
+    println!("cargo:rustc-env=TETRADISP_RUSTC={version}");
 }

@@ -460,6 +460,60 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
     ] {
         assert!(dir.join("b").join(f).exists(), "bench did not write {f}");
     }
+    // The environment block: every field filled, or "unknown: <why>"; on lavapipe the
+    // device, driver, Mesa and loader are known, and so is the build (a git checkout).
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("b/results.json")).unwrap())
+            .unwrap();
+    let env = &results["environment"];
+    fn leaves<'a>(
+        v: &'a serde_json::Value,
+        path: String,
+        out: &mut Vec<(String, &'a serde_json::Value)>,
+    ) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    leaves(x, format!("{path}.{k}"), out);
+                }
+            }
+            _ => out.push((path, v)),
+        }
+    }
+    let mut fields = Vec::new();
+    leaves(env, "environment".into(), &mut fields);
+    assert!(fields.len() >= 20, "{env}");
+    for (path, v) in &fields {
+        match v {
+            serde_json::Value::String(t) => {
+                assert!(!t.is_empty(), "{path} is empty");
+                if t.starts_with("unknown") {
+                    assert!(
+                        t.len() > "unknown: ".len() && t.contains(':'),
+                        "{path} = {t:?} gives no reason"
+                    );
+                }
+            }
+            serde_json::Value::Number(_) => {}
+            other => panic!("{path} = {other}: neither a value nor unknown-with-a-reason"),
+        }
+    }
+    for known in ["device", "mesa_version", "loader_version", "build"] {
+        let mut sub = Vec::new();
+        leaves(&env[known], known.into(), &mut sub);
+        for (path, v) in sub {
+            assert!(
+                !v.as_str().is_some_and(|t| t.starts_with("unknown")),
+                "{path} should be known on lavapipe: {v}"
+            );
+        }
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("b/report.md"))
+            .unwrap()
+            .contains("## Environment"),
+        "report.md has no environment block"
+    );
     let csv = std::fs::read_to_string(dir.join("b/results.csv")).unwrap();
     // tetra, tetra-gpu, traverse and prism: 2 sample counts each; tess and pom: one knob each.
     assert_eq!(

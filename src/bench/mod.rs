@@ -3,6 +3,7 @@
 //! diagnostics (pixel probe, soak, stress) are in `diagnose`.
 
 pub mod distribution;
+pub mod environment;
 pub mod knob;
 pub mod perf;
 pub mod plot;

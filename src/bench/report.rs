@@ -108,6 +108,7 @@ pub fn write_all(
     dir: &Path,
     spec: &SweepSpec,
     device: &DeviceInfo,
+    environment: &crate::bench::environment::Environment,
     results: &[ConfigResult],
     wall_s: f64,
 ) -> Result<()> {
@@ -116,9 +117,10 @@ pub fn write_all(
         let p = dir.join(name);
         std::fs::write(&p, text).map_err(|e| Error::file(&p, format!("writing: {e}")))
     };
-    let json =
-        serde_json::to_string_pretty(&serde_json::json!({ "device": device, "results": results }))
-            .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
+    let json = serde_json::to_string_pretty(
+        &serde_json::json!({ "environment": environment, "device": device, "results": results }),
+    )
+    .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
     w("results.json", json)?;
     w("results.csv", csv(results))?;
     let mut plots = Vec::new();
@@ -144,6 +146,7 @@ pub fn write_all(
         ));
     }
     let mut md = markdown(spec, device, results, wall_s);
+    out!(md, "\n{}", environment.markdown());
     for (stem, what, written) in &plots {
         match written {
             Ok(_) => out!(

@@ -233,6 +233,7 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
         )));
     }
     let device = cli.device()?;
+    let environment = crate::bench::environment::Environment::of(&device);
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -255,7 +256,7 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
     bar.finish_and_clear();
     check_validation(&device)?;
     let wall = t0.elapsed().as_secs_f64();
-    report::write_all(&a.out, &spec, &device.info, &results, wall)?;
+    report::write_all(&a.out, &spec, &device.info, &environment, &results, wall)?;
     let md = a.out.join("report.md");
     print!(
         "{}",

@@ -191,6 +191,10 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
+    println!(
+        "{}",
+        crate::bench::environment::Environment::of(&device).markdown()
+    );
     println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
     println!(
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"

@@ -25,6 +25,10 @@ pub struct DeviceInfo {
     pub driver_info: String,
     pub vendor_id: u32,
     pub device_id: u32,
+    /// The driver's own version number (vendor-specific encoding; Mesa's is VK_MAKE_VERSION).
+    pub driver_version: u32,
+    /// The pipeline-cache UUID (hex): equal UUIDs accept each other's pipeline caches.
+    pub pipeline_cache_uuid: String,
     /// Nanoseconds per timestamp tick.
     pub timestamp_period: f32,
     /// Valid bits of timestamps on the chosen graphics queue family (0: no timestamps).
@@ -149,6 +153,12 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, DeviceI
             driver_info: cstr_field(&driver.driver_info),
             vendor_id: props.vendor_id,
             device_id: props.device_id,
+            driver_version: props.driver_version,
+            pipeline_cache_uuid: props
+                .pipeline_cache_uuid
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect(),
             timestamp_period: props.limits.timestamp_period,
             timestamp_valid_bits: graphics
                 .map(|g| queues[g].timestamp_valid_bits)

@@ -7,7 +7,7 @@ use ash::vk;
 
 use crate::gpu::GpuError;
 
-const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+pub const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
 /// One message from the validation layer or the loader.
 #[derive(Clone, Debug)]
