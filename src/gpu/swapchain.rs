@@ -364,6 +364,8 @@ impl Swapchain {
         (x, y, w, h): (u32, u32, u32, u32),
     ) {
         let dst = self.images[index as usize];
+        // Clipped to the image; the buffer keeps its rows of `w` texels.
+        let row = w;
         let w = w.min(self.extent.width.saturating_sub(x));
         let h = h.min(self.extent.height.saturating_sub(y));
         if w == 0 || h == 0 {
@@ -371,7 +373,7 @@ impl Swapchain {
         }
         let region = [vk::BufferImageCopy::default()
             .buffer_offset(offset)
-            .buffer_row_length(0)
+            .buffer_row_length(row)
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: vk::ImageAspectFlags::COLOR,
                 mip_level: 0,

@@ -1,4 +1,5 @@
-//! The viewer's overlay (HUD): per-pass GPU ms (median and p95 of the last 120 frames), the
+//! The viewer's overlay (HUD): per-pass GPU ms (median and p95 of the last 120 frames) and a
+//! graph of the GPU frame time over those frames, the
 //! CPU frame time and fps, the method, knob and switches, the device and driver. It is
 //! drawn on the CPU with the heat map's bitmap font and copied over the presented image
 //! inside the frame (GPU scope "hud", so its cost can be subtracted). A hand-written overlay
@@ -17,6 +18,8 @@ const WINDOW: usize = 120;
 /// Glyph scale: 3×5 glyphs at 2× are 8 px a character, 12 px a line.
 const SCALE: u32 = 2;
 const LINE: u32 = 6 * SCALE;
+/// Height of the frame-time graph under the text, px.
+const GRAPH_H: u32 = 32;
 
 #[derive(Default)]
 pub struct Hud {
@@ -100,9 +103,33 @@ impl Hud {
         }
         let lines = self.lines(status);
         let chars = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as u32;
-        let w = (chars * 4 * SCALE + 2 * SCALE).min(max_w).max(1);
-        let h = lines.len() as u32 * LINE + 2 * SCALE;
+        let w = (chars * 4 * SCALE + 2 * SCALE)
+            .max(WINDOW as u32 * 2 + 2 * SCALE)
+            .min(max_w)
+            .max(1);
+        let text_h = lines.len() as u32 * LINE + 2 * SCALE;
+        let h = text_h + GRAPH_H + SCALE;
         let mut img = RgbaImage::from_pixel(w, h, Rgba([20, 20, 20, 255]));
+        // The GPU frame time of the last 120 frames, 2 px a frame, scaled to the largest.
+        let ms: Vec<f64> = self
+            .reports
+            .iter()
+            .map(|r| r.gpu.first().map_or(0.0, |t| t.ms))
+            .collect();
+        let top = ms.iter().copied().fold(0.0f64, f64::max);
+        if top > 0.0 {
+            for (i, m) in ms.iter().enumerate() {
+                let bar = ((m / top) * GRAPH_H as f64).round() as u32;
+                for dy in 0..bar.min(GRAPH_H) {
+                    for dx in 0..2 {
+                        let (x, y) = (SCALE + 2 * i as u32 + dx, text_h + GRAPH_H - 1 - dy);
+                        if x < w && y < h {
+                            img.put_pixel(x, y, Rgba([90, 200, 120, 255]));
+                        }
+                    }
+                }
+            }
+        }
         for (i, l) in lines.iter().enumerate() {
             crate::heatmap::draw_text(
                 &mut img,

@@ -94,6 +94,11 @@ struct App {
     right: bool,
     cursor: Option<(f64, f64)>,
     screenshots: u32,
+    probes: u32,
+    /// The last probe's report, shown under the HUD's status.
+    panel: Vec<String>,
+    /// Where the left button went down (a release there is a click: probe).
+    pressed_at: Option<(f64, f64)>,
     note: Option<String>,
     error: Option<Error>,
     /// When the oldest input not yet shown arrived, and the CPU ms from each input to the
@@ -173,6 +178,9 @@ pub fn run(config: ViewConfig) -> Result<()> {
         right: false,
         cursor: None,
         screenshots: 0,
+        probes: 0,
+        panel: Vec::new(),
+        pressed_at: None,
         note: None,
         error: None,
         pending_input: None,
@@ -332,6 +340,7 @@ impl App {
         if let Some(n) = &self.note {
             s.push(n.clone());
         }
+        s.extend(self.panel.iter().cloned());
         s
     }
 
@@ -342,6 +351,7 @@ impl App {
             Event::Drag(dx, dy) => self.camera.orbit(dx, dy),
             Event::Pan(dx, dy) => self.camera.pan(dx, dy),
             Event::Wheel(s) => self.camera.zoom(s),
+            Event::Click(x, y) => self.probe(x, y)?,
             Event::Resize(w, h) => {
                 if let Some(l) = &self.live {
                     let _ = l.window.request_inner_size(PhysicalSize::new(w, h));
@@ -534,6 +544,29 @@ impl App {
                 self.config.scene = scene;
             }
         }
+        Ok(())
+    }
+
+    /// The pixel probe on frame pixel (x, y) of the current view: the fragments on its ray,
+    /// their samples, the hit and the exact root, printed, written as `probe-N.json` and
+    /// shown in the HUD's panel.
+    fn probe(&mut self, x: u32, y: u32) -> Result<()> {
+        let live = self.live.as_ref().expect("clicks arrive after the window");
+        let mut scene = self.config.scene.clone();
+        scene.desc.camera = self.camera.camera();
+        scene.desc.render.samples = self.view.samples;
+        let report = crate::diagnose::probe::probe(&live.device, &scene, x, y)?;
+        let json = PathBuf::from(format!("probe-{}.json", self.probes));
+        self.probes += 1;
+        let mut files = Outputs::default();
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::Runtime(format!("probe report: {e}")))?;
+        std::fs::write(files.temp(&json), text).map_err(|e| Error::file(&json, e))?;
+        let written = files.commit()?;
+        let shown = report.to_string();
+        println!("{shown}");
+        eprintln!("view: probe ({x}, {y}): {}", output::wrote(&written));
+        self.panel = shown.lines().take(10).map(str::to_string).collect();
         Ok(())
     }
 
@@ -747,6 +780,30 @@ impl ApplicationHandler for App {
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 let down = state == ElementState::Pressed;
+                if button == MouseButton::Left {
+                    if down {
+                        self.pressed_at = self.cursor;
+                    } else if let (Some((x0, y0)), Some((x, y))) =
+                        (self.pressed_at.take(), self.cursor)
+                    {
+                        // A release where the press was (within 2 px) is a click: probe the
+                        // frame pixel under it (the window shows the frame scaled).
+                        if (x - x0).abs() <= 2.0 && (y - y0).abs() <= 2.0 {
+                            if let Some(l) = &self.live {
+                                let s = l.window.inner_size();
+                                let px =
+                                    (x / s.width.max(1) as f64 * self.view.width as f64) as u32;
+                                let py =
+                                    (y / s.height.max(1) as f64 * self.view.height as f64) as u32;
+                                let (px, py) =
+                                    (px.min(self.view.width - 1), py.min(self.view.height - 1));
+                                if let Err(e) = self.probe(px, py) {
+                                    self.fail(event_loop, e);
+                                }
+                            }
+                        }
+                    }
+                }
                 match button {
                     MouseButton::Left => self.left = down,
                     MouseButton::Right => self.right = down,

@@ -8,6 +8,7 @@
 //! | `drag` | dx dy (pixels) | left drag: orbit |
 //! | `pan` | dx dy (pixels) | right drag: pan |
 //! | `wheel` | steps | zoom |
+//! | `click` | x y (frame pixels) | probe that pixel (as `tetradisp probe`) |
 //! | `resize` | w h | asks the window for that inner size |
 //! | `minimise`, `restore` | — | asks the window to (un)minimise |
 //! | `quit` | — | closes the viewer |
@@ -89,6 +90,7 @@ pub enum Event {
     Drag(f32, f32),
     Pan(f32, f32),
     Wheel(f32),
+    Click(u32, u32),
     Resize(u32, u32),
     Minimise,
     Restore,
@@ -135,6 +137,13 @@ impl Script {
                     .filter(|v| (1..=16384).contains(v))
                     .ok_or_else(|| bad("a size within 1..=16384 is missing"))
             };
+            let coord = |i: usize| -> std::result::Result<u32, String> {
+                words
+                    .get(i)
+                    .and_then(|w| w.parse::<u32>().ok())
+                    .filter(|v| *v < 16384)
+                    .ok_or_else(|| bad("a pixel coordinate within 0..16384 is missing"))
+            };
             let event = match words.get(1).copied() {
                 Some("key") => Event::Key(
                     words
@@ -145,6 +154,7 @@ impl Script {
                 Some("drag") => Event::Drag(num(2)?, num(3)?),
                 Some("pan") => Event::Pan(num(2)?, num(3)?),
                 Some("wheel") => Event::Wheel(num(2)?),
+                Some("click") => Event::Click(coord(2)?, coord(3)?),
                 Some("resize") => Event::Resize(size(2)?, size(3)?),
                 Some("minimise") => Event::Minimise,
                 Some("restore") => Event::Restore,
