@@ -425,8 +425,8 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// One line of what to run next on the same scene: time against error (presets), and the
-/// exact reference to judge this image by.
+/// One line of what to run next on the same scene: the viewer, time against error (presets),
+/// and the exact reference to judge this image by.
 fn next_commands(args: &RenderArgs, name: &str, output: &std::path::Path) -> String {
     let mut pick = match (&args.scene.preset, &args.scene.scene) {
         (_, Some(file)) => format!("--scene {}", file.display()),
@@ -453,7 +453,7 @@ fn next_commands(args: &RenderArgs, name: &str, output: &std::path::Path) -> Str
         }
     };
     format!(
-        "next: {bench}`tetradisp reference {pick} -o ref.png --depth-out ref.pfm`, {again}`tetradisp compare ref.pfm {depth} --images ref.png {}` (how far this image is from the exact surface)",
+        "next: `tetradisp view {pick}` (interactive; X11 or xvfb-run) · {bench}`tetradisp reference {pick} -o ref.png --depth-out ref.pfm`, {again}`tetradisp compare ref.pfm {depth} --images ref.png {}` (how far this image is from the exact surface)",
         output.display()
     )
 }
