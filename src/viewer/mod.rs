@@ -109,6 +109,8 @@ struct App {
     watched: Vec<(PathBuf, Option<std::time::SystemTime>)>,
     recorded: crate::scene::camera_path::CameraPath,
     started: Instant,
+    /// Set once the exit's outputs are written: the loop may still call back before it ends.
+    finished: bool,
 }
 
 /// The clock of scripted runs and flights: ticks at a nominal 30 per second, so a script
@@ -188,6 +190,7 @@ pub fn run(config: ViewConfig) -> Result<()> {
         watched: Vec::new(),
         recorded: Default::default(),
         started: Instant::now(),
+        finished: false,
     };
     app.watched = watched_files(&app.config.scene, app.config.scene_path.as_deref());
     event_loop
@@ -627,6 +630,10 @@ impl App {
     }
 
     fn finish(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        if self.finished {
+            return Ok(());
+        }
+        self.finished = true;
         if let Some(p) = self.config.record_path.clone() {
             let mut files = Outputs::default();
             std::fs::write(files.temp(&p), self.recorded.to_json())
@@ -654,6 +661,9 @@ impl App {
         self.tick += 1;
         for e in due {
             self.apply(event_loop, e)?;
+        }
+        if self.finished {
+            return Ok(());
         }
         if self.tick.is_multiple_of(15) {
             self.reload_if_changed()?;
@@ -853,7 +863,7 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        if self.live.is_none() || self.error.is_some() {
+        if self.live.is_none() || self.error.is_some() || self.finished {
             return;
         }
         if let Err(e) = self.draw(event_loop) {
