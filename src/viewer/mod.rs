@@ -73,7 +73,39 @@ struct Live {
     window: Arc<Window>,
     keeps_empty: bool,
     wireframe: bool,
+    handover: bool,
+    settings: crate::render::method::BaselineSettings,
     switches: crate::gpu::switches::DriverSwitches,
+}
+
+impl Live {
+    /// The renderer for `scene` and `method` with this viewer's switches and knobs.
+    fn rebuild(&mut self, scene: &Scene, method: MethodId) -> Result<()> {
+        let options = RenderOptions {
+            upload: crate::render::UploadMode::Staged,
+            reuse: true,
+            wireframe: self.wireframe,
+            handover: self.handover,
+            settings: self.settings,
+            ..RenderOptions::for_device(&self.device)
+        }
+        .with_method(method);
+        self.renderer = ShellRenderer::for_scene(
+            &self.device,
+            &self.frames,
+            scene,
+            options,
+            self.keeps_empty,
+        )?
+        .ok_or_else(|| {
+            Error::input(format!(
+                "view: scene {} has no displacement (nothing for the shell renderer to draw)",
+                scene.name
+            ))
+        })?;
+        self.renderer.set_switches(self.switches);
+        Ok(())
+    }
 }
 
 struct App {
@@ -111,6 +143,8 @@ struct App {
     started: Instant,
     /// Set once the exit's outputs are written: the loop may still call back before it ends.
     finished: bool,
+    /// The colour texture while `x` has it off.
+    texture_stash: Option<(image::RgbaImage, crate::scene::file::TextureDesc)>,
 }
 
 /// The clock of scripted runs and flights: ticks at a nominal 30 per second, so a script
@@ -191,6 +225,7 @@ pub fn run(config: ViewConfig) -> Result<()> {
         recorded: Default::default(),
         started: Instant::now(),
         finished: false,
+        texture_stash: None,
     };
     app.watched = watched_files(&app.config.scene, app.config.scene_path.as_deref());
     event_loop
@@ -315,6 +350,8 @@ impl App {
             swapchain,
             keeps_empty,
             wireframe: false,
+            handover: true,
+            settings: Default::default(),
             switches: self.config.device.switches,
         });
         Ok(())
@@ -386,31 +423,99 @@ impl App {
             Key::NextMethod => self.switch_method(all[(at + 1) % all.len()])?,
             Key::PreviousMethod => self.switch_method(all[(at + all.len() - 1) % all.len()])?,
             Key::KnobUp | Key::KnobDown => {
-                let n = match self.view.samples {
-                    Samples::Fixed(n) => n,
-                    _ => 4,
+                let up = k == Key::KnobUp;
+                match self.method.info().knob {
+                    crate::render::method::KnobKind::PxPerEdge => {
+                        let live = self.live.as_mut().expect("keys arrive after the window");
+                        let f = if up { 1.0 / 2f32.sqrt() } else { 2f32.sqrt() };
+                        live.settings.px_per_edge =
+                            (live.settings.px_per_edge * f).clamp(0.5, 256.0);
+                        live.renderer.set_baseline_settings(live.settings);
+                        self.note = Some(format!("tess {:.2} px/edge", live.settings.px_per_edge));
+                    }
+                    crate::render::method::KnobKind::PomSteps => {
+                        let live = self.live.as_mut().expect("keys arrive after the window");
+                        let s = &mut live.settings;
+                        if up {
+                            s.pom_min = (s.pom_min * 2)
+                                .min(crate::render::method::static_geometry::POM_MAX_STEPS);
+                            s.pom_max = (s.pom_max * 2)
+                                .min(crate::render::method::static_geometry::POM_MAX_STEPS);
+                        } else {
+                            s.pom_min = (s.pom_min / 2).max(1);
+                            s.pom_max = (s.pom_max / 2).max(s.pom_min);
+                        }
+                        live.renderer.set_baseline_settings(live.settings);
+                        self.note = Some(format!(
+                            "pom steps {}..{}",
+                            live.settings.pom_min, live.settings.pom_max
+                        ));
+                    }
+                    _ => {
+                        let n = match self.view.samples {
+                            Samples::Fixed(n) => n,
+                            _ => 4,
+                        };
+                        let n = if up { n + 1 } else { n.saturating_sub(1) };
+                        self.view.samples = Samples::Fixed(n.clamp(1, 1024));
+                    }
+                }
+            }
+            Key::Mapping => self.edit_scene(|s| {
+                s.desc.shell.mapping = match s.desc.shell.mapping {
+                    crate::shell::Mapping::Affine => crate::shell::Mapping::Smooth,
+                    crate::shell::Mapping::Smooth => crate::shell::Mapping::Affine,
                 };
-                let n = if k == Key::KnobUp {
-                    n + 1
-                } else {
-                    n.saturating_sub(1)
-                };
-                self.view.samples = Samples::Fixed(n.clamp(1, 1024));
+                format!("mapping {:?}", s.desc.shell.mapping)
+            })?,
+            Key::LooseShell => self.edit_scene(|s| {
+                s.desc.shell.loose = !s.desc.shell.loose;
+                format!(
+                    "{} shell",
+                    if s.desc.shell.loose { "loose" } else { "tight" }
+                )
+            })?,
+            Key::ScaleUp | Key::ScaleDown => {
+                let f = if k == Key::ScaleUp { 1.25 } else { 0.8 };
+                self.edit_scene(|s| match s.desc.displacement.as_mut() {
+                    Some(d) => {
+                        d.scale *= f;
+                        format!("displacement scale {}", d.scale)
+                    }
+                    None => "no displacement to scale".into(),
+                })?
+            }
+            Key::ColorTexture => {
+                let stash = self.texture_stash.take();
+                let taken = (
+                    self.config.scene.texture.take(),
+                    self.config.scene.desc.texture.take(),
+                );
+                match (stash, taken) {
+                    (Some((img, desc)), _) => {
+                        self.config.scene.texture = Some(img);
+                        self.config.scene.desc.texture = Some(desc);
+                    }
+                    (None, (Some(img), Some(desc))) => self.texture_stash = Some((img, desc)),
+                    (None, _) => {}
+                }
+                let on = self.config.scene.texture.is_some();
+                self.edit_scene(move |_| {
+                    format!("colour texture {}", if on { "on" } else { "off" })
+                })?;
+            }
+            Key::Handover => {
+                let live = self.live.as_mut().expect("keys arrive after the window");
+                live.handover = !live.handover;
+                let on = live.handover;
+                self.edit_scene(move |_| format!("hand-over {}", if on { "on" } else { "off" }))?;
             }
             Key::Auto => self.view.samples = Samples::Auto,
             Key::Exact => self.view.samples = Samples::Exact,
             Key::Wireframe => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
-                let on = !live.wireframe;
-                live.renderer = build_renderer(
-                    &live.device,
-                    &live.frames,
-                    &self.config.scene,
-                    self.method,
-                    live.keeps_empty,
-                    on,
-                )?;
-                live.wireframe = on;
+                live.wireframe = !live.wireframe;
+                live.rebuild(&self.config.scene, self.method)?;
             }
             Key::Hud => self.hud.on = !self.hud.on,
             Key::Capture => match crate::gpu::capture::trigger_next_presented_frame() {
@@ -475,14 +580,7 @@ impl App {
         let t0 = Instant::now();
         if m.info().keeps_empty != live.keeps_empty {
             live.keeps_empty = m.info().keeps_empty;
-            live.renderer = build_renderer(
-                &live.device,
-                &live.frames,
-                &self.config.scene,
-                m,
-                live.keeps_empty,
-                live.wireframe,
-            )?;
+            live.rebuild(&self.config.scene, m)?;
             self.note = Some(format!(
                 "rebuilt the shell for {} in {:.0} ms",
                 m.info().name,
@@ -527,15 +625,7 @@ impl App {
                 if (w, h) != (self.view.width, self.view.height) {
                     live.frames = FrameLoop::new(&live.device, w, h)?;
                 }
-                live.renderer = build_renderer(
-                    &live.device,
-                    &live.frames,
-                    &scene,
-                    self.method,
-                    live.keeps_empty,
-                    live.wireframe,
-                )?;
-                live.renderer.set_switches(live.switches);
+                live.rebuild(&scene, self.method)?;
                 let camera = self.camera.camera();
                 self.view = FrameView {
                     camera,
@@ -570,6 +660,30 @@ impl App {
         println!("{shown}");
         eprintln!("view: probe ({x}, {y}): {}", output::wrote(&written));
         self.panel = shown.lines().take(10).map(str::to_string).collect();
+        Ok(())
+    }
+
+    /// Changes the scene (`edit` returns what to tell the user) and rebuilds its shell and
+    /// renderer between frames; the camera, size and sampling rule stay.
+    fn edit_scene(&mut self, edit: impl FnOnce(&mut Scene) -> String) -> Result<()> {
+        let t0 = Instant::now();
+        let what = edit(&mut self.config.scene);
+        let live = self.live.as_mut().expect("keys arrive after the window");
+        live.rebuild(&self.config.scene, self.method)?;
+        let fresh = FrameView::from_scene(&self.config.scene);
+        self.view = FrameView {
+            camera: self.view.camera,
+            samples: self.view.samples,
+            max_step: self.view.max_step,
+            max_samples: self.view.max_samples,
+            width: self.view.width,
+            height: self.view.height,
+            ..fresh
+        };
+        self.note = Some(format!(
+            "{what}: rebuilt in {:.0} ms",
+            t0.elapsed().as_secs_f64() * 1e3
+        ));
         Ok(())
     }
 

@@ -25,9 +25,17 @@ pub enum Key {
     /// `m`, `n`: the next and the previous method of the table.
     NextMethod,
     PreviousMethod,
-    /// `]`, `[`: the knob up and down (N ± 1).
+    /// `]`, `[`: the method's knob up and down (N ± 1; tess px/edge ÷/× √2; pom steps × / ÷ 2).
     KnobUp,
     KnobDown,
+    /// `g`: the mapping, affine or smooth; `t`: the shell, tight or loose; `v`: the smooth
+    /// mapping's hand-over; `x`: the colour texture; `=`, `-`: the displacement scale × / ÷ 1.25.
+    Mapping,
+    LooseShell,
+    Handover,
+    ColorTexture,
+    ScaleUp,
+    ScaleDown,
     /// `a`: adaptive sampling; `e`: exact intersection.
     Auto,
     Exact,
@@ -64,6 +72,12 @@ impl Key {
             "]" => Key::KnobUp,
             "[" => Key::KnobDown,
             "a" => Key::Auto,
+            "g" => Key::Mapping,
+            "t" => Key::LooseShell,
+            "v" => Key::Handover,
+            "x" => Key::ColorTexture,
+            "=" => Key::ScaleUp,
+            "-" => Key::ScaleDown,
             "e" => Key::Exact,
             "l" => Key::Wireframe,
             "h" => Key::Hud,
