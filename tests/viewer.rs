@@ -2,7 +2,8 @@
 //! this test, it does not skip), lavapipe presenting through X11, validation on with
 //! synchronisation validation. A script orbits, toggles the wireframe, raises N, switches
 //! through every method of the table, resizes the window to 1×1 and back, minimises and
-//! restores, hides the HUD and takes a screenshot. Then:
+//! restores, switches the mapping, the shell and the scale there and back (each rebuilds the
+//! shell; the printed view carries the result), hides the HUD and takes a screenshot. Then:
 //! - the screenshot equals `render` of the view the viewer printed, bit for bit: both are
 //!   `FrameLoop::render_one` of the same renderer core, options and camera bits;
 //! - the X server's own root window (`xwd -root`) shows the screenshot's pixels where the
@@ -154,7 +155,7 @@ fn the_viewer_shows_the_frame_render_writes() {
         script += &format!("{} key m\n", 12 + 2 * k);
     }
     script +=
-        "30 resize 1 1\n34 resize 200 160\n40 minimise\n50 restore\n56 key h\n58 key o\n400 quit\n";
+        "30 resize 1 1\n34 resize 200 160\n40 minimise\n50 restore\n51 key g\n52 key g\n53 key t\n54 key t\n55 key =\n56 key -\n57 key h\n58 key o\n400 quit\n";
     let script_path = dir.join("script.txt");
     std::fs::write(&script_path, &script).unwrap();
     let shot = dir.join("shot.png");

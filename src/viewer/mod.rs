@@ -90,19 +90,14 @@ impl Live {
             ..RenderOptions::for_device(&self.device)
         }
         .with_method(method);
-        self.renderer = ShellRenderer::for_scene(
-            &self.device,
-            &self.frames,
-            scene,
-            options,
-            self.keeps_empty,
-        )?
-        .ok_or_else(|| {
-            Error::input(format!(
+        self.renderer =
+            ShellRenderer::for_scene(&self.device, &self.frames, scene, options, self.keeps_empty)?
+                .ok_or_else(|| {
+                    Error::input(format!(
                 "view: scene {} has no displacement (nothing for the shell renderer to draw)",
                 scene.name
             ))
-        })?;
+                })?;
         self.renderer.set_switches(self.switches);
         Ok(())
     }
