@@ -1,5 +1,5 @@
 //! The viewer's overlay (HUD): per-pass GPU ms (median and p95 of the last 120 frames) and a
-//! graph of the GPU frame time over those frames, the
+//! graph of the GPU frame time over those frames, the CPU scopes (median), the
 //! CPU frame time and fps, the method, knob and switches, the device and driver. It is
 //! drawn on the CPU with the heat map's bitmap font and copied over the presented image
 //! inside the frame (GPU scope "hud", so its cost can be subtracted). A hand-written overlay
@@ -81,6 +81,25 @@ impl Hud {
             .collect()
     }
 
+    /// Median CPU ms per scope (the frame's first level) over the window.
+    pub fn cpu_stats(&self) -> Vec<(String, f64)> {
+        let Some(last) = self.reports.back() else {
+            return Vec::new();
+        };
+        last.cpu
+            .iter()
+            .filter(|s| s.depth == 1)
+            .map(|s| {
+                let mut v: Vec<f64> = self
+                    .reports
+                    .iter()
+                    .filter_map(|r| r.cpu.iter().find(|t| t.name == s.name).map(|t| t.ms))
+                    .collect();
+                (s.name.trim_start_matches("frame/").to_string(), median_p95(&mut v).0)
+            })
+            .collect()
+    }
+
     /// The text lines of the overlay.
     pub fn lines(&self, status: &[String]) -> Vec<String> {
         let mut out: Vec<String> = status.to_vec();
@@ -91,6 +110,14 @@ impl Hud {
         }
         for (pass, med, p95) in self.pass_stats() {
             out.push(format!("gpu {pass} {med:.2} ms  p95 {p95:.2}"));
+        }
+        let cpu: Vec<String> = self
+            .cpu_stats()
+            .into_iter()
+            .map(|(scope, med)| format!("{scope} {med:.2}"))
+            .collect();
+        if !cpu.is_empty() {
+            out.push(format!("cpu ms  {}", cpu.join("  ")));
         }
         out
     }
