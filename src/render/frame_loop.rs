@@ -47,6 +47,25 @@ impl RenderOutput {
     }
 }
 
+/// Begins a frame of `ring` and records `renderer`'s frame into `target`, leaving the
+/// "record" CPU scope open for what the caller adds (a read-back, a present).
+fn begin_recorded<'a>(
+    ring: &'a mut FrameRing,
+    target: &OffscreenTarget,
+    renderer: &mut dyn Renderer,
+    view: &FrameView,
+) -> Result<(crate::gpu::frames::Frame<'a>, Option<RetiredFrame>)> {
+    let (mut frame, retired) = ring.begin()?;
+    frame.set_uniforms(&view.uniforms())?;
+    frame.cpu().begin("prepare");
+    let prepared = renderer.prepare(&mut frame, view);
+    frame.cpu().end();
+    prepared?;
+    frame.cpu().begin("record");
+    renderer.record(&mut frame, target, view);
+    Ok((frame, retired))
+}
+
 impl FrameLoop {
     pub fn new(device: &Arc<Device>, width: u32, height: u32) -> Result<Self> {
         Self::with_frames_in_flight(device, width, height, DEFAULT_FRAMES_IN_FLIGHT)
@@ -81,14 +100,7 @@ impl FrameLoop {
         readback: bool,
     ) -> Result<Option<RetiredFrame>> {
         crate::gpu::capture::before_frame();
-        let (mut frame, retired) = self.ring.begin()?;
-        frame.set_uniforms(&view.uniforms())?;
-        frame.cpu().begin("prepare");
-        let prepared = renderer.prepare(&mut frame, view);
-        frame.cpu().end();
-        prepared?;
-        frame.cpu().begin("record");
-        renderer.record(&mut frame, &self.target, view);
+        let (mut frame, retired) = begin_recorded(&mut self.ring, &self.target, renderer, view)?;
         if readback {
             frame.read_back(&self.target, view.camera.near, view.camera.far)?;
         }
@@ -111,14 +123,7 @@ impl FrameLoop {
         overlay: Option<&Overlay>,
     ) -> Result<(Option<RetiredFrame>, bool)> {
         crate::gpu::capture::before_frame();
-        let (mut frame, retired) = self.ring.begin()?;
-        frame.set_uniforms(&view.uniforms())?;
-        frame.cpu().begin("prepare");
-        let prepared = renderer.prepare(&mut frame, view);
-        frame.cpu().end();
-        prepared?;
-        frame.cpu().begin("record");
-        renderer.record(&mut frame, &self.target, view);
+        let (mut frame, retired) = begin_recorded(&mut self.ring, &self.target, renderer, view)?;
         let acquired = if swapchain.ready() && !swapchain.stale {
             swapchain.acquire()?
         } else {

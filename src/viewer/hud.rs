@@ -95,7 +95,10 @@ impl Hud {
                     .iter()
                     .filter_map(|r| r.cpu.iter().find(|t| t.name == s.name).map(|t| t.ms))
                     .collect();
-                (s.name.trim_start_matches("frame/").to_string(), median_p95(&mut v).0)
+                (
+                    s.name.trim_start_matches("frame/").to_string(),
+                    median_p95(&mut v).0,
+                )
             })
             .collect()
     }

@@ -71,6 +71,13 @@ struct Live {
     frames: FrameLoop,
     device: Arc<Device>,
     window: Arc<Window>,
+    knobs: Knobs,
+}
+
+/// What the viewer's keys set on the renderer besides the method.
+#[derive(Clone, Copy)]
+struct Knobs {
+    /// The shell keeps its empty tetrahedra (prism needs them).
     keeps_empty: bool,
     wireframe: bool,
     handover: bool,
@@ -79,26 +86,9 @@ struct Live {
 }
 
 impl Live {
-    /// The renderer for `scene` and `method` with this viewer's switches and knobs.
+    /// The renderer for `scene` and `method` with this viewer's knobs.
     fn rebuild(&mut self, scene: &Scene, method: MethodId) -> Result<()> {
-        let options = RenderOptions {
-            upload: crate::render::UploadMode::Staged,
-            reuse: true,
-            wireframe: self.wireframe,
-            handover: self.handover,
-            settings: self.settings,
-            ..RenderOptions::for_device(&self.device)
-        }
-        .with_method(method);
-        self.renderer =
-            ShellRenderer::for_scene(&self.device, &self.frames, scene, options, self.keeps_empty)?
-                .ok_or_else(|| {
-                    Error::input(format!(
-                "view: scene {} has no displacement (nothing for the shell renderer to draw)",
-                scene.name
-            ))
-                })?;
-        self.renderer.set_switches(self.switches);
+        self.renderer = build_renderer(&self.device, &self.frames, scene, method, &self.knobs)?;
         Ok(())
     }
 }
@@ -309,15 +299,14 @@ impl App {
             )?;
         }
         let frames = FrameLoop::new(&device, w, h)?;
-        let keeps_empty = self.method.info().keeps_empty;
-        let renderer = build_renderer(
-            &device,
-            &frames,
-            &self.config.scene,
-            self.method,
-            keeps_empty,
-            false,
-        )?;
+        let knobs = Knobs {
+            keeps_empty: self.method.info().keeps_empty,
+            wireframe: false,
+            handover: true,
+            settings: Default::default(),
+            switches: self.config.device.switches,
+        };
+        let renderer = build_renderer(&device, &frames, &self.config.scene, self.method, &knobs)?;
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,
@@ -343,11 +332,7 @@ impl App {
             frames,
             renderer,
             swapchain,
-            keeps_empty,
-            wireframe: false,
-            handover: true,
-            settings: Default::default(),
-            switches: self.config.device.switches,
+            knobs,
         });
         Ok(())
     }
@@ -365,10 +350,10 @@ impl App {
             ),
             format!("{} {}", live.device.info.name, live.device.info.driver_info),
         ];
-        if live.wireframe {
+        if live.knobs.wireframe {
             s.push("wireframe".into());
         }
-        let names = live.switches.names();
+        let names = live.knobs.switches.names();
         if !names.is_empty() {
             s.push(format!("switches {}", names.join(" ")));
         }
@@ -423,14 +408,17 @@ impl App {
                     crate::render::method::KnobKind::PxPerEdge => {
                         let live = self.live.as_mut().expect("keys arrive after the window");
                         let f = if up { 1.0 / 2f32.sqrt() } else { 2f32.sqrt() };
-                        live.settings.px_per_edge =
-                            (live.settings.px_per_edge * f).clamp(0.5, 256.0);
-                        live.renderer.set_baseline_settings(live.settings);
-                        self.note = Some(format!("tess {:.2} px/edge", live.settings.px_per_edge));
+                        live.knobs.settings.px_per_edge =
+                            (live.knobs.settings.px_per_edge * f).clamp(0.5, 256.0);
+                        live.renderer.set_baseline_settings(live.knobs.settings);
+                        self.note = Some(format!(
+                            "tess {:.2} px/edge",
+                            live.knobs.settings.px_per_edge
+                        ));
                     }
                     crate::render::method::KnobKind::PomSteps => {
                         let live = self.live.as_mut().expect("keys arrive after the window");
-                        let s = &mut live.settings;
+                        let s = &mut live.knobs.settings;
                         if up {
                             s.pom_min = (s.pom_min * 2)
                                 .min(crate::render::method::static_geometry::POM_MAX_STEPS);
@@ -440,10 +428,10 @@ impl App {
                             s.pom_min = (s.pom_min / 2).max(1);
                             s.pom_max = (s.pom_max / 2).max(s.pom_min);
                         }
-                        live.renderer.set_baseline_settings(live.settings);
+                        live.renderer.set_baseline_settings(live.knobs.settings);
                         self.note = Some(format!(
                             "pom steps {}..{}",
-                            live.settings.pom_min, live.settings.pom_max
+                            live.knobs.settings.pom_min, live.knobs.settings.pom_max
                         ));
                     }
                     _ => {
@@ -501,15 +489,15 @@ impl App {
             }
             Key::Handover => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
-                live.handover = !live.handover;
-                let on = live.handover;
+                live.knobs.handover = !live.knobs.handover;
+                let on = live.knobs.handover;
                 self.edit_scene(move |_| format!("hand-over {}", if on { "on" } else { "off" }))?;
             }
             Key::Auto => self.view.samples = Samples::Auto,
             Key::Exact => self.view.samples = Samples::Exact,
             Key::Wireframe => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
-                live.wireframe = !live.wireframe;
+                live.knobs.wireframe = !live.knobs.wireframe;
                 live.rebuild(&self.config.scene, self.method)?;
             }
             Key::Hud => self.hud.on = !self.hud.on,
@@ -540,13 +528,13 @@ impl App {
             }
             Key::NoConservativeDepth | Key::EarlyFragmentTests | Key::NoTerminate => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
-                let mut sw = live.switches;
+                let mut sw = live.knobs.switches;
                 match k {
                     Key::NoConservativeDepth => sw.no_conservative_depth ^= true,
                     Key::EarlyFragmentTests => sw.early_fragment_tests ^= true,
                     _ => sw.no_terminate ^= true,
                 }
-                live.switches = sw;
+                live.knobs.switches = sw;
                 live.renderer.set_switches(sw);
             }
             Key::PrintView => self.print_view(),
@@ -573,8 +561,8 @@ impl App {
     fn switch_method(&mut self, m: MethodId) -> Result<()> {
         let live = self.live.as_mut().expect("keys arrive after the window");
         let t0 = Instant::now();
-        if m.info().keeps_empty != live.keeps_empty {
-            live.keeps_empty = m.info().keeps_empty;
+        if m.info().keeps_empty != live.knobs.keeps_empty {
+            live.knobs.keeps_empty = m.info().keeps_empty;
             live.rebuild(&self.config.scene, m)?;
             self.note = Some(format!(
                 "rebuilt the shell for {} in {:.0} ms",
@@ -708,7 +696,7 @@ impl App {
             None => format!("preset {}", self.config.scene.name),
         };
         let wireframe = match &self.live {
-            Some(l) if l.wireframe => " --wireframe",
+            Some(l) if l.knobs.wireframe => " --wireframe",
             _ => "",
         };
         println!(
@@ -838,28 +826,33 @@ impl App {
     }
 }
 
-/// The shell renderer for `method`, with render's defaults (staged upload, reuse on).
+/// The shell renderer for `method`, with render's defaults (staged upload, reuse on) and
+/// the viewer's knobs.
 fn build_renderer(
     device: &Arc<Device>,
     frames: &FrameLoop,
     scene: &Scene,
     method: MethodId,
-    keeps_empty: bool,
-    wireframe: bool,
+    knobs: &Knobs,
 ) -> Result<ShellRenderer> {
     let options = RenderOptions {
         upload: crate::render::UploadMode::Staged,
         reuse: true,
-        wireframe,
+        wireframe: knobs.wireframe,
+        handover: knobs.handover,
+        settings: knobs.settings,
         ..RenderOptions::for_device(device)
     }
     .with_method(method);
-    ShellRenderer::for_scene(device, frames, scene, options, keeps_empty)?.ok_or_else(|| {
-        Error::input(format!(
-            "view: scene {} has no displacement (nothing for the shell renderer to draw)",
-            scene.name
-        ))
-    })
+    let mut r = ShellRenderer::for_scene(device, frames, scene, options, knobs.keeps_empty)?
+        .ok_or_else(|| {
+            Error::input(format!(
+                "view: scene {} has no displacement (nothing for the shell renderer to draw)",
+                scene.name
+            ))
+        })?;
+    r.set_switches(knobs.switches);
+    Ok(r)
 }
 
 impl ApplicationHandler for App {
