@@ -8,23 +8,16 @@
 //! a capture of another method fails the count check against tetra's report. A machine
 //! without RenderDoc fails these tests with the package to install; they never skip.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use serde_json::Value;
 
 const SIZE: u32 = 64;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_tetradisp")
-}
+mod common;
 
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{bin, fresh_dir};
 
 /// `renderdoccmd capture` of `tetradisp --validate render --capture 3:f.rdc …` in `dir`;
 /// returns the frame report `render` wrote.

@@ -12,23 +12,16 @@
 //!   capture against the preset's unorbited view is the negative control;
 //! - nothing was drawn while minimised.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const W: u32 = 200;
 const H: u32 = 160;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_tetradisp")
-}
+mod common;
 
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{bin, fresh_dir};
 
 /// An Xvfb of its own, killed on drop.
 struct Xvfb {

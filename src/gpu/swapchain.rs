@@ -11,6 +11,15 @@ use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 use crate::gpu::memory::image_barrier;
 use crate::gpu::{Device, GpuError};
 
+/// The one colour level and layer of a swapchain or offscreen image.
+const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+    aspect_mask: vk::ImageAspectFlags::COLOR,
+    base_mip_level: 0,
+    level_count: 1,
+    base_array_layer: 0,
+    layer_count: 1,
+};
+
 /// How the presentation engine queues images (`view --present`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PresentMode {
@@ -271,13 +280,7 @@ impl Swapchain {
         index: u32,
     ) {
         let d = &self.device;
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
+        let range = COLOR_RANGE;
         let dst = self.images[index as usize];
         image_barrier(
             d,
@@ -390,13 +393,7 @@ impl Swapchain {
                 height: h,
                 depth: 1,
             })];
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
+        let range = COLOR_RANGE;
         // The blit and the copy both write the image: order them.
         image_barrier(
             &self.device,
@@ -429,13 +426,7 @@ impl Swapchain {
 
     /// Records the transition of image `index` to PRESENT_SRC_KHR.
     pub fn record_to_present(&self, cmd: vk::CommandBuffer, index: u32) {
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
+        let range = COLOR_RANGE;
         image_barrier(
             &self.device,
             cmd,

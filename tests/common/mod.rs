@@ -308,3 +308,16 @@ pub fn save_depth_failure(
         failure_note(&dir, written)
     )
 }
+
+/// The tetradisp binary cargo built for this test run.
+pub fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_tetradisp")
+}
+
+/// An empty folder of this name under cargo's target/tmp.
+pub fn fresh_dir(name: &str) -> std::path::PathBuf {
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
