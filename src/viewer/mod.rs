@@ -8,34 +8,37 @@
 //! reproduces it, and `o` writes a screenshot (PNG, PFM, frame report) as `render` would.
 
 pub mod camera;
+mod events;
 pub mod hud;
+mod keys;
+mod live;
+mod reload;
 pub mod script;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
-use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
-use winit::keyboard::{Key as WKey, NamedKey};
 use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
-use winit::window::{Window, WindowId};
+use winit::window::Window;
 
 use crate::cli::output::{self, Kind, Outputs};
 use crate::gpu::swapchain::{PresentMode, Swapchain};
 use crate::gpu::{Device, DeviceOptions};
 use crate::image_io;
 use crate::render::frame_loop::FrameLoop;
-use crate::render::method::{MethodId, METHODS};
-use crate::render::{FrameView, RenderOptions, ShellRenderer};
-use crate::scene::{Samples, Scene};
+use crate::render::method::MethodId;
+use crate::render::FrameView;
+use crate::scene::Scene;
 use crate::{Error, Result};
 
 use camera::OrbitCamera;
 use hud::Hud;
-use script::{Event, Key, Script};
+use live::{build_renderer, Knobs, Live};
+use reload::watched_files;
+use script::Script;
 
 /// Loads the scene again (the same file and command-line overrides): live reload.
 pub type Reload = Box<dyn Fn() -> Result<Scene>>;
@@ -61,36 +64,6 @@ pub struct ViewConfig {
     pub play: Option<crate::scene::camera_path::CameraPath>,
     /// `--capture`: armed on the device once the window made it.
     pub capture: Option<crate::gpu::capture::CaptureRequest>,
-}
-
-/// The live state once the window exists.
-/// Fields drop in order: the swapchain (and its surface) before the window it was made for.
-struct Live {
-    swapchain: Swapchain,
-    renderer: ShellRenderer,
-    frames: FrameLoop,
-    device: Arc<Device>,
-    window: Arc<Window>,
-    knobs: Knobs,
-}
-
-/// What the viewer's keys set on the renderer besides the method.
-#[derive(Clone, Copy)]
-struct Knobs {
-    /// The shell keeps its empty tetrahedra (prism needs them).
-    keeps_empty: bool,
-    wireframe: bool,
-    handover: bool,
-    settings: crate::render::method::BaselineSettings,
-    switches: crate::gpu::switches::DriverSwitches,
-}
-
-impl Live {
-    /// The renderer for `scene` and `method` with this viewer's knobs.
-    fn rebuild(&mut self, scene: &Scene, method: MethodId) -> Result<()> {
-        self.renderer = build_renderer(&self.device, &self.frames, scene, method, &self.knobs)?;
-        Ok(())
-    }
 }
 
 struct App {
@@ -135,45 +108,6 @@ struct App {
 /// The clock of scripted runs and flights: ticks at a nominal 30 per second, so a script
 /// records and replays the same times on a machine of any speed.
 const TICKS_PER_SECOND: f64 = 30.0;
-
-/// The files a scene was read from: the scene file and the maps it names (not built-in
-/// assets), relative to its folder.
-fn watched_files(
-    scene: &Scene,
-    path: Option<&Path>,
-) -> Vec<(PathBuf, Option<std::time::SystemTime>)> {
-    let Some(path) = path else {
-        return Vec::new();
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let mut files = vec![path.to_path_buf()];
-    let maps = [
-        scene.desc.displacement.as_ref().and_then(|d| d.map.clone()),
-        scene.desc.texture.as_ref().map(|t| t.map.clone()),
-    ];
-    files.extend(
-        maps.into_iter()
-            .flatten()
-            .filter(|m| !m.starts_with('@'))
-            .map(|m| dir.join(m)),
-    );
-    files
-        .into_iter()
-        .map(|f| {
-            let t = std::fs::metadata(&f).and_then(|m| m.modified()).ok();
-            (f, t)
-        })
-        .collect()
-}
-
-/// The methods the viewer cycles through: every row the renderer core draws.
-fn methods() -> Vec<MethodId> {
-    METHODS
-        .iter()
-        .filter(|m| m.build.is_some())
-        .map(|m| m.id)
-        .collect()
-}
 
 pub fn run(config: ViewConfig) -> Result<()> {
     let event_loop = EventLoop::new().map_err(|e| {
@@ -364,312 +298,6 @@ impl App {
         s
     }
 
-    fn apply(&mut self, event_loop: &ActiveEventLoop, e: Event) -> Result<()> {
-        self.pending_input.get_or_insert_with(Instant::now);
-        match e {
-            Event::Key(k) => self.key(event_loop, k)?,
-            Event::Drag(dx, dy) => self.camera.orbit(dx, dy),
-            Event::Pan(dx, dy) => self.camera.pan(dx, dy),
-            Event::Wheel(s) => self.camera.zoom(s),
-            Event::Click(x, y) => self.probe(x, y)?,
-            Event::Resize(w, h) => {
-                if let Some(l) = &self.live {
-                    let _ = l.window.request_inner_size(PhysicalSize::new(w, h));
-                }
-            }
-            // Without a window manager (Xvfb) a window is never really iconified: the script
-            // stands in for the WM's notification as well as asking the window.
-            Event::Minimise => {
-                if let Some(l) = &self.live {
-                    l.window.set_minimized(true);
-                }
-                self.minimised = true;
-            }
-            Event::Restore => {
-                if let Some(l) = &self.live {
-                    l.window.set_minimized(false);
-                }
-                self.minimised = false;
-            }
-            Event::Quit => self.finish(event_loop)?,
-        }
-        Ok(())
-    }
-
-    fn key(&mut self, event_loop: &ActiveEventLoop, k: Key) -> Result<()> {
-        let all = methods();
-        let at = all.iter().position(|&m| m == self.method).unwrap_or(0);
-        match k {
-            Key::NextMethod => self.switch_method(all[(at + 1) % all.len()])?,
-            Key::PreviousMethod => self.switch_method(all[(at + all.len() - 1) % all.len()])?,
-            Key::KnobUp | Key::KnobDown => {
-                let up = k == Key::KnobUp;
-                match self.method.info().knob {
-                    crate::render::method::KnobKind::PxPerEdge => {
-                        let live = self.live.as_mut().expect("keys arrive after the window");
-                        let f = if up { 1.0 / 2f32.sqrt() } else { 2f32.sqrt() };
-                        live.knobs.settings.px_per_edge =
-                            (live.knobs.settings.px_per_edge * f).clamp(0.5, 256.0);
-                        live.renderer.set_baseline_settings(live.knobs.settings);
-                        self.note = Some(format!(
-                            "tess {:.2} px/edge",
-                            live.knobs.settings.px_per_edge
-                        ));
-                    }
-                    crate::render::method::KnobKind::PomSteps => {
-                        let live = self.live.as_mut().expect("keys arrive after the window");
-                        let s = &mut live.knobs.settings;
-                        if up {
-                            s.pom_min = (s.pom_min * 2)
-                                .min(crate::render::method::static_geometry::POM_MAX_STEPS);
-                            s.pom_max = (s.pom_max * 2)
-                                .min(crate::render::method::static_geometry::POM_MAX_STEPS);
-                        } else {
-                            s.pom_min = (s.pom_min / 2).max(1);
-                            s.pom_max = (s.pom_max / 2).max(s.pom_min);
-                        }
-                        live.renderer.set_baseline_settings(live.knobs.settings);
-                        self.note = Some(format!(
-                            "pom steps {}..{}",
-                            live.knobs.settings.pom_min, live.knobs.settings.pom_max
-                        ));
-                    }
-                    _ => {
-                        let n = match self.view.samples {
-                            Samples::Fixed(n) => n,
-                            _ => 4,
-                        };
-                        let n = if up { n + 1 } else { n.saturating_sub(1) };
-                        self.view.samples = Samples::Fixed(n.clamp(1, 1024));
-                    }
-                }
-            }
-            Key::Mapping => self.edit_scene(|s| {
-                s.desc.shell.mapping = match s.desc.shell.mapping {
-                    crate::shell::Mapping::Affine => crate::shell::Mapping::Smooth,
-                    crate::shell::Mapping::Smooth => crate::shell::Mapping::Affine,
-                };
-                format!("mapping {:?}", s.desc.shell.mapping)
-            })?,
-            Key::LooseShell => self.edit_scene(|s| {
-                s.desc.shell.loose = !s.desc.shell.loose;
-                format!(
-                    "{} shell",
-                    if s.desc.shell.loose { "loose" } else { "tight" }
-                )
-            })?,
-            Key::ScaleUp | Key::ScaleDown => {
-                let f = if k == Key::ScaleUp { 1.25 } else { 0.8 };
-                self.edit_scene(|s| match s.desc.displacement.as_mut() {
-                    Some(d) => {
-                        d.scale *= f;
-                        format!("displacement scale {}", d.scale)
-                    }
-                    None => "no displacement to scale".into(),
-                })?
-            }
-            Key::ColorTexture => {
-                let stash = self.texture_stash.take();
-                let taken = (
-                    self.config.scene.texture.take(),
-                    self.config.scene.desc.texture.take(),
-                );
-                match (stash, taken) {
-                    (Some((img, desc)), _) => {
-                        self.config.scene.texture = Some(img);
-                        self.config.scene.desc.texture = Some(desc);
-                    }
-                    (None, (Some(img), Some(desc))) => self.texture_stash = Some((img, desc)),
-                    (None, _) => {}
-                }
-                let on = self.config.scene.texture.is_some();
-                self.edit_scene(move |_| {
-                    format!("colour texture {}", if on { "on" } else { "off" })
-                })?;
-            }
-            Key::Handover => {
-                let live = self.live.as_mut().expect("keys arrive after the window");
-                live.knobs.handover = !live.knobs.handover;
-                let on = live.knobs.handover;
-                self.edit_scene(move |_| format!("hand-over {}", if on { "on" } else { "off" }))?;
-            }
-            Key::Auto => self.view.samples = Samples::Auto,
-            Key::Exact => self.view.samples = Samples::Exact,
-            Key::Wireframe => {
-                let live = self.live.as_mut().expect("keys arrive after the window");
-                live.knobs.wireframe = !live.knobs.wireframe;
-                live.rebuild(&self.config.scene, self.method)?;
-            }
-            Key::Hud => self.hud.on = !self.hud.on,
-            Key::Capture => match crate::gpu::capture::trigger_next_presented_frame() {
-                Ok(()) => self.note = Some("renderdoc: capturing the next frame".into()),
-                // Not fatal in a viewer: the HUD says how to get RenderDoc.
-                Err(e) => {
-                    eprintln!("view: {e}");
-                    self.note = Some("capture: start the viewer under renderdoccmd".into());
-                }
-            },
-            Key::Keyframe => {
-                let t = self.time();
-                let t = match self.recorded.keyframes.last() {
-                    Some(k) if t <= k.t => k.t + 1.0 / TICKS_PER_SECOND,
-                    _ => t,
-                };
-                self.recorded
-                    .keyframes
-                    .push(crate::scene::camera_path::Keyframe {
-                        t,
-                        camera: self.camera.camera(),
-                    });
-                self.note = Some(format!(
-                    "keyframe {} at {t:.2} s",
-                    self.recorded.keyframes.len()
-                ));
-            }
-            Key::NoConservativeDepth | Key::EarlyFragmentTests | Key::NoTerminate => {
-                let live = self.live.as_mut().expect("keys arrive after the window");
-                let mut sw = live.knobs.switches;
-                match k {
-                    Key::NoConservativeDepth => sw.no_conservative_depth ^= true,
-                    Key::EarlyFragmentTests => sw.early_fragment_tests ^= true,
-                    _ => sw.no_terminate ^= true,
-                }
-                live.knobs.switches = sw;
-                live.renderer.set_switches(sw);
-            }
-            Key::PrintView => self.print_view(),
-            Key::Screenshot => {
-                let path = self
-                    .config
-                    .screenshot
-                    .clone()
-                    .unwrap_or_else(|| PathBuf::from(format!("view-{}.png", self.screenshots)));
-                self.screenshots += 1;
-                self.screenshot(&path)?;
-            }
-            Key::Forward => self.camera.fly(1.0, 0.0),
-            Key::Back => self.camera.fly(-1.0, 0.0),
-            Key::Left => self.camera.fly(0.0, -1.0),
-            Key::Right => self.camera.fly(0.0, 1.0),
-            Key::Quit => self.finish(event_loop)?,
-        }
-        Ok(())
-    }
-
-    /// Switches the live renderer; a method that needs the empty tetrahedra kept (prism)
-    /// rebuilds it between frames, and the HUD says so.
-    fn switch_method(&mut self, m: MethodId) -> Result<()> {
-        let live = self.live.as_mut().expect("keys arrive after the window");
-        let t0 = Instant::now();
-        if m.info().keeps_empty != live.knobs.keeps_empty {
-            live.knobs.keeps_empty = m.info().keeps_empty;
-            live.rebuild(&self.config.scene, m)?;
-            self.note = Some(format!(
-                "rebuilt the shell for {} in {:.0} ms",
-                m.info().name,
-                t0.elapsed().as_secs_f64() * 1e3
-            ));
-        } else {
-            live.renderer.set_method(m)?;
-            self.note = Some(format!(
-                "switched to {} in {:.0} ms (pipelines build on first use)",
-                m.info().name,
-                t0.elapsed().as_secs_f64() * 1e3
-            ));
-        }
-        self.method = m;
-        Ok(())
-    }
-
-    /// Live reload: when the scene file or one of its maps changed, load it again and build
-    /// its renderer; an edit that does not load keeps the last good scene and says why.
-    fn reload_if_changed(&mut self) -> Result<()> {
-        let changed = self
-            .watched
-            .iter()
-            .any(|(f, t)| std::fs::metadata(f).and_then(|m| m.modified()).ok() != *t);
-        let (Some(reload), true) = (&self.config.reload, changed) else {
-            return Ok(());
-        };
-        let loaded = reload();
-        // Whatever the outcome, this edit has been seen.
-        let path = self.config.scene_path.clone();
-        match loaded {
-            Err(e) => {
-                for (f, t) in &mut self.watched {
-                    *t = std::fs::metadata(&*f).and_then(|m| m.modified()).ok();
-                }
-                eprintln!("view: reload failed, keeping the last good scene: {e}");
-                self.note = Some(format!("reload failed: {e}"));
-            }
-            Ok(scene) => {
-                let live = self.live.as_mut().expect("reloads run after the window");
-                let (w, h) = (scene.desc.render.width, scene.desc.render.height);
-                if (w, h) != (self.view.width, self.view.height) {
-                    live.frames = FrameLoop::new(&live.device, w, h)?;
-                }
-                live.rebuild(&scene, self.method)?;
-                let camera = self.camera.camera();
-                self.view = FrameView {
-                    camera,
-                    ..FrameView::from_scene(&scene)
-                };
-                self.watched = watched_files(&scene, path.as_deref());
-                eprintln!("view: reloaded {}", scene.name);
-                self.note = Some(format!("reloaded {}", scene.name));
-                self.config.scene = scene;
-            }
-        }
-        Ok(())
-    }
-
-    /// The pixel probe on frame pixel (x, y) of the current view: the fragments on its ray,
-    /// their samples, the hit and the exact root, printed, written as `probe-N.json` and
-    /// shown in the HUD's panel.
-    fn probe(&mut self, x: u32, y: u32) -> Result<()> {
-        let live = self.live.as_ref().expect("clicks arrive after the window");
-        let mut scene = self.config.scene.clone();
-        scene.desc.camera = self.camera.camera();
-        scene.desc.render.samples = self.view.samples;
-        let report = crate::diagnose::probe::probe(&live.device, &scene, x, y)?;
-        let json = PathBuf::from(format!("probe-{}.json", self.probes));
-        self.probes += 1;
-        let mut files = Outputs::default();
-        let text = serde_json::to_string_pretty(&report)
-            .map_err(|e| Error::Runtime(format!("probe report: {e}")))?;
-        std::fs::write(files.temp(&json), text).map_err(|e| Error::file(&json, e))?;
-        let written = files.commit()?;
-        let shown = report.to_string();
-        println!("{shown}");
-        eprintln!("view: probe ({x}, {y}): {}", output::wrote(&written));
-        self.panel = shown.lines().take(10).map(str::to_string).collect();
-        Ok(())
-    }
-
-    /// Changes the scene (`edit` returns what to tell the user) and rebuilds its shell and
-    /// renderer between frames; the camera, size and sampling rule stay.
-    fn edit_scene(&mut self, edit: impl FnOnce(&mut Scene) -> String) -> Result<()> {
-        let t0 = Instant::now();
-        let what = edit(&mut self.config.scene);
-        let live = self.live.as_mut().expect("keys arrive after the window");
-        live.rebuild(&self.config.scene, self.method)?;
-        let fresh = FrameView::from_scene(&self.config.scene);
-        self.view = FrameView {
-            camera: self.view.camera,
-            samples: self.view.samples,
-            max_step: self.view.max_step,
-            max_samples: self.view.max_samples,
-            width: self.view.width,
-            height: self.view.height,
-            ..fresh
-        };
-        self.note = Some(format!(
-            "{what}: rebuilt in {:.0} ms",
-            t0.elapsed().as_secs_f64() * 1e3
-        ));
-        Ok(())
-    }
-
     /// Seconds on the path clock: ticks for scripts and flights, the wall clock otherwise.
     fn time(&self) -> f64 {
         if self.config.script.is_some() || self.config.play.is_some() {
@@ -823,160 +451,5 @@ impl App {
             self.finish(event_loop)?;
         }
         Ok(())
-    }
-}
-
-/// The shell renderer for `method`, with render's defaults (staged upload, reuse on) and
-/// the viewer's knobs.
-fn build_renderer(
-    device: &Arc<Device>,
-    frames: &FrameLoop,
-    scene: &Scene,
-    method: MethodId,
-    knobs: &Knobs,
-) -> Result<ShellRenderer> {
-    let options = RenderOptions {
-        upload: crate::render::UploadMode::Staged,
-        reuse: true,
-        wireframe: knobs.wireframe,
-        handover: knobs.handover,
-        settings: knobs.settings,
-        ..RenderOptions::for_device(device)
-    }
-    .with_method(method);
-    let mut r = ShellRenderer::for_scene(device, frames, scene, options, knobs.keeps_empty)?
-        .ok_or_else(|| {
-            Error::input(format!(
-                "view: scene {} has no displacement (nothing for the shell renderer to draw)",
-                scene.name
-            ))
-        })?;
-    r.set_switches(knobs.switches);
-    Ok(r)
-}
-
-impl ApplicationHandler for App {
-    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        if self.live.is_none() {
-            if let Err(e) = self.start(event_loop) {
-                self.fail(event_loop, e);
-            }
-        }
-    }
-
-    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        if matches!(
-            event,
-            WindowEvent::KeyboardInput { .. }
-                | WindowEvent::MouseWheel { .. }
-                | WindowEvent::CursorMoved { .. }
-        ) {
-            self.pending_input.get_or_insert_with(Instant::now);
-        }
-        let r = match event {
-            WindowEvent::CloseRequested => self.finish(event_loop),
-            WindowEvent::Resized(size) => {
-                // Zero-sized is how a minimised window reports itself.
-                self.minimised = size.width == 0 || size.height == 0;
-                match self.live.as_mut() {
-                    Some(l) if !self.minimised => l
-                        .swapchain
-                        .recreate((size.width, size.height))
-                        .map_err(Error::from),
-                    _ => Ok(()),
-                }
-            }
-            WindowEvent::Occluded(hidden) => {
-                self.minimised = hidden;
-                Ok(())
-            }
-            WindowEvent::MouseInput { state, button, .. } => {
-                let down = state == ElementState::Pressed;
-                if button == MouseButton::Left {
-                    if down {
-                        self.pressed_at = self.cursor;
-                    } else if let (Some((x0, y0)), Some((x, y))) =
-                        (self.pressed_at.take(), self.cursor)
-                    {
-                        // A release where the press was (within 2 px) is a click: probe the
-                        // frame pixel under it (the window shows the frame scaled).
-                        if (x - x0).abs() <= 2.0 && (y - y0).abs() <= 2.0 {
-                            if let Some(l) = &self.live {
-                                let s = l.window.inner_size();
-                                let px =
-                                    (x / s.width.max(1) as f64 * self.view.width as f64) as u32;
-                                let py =
-                                    (y / s.height.max(1) as f64 * self.view.height as f64) as u32;
-                                let (px, py) =
-                                    (px.min(self.view.width - 1), py.min(self.view.height - 1));
-                                if let Err(e) = self.probe(px, py) {
-                                    self.fail(event_loop, e);
-                                }
-                            }
-                        }
-                    }
-                }
-                match button {
-                    MouseButton::Left => self.left = down,
-                    MouseButton::Right => self.right = down,
-                    _ => {}
-                }
-                Ok(())
-            }
-            WindowEvent::CursorMoved { position, .. } => {
-                if let Some((x, y)) = self.cursor.replace((position.x, position.y)) {
-                    let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
-                    if self.left {
-                        self.camera.orbit(dx, dy);
-                    } else if self.right {
-                        self.camera.pan(dx, dy);
-                    }
-                }
-                Ok(())
-            }
-            WindowEvent::MouseWheel { delta, .. } => {
-                let steps = match delta {
-                    MouseScrollDelta::LineDelta(_, y) => y,
-                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
-                };
-                self.camera.zoom(steps);
-                Ok(())
-            }
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
-                let name = match &event.logical_key {
-                    WKey::Named(NamedKey::ArrowUp) => Some("up".to_string()),
-                    WKey::Named(NamedKey::ArrowDown) => Some("down".to_string()),
-                    WKey::Named(NamedKey::ArrowLeft) => Some("left".to_string()),
-                    WKey::Named(NamedKey::ArrowRight) => Some("right".to_string()),
-                    WKey::Named(NamedKey::Escape) => Some("escape".to_string()),
-                    WKey::Character(c) => Some(c.to_string()),
-                    _ => None,
-                };
-                match name.as_deref().and_then(Key::parse) {
-                    Some(k) => self.key(event_loop, k),
-                    None => Ok(()),
-                }
-            }
-            _ => Ok(()),
-        };
-        if let Err(e) = r {
-            self.fail(event_loop, e);
-        }
-    }
-
-    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        if self.live.is_none() || self.error.is_some() || self.finished {
-            return;
-        }
-        if let Err(e) = self.draw(event_loop) {
-            self.fail(event_loop, e);
-        }
-    }
-
-    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
-        // The swapchain (and its surface) go before the window they were made for.
-        if let Some(live) = self.live.as_mut() {
-            let _ = live.device.wait_idle();
-        }
     }
 }
