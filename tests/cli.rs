@@ -835,3 +835,44 @@ fn pipes_and_devices_are_refused_at_once() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `perf frames` runs (its table and JSON row), also flying a camera path, which it names;
+/// a path file that is not one is refused with its name, before any device work.
+#[test]
+fn perf_frames_times_the_preset_view_and_a_flight() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-perf-frames-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/paths/crater.json");
+    for flight in [None, Some(path)] {
+        let json = dir.join("perf.json");
+        let mut cmd = tetradisp();
+        cmd.args(["--validate", "perf", "frames", "--presets", "crater"])
+            .args(["--size", "48x40", "--rounds", "1", "--frames", "2"])
+            .arg("--json")
+            .arg(&json);
+        if let Some(p) = flight {
+            cmd.args(["--camera-path", p]);
+        }
+        let out = cmd.output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+        assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
+        assert!(stdout.contains("| crater | tetra | 48×40 |"), "{stdout}");
+        let rows: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(rows.as_array().map(Vec::len), Some(1));
+        assert!(rows[0]["gpu_frame_ms"].as_f64().is_some_and(|ms| ms > 0.0));
+    }
+    let bad = dir.join("not-a-path.json");
+    std::fs::write(&bad, "{\"keyframes\": 3}").unwrap();
+    let stderr = refused(
+        tetradisp()
+            .args(["perf", "frames", "--presets", "crater", "--camera-path"])
+            .arg(&bad),
+    );
+    assert!(stderr.contains("not-a-path.json"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

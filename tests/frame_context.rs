@@ -292,3 +292,65 @@ fn a_leaked_object_is_reported_at_device_teardown() {
         "the layer did not report the leaked fence: {seen:?}"
     );
 }
+
+/// Passes every frame to a shell renderer and notes the camera each one was given.
+struct CameraSpy<'a> {
+    inner: &'a mut ShellRenderer,
+    eyes: Vec<[f32; 3]>,
+}
+
+impl tetradisp::render::Renderer for CameraSpy<'_> {
+    fn name(&self) -> &'static str {
+        "camera spy"
+    }
+    fn prepare(
+        &mut self,
+        frame: &mut tetradisp::gpu::frames::Frame,
+        view: &FrameView,
+    ) -> tetradisp::Result<()> {
+        self.eyes.push(view.camera.eye);
+        self.inner.prepare(frame, view)
+    }
+    fn record(
+        &mut self,
+        frame: &mut tetradisp::gpu::frames::Frame,
+        target: &tetradisp::gpu::target::OffscreenTarget,
+        view: &FrameView,
+    ) {
+        self.inner.record(frame, target, view)
+    }
+}
+
+/// A flight (`perf frames --camera-path`): `run_views` gives frame i the view
+/// `views[(i − warm-up) mod n]`, so the kept frames start at the flight's first camera and
+/// every renderer of a round flies the same cameras; it keeps exactly the last `frames`.
+#[test]
+fn a_flight_draws_its_views_in_order_from_the_first_kept_frame() {
+    let t = common::gpu();
+    {
+        let sc = crater(32);
+        let views = orbit(&FrameView::from_scene(&sc), 3);
+        let mut fl = FrameLoop::new(&t.device, 32, 32).unwrap();
+        let mut r = ShellRenderer::for_scene(
+            &t.device,
+            &fl,
+            &sc,
+            RenderOptions::for_device(&t.device),
+            false,
+        )
+        .unwrap()
+        .unwrap();
+        let mut spy = CameraSpy {
+            inner: &mut r,
+            eyes: Vec::new(),
+        };
+        let reports = fl.run_views(&mut spy, &views, 2, 5).unwrap();
+        assert_eq!(reports.len(), 5);
+        let expected: Vec<[f32; 3]> = (0..7)
+            .map(|i: usize| views[(i + 3 - 2) % 3].camera.eye)
+            .collect();
+        assert_eq!(spy.eyes, expected);
+        assert_ne!(views[0].camera.eye, views[1].camera.eye, "the orbit moves");
+    }
+    t.finish();
+}

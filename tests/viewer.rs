@@ -118,6 +118,51 @@ fn root_window_rgb(display: &str, w: u32, h: u32) -> Vec<[u8; 3]> {
     px
 }
 
+/// Runs `view ARGS --script SCRIPT --screenshot SHOT` (validation on) and captures the root
+/// window's `size` pixels once the screenshot exists. The script must leave the view alone
+/// after its `o` key and quit much later: the window then shows that frame until it exits.
+fn view_until_screenshot(
+    x: &Xvfb,
+    dir: &Path,
+    args: &[&str],
+    script: &Path,
+    shot: &Path,
+    (w, h): (u32, u32),
+) -> (Vec<[u8; 3]>, std::process::Output) {
+    let mut viewer = Command::new(bin())
+        .current_dir(dir)
+        .env("DISPLAY", &x.display)
+        .args(["--validate", "view"])
+        .args(args)
+        .arg("--script")
+        .arg(script)
+        .arg("--screenshot")
+        .arg(shot)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !shot.exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(240),
+            "no screenshot after 240 s"
+        );
+        if let Some(status) = viewer.try_wait().unwrap() {
+            let out = viewer.wait_with_output().unwrap();
+            panic!(
+                "the viewer exited ({status}) before its screenshot: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // A few frames later: the heat map shows the counts of the frame before it.
+    std::thread::sleep(Duration::from_millis(300));
+    let root = root_window_rgb(&x.display, w, h);
+    (root, viewer.wait_with_output().unwrap())
+}
+
 fn rgb(png: &Path) -> Vec<[u8; 3]> {
     image::open(png)
         .unwrap_or_else(|e| panic!("{}: {e}", png.display()))
@@ -152,39 +197,14 @@ fn the_viewer_shows_the_frame_render_writes() {
     let script_path = dir.join("script.txt");
     std::fs::write(&script_path, &script).unwrap();
     let shot = dir.join("shot.png");
-    let mut viewer = Command::new(bin())
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .args(["--validate", "view", "--preset", "crater"])
-        .args(["--size", &format!("{W}x{H}")])
-        .arg("--script")
-        .arg(&script_path)
-        .arg("--screenshot")
-        .arg(&shot)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The `o` key's screenshot exists from tick 58 on; the view does not change after it, so
-    // the window shows that frame until the quit at tick 400.
-    let t0 = Instant::now();
-    while !shot.exists() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(240),
-            "no screenshot after 240 s"
-        );
-        if let Some(status) = viewer.try_wait().unwrap() {
-            let out = viewer.wait_with_output().unwrap();
-            panic!(
-                "the viewer exited ({status}) before its screenshot: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(200));
-    let root = root_window_rgb(&x.display, W, H);
-    let out = viewer.wait_with_output().unwrap();
+    let (root, out) = view_until_screenshot(
+        &x,
+        &dir,
+        &["--preset", "crater", "--size", &format!("{W}x{H}")],
+        &script_path,
+        &shot,
+        (W, H),
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "view failed: {stderr}");
@@ -430,5 +450,112 @@ fn a_recorded_camera_path_replays_the_same_views() {
         bits(&depth_at(between, "between")),
         bits(&shot0),
         "the path did not move"
+    );
+}
+
+/// The HUD is drawn in the presented frame over the image, and nothing else changes: the
+/// root window equals the (HUD-less) screenshot outside the HUD's box at (8, 8), and inside it
+/// shows the HUD's background, its text and its frame-time graph. The box's size follows its
+/// text, so the check is: every differing pixel lies at x ≥ 8 and y ≥ 8.
+#[test]
+fn the_hud_is_drawn_over_the_frame() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-hud");
+    let script = dir.join("script.txt");
+    // 100 frames before the screenshot: the graph has that many frame times.
+    std::fs::write(&script, "100 key o\n400 quit\n").unwrap();
+    let (w, h) = (320, 240);
+    let shot = dir.join("shot.png");
+    let (root, out) = view_until_screenshot(
+        &x,
+        &dir,
+        &["--preset", "crater", "--size", &format!("{w}x{h}")],
+        &script,
+        &shot,
+        (w, h),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "view failed: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    let frame = rgb(&shot);
+    let (mut outside, mut ink, mut background, mut graph) = (0, 0, 0, 0);
+    for (i, (p, q)) in root.iter().zip(&frame).enumerate() {
+        let (px, py) = (i as u32 % w, i as u32 / w);
+        if px < 8 || py < 8 {
+            assert_eq!(p, q, "pixel ({px}, {py}) outside the HUD changed");
+            outside += 1;
+            continue;
+        }
+        // The HUD's colours (viewer/hud.rs, heatmap.rs's ink), bytes kept by the sRGB copy.
+        match *p {
+            [235, 235, 235] => ink += 1,
+            [20, 20, 20] => background += 1,
+            [90, 200, 120] => graph += 1,
+            _ => {}
+        }
+    }
+    assert!(outside >= 8 * (w + h) - 64, "{outside} pixels outside");
+    // Text of ≥ 10 lines at ≥ 10 ink pixels a glyph; a graph of ≥ 60 bars of ≥ 1 px × 2 px.
+    assert!(ink > 1000, "{ink} text pixels");
+    assert!(background > 5000, "{background} background pixels");
+    assert!(graph >= 120, "{graph} graph pixels");
+    // Negative control: the screenshot itself has none of the HUD's background.
+    assert!(frame.iter().filter(|p| **p == [20, 20, 20]).count() < background / 10);
+}
+
+/// The heat map key shows, in the window, the counts `render --heatmap` writes for the same
+/// view: the root window equals the data rows of the screenshot's heat-map PNG, and that PNG
+/// equals `render --scene <printed view> --heatmap fragments`, bit for bit (the same counters
+/// of the same frame, coloured by the same function; the copy into the sRGB target and the 1:1
+/// blit keep the bytes). Negative control: the window does not show the shaded image.
+#[test]
+fn the_heat_map_key_shows_what_render_counts() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-heat");
+    let script = dir.join("script.txt");
+    std::fs::write(&script, "2 key h\n3 key f\n4 key o\n300 quit\n").unwrap();
+    let shot = dir.join("shot.png");
+    let (root, out) = view_until_screenshot(
+        &x,
+        &dir,
+        &["--preset", "crater", "--size", &format!("{W}x{H}")],
+        &script,
+        &shot,
+        (W, H),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "view failed: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    assert!(
+        stderr.contains("heat map fragments per pixel: built in"),
+        "{stderr}"
+    );
+    let heat = rgb(&dir.join("shot-fragments.png"));
+    let data = &heat[..(W * H) as usize];
+    let differing = root.iter().zip(data).filter(|(p, q)| p != q).count();
+    assert_eq!(differing, 0, "{differing} pixels differ from the heat map");
+    std::fs::write(dir.join("printed.toml"), printed_view(&stdout)).unwrap();
+    let r = Command::new(bin())
+        .current_dir(&dir)
+        .args(["--validate", "render", "--scene", "printed.toml"])
+        .args(["--heatmap", "fragments", "-o", "render.png"])
+        .output()
+        .unwrap();
+    assert!(
+        r.status.success(),
+        "render: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert_eq!(heat, rgb(&dir.join("render-fragments.png")));
+    // Both are black where nothing was drawn: compare where the surface is.
+    let shaded = rgb(&shot);
+    let covered: Vec<usize> = (0..data.len()).filter(|&i| data[i] != [0, 0, 0]).collect();
+    assert!(covered.len() > 5000, "{} covered pixels", covered.len());
+    let same = covered.iter().filter(|&&i| root[i] == shaded[i]).count();
+    assert!(
+        same < covered.len() / 100,
+        "the window shows the shaded image ({same} of {} covered px equal)",
+        covered.len()
     );
 }

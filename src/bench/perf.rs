@@ -127,7 +127,9 @@ fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> 
 
 /// Runs `rounds` × (`per_round` tetra frames, `per_round` plain-mesh frames, `per_round`
 /// ceiling-probe frames) after a warm-up of each, and returns medians of the per-pass
-/// figures.
+/// figures. With a `flight`, each renderer's `per_round` frames of a round fly it once, at
+/// equal steps of its time, instead of repeating the scene's view; the work counts
+/// (fragments per covered pixel) are then those of the flight's first camera.
 pub fn frames(
     device: &std::sync::Arc<Device>,
     scene: &Scene,
@@ -135,8 +137,18 @@ pub fn frames(
     keep_empty: bool,
     rounds: usize,
     per_round: usize,
+    flight: Option<&crate::scene::camera_path::CameraPath>,
 ) -> Result<FrameBreakdown> {
-    let view = FrameView::from_scene(scene);
+    let base = FrameView::from_scene(scene);
+    let views: Vec<FrameView> = match flight {
+        Some(path) => path
+            .sample(per_round)
+            .into_iter()
+            .map(|camera| FrameView { camera, ..base })
+            .collect(),
+        None => vec![base],
+    };
+    let view = views[0];
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
     let mut tetra = ShellRenderer::for_scene(device, &fl, scene, options, keep_empty)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
@@ -148,8 +160,8 @@ pub fn frames(
     } else {
         None
     };
-    fl.run(&mut tetra, &view, 0, 5)?;
-    fl.run(&mut mesh, &view, 0, 5)?;
+    fl.run_views(&mut tetra, &views, 0, 5)?;
+    fl.run_views(&mut mesh, &views, 0, 5)?;
     let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut t_wall, mut m_wall) = (0.0, 0.0);
     for _ in 0..rounds {
@@ -158,16 +170,16 @@ pub fn frames(
             (&mut mesh, &mut mr, &mut m_wall),
         ] {
             let t0 = Instant::now();
-            reports.extend(fl.run(r, &view, 0, per_round)?);
+            reports.extend(fl.run_views(r, &views, 0, per_round)?);
             *wall += t0.elapsed().as_secs_f64();
         }
         let Some(probe) = ceiling.take() else {
             continue;
         };
         let method = tetra.swap_method(probe)?;
-        cr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
+        cr.extend(fl.run_views(&mut tetra, &views, 1, per_round)?);
         tetra.set_plain_resolve(true);
-        pr.extend(fl.run(&mut tetra, &view, 1, per_round)?);
+        pr.extend(fl.run_views(&mut tetra, &views, 1, per_round)?);
         tetra.set_plain_resolve(false);
         ceiling = Some(tetra.swap_method(method)?);
     }

@@ -79,6 +79,11 @@ pub struct FramesArgs {
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_parser = crate::cli::values::mapping())]
     mapping: Option<crate::shell::Mapping>,
+    /// Fly this camera path (JSON keyframes, as `view --record-path` writes) instead of
+    /// holding the preset's view: each round's frames of each renderer at equal steps of
+    /// its time. One path for every preset of the run.
+    #[arg(long, conflicts_with = "view")]
+    camera_path: Option<PathBuf>,
     /// Also write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -180,6 +185,11 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
     }
     a.method.check_list(&methods)?;
+    let flight = a
+        .camera_path
+        .as_deref()
+        .map(crate::scene::camera_path::CameraPath::load)
+        .transpose()?;
     let device = cli.device()?;
     println!(
         "device: {} ({}), {}",
@@ -195,6 +205,15 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         "{}",
         crate::bench::environment::Environment::of(&device).markdown()
     );
+    if let (Some(p), Some(f)) = (&a.camera_path, &flight) {
+        println!(
+            "flight: {} ({} keyframes over {:.2} s), each renderer's {} frames a round at equal steps of it",
+            p.display(),
+            f.keyframes.len(),
+            f.duration(),
+            a.frames
+        );
+    }
     println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
     println!(
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
@@ -217,6 +236,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.method.keep_empty,
             a.rounds,
             a.frames,
+            flight.as_ref(),
         )?;
         println!(
             "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",

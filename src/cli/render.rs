@@ -261,7 +261,10 @@ impl Drawn {
 }
 
 /// `<output stem>-<kind>.png` beside the colour output.
-fn default_heatmap_path(output: &std::path::Path, kind: crate::heatmap::HeatmapKind) -> PathBuf {
+pub(crate) fn default_heatmap_path(
+    output: &std::path::Path,
+    kind: crate::heatmap::HeatmapKind,
+) -> PathBuf {
     let stem = output
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

@@ -253,7 +253,11 @@ pub struct Device {
     pub physical: vk::PhysicalDevice,
     pub info: DeviceInfo,
     pub raw: ash::Device,
+    /// Submits, presents and waits for idle go through [`Device::queue`]: Vulkan requires the
+    /// queue's host access to be externally synchronised, and the viewer builds renderers
+    /// (uploads, a warm-up frame) on a second thread.
     pub queue: vk::Queue,
+    queue_lock: Mutex<()>,
     pub queue_family: u32,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub debug_utils: Option<ash::ext::debug_utils::Device>,
@@ -457,6 +461,7 @@ impl Device {
             info,
             raw,
             queue,
+            queue_lock: Mutex::new(()),
             queue_family,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             debug_utils,
@@ -476,9 +481,18 @@ impl Device {
 
     /// Waits until the GPU is idle (teardown, single-shot renders).
     pub fn wait_idle(&self) -> Result<(), GpuError> {
-        // SAFETY: no other thread submits to this device while we wait.
+        let _queue = self.lock_queue();
+        // SAFETY: the queue lock is held, so no other thread submits while we wait.
         unsafe { self.raw.device_wait_idle() }?;
         Ok(())
+    }
+
+    /// Exclusive host access to the queue, held across a submit or a present.
+    pub fn lock_queue(&self) -> std::sync::MutexGuard<'_, ()> {
+        // A panic while holding it leaves nothing half-done on the queue's side.
+        self.queue_lock
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     /// The allocator, also when a panic poisoned its lock (its state stays consistent:

@@ -276,6 +276,10 @@ impl<K: Eq + Hash + Copy> PipelineCache<K> {
         self.pipelines.len()
     }
 
+    pub fn keys(&self) -> impl Iterator<Item = &K> {
+        self.pipelines.keys()
+    }
+
     pub fn is_empty(&self) -> bool {
         self.pipelines.is_empty()
     }

@@ -272,12 +272,15 @@ impl Swapchain {
     /// Records the blit of `color` (an sRGB image of `src` extent in COLOR_ATTACHMENT_OPTIMAL,
     /// left in TRANSFER_SRC_OPTIMAL) into image `index`, which is left in
     /// TRANSFER_DST_OPTIMAL for an overlay copy; [`Self::record_to_present`] finishes it.
+    /// `copied`: the colour was last written by a copy (a heat map over the frame,
+    /// `OffscreenTarget::record_color_upload`), not by the frame's passes.
     pub fn record_blit(
         &self,
         cmd: vk::CommandBuffer,
         color: vk::Image,
         src: vk::Extent2D,
         index: u32,
+        copied: bool,
     ) {
         let d = &self.device;
         let range = COLOR_RANGE;
@@ -287,11 +290,19 @@ impl Swapchain {
             cmd,
             color,
             range,
-            (
-                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
+            if copied {
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                )
+            } else {
+                (
+                    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                    vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                )
+            },
             (
                 vk::PipelineStageFlags2::BLIT,
                 vk::AccessFlags2::TRANSFER_READ,
@@ -454,8 +465,12 @@ impl Swapchain {
             .wait_semaphores(&waits)
             .swapchains(&swapchains)
             .image_indices(&indices);
-        // SAFETY: the image was acquired and its frame submitted with `waits` to signal.
-        match unsafe { self.swapchain_fn.queue_present(self.device.queue, &info) } {
+        let queue = self.device.lock_queue();
+        // SAFETY: the image was acquired and its frame submitted with `waits` to signal; the
+        // queue lock is held.
+        let presented = unsafe { self.swapchain_fn.queue_present(self.device.queue, &info) };
+        drop(queue);
+        match presented {
             Ok(suboptimal) => {
                 self.stale |= suboptimal;
                 Ok(())

@@ -29,7 +29,10 @@ impl OffscreenTarget {
             device,
             extent,
             COLOR_FORMAT,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            // TRANSFER_DST: the viewer copies a heat map over the frame before showing it.
+            vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST,
             1,
             "offscreen colour",
         )?;
@@ -48,6 +51,52 @@ impl OffscreenTarget {
             extent,
             clear_color: [0.0, 0.0, 0.0, 0.0],
         })
+    }
+
+    /// After the frame's passes: replaces the colour with `buffer`'s texels at `offset`
+    /// (RGBA8 sRGB, the target's extent, rows packed), leaving the image in
+    /// TRANSFER_DST_OPTIMAL after a COPY write (what a blit from it must wait for).
+    pub fn record_color_upload(&self, cmd: vk::CommandBuffer, buffer: vk::Buffer, offset: u64) {
+        image_barrier(
+            &self.device,
+            cmd,
+            self.color.raw(),
+            self.color.full_range(),
+            (
+                vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+            (
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            ),
+        );
+        let region = [vk::BufferImageCopy::default()
+            .buffer_offset(offset)
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            })];
+        // SAFETY: the image is in TRANSFER_DST_OPTIMAL (barrier above); the caller staged
+        // width·height·4 bytes at `offset` and keeps them until the frame retires.
+        unsafe {
+            self.device.raw.cmd_copy_buffer_to_image(
+                cmd,
+                buffer,
+                self.color.raw(),
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            )
+        };
     }
 
     /// Transitions both attachments (contents discarded) and begins dynamic rendering with

@@ -35,9 +35,11 @@ pub fn one_shot(
         device.raw.end_command_buffer(cmd)?;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        let queue = device.lock_queue();
         device
             .raw
             .queue_submit2(device.queue, &submit, fence.raw())?;
+        drop(queue);
         device.raw.wait_for_fences(&[fence.raw()], true, u64::MAX)?;
     }
     Ok(())

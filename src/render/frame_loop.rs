@@ -18,6 +18,14 @@ pub struct FrameLoop {
     pub target: OffscreenTarget,
 }
 
+/// What a renderer is sized for: the frames' extent and how many are in flight. A renderer
+/// built for one loop's shape draws in any loop of that shape.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameShape {
+    pub extent: vk::Extent2D,
+    pub frames_in_flight: usize,
+}
+
 /// Pixels copied over the presented image after the blit (the viewer's HUD): `width` ×
 /// `height` texels in the swapchain's byte order, at (x, y).
 pub struct Overlay {
@@ -91,6 +99,13 @@ impl FrameLoop {
         })
     }
 
+    pub fn shape(&self) -> FrameShape {
+        FrameShape {
+            extent: self.target.extent,
+            frames_in_flight: self.ring.frames_in_flight(),
+        }
+    }
+
     /// Records and submits one frame (with a read-back of its target when asked); returns
     /// what an earlier frame of the same context gave back, if one retired.
     pub fn frame(
@@ -112,15 +127,17 @@ impl FrameLoop {
 
     /// Records and submits one frame and shows it in `swapchain`: the frame `frame` draws,
     /// then the blit into the acquired image (GPU scope "present") and `overlay`'s copy
-    /// (scope "hud"), then the present. Where the swapchain is out of date or the window
-    /// minimised, the frame is drawn offscreen only and `shown` is false (the caller
-    /// re-creates the swapchain).
+    /// (scope "hud"), then the present. `instead`: texels (RGBA8 sRGB, the frame's size)
+    /// shown in place of the frame's colour, which is drawn all the same (the viewer's heat
+    /// map). Where the swapchain is out of date or the window minimised, the frame is drawn
+    /// offscreen only and `shown` is false (the caller re-creates the swapchain).
     pub fn present_frame(
         &mut self,
         renderer: &mut dyn Renderer,
         view: &FrameView,
         swapchain: &mut Swapchain,
         overlay: Option<&Overlay>,
+        instead: Option<&[u32]>,
     ) -> Result<(Option<RetiredFrame>, bool)> {
         crate::gpu::capture::before_frame();
         let (mut frame, retired) = begin_recorded(&mut self.ring, &self.target, renderer, view)?;
@@ -133,11 +150,21 @@ impl FrameLoop {
             Acquired::Image { index, semaphore } => {
                 frame.breadcrumb("present");
                 frame.gpu_begin("present");
+                let extent = self.target.extent;
+                let texels = extent.width as usize * extent.height as usize;
+                let instead = instead.filter(|t| t.len() == texels);
+                if let Some(t) = instead {
+                    let staged = frame.stage::<u32>(t.len())?;
+                    staged.data.copy_from_slice(t);
+                    let (buffer, offset) = (staged.region.buffer, staged.region.offset);
+                    self.target.record_color_upload(frame.cmd(), buffer, offset);
+                }
                 swapchain.record_blit(
                     frame.cmd(),
                     self.target.color.raw(),
-                    self.target.extent,
+                    extent,
                     index,
+                    instead.is_some(),
                 );
                 frame.gpu_end();
                 if let Some(o) = overlay {
@@ -174,6 +201,20 @@ impl FrameLoop {
         Ok((retired, shown))
     }
 
+    /// Draws one frame of `view` and waits for it, outside the capture hooks and timings
+    /// anyone keeps: what builds the pipelines a renderer compiles on first use (the
+    /// viewer's background builds). Returns the frame's report.
+    pub fn warm(&mut self, renderer: &mut dyn Renderer, view: &FrameView) -> Result<FrameReport> {
+        let (mut frame, _) = begin_recorded(&mut self.ring, &self.target, renderer, view)?;
+        frame.cpu().end();
+        frame.submit()?;
+        self.ring
+            .finish()?
+            .pop()
+            .map(|r| r.report)
+            .ok_or_else(|| Error::Runtime("the warm-up frame did not retire".into()))
+    }
+
     /// Renders `warmup + frames` frames through the ring and returns the reports of the
     /// last `frames`, in order.
     pub fn run(
@@ -183,9 +224,23 @@ impl FrameLoop {
         warmup: usize,
         frames: usize,
     ) -> Result<Vec<FrameReport>> {
+        self.run_views(renderer, std::slice::from_ref(view), warmup, frames)
+    }
+
+    /// As [`Self::run`], frame i drawing `views[i % len]` (a camera flight: `perf frames
+    /// --camera-path`), counted from the first kept frame.
+    pub fn run_views(
+        &mut self,
+        renderer: &mut dyn Renderer,
+        views: &[FrameView],
+        warmup: usize,
+        frames: usize,
+    ) -> Result<Vec<FrameReport>> {
+        assert!(!views.is_empty(), "run_views needs a view");
         let mut reports = Vec::with_capacity(frames);
         let first_kept = self.ring_next() + warmup as u64;
-        for _ in 0..warmup + frames {
+        for i in 0..warmup + frames {
+            let view = &views[(i + views.len() - warmup % views.len()) % views.len()];
             if let Some(r) = self.frame(renderer, view, false)? {
                 if r.report.frame >= first_kept {
                     reports.push(r.report);

@@ -28,7 +28,8 @@ impl ApplicationHandler for App {
                 | WindowEvent::MouseWheel { .. }
                 | WindowEvent::CursorMoved { .. }
         ) {
-            self.pending_input.get_or_insert_with(Instant::now);
+            self.pending_input
+                .get_or_insert_with(|| (Instant::now(), false));
         }
         let r = match event {
             WindowEvent::CloseRequested => self.finish(event_loop),

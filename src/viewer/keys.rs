@@ -16,7 +16,8 @@ use crate::Result;
 
 impl App {
     pub(super) fn apply(&mut self, event_loop: &ActiveEventLoop, e: Event) -> Result<()> {
-        self.pending_input.get_or_insert_with(Instant::now);
+        self.pending_input
+            .get_or_insert_with(|| (Instant::now(), false));
         match e {
             Event::Key(k) => self.key(event_loop, k)?,
             Event::Drag(dx, dy) => self.camera.orbit(dx, dy),
@@ -62,6 +63,7 @@ impl App {
                         live.knobs.settings.px_per_edge =
                             (live.knobs.settings.px_per_edge * f).clamp(0.5, 256.0);
                         live.renderer.set_baseline_settings(live.knobs.settings);
+                        live.shown.knobs.settings = live.knobs.settings;
                         self.note = Some(format!(
                             "tess {:.2} px/edge",
                             live.knobs.settings.px_per_edge
@@ -80,6 +82,7 @@ impl App {
                             s.pom_max = (s.pom_max / 2).max(s.pom_min);
                         }
                         live.renderer.set_baseline_settings(live.knobs.settings);
+                        live.shown.knobs.settings = live.knobs.settings;
                         self.note = Some(format!(
                             "pom steps {}..{}",
                             live.knobs.settings.pom_min, live.knobs.settings.pom_max
@@ -91,7 +94,7 @@ impl App {
                             _ => 4,
                         };
                         let n = if up { n + 1 } else { n.saturating_sub(1) };
-                        self.view.samples = Samples::Fixed(n.clamp(1, 1024));
+                        self.resample(Samples::Fixed(n.clamp(1, 1024)));
                     }
                 }
             }
@@ -144,12 +147,31 @@ impl App {
                 let on = live.knobs.handover;
                 self.edit_scene(move |_| format!("hand-over {}", if on { "on" } else { "off" }))?;
             }
-            Key::Auto => self.view.samples = Samples::Auto,
-            Key::Exact => self.view.samples = Samples::Exact,
+            Key::Auto => self.resample(Samples::Auto),
+            Key::Exact => self.resample(Samples::Exact),
             Key::Wireframe => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
                 live.knobs.wireframe = !live.knobs.wireframe;
-                live.rebuild(&self.config.scene, self.method)?;
+                let on = live.knobs.wireframe;
+                self.request(format!("wireframe {}", if on { "on" } else { "off" }));
+            }
+            Key::Heatmap => {
+                use crate::heatmap::HeatmapKind;
+                let live = self.live.as_mut().expect("keys arrive after the window");
+                live.knobs.heatmap = match live.knobs.heatmap {
+                    None => Some(HeatmapKind::Fragments),
+                    Some(HeatmapKind::Fragments) => Some(HeatmapKind::Samples),
+                    Some(HeatmapKind::Samples) => None,
+                };
+                if !super::live::counts_work(self.method) {
+                    self.note = Some(format!(
+                        "heat maps count the ray cast: {} has no counters",
+                        self.method.info().name
+                    ));
+                }
+                let what = live.knobs.heatmap.map_or("off", |k| k.title());
+                self.heat_pixels = None;
+                self.request(format!("heat map {what}"));
             }
             Key::Hud => self.hud.on = !self.hud.on,
             Key::Capture => match crate::gpu::capture::trigger_next_presented_frame() {
@@ -186,7 +208,15 @@ impl App {
                     _ => sw.no_terminate ^= true,
                 }
                 live.knobs.switches = sw;
-                live.renderer.set_switches(sw);
+                let names = sw.names();
+                self.request(format!(
+                    "switches {}",
+                    if names.is_empty() {
+                        "off".to_string()
+                    } else {
+                        names.join(" ")
+                    }
+                ));
             }
             Key::PrintView => self.print_view(),
             Key::Screenshot => {
@@ -207,38 +237,43 @@ impl App {
         Ok(())
     }
 
-    /// Switches the live renderer; a method that needs the empty tetrahedra kept (prism)
-    /// rebuilds it between frames, and the HUD says so.
+    /// Builds the renderer for what the keys asked for, in the background (live.rs).
+    pub(super) fn request(&mut self, what: String) {
+        let live = self.live.as_mut().expect("keys arrive after the window");
+        live.request(&self.config.scene, self.method, self.view, what);
+    }
+
+    /// A new sampling rule: drawn from the next frame on where the renderer has its
+    /// pipelines, else built in the background.
+    pub(super) fn resample(&mut self, samples: Samples) {
+        self.view.samples = samples;
+        let live = self.live.as_mut().expect("keys arrive after the window");
+        let drawn = FrameView {
+            samples,
+            ..live.shown.view
+        };
+        if live.pending.is_none() && live.renderer.has_pipelines_for(&drawn) {
+            live.shown.view = drawn;
+            self.note = Some(format!("samples {samples}"));
+        } else {
+            self.request(format!("samples {samples}"));
+        }
+    }
+
+    /// Switches the method: a renderer for it is built in the background (prism's shell
+    /// keeps the empty tetrahedra, and each method compiles its own pipelines).
     pub(super) fn switch_method(&mut self, m: MethodId) -> Result<()> {
         let live = self.live.as_mut().expect("keys arrive after the window");
-        let t0 = Instant::now();
-        if m.info().keeps_empty != live.knobs.keeps_empty {
-            live.knobs.keeps_empty = m.info().keeps_empty;
-            live.rebuild(&self.config.scene, m)?;
-            self.note = Some(format!(
-                "rebuilt the shell for {} in {:.0} ms",
-                m.info().name,
-                t0.elapsed().as_secs_f64() * 1e3
-            ));
-        } else {
-            live.renderer.set_method(m)?;
-            self.note = Some(format!(
-                "switched to {} in {:.0} ms (pipelines build on first use)",
-                m.info().name,
-                t0.elapsed().as_secs_f64() * 1e3
-            ));
-        }
+        live.knobs.keeps_empty = m.info().keeps_empty;
         self.method = m;
+        self.request(format!("method {}", m.info().name));
         Ok(())
     }
 
-    /// Changes the scene (`edit` returns what to tell the user) and rebuilds its shell and
-    /// renderer between frames; the camera, size and sampling rule stay.
+    /// Changes the scene (`edit` returns what to tell the user) and builds its shell and
+    /// renderer in the background; the camera, size and sampling rule stay.
     pub(super) fn edit_scene(&mut self, edit: impl FnOnce(&mut Scene) -> String) -> Result<()> {
-        let t0 = Instant::now();
         let what = edit(&mut self.config.scene);
-        let live = self.live.as_mut().expect("keys arrive after the window");
-        live.rebuild(&self.config.scene, self.method)?;
         let fresh = FrameView::from_scene(&self.config.scene);
         self.view = FrameView {
             camera: self.view.camera,
@@ -249,10 +284,7 @@ impl App {
             height: self.view.height,
             ..fresh
         };
-        self.note = Some(format!(
-            "{what}: rebuilt in {:.0} ms",
-            t0.elapsed().as_secs_f64() * 1e3
-        ));
+        self.request(what);
         Ok(())
     }
 }

@@ -6,9 +6,12 @@
 //! wireframe switch on keys (script.rs lists them); mouse drags orbit and pan, the wheel
 //! zooms, the arrow keys fly. `p` prints the view as a scene file, so `render --scene`
 //! reproduces it, and `o` writes a screenshot (PNG, PFM, frame report) as `render` would.
+//! A change that needs a new renderer is built on a worker thread (live.rs) while the
+//! window keeps drawing the last one; frame.rs is one turn of the loop.
 
 pub mod camera;
 mod events;
+mod frame;
 pub mod hud;
 mod keys;
 mod live;
@@ -36,7 +39,7 @@ use crate::{Error, Result};
 
 use camera::OrbitCamera;
 use hud::Hud;
-use live::{build_renderer, Knobs, Live};
+use live::{build_and_warm, Built, Knobs, Live};
 use reload::watched_files;
 use script::Script;
 
@@ -93,8 +96,11 @@ struct App {
     error: Option<Error>,
     /// When the oldest input not yet shown arrived, and the CPU ms from each input to the
     /// submit of the frame that shows it.
-    pending_input: Option<Instant>,
+    /// (Whether it waited for a background build: then the frame that shows it is the
+    /// first one after the build landed.)
+    pending_input: Option<(Instant, bool)>,
     input_to_submit_ms: Vec<f64>,
+    build_input_to_submit_ms: Vec<f64>,
     /// The scene file and its maps, with the modification times last loaded.
     watched: Vec<(PathBuf, Option<std::time::SystemTime>)>,
     recorded: crate::scene::camera_path::CameraPath,
@@ -103,6 +109,8 @@ struct App {
     finished: bool,
     /// The colour texture while `x` has it off.
     texture_stash: Option<(image::RgbaImage, crate::scene::file::TextureDesc)>,
+    /// The heat map of the last counted frame, as the window shows it (RGBA8, frame-sized).
+    heat_pixels: Option<Vec<u32>>,
 }
 
 /// The clock of scripted runs and flights: ticks at a nominal 30 per second, so a script
@@ -140,11 +148,13 @@ pub fn run(config: ViewConfig) -> Result<()> {
         error: None,
         pending_input: None,
         input_to_submit_ms: Vec::new(),
+        build_input_to_submit_ms: Vec::new(),
         watched: Vec::new(),
         recorded: Default::default(),
         started: Instant::now(),
         finished: false,
         texture_stash: None,
+        heat_pixels: None,
     };
     app.watched = watched_files(&app.config.scene, app.config.scene_path.as_deref());
     event_loop
@@ -170,15 +180,23 @@ pub fn run(config: ViewConfig) -> Result<()> {
         "view: GPU ms over the last 120 frames: {}",
         passes.join(", ")
     );
-    let mut lat = app.input_to_submit_ms.clone();
-    lat.sort_by(f64::total_cmp);
-    if !lat.is_empty() {
-        eprintln!(
-            "view: CPU ms from an input to the submit of the frame that shows it: median {:.3}, max {:.3} over {} inputs",
-            lat[lat.len() / 2],
-            lat[lat.len() - 1],
-            lat.len()
-        );
+    for (lat, which) in [
+        (&app.input_to_submit_ms, "an input"),
+        (
+            &app.build_input_to_submit_ms,
+            "an input that needed a build",
+        ),
+    ] {
+        let mut lat = lat.clone();
+        lat.sort_by(f64::total_cmp);
+        if !lat.is_empty() {
+            eprintln!(
+                "view: CPU ms from {which} to the submit of the frame that shows it: median {:.3}, max {:.3} over {} inputs",
+                lat[lat.len() / 2],
+                lat[lat.len() - 1],
+                lat.len()
+            );
+        }
     }
     Ok(())
 }
@@ -239,8 +257,16 @@ impl App {
             handover: true,
             settings: Default::default(),
             switches: self.config.device.switches,
+            heatmap: None,
         };
-        let renderer = build_renderer(&device, &frames, &self.config.scene, self.method, &knobs)?;
+        let built = Built {
+            method: self.method,
+            knobs,
+            view: self.view,
+            counts: None,
+        };
+        let (renderer, counts) =
+            build_and_warm(&device, frames.shape(), &self.config.scene, &built)?;
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,
@@ -265,6 +291,9 @@ impl App {
             device,
             frames,
             renderer,
+            shown: Built { counts, ..built },
+            pending: None,
+            again: None,
             swapchain,
             knobs,
         });
@@ -279,15 +308,43 @@ impl App {
             format!(
                 "{} {}  samples {}",
                 self.config.scene.name,
-                self.method.info().name,
-                self.view.samples
+                live.shown.method.info().name,
+                live.shown.view.samples
             ),
             format!("{} {}", live.device.info.name, live.device.info.driver_info),
         ];
-        if live.knobs.wireframe {
+        if let Some(c) = &live.shown.counts {
+            s.push(format!(
+                "fragments/px {:.2}  samples/px {:.2}  ({})",
+                c.fragments.mean_covered,
+                c.samples.mean_covered,
+                match c.at_frame {
+                    0 => "counted at the build".to_string(),
+                    n => format!("counted at frame {n}"),
+                }
+            ));
+        }
+        if let Some(kind) = live.shown.knobs.heatmap {
+            let max = live.shown.counts.map_or(0, |c| match kind {
+                crate::heatmap::HeatmapKind::Fragments => c.fragments.max,
+                crate::heatmap::HeatmapKind::Samples => c.samples.max,
+            });
+            s.push(format!(
+                "heat map: {} 0..{max} (timings include the counters)",
+                kind.title()
+            ));
+        }
+        if let Some(p) = &live.pending {
+            s.push(format!(
+                "building {} ({:.0} ms; drawing the last renderer)",
+                p.what,
+                p.started.elapsed().as_secs_f64() * 1e3
+            ));
+        }
+        if live.shown.knobs.wireframe {
             s.push("wireframe".into());
         }
-        let names = live.knobs.switches.names();
+        let names = live.shown.knobs.switches.names();
         if !names.is_empty() {
             s.push(format!("switches {}", names.join(" ")));
         }
@@ -338,11 +395,27 @@ impl App {
     /// renamed into place together.
     fn screenshot(&mut self, png: &Path) -> Result<()> {
         output::check(png, Kind::Png, "--screenshot")?;
+        self.settle()?;
         let view = self.current_view();
         let live = self.live.as_mut().expect("a screenshot needs the window");
         let out = live.frames.render_one(&mut live.renderer, &view)?;
         let mut files = Outputs::default();
         image_io::write_png(&files.temp(png), &out.color)?;
+        // With the heat map on, the counts of this very frame, as `render --heatmap` writes them.
+        if let (Some(kind), Some((fragments, samples))) = (
+            live.shown.knobs.heatmap,
+            live.renderer.instrument().and_then(|i| i.heatmap()),
+        ) {
+            let counts = match kind {
+                crate::heatmap::HeatmapKind::Fragments => &fragments,
+                crate::heatmap::HeatmapKind::Samples => &samples,
+            };
+            let path = crate::cli::render::default_heatmap_path(png, kind);
+            crate::image_io::write_png(
+                &files.temp(&path),
+                &crate::heatmap::render(counts, view.width, view.height, kind),
+            )?;
+        }
         let pfm = png.with_extension("pfm");
         image_io::write_pfm(&files.temp(&pfm), view.width, view.height, &out.depth)?;
         let json = png.with_extension("json");
@@ -354,11 +427,24 @@ impl App {
         Ok(())
     }
 
+    /// Lands every build asked for (the HUD's messages say what landed).
+    fn settle(&mut self) -> Result<()> {
+        let view = self.view;
+        if let Some(live) = self.live.as_mut() {
+            for m in live.settle(&self.config.scene, self.method, view)? {
+                eprintln!("view: {m}");
+                self.note = Some(m);
+            }
+        }
+        Ok(())
+    }
+
     fn finish(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
         if self.finished {
             return Ok(());
         }
         self.finished = true;
+        self.settle()?;
         if let Some(p) = self.config.record_path.clone() {
             let mut files = Outputs::default();
             std::fs::write(files.temp(&p), self.recorded.to_json())
@@ -375,81 +461,6 @@ impl App {
             self.print_view();
         }
         event_loop.exit();
-        Ok(())
-    }
-
-    fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
-        let due = match &mut self.config.script {
-            Some(s) => s.due(self.tick),
-            None => Vec::new(),
-        };
-        self.tick += 1;
-        for e in due {
-            self.apply(event_loop, e)?;
-        }
-        if self.finished {
-            return Ok(());
-        }
-        if self.tick.is_multiple_of(15) {
-            self.reload_if_changed()?;
-        }
-        if let Some(path) = &self.config.play {
-            let t = self.time();
-            self.camera = OrbitCamera::new(path.camera_at(t));
-            if t > path.duration() {
-                return self.finish(event_loop);
-            }
-        }
-        if self.minimised {
-            // Nothing drawn; a script still needs its clock, anything else waits for input.
-            if self.config.script.is_some() {
-                event_loop.set_control_flow(ControlFlow::WaitUntil(
-                    Instant::now() + std::time::Duration::from_millis(16),
-                ));
-            } else {
-                event_loop.set_control_flow(ControlFlow::Wait);
-            }
-            return Ok(());
-        }
-        event_loop.set_control_flow(ControlFlow::Poll);
-        let view = self.current_view();
-        let status = self.status();
-        let Some(live) = self.live.as_mut() else {
-            return Ok(());
-        };
-        if live.swapchain.stale || !live.swapchain.ready() {
-            let s = live.window.inner_size();
-            live.swapchain.recreate((s.width, s.height))?;
-            if !live.swapchain.ready() {
-                return Ok(()); // zero-sized: nothing to draw into
-            }
-        }
-        let bgra = live.swapchain.format == ash::vk::Format::B8G8R8A8_SRGB;
-        let overlay = self.hud.overlay(&status, bgra, live.swapchain.extent.width);
-        let (retired, _shown) = live.frames.present_frame(
-            &mut live.renderer,
-            &view,
-            &mut live.swapchain,
-            overlay.as_ref(),
-        )?;
-        if let Some(t) = self.pending_input.take() {
-            self.input_to_submit_ms
-                .push(t.elapsed().as_secs_f64() * 1e3);
-        }
-        if let Some(r) = retired {
-            self.hud.push(r.report);
-        }
-        let now = Instant::now();
-        if let Some(t) = self.last_frame.replace(now) {
-            self.hud.push_frame_time((now - t).as_secs_f64());
-        }
-        self.drawn += 1;
-        if self.minimised {
-            self.drawn_minimised += 1;
-        }
-        if self.config.frames.is_some_and(|n| self.drawn >= n) {
-            self.finish(event_loop)?;
-        }
         Ok(())
     }
 }

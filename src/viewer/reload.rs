@@ -64,15 +64,26 @@ impl App {
             Ok(scene) => {
                 let live = self.live.as_mut().expect("reloads run after the window");
                 let (w, h) = (scene.desc.render.width, scene.desc.render.height);
-                if (w, h) != (self.view.width, self.view.height) {
-                    live.frames = FrameLoop::new(&live.device, w, h)?;
-                }
-                live.rebuild(&scene, self.method)?;
                 let camera = self.camera.camera();
+                let resized = (w, h) != (self.view.width, self.view.height);
                 self.view = FrameView {
                     camera,
                     ..FrameView::from_scene(&scene)
                 };
+                if resized {
+                    // The last renderer cannot draw frames of the new size: built here.
+                    live.settle(&self.config.scene, self.method, self.view)?;
+                    live.frames = FrameLoop::new(&live.device, w, h)?;
+                    live.rebuild_now(&scene, self.method, self.view)?;
+                    self.heat_pixels = None;
+                } else {
+                    live.request(
+                        &scene,
+                        self.method,
+                        self.view,
+                        format!("reload {}", scene.name),
+                    );
+                }
                 self.watched = watched_files(&scene, path.as_deref());
                 eprintln!("view: reloaded {}", scene.name);
                 self.note = Some(format!("reloaded {}", scene.name));

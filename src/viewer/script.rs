@@ -39,8 +39,10 @@ pub enum Key {
     /// `a`: adaptive sampling; `e`: exact intersection.
     Auto,
     Exact,
-    /// `l`: the wireframe overlay.
+    /// `l`: the wireframe overlay; `f`: the heat map (fragments, then samples per pixel,
+    /// then off) in place of the image.
     Wireframe,
+    Heatmap,
     /// `h`: the HUD on and off.
     Hud,
     /// `k`: add the current camera to the recorded path (`--record-path`).
@@ -80,6 +82,7 @@ impl Key {
             "-" => Key::ScaleDown,
             "e" => Key::Exact,
             "l" => Key::Wireframe,
+            "f" => Key::Heatmap,
             "h" => Key::Hud,
             "k" => Key::Keyframe,
             "c" => Key::Capture,

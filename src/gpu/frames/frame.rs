@@ -156,12 +156,14 @@ impl<'a> Frame<'a> {
             .command_buffer_infos(&cmds)
             .wait_semaphore_infos(&waits)
             .signal_semaphore_infos(&signals)];
-        // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire).
+        // SAFETY: `cmd` is fully recorded; the fence is unsignalled (reset at retire); the
+        // queue lock is held across the submit.
         unsafe {
             self.device.raw.end_command_buffer(cmd)?;
             if let Some(f) = ctx.in_flight.as_mut() {
                 f.submit_ns = crate::trace::now_ns();
             }
+            let _queue = self.device.lock_queue();
             self.device
                 .raw
                 .queue_submit2(self.device.queue, &submit, ctx.fence.raw())?;

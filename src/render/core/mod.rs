@@ -27,7 +27,7 @@ use crate::gpu::frames::Frame;
 use crate::gpu::target::OffscreenTarget;
 use crate::gpu::{Device, GpuError};
 use crate::pt::DecomposeCounts;
-use crate::render::frame_loop::FrameLoop;
+use crate::render::frame_loop::{FrameLoop, FrameShape};
 use crate::render::method::{
     BaselineSettings, BuildContext, DrawMethod, MethodId, PrepareContext, Prepared, UploadMode,
 };
@@ -105,13 +105,22 @@ impl ShellRenderer {
         first: &FrameView,
         options: RenderOptions,
     ) -> crate::Result<Self> {
-        Self::with_mesh(device, frames, shell, None, heights, color, first, options)
+        Self::with_mesh(
+            device,
+            frames.shape(),
+            shell,
+            None,
+            heights,
+            color,
+            first,
+            options,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
     fn with_mesh(
         device: &Arc<Device>,
-        frames: &FrameLoop,
+        frames: FrameShape,
         shell: Shell,
         mesh: Option<Mesh>,
         heights: &HeightMap,
@@ -152,7 +161,7 @@ impl ShellRenderer {
         check_exact(&resources, first, mapping != SampleMapping::Affine)?;
         let gbuffer = GBuffer::new(
             device,
-            frames.target.extent,
+            frames.extent,
             frame_layout,
             resources.texture_layout.raw(),
         )?;
@@ -173,7 +182,7 @@ impl ShellRenderer {
             bump: heights.data.iter().any(|&d| d != heights.data[0]),
             mapping,
             switches: DriverSwitches::default(),
-            frames_in_flight: frames.ring.frames_in_flight(),
+            frames_in_flight: frames.frames_in_flight,
             keeps_empty: shell.stats.empty_dropped == 0,
         };
         let method = build_method(device, &shell, &config, &options)?;
@@ -208,6 +217,20 @@ impl ShellRenderer {
         options: RenderOptions,
         keep_empty: bool,
     ) -> crate::Result<Option<Self>> {
+        let first = FrameView::from_scene(scene);
+        Self::for_scene_view(device, frames.shape(), scene, &first, options, keep_empty)
+    }
+
+    /// As [`Self::for_scene`], for frames of `frames`' shape, with the pipelines of `first`
+    /// built now: the viewer builds a renderer on another thread for the view it shows.
+    pub fn for_scene_view(
+        device: &Arc<Device>,
+        frames: FrameShape,
+        scene: &crate::scene::Scene,
+        first: &FrameView,
+        options: RenderOptions,
+        keep_empty: bool,
+    ) -> crate::Result<Option<Self>> {
         let Some(heights) = &scene.heights else {
             return Ok(None);
         };
@@ -217,11 +240,10 @@ impl ShellRenderer {
                 options.method
             )));
         }
-        let tol = FrameView::from_scene(scene).entry_tolerance;
         let keep_empty = keep_empty || options.method.info().keeps_empty;
         let shell = {
             let _span = crate::trace::span("build: shell");
-            Shell::for_scene(scene, (!keep_empty).then_some(tol))
+            Shell::for_scene(scene, (!keep_empty).then_some(first.entry_tolerance))
         };
         let Some(shell) = shell else {
             return Ok(None);
@@ -233,7 +255,7 @@ impl ShellRenderer {
             Some(scene.mesh.clone()),
             heights,
             scene.texture.as_ref(),
-            &FrameView::from_scene(scene),
+            first,
             options,
         )?))
     }
@@ -350,6 +372,13 @@ impl ShellRenderer {
     /// Whether the early-out (nearest hit per pixel) is on.
     pub fn early_out(&self) -> bool {
         self.config.early_out
+    }
+
+    /// Whether the pipelines `view` needs (with the current instrument and switches) are
+    /// built: a frame of it compiles nothing.
+    pub fn has_pipelines_for(&self, view: &FrameView) -> bool {
+        self.pipelines
+            .has_variant(&self.variant(view, self.config.switches))
     }
 
     /// G-buffer pipelines built so far (one per stage and specialisation used).

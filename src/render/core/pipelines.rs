@@ -182,6 +182,12 @@ impl RaycastPipelines {
         Ok(PipelineRef::of(p))
     }
 
+    /// Whether some stage was built for `variant` (a method's stages are built together on
+    /// its first frame, so one stands for all).
+    pub fn has_variant(&self, variant: &RaycastVariant) -> bool {
+        self.cache.keys().any(|(_, v)| v == variant)
+    }
+
     /// Pipelines built so far.
     pub fn len(&self) -> usize {
         self.cache.len()

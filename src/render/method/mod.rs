@@ -101,7 +101,7 @@ impl MethodBindings {
 }
 
 /// One way of drawing the shell into the core's G-buffer.
-pub trait DrawMethod {
+pub trait DrawMethod: Send {
     fn id(&self) -> MethodId;
     /// This frame's CPU work and transfers, recorded before the G-buffer pass, and the draws
     /// of that pass.
