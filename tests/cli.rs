@@ -861,10 +861,47 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
         assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
         assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
         assert!(stdout.contains("| crater | tetra | 48×40 |"), "{stdout}");
-        let rows: serde_json::Value =
+        let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let rows = &v["rows"];
         assert_eq!(rows.as_array().map(Vec::len), Some(1));
         assert!(rows[0]["gpu_frame_ms"].as_f64().is_some_and(|ms| ms > 0.0));
+        assert_eq!(
+            rows[0]["gpu_frame_ms_rounds"].as_array().map(Vec::len),
+            Some(1)
+        );
+        assert!(v["environment"]["device"]["name"].is_string());
+        // The work counts are the heat map's totals of the same view: what `render
+        // --heatmap` counts.
+        if flight.is_none() {
+            for (kind, field) in [
+                ("fragments", "fragments_total"),
+                ("samples", "samples_total"),
+            ] {
+                let out = tetradisp()
+                    .current_dir(&dir)
+                    .args([
+                        "--validate",
+                        "render",
+                        "--preset",
+                        "crater",
+                        "--size",
+                        "48x40",
+                    ])
+                    .args(["--heatmap", kind, "-o", "heat.png"])
+                    .output()
+                    .unwrap();
+                let stdout = String::from_utf8_lossy(&out.stdout).into_owned()
+                    + &String::from_utf8_lossy(&out.stderr);
+                let total: u64 = stdout
+                    .split("): total ")
+                    .nth(1)
+                    .and_then(|t| t.split_whitespace().next())
+                    .and_then(|t| t.parse().ok())
+                    .unwrap_or_else(|| panic!("no heat-map total: {stdout}"));
+                assert_eq!(rows[0]["work"][field].as_u64(), Some(total), "{kind}");
+            }
+        }
     }
     let bad = dir.join("not-a-path.json");
     std::fs::write(&bad, "{\"keyframes\": 3}").unwrap();
@@ -874,5 +911,72 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
             .arg(&bad),
     );
     assert!(stderr.contains("not-a-path.json"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `diff` on two real runs: N = 16 against N = 4 on crater is slower (the ray cast takes
+/// four times the samples; the interval over 6 rounds is a few per cent wide), a run against
+/// itself is no change, and the attribute that differs (samples) is named. A file that is
+/// not a perf-frames result is refused with its name.
+#[test]
+fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-diff-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for n in ["4", "16"] {
+        runs(
+            tetradisp()
+                .args(["--validate", "perf", "frames", "--presets", "crater"])
+                .args(["--size", "160x120", "--rounds", "6", "--frames", "3"])
+                .args(["--samples", n, "--json"])
+                .arg(dir.join(format!("n{n}.json"))),
+        );
+    }
+    let diff = |a: &str, b: &str| {
+        let out = tetradisp()
+            .arg("diff")
+            .arg(dir.join(a))
+            .arg(dir.join(b))
+            .args(["--json", "-"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v
+    };
+    let slower = diff("n4.json", "n16.json");
+    let c = &slower["compared"][0];
+    assert_eq!(c["verdict"], "slower", "{slower:#}");
+    assert_eq!(c["differs_in"][0][0], "samples", "{slower:#}");
+    let same = diff("n4.json", "n4.json");
+    assert_eq!(same["compared"][0]["verdict"], "no_change", "{same:#}");
+    assert_eq!(same["compared"][0]["ratio"], 1.0);
+    assert_eq!(
+        same["environment_differs"].as_array().map(Vec::len),
+        Some(0)
+    );
+    let table = tetradisp()
+        .arg("diff")
+        .arg(dir.join("n4.json"))
+        .arg(dir.join("n16.json"))
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        table.contains("| crater tetra 160×120 |") && table.contains("| slower |"),
+        "{table}"
+    );
+    std::fs::write(dir.join("other.json"), "[]").unwrap();
+    let stderr = refused(
+        tetradisp()
+            .arg("diff")
+            .arg(dir.join("other.json"))
+            .arg(dir.join("n4.json")),
+    );
+    assert!(stderr.contains("other.json"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

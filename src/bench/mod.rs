@@ -4,6 +4,7 @@
 
 pub mod distribution;
 pub mod environment;
+pub mod interval;
 pub mod knob;
 pub mod perf;
 pub mod plot;

@@ -119,7 +119,67 @@ pub struct FrameBreakdown {
     /// pixel covered), and the resolve over it: the resolve's cost beyond a plain pass.
     pub plain_pass_ms: f64,
     pub resolve_over_plain: f64,
+    /// Rounds, and the median GPU frame of each round (what `tetradisp diff` resamples).
+    pub rounds: usize,
+    pub gpu_frame_ms_rounds: Vec<f64>,
+    /// 95 % intervals (`bench::interval`): the frame's median over the rounds' medians,
+    /// and the ratios' over the rounds' paired ratios (each round's tetra frames over the
+    /// same round's mesh or ceiling frames, so drift between rounds cancels).
+    pub gpu_frame_ms_interval: (f64, f64),
+    pub ratio_to_mesh_interval: (f64, f64),
+    pub ratio_to_ceiling_interval: (f64, f64),
+    /// Warm-up frames run before timing, until steady ([`warm_up`]), for the method and the
+    /// plain mesh.
+    pub warmup_frames: usize,
+    pub mesh_warmup_frames: usize,
+    /// Timed frames of the method beyond Tukey's far fence (3 IQR), and whether that makes
+    /// the row noisy (more than 5 % of them).
+    pub outliers: usize,
+    pub noisy: bool,
+    /// Work counts from the ray cast's heat-map counters, on one untimed frame of the first
+    /// view (None for a method without them): fragment invocations and height samples per
+    /// covered pixel, and the height-map texels those samples read (4 per bilinear sample;
+    /// the hit's normal and the resolve are not counted).
+    pub work: Option<WorkCounts>,
 }
+
+/// Device-independent work of one frame (the heat-map counters' totals).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct WorkCounts {
+    pub covered_pixels: u64,
+    pub fragments_per_covered_pixel: f64,
+    pub samples_per_covered_pixel: f64,
+    pub texel_fetches_per_covered_pixel: f64,
+    pub fragments_total: u64,
+    pub samples_total: u64,
+}
+
+/// Texels a bilinear height sample reads.
+pub const TEXELS_PER_SAMPLE: f64 = 4.0;
+
+/// Warm-up until steady: frames in batches of [`WARM_BATCH`] until a batch's median GPU
+/// frame is within [`WARM_TOLERANCE`] of the previous batch's, at most [`WARM_MAX`] frames.
+/// Returns the frames run.
+pub fn warm_up(fl: &mut FrameLoop, r: &mut dyn Renderer, views: &[FrameView]) -> Result<usize> {
+    let mut last: Option<f64> = None;
+    let mut run = 0;
+    while run < WARM_MAX {
+        let reports = fl.run_views(r, views, 0, WARM_BATCH)?;
+        run += WARM_BATCH;
+        let m = medians(&reports, |r| r.gpu_ms("frame")).0;
+        if let Some(prev) = last {
+            if ((m - prev) / prev).abs() <= WARM_TOLERANCE {
+                break;
+            }
+        }
+        last = Some(m);
+    }
+    Ok(run)
+}
+
+pub const WARM_BATCH: usize = 5;
+pub const WARM_TOLERANCE: f64 = 0.05;
+pub const WARM_MAX: usize = 60;
 
 fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> (f64, f64) {
     median_p95(&reports.iter().filter_map(f).collect::<Vec<_>>())
@@ -160,30 +220,71 @@ pub fn frames(
     } else {
         None
     };
-    fl.run_views(&mut tetra, &views, 0, 5)?;
-    fl.run_views(&mut mesh, &views, 0, 5)?;
+    let warmup_frames = warm_up(&mut fl, &mut tetra, &views)?;
+    let mesh_warmup_frames = warm_up(&mut fl, &mut mesh, &views)?;
     let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut t_wall, mut m_wall) = (0.0, 0.0);
+    // Per round: the median frames of tetra, the mesh and the ceiling.
+    let (mut t_rounds, mut m_rounds, mut c_rounds) = (Vec::new(), Vec::new(), Vec::new());
+    let frame_median = |v: &[FrameReport]| medians(v, |r| r.gpu_ms("frame")).0;
     for _ in 0..rounds {
-        for (r, reports, wall) in [
-            (&mut tetra as &mut dyn Renderer, &mut tr, &mut t_wall),
-            (&mut mesh, &mut mr, &mut m_wall),
+        for (r, reports, wall, per) in [
+            (
+                &mut tetra as &mut dyn Renderer,
+                &mut tr,
+                &mut t_wall,
+                &mut t_rounds,
+            ),
+            (&mut mesh, &mut mr, &mut m_wall, &mut m_rounds),
         ] {
             let t0 = Instant::now();
-            reports.extend(fl.run_views(r, &views, 0, per_round)?);
+            let round = fl.run_views(r, &views, 0, per_round)?;
             *wall += t0.elapsed().as_secs_f64();
+            per.push(frame_median(&round));
+            reports.extend(round);
         }
         let Some(probe) = ceiling.take() else {
             continue;
         };
         let method = tetra.swap_method(probe)?;
-        cr.extend(fl.run_views(&mut tetra, &views, 1, per_round)?);
+        let round = fl.run_views(&mut tetra, &views, 1, per_round)?;
+        c_rounds.push(frame_median(&round));
+        cr.extend(round);
         tetra.set_plain_resolve(true);
         pr.extend(fl.run_views(&mut tetra, &views, 1, per_round)?);
         tetra.set_plain_resolve(false);
         ceiling = Some(tetra.swap_method(method)?);
     }
     let last = fl.render_one(&mut tetra, &view)?;
+    let work = if options
+        .method
+        .info()
+        .accepts(crate::render::method::Opt::Heatmap)
+    {
+        use crate::render::core::instrument::Instrument;
+        tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
+        fl.render_one(&mut tetra, &view)?;
+        let counts = tetra.instrument().and_then(|i| i.heatmap());
+        tetra.set_instrument(None, view.width, view.height)?;
+        counts.map(|(f, s)| {
+            let (f, s) = (crate::heatmap::stats(&f), crate::heatmap::stats(&s));
+            let covered = f.covered.max(1) as f64;
+            WorkCounts {
+                covered_pixels: f.covered,
+                fragments_per_covered_pixel: f.total as f64 / covered,
+                samples_per_covered_pixel: s.total as f64 / covered,
+                texel_fetches_per_covered_pixel: TEXELS_PER_SAMPLE * s.total as f64 / covered,
+                fragments_total: f.total,
+                samples_total: s.total,
+            }
+        })
+    } else {
+        None
+    };
+    let paired =
+        |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x / y).collect() };
+    let tetra_frames: Vec<f64> = tr.iter().filter_map(|r| r.gpu_ms("frame")).collect();
+    let outliers = crate::bench::interval::far_outliers(&tetra_frames);
     let covered = last.color.pixels().filter(|p| p[3] > 0).count();
     let fs = last
         .report
@@ -240,5 +341,19 @@ pub fn frames(
         ratio_to_ceiling: frame / ceiling_frame,
         plain_pass_ms: plain,
         resolve_over_plain: ceiling_resolve / plain,
+        rounds,
+        gpu_frame_ms_interval: crate::bench::interval::median_interval(&t_rounds),
+        ratio_to_mesh_interval: crate::bench::interval::median_interval(&paired(
+            &t_rounds, &m_rounds,
+        )),
+        ratio_to_ceiling_interval: crate::bench::interval::median_interval(&paired(
+            &t_rounds, &c_rounds,
+        )),
+        gpu_frame_ms_rounds: t_rounds,
+        warmup_frames,
+        mesh_warmup_frames,
+        outliers,
+        noisy: outliers as f64 > 0.05 * tetra_frames.len() as f64,
+        work,
     })
 }

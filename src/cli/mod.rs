@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod compare;
 pub mod devices;
+pub mod diff;
 pub mod output;
 pub mod perf;
 pub mod probe;
@@ -106,6 +107,9 @@ pub enum Command {
     /// Error metrics between two outputs: depth (PFM) and optionally colour (PNG).
     #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
+    /// Two timing results (`perf frames --json`) side by side: per shared configuration the
+    /// frame-time ratio B/A with its 95 % interval and a verdict (faster, slower, no change).
+    Diff(diff::DiffArgs),
     /// Thousands of frames with an orbiting camera under validation (synchronisation
     /// included): resident memory must stay flat and the layers silent.
     #[command(allow_negative_numbers = true)]
@@ -267,6 +271,7 @@ impl Command {
             Command::Perf { .. } => "perf",
             Command::Reference(_) => "reference",
             Command::Compare(_) => "compare",
+            Command::Diff(_) => "diff",
             Command::Soak(_) => "soak",
             Command::Stress(_) => "stress",
             Command::Probe(_) => "probe",
@@ -447,6 +452,7 @@ fn run_command(cli: &Cli) -> Result<()> {
         Command::Bench(args) => bench::run(cli, args),
         Command::Reference(args) => reference::run(cli, args),
         Command::Compare(args) => compare::run(args),
+        Command::Diff(args) => diff::run(args),
         Command::Soak(args) => soak::run(cli, args),
         Command::Stress(args) => stress::run(cli, args),
         Command::Probe(args) => probe::run(cli, args),

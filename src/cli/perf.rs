@@ -214,9 +214,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.frames
         );
     }
-    println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms (median / p95) | fps (wall) | fragment invocations | fragments / covered px | resolve fragments | mesh GPU frame ms | tetra / mesh | ceiling frame ms (draw, resolve) | tetra / ceiling | plain full-screen pass ms | resolve / plain |");
+    println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | tetra / mesh [95 % CI] | ceiling frame ms (draw, resolve) | tetra / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
     println!(
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
     for (scene, method) in scenes
@@ -238,8 +238,14 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.frames,
             flight.as_ref(),
         )?;
+        let interval = |(lo, hi): (f64, f64)| format!("[{lo:.2}, {hi:.2}]");
+        let work = |f: fn(&perf::WorkCounts) -> f64| {
+            r.work
+                .as_ref()
+                .map_or("–".to_string(), |w| format!("{:.2}", f(w)))
+        };
         println!(
-            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} / {:.2} | {:.1} | {} | {:.2} | {} | {:.3} | {:.1} | {:.2} ({:.2}, {:.2}) | {:.2} | {:.2} | {:.2} |",
+            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {:.2} ({:.2}, {:.2}) | {:.2} {} | {:.2} | {:.2} |",
             r.preset,
             r.method,
             r.width,
@@ -259,17 +265,26 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             r.gpu_draw_ms,
             r.gpu_resolve_ms,
             r.gpu_frame_ms,
+            interval(r.gpu_frame_ms_interval),
             r.gpu_frame_p95_ms,
+            r.warmup_frames,
+            r.outliers,
+            if r.noisy { " (noisy)" } else { "" },
             r.wall_fps,
+            work(|w| w.fragments_per_covered_pixel),
+            work(|w| w.samples_per_covered_pixel),
+            work(|w| w.texel_fetches_per_covered_pixel),
             r.fragment_invocations,
             r.fragments_per_covered_pixel,
             r.resolve_fragment_invocations,
             r.mesh_gpu_frame_ms,
             r.ratio_to_mesh,
+            interval(r.ratio_to_mesh_interval),
             r.ceiling_gpu_frame_ms,
             r.ceiling_gpu_draw_ms,
             r.ceiling_gpu_resolve_ms,
             r.ratio_to_ceiling,
+            interval(r.ratio_to_ceiling_interval),
             r.plain_pass_ms,
             r.resolve_over_plain
         );
@@ -277,8 +292,13 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     }
     check_validation(&device)?;
     if let Some(p) = &a.json {
-        let text = serde_json::to_string_pretty(&all)
-            .map_err(|e| Error::Runtime(format!("perf results: {e}")))?;
+        // The rows with the run's environment, as `tetradisp diff` reads them.
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "kind": "perf frames",
+            "environment": crate::bench::environment::Environment::of(&device),
+            "rows": all,
+        }))
+        .map_err(|e| Error::Runtime(format!("perf results: {e}")))?;
         std::fs::write(p, text).map_err(|e| Error::file(p, format!("writing: {e}")))?;
     }
     Ok(())

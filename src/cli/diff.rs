@@ -1,0 +1,229 @@
+//! `tetradisp diff A.json B.json`: two timing results side by side. It matches their
+//! configurations and, for each one both have, prints the GPU frame-time ratio B/A with its
+//! 95 % bootstrap interval over the rounds and a verdict (faster, slower, no change within
+//! noise: `bench::interval`). Configurations only one file has are listed, and so are the
+//! environment fields and row attributes in which the two differ, since a verdict means
+//! most when they differ in the one thing under study. It exits 0 whatever the verdicts.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::bench::interval::{ratio_interval, verdict, Verdict, NOISE_THRESHOLD};
+use crate::{Error, Result};
+
+#[derive(clap::Args)]
+pub struct DiffArgs {
+    /// The baseline: a `perf frames --json` file.
+    pub a: PathBuf,
+    /// The candidate, of the same kind.
+    pub b: PathBuf,
+    /// Also write the comparison as JSON (`-` for standard output, instead of the table).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// A row's configuration key and the attributes compared beside it.
+const KEY: &[&str] = &["preset", "method", "width", "height"];
+const ATTRIBUTES: &[&str] = &["samples", "tetrahedra", "base_triangles"];
+
+struct Results {
+    environment: Value,
+    rows: BTreeMap<String, Value>,
+}
+
+fn load(path: &Path) -> Result<Results> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::file(path, e))?;
+    let v: Value =
+        serde_json::from_str(&text).map_err(|e| Error::file(path, format!("not JSON: {e}")))?;
+    if v.get("kind").and_then(Value::as_str) != Some("perf frames") {
+        return Err(Error::file(
+            path,
+            "not a `perf frames --json` results file (diff needs the rounds it records; \
+             bench's results.json has none yet)",
+        ));
+    }
+    let rows = v
+        .get("rows")
+        .and_then(Value::as_array)
+        .ok_or_else(|| Error::file(path, "no \"rows\" array"))?;
+    let mut by_key = BTreeMap::new();
+    for row in rows {
+        let key: Vec<String> = KEY
+            .iter()
+            .map(|k| match &row[*k] {
+                Value::String(s) => s.clone(),
+                other => other.to_string(),
+            })
+            .collect();
+        let key = format!("{} {} {}×{}", key[0], key[1], key[2], key[3]);
+        if by_key.insert(key.clone(), row.clone()).is_some() {
+            return Err(Error::file(
+                path,
+                format!("configuration {key} appears twice"),
+            ));
+        }
+    }
+    Ok(Results {
+        environment: v.get("environment").cloned().unwrap_or(Value::Null),
+        rows: by_key,
+    })
+}
+
+/// Leaf fields of `v` as dotted paths.
+fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, String>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&p, x, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
+    }
+}
+
+/// The environment fields that differ, leaving out the date (two runs always differ in it).
+fn environment_differences(a: &Value, b: &Value) -> Vec<(String, String, String)> {
+    let (mut fa, mut fb) = (BTreeMap::new(), BTreeMap::new());
+    flatten("", a, &mut fa);
+    flatten("", b, &mut fb);
+    let keys: std::collections::BTreeSet<&String> = fa.keys().chain(fb.keys()).collect();
+    keys.into_iter()
+        .filter(|k| *k != "date")
+        .filter_map(|k| {
+            let (x, y) = (fa.get(k), fb.get(k));
+            (x != y).then(|| {
+                let show = |v: Option<&String>| v.cloned().unwrap_or_else(|| "absent".into());
+                (k.clone(), show(x), show(y))
+            })
+        })
+        .collect()
+}
+
+fn rounds(row: &Value) -> Vec<f64> {
+    row["gpu_frame_ms_rounds"]
+        .as_array()
+        .map(|v| v.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+#[derive(serde::Serialize)]
+struct Compared {
+    configuration: String,
+    a_ms: f64,
+    b_ms: f64,
+    ratio: f64,
+    interval: (f64, f64),
+    verdict: Verdict,
+    a_rounds: usize,
+    b_rounds: usize,
+    /// Row attributes that differ: (name, A's, B's).
+    differs_in: Vec<(String, String, String)>,
+}
+
+pub fn run(args: &DiffArgs) -> Result<()> {
+    let (a, b) = (load(&args.a)?, load(&args.b)?);
+    let mut compared = Vec::new();
+    for (key, ra) in &a.rows {
+        let Some(rb) = b.rows.get(key) else { continue };
+        let (xa, xb) = (rounds(ra), rounds(rb));
+        let (ratio, lo, hi) = ratio_interval(&xa, &xb);
+        let differs_in = ATTRIBUTES
+            .iter()
+            .filter(|f| ra[**f] != rb[**f])
+            .map(|f| (f.to_string(), ra[*f].to_string(), rb[*f].to_string()))
+            .collect();
+        compared.push(Compared {
+            configuration: key.clone(),
+            a_ms: crate::bench::interval::median(&xa),
+            b_ms: crate::bench::interval::median(&xb),
+            ratio,
+            interval: (lo, hi),
+            verdict: verdict(lo, hi),
+            a_rounds: xa.len(),
+            b_rounds: xb.len(),
+            differs_in,
+        });
+    }
+    let only = |x: &Results, y: &Results| -> Vec<String> {
+        x.rows
+            .keys()
+            .filter(|k| !y.rows.contains_key(*k))
+            .cloned()
+            .collect()
+    };
+    let (only_a, only_b) = (only(&a, &b), only(&b, &a));
+    let environment = environment_differences(&a.environment, &b.environment);
+    if let Some(p) = &args.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "a": args.a, "b": args.b,
+            "noise_threshold": NOISE_THRESHOLD,
+            "compared": compared,
+            "only_in_a": only_a, "only_in_b": only_b,
+            "environment_differs": environment,
+        }))
+        .map_err(|e| Error::Runtime(format!("diff: {e}")))?;
+        if p.as_os_str() == "-" {
+            println!("{text}");
+            return Ok(());
+        }
+        let mut files = crate::cli::output::Outputs::default();
+        std::fs::write(files.temp(p), text).map_err(|e| Error::file(p, e))?;
+        files.commit()?;
+    }
+    println!(
+        "B = {}, A = {}: GPU frame ms, median over the rounds' medians; B/A with a 95 % bootstrap interval; changes under {:.0} % are no change",
+        args.b.display(),
+        args.a.display(),
+        NOISE_THRESHOLD * 100.0
+    );
+    println!(
+        "| configuration | A ms | B ms | B / A [95 % CI] | verdict | rounds (A, B) | differs in |"
+    );
+    println!("|---|---:|---:|---:|---|---:|---|");
+    for c in &compared {
+        let differs: Vec<String> = c
+            .differs_in
+            .iter()
+            .map(|(f, x, y)| format!("{f} {x} → {y}"))
+            .collect();
+        println!(
+            "| {} | {:.3} | {:.3} | {:.3} [{:.3}, {:.3}] | {} | {}, {} | {} |",
+            c.configuration,
+            c.a_ms,
+            c.b_ms,
+            c.ratio,
+            c.interval.0,
+            c.interval.1,
+            c.verdict,
+            c.a_rounds,
+            c.b_rounds,
+            differs.join("; ")
+        );
+    }
+    for (name, list) in [("A", &only_a), ("B", &only_b)] {
+        if !list.is_empty() {
+            println!("only in {name}: {}", list.join(", "));
+        }
+    }
+    if environment.is_empty() {
+        println!("environments: the same (the date aside)");
+    } else {
+        println!(
+            "warning: the environments differ in {} fields; a verdict may reflect them as well as the change under study:",
+            environment.len()
+        );
+        for (k, x, y) in &environment {
+            println!("  {k}: {x} → {y}");
+        }
+    }
+    Ok(())
+}
