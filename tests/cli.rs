@@ -435,6 +435,8 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         "0",
         "--frames",
         "1",
+        "--rounds",
+        "2",
         "--modes",
         "tetra,tetra-gpu,traverse,tess,pom,prism",
         "--px-per-edge",
@@ -537,6 +539,42 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
     );
     assert!(!report.contains("not drawn"), "{report}");
     assert!(report.contains("| exact | traverse |"), "{report}");
+    // Rounds: each row carries its two rounds' medians and their interval, and the report
+    // the union-metric and coverage-bound tables.
+    for row in results["results"].as_array().unwrap() {
+        let rounds = row["gpu_frame_ms_rounds"].as_array().unwrap();
+        assert_eq!(rounds.len(), 2, "{row}");
+        let (lo, hi) = (
+            row["gpu_frame_ms_interval"][0].as_f64(),
+            row["gpu_frame_ms_interval"][1].as_f64(),
+        );
+        assert!(lo.is_some_and(|lo| hi.is_some_and(|hi| lo <= hi)), "{row}");
+        assert!(
+            row["warmup_frames"].as_u64().is_some_and(|n| n >= 10),
+            "{row}"
+        );
+        assert!(
+            row["vs_exact"]["depth_p99_union_rel"].as_f64().is_some(),
+            "{row}"
+        );
+    }
+    assert!(
+        report.contains("### crater: equal error, counting silhouettes"),
+        "{report}"
+    );
+    assert!(
+        report.contains("### crater: equal error at coverage mismatch ≤ 0.05 %"),
+        "{report}"
+    );
+    // diff reads bench results too: a run against itself is no change throughout.
+    let same = run(&["diff", "b/results.json", "b/results.json", "--json", "-"]);
+    let same: serde_json::Value = serde_json::from_str(&same).unwrap();
+    let compared = same["compared"].as_array().unwrap();
+    assert_eq!(compared.len(), 10, "{same:#}");
+    assert!(
+        compared.iter().all(|c| c["verdict"] == "no_change"),
+        "{same:#}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -103,6 +103,9 @@ pub fn csv(reports: &[FrameReport]) -> String {
 
 /// "gpu frame 12.3 ms (p5 11.9, p95 13.0), gpu frame/draw …, cpu …": every scope's median and
 /// spread over the frames.
+/// Consecutive frames per batch of `summary`'s interval.
+const BATCH: usize = 5;
+
 pub fn summary(reports: &[FrameReport]) -> String {
     let mut parts = Vec::new();
     for (kind, list) in [
@@ -123,8 +126,28 @@ pub fn summary(reports: &[FrameReport]) -> String {
                     scopes.iter().find(|t| t.name == n).map(|t| t.ms)
                 })
                 .collect();
+            // The frame's median gets the order-statistic interval over the medians of
+            // batches of BATCH consecutive frames: neighbouring frames share the host's
+            // state, batches much less so, and 6 batches reach the nominal 95 %.
+            let interval = if kind == "gpu" && n == "frame" {
+                let batches: Vec<f64> = v
+                    .chunks_exact(BATCH)
+                    .map(crate::bench::interval::median)
+                    .collect();
+                if batches.len() >= 6 {
+                    let (lo, hi) = crate::bench::interval::median_interval(&batches);
+                    format!(
+                        " [95 % CI {lo:.3}, {hi:.3} over {} batches of {BATCH}]",
+                        batches.len()
+                    )
+                } else {
+                    format!(" [no interval: it needs ≥ {} frames]", 6 * BATCH)
+                }
+            } else {
+                String::new()
+            };
             parts.push(format!(
-                "{kind} {n} {:.3} ms (p5 {:.3}, p95 {:.3})",
+                "{kind} {n} {:.3} ms{interval} (p5 {:.3}, p95 {:.3})",
                 quantile(&v, 0.5),
                 quantile(&v, 0.05),
                 quantile(&v, 0.95)
@@ -185,7 +208,16 @@ mod tests {
         assert_eq!(rows[3][draw], "0.7");
         let s = summary(&reports);
         assert!(
-            s.starts_with("over 3 frames: gpu frame 2.000 ms (p5 1.000, p95 3.000)"),
+            s.starts_with(
+                "over 3 frames: gpu frame 2.000 ms [no interval: it needs ≥ 30 frames] (p5 1.000, p95 3.000)"
+            ),
+            "{s}"
+        );
+        // 30 frames: 6 batches of 5, medians 3, 8, …, 28; 6 batches give the range.
+        let many: Vec<FrameReport> = (1..=30).map(|f| report(f, None)).collect();
+        let s = summary(&many);
+        assert!(
+            s.contains("gpu frame 16.000 ms [95 % CI 3.000, 28.000 over 6 batches of 5]"),
             "{s}"
         );
     }

@@ -9,5 +9,6 @@ pub mod knob;
 pub mod perf;
 pub mod plot;
 pub mod report;
+pub mod rounds;
 pub mod stats;
 pub mod sweep;

@@ -49,12 +49,13 @@ fn font() -> std::result::Result<(), String> {
         .clone()
 }
 
-/// One plotted series: its label and, per configuration, (ms, error, quality label).
+/// One plotted series: its label and, per configuration, (ms, error, quality label, the
+/// frame time's 95 % interval).
 struct Series {
     preset: String,
     label: String,
     method: MethodId,
-    points: Vec<(f64, f64, String)>,
+    points: Vec<(f64, f64, String, (f64, f64))>,
 }
 
 fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<Series> {
@@ -72,7 +73,7 @@ fn series(results: &[ConfigResult], error_of: fn(&ConfigResult) -> f64) -> Vec<S
         if shapes.len() > 1 && r.mode.info().knob == KnobKind::Samples {
             label = format!("{label} ({})", r.shape());
         }
-        let point = (ms, e, r.sampling());
+        let point = (ms, e, r.sampling(), r.gpu_frame_ms_interval);
         match out
             .iter_mut()
             .find(|s| s.label == label && s.preset == r.preset)
@@ -149,7 +150,7 @@ fn draw<DB: DrawingBackend>(
             .build_cartesian_2d(0.0..x1 * 1.15, (y0 / 2.0..y1 * 2.0).log_scale())?;
         chart
             .configure_mesh()
-            .x_desc("GPU frame time, ms (median)")
+            .x_desc("GPU frame time, ms (median; bars: 95 % interval over the rounds)")
             .y_desc(y_label)
             .x_labels(8)
             .x_label_formatter(&|x| format!("{x:.0}"))
@@ -169,6 +170,23 @@ fn draw<DB: DrawingBackend>(
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                 });
+            // The frame time's 95 % interval as a horizontal bar with end caps.
+            for p in &s.points {
+                let (lo, hi) = p.3;
+                if lo.is_finite() && hi.is_finite() && lo > 0.0 {
+                    let (y, cap) = (p.1, 1.06);
+                    for seg in [
+                        vec![(lo, y), (hi, y)],
+                        vec![(lo, y / cap), (lo, y * cap)],
+                        vec![(hi, y / cap), (hi, y * cap)],
+                    ] {
+                        chart.draw_series(std::iter::once(PathElement::new(
+                            seg,
+                            color.stroke_width(1),
+                        )))?;
+                    }
+                }
+            }
             let style = color.filled();
             for &(x, y) in &xy {
                 match s.method.info().plot.marker {

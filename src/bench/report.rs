@@ -29,12 +29,40 @@ fn p99_vs_smooth(r: &ConfigResult) -> f64 {
     })
 }
 
+fn p99_union_vs_exact(r: &ConfigResult) -> f64 {
+    r.vs_exact
+        .as_ref()
+        .map_or(f64::NAN, |e| e.depth_p99_union_rel)
+}
+
+fn p99_union_vs_smooth(r: &ConfigResult) -> f64 {
+    r.vs_smooth
+        .as_ref()
+        .map_or(f64::NAN, |e| e.depth_p99_union_rel)
+}
+
+/// The equal-error tables' metrics: the p99 over the pixels both images hit (the first
+/// tables'), the p99 over their union with a miss counted as s, and the first with the
+/// coverage mismatch held to ≤ 0.05 % (a silhouette lost or gained is then at most 1 pixel
+/// in 2000).
+#[derive(Clone, Copy, PartialEq)]
+enum Metric {
+    BothHit,
+    Union,
+    BothHitCoverage,
+}
+
+type ErrorOf = fn(&ConfigResult) -> f64;
+
+/// The coverage mismatch the third table allows, %.
+const COVERAGE_BOUND_PCT: f64 = 0.05;
+
 /// The targets of the equal-error tables: p99 |Δdepth| ≤ s/64 and ≤ s/256.
 pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/256")];
 
 /// Per target and reference, the cheapest configuration (GPU frame ms) of each method that
 /// reaches it, its ratio to tetra's cheapest, and the coverage mismatch beside it.
-fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
+fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
     let mut methods: Vec<crate::render::method::MethodId> = rows.iter().map(|r| r.mode).collect();
     methods.sort();
     methods.dedup();
@@ -42,25 +70,32 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
     out!(s, "| target p99 \\|Δdepth\\| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
     out!(s, "|---|---|---|---|---:|---:|---:|---:|");
     for (target, name) in TARGETS {
+        let (exact_error, smooth_error): (ErrorOf, ErrorOf) = match metric {
+            Metric::Union => (p99_union_vs_exact, p99_union_vs_smooth),
+            _ => (p99_vs_exact, p99_vs_smooth),
+        };
         for (reference, error_of, cov_of) in [
             (
                 "exact",
-                p99_vs_exact as fn(&ConfigResult) -> f64,
+                exact_error,
                 (|r: &ConfigResult| {
                     r.vs_exact
                         .as_ref()
                         .map_or(f64::NAN, |e| e.coverage_mismatch_pct)
                 }) as fn(&ConfigResult) -> f64,
             ),
-            ("smooth", p99_vs_smooth, |r: &ConfigResult| {
+            ("smooth", smooth_error, |r: &ConfigResult| {
                 r.vs_smooth
                     .as_ref()
                     .map_or(f64::NAN, |e| e.coverage_mismatch_pct)
             }),
         ] {
+            let allowed = |r: &ConfigResult| {
+                metric != Metric::BothHitCoverage || cov_of(r) <= COVERAGE_BOUND_PCT
+            };
             let cheapest = |m| {
                 rows.iter()
-                    .filter(|r| r.mode == m && error_of(r) <= target)
+                    .filter(|r| r.mode == m && error_of(r) <= target && allowed(r))
                     .min_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median))
             };
             let tetra_ms =
@@ -82,7 +117,7 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult]) {
                     None => {
                         let best = rows
                             .iter()
-                            .filter(|r| r.mode == m && error_of(r).is_finite())
+                            .filter(|r| r.mode == m && error_of(r).is_finite() && allowed(r))
                             .min_by(|a, b| error_of(a).total_cmp(&error_of(b)));
                         match best {
                             Some(r) => out!(
@@ -118,7 +153,7 @@ pub fn write_all(
         std::fs::write(&p, text).map_err(|e| Error::file(&p, format!("writing: {e}")))
     };
     let json = serde_json::to_string_pretty(
-        &serde_json::json!({ "environment": environment, "device": device, "results": results }),
+        &serde_json::json!({ "kind": "bench", "environment": environment, "device": device, "results": results }),
     )
     .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
     w("results.json", json)?;
@@ -161,11 +196,11 @@ pub fn write_all(
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr\n");
+    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_ci_lo,gpu_frame_ms_ci_hi,rounds,warmup_frames,outliers,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,exact_depth_p99_union_rel,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr,smooth_depth_p99_union_rel\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
-                "{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{}",
                 e.coverage_mismatch_pct,
                 e.holes,
                 e.depth_mean,
@@ -173,13 +208,14 @@ fn csv(results: &[ConfigResult]) -> String {
                 e.depth_max,
                 e.depth_mean_rel,
                 e.flip_mean,
-                e.psnr_db
+                e.psnr_db,
+                e.depth_p99_union_rel
             ),
-            None => ",,,,,,,".into(),
+            None => ",,,,,,,,".into(),
         };
         out!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.preset,
             r.mode,
             r.quality,
@@ -196,6 +232,11 @@ fn csv(results: &[ConfigResult]) -> String {
             r.tetrahedra,
             r.pt_triangles_mean,
             r.gpu_frame_ms_median,
+            r.gpu_frame_ms_interval.0,
+            r.gpu_frame_ms_interval.1,
+            r.rounds,
+            r.warmup_frames,
+            r.outliers,
             r.gpu_frame_ms_p95,
             r.gpu_upload_ms_median,
             r.gpu_draw_ms_median,
@@ -241,15 +282,16 @@ fn markdown(
     };
     out!(
         s,
-        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, mappings {:?} (smooth hand-over: {handover}), refine to {:?}; {} views on an orbit, {} warm-up + {} timed frames per view; {:.0} s in all",
-        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.warmup, spec.frames, wall_s
+        "- sweep: presets {:?}, samples {:?}, subdivisions {:?}, sizes {:?}, loose shell {:?}, scale factors {:?}, uploads {:?}, mappings {:?} (smooth hand-over: {handover}), refine to {:?}; {} views on an orbit; each configuration warmed up until steady, then {} rounds of {} timed frames per view (after {} dropped on switching in), the configurations of a scene in an order shuffled from seed {} each round; {:.0} s in all",
+        spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.rounds.rounds, spec.rounds.frames, spec.rounds.switch_in, spec.rounds.seed, wall_s
     );
-    out!(s, "- GPU times are medians (p95 in brackets) of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
+    out!(s, "- GPU frame: the median over every timed frame, [the 95 % order-statistic interval of the rounds' medians], (p95); a row marked `noisy` has more than 5 % of its frames beyond Tukey's far fence (3 IQR). Draw, resolve and decomposition are medians over every timed frame.");
+    out!(s, "- GPU times are medians of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();
     for p in presets {
         out!(s, "## {p}\n");
-        out!(s, "| method / N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
+        out!(s, "| method / N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms [95 % CI] (p95) | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
         out!(s, "|---:|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
@@ -258,7 +300,7 @@ fn markdown(
             );
             out!(
                 s,
-                "| {} | {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} ({:.2}) | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                "| {} | {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} [{:.2}, {:.2}] ({:.2}){} | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 r.sampling(),
                 r.shape(),
                 r.scale,
@@ -269,7 +311,10 @@ fn markdown(
                 r.upload,
                 r.tetrahedra,
                 r.gpu_frame_ms_median,
+                r.gpu_frame_ms_interval.0,
+                r.gpu_frame_ms_interval.1,
                 r.gpu_frame_ms_p95,
+                if r.noisy { " noisy" } else { "" },
                 r.gpu_draw_ms_median,
                 r.gpu_resolve_ms_median,
                 r.cpu_decompose_ms_median,
@@ -296,7 +341,16 @@ fn markdown(
         if rows.iter().any(|r| r.vs_exact.is_some()) {
             out!(s, "### {p}: equal error\n");
             out!(s, "The cheapest configuration of each method whose p99 |Δdepth| / s (over the pixels both images hit, mean over the views) reaches the target, against the exact tetrahedral reference (what tetra and prism converge to) and the smooth-shell reference (what tess approximates); the coverage mismatch beside it shows what p99 cannot (POM's missing silhouettes, prism's holes).\n");
-            equal_error(&mut s, &rows);
+            equal_error(&mut s, &rows, Metric::BothHit);
+            out!(s, "### {p}: equal error, counting silhouettes\n");
+            out!(s, "The same targets for the p99 over the union of the pixels either image hits, where a pixel only one of them hits counts as an error of one shell thickness s: a method that loses more than 1 % of the union's pixels cannot reach any target.\n");
+            equal_error(&mut s, &rows, Metric::Union);
+            out!(
+                s,
+                "### {p}: equal error at coverage mismatch ≤ {COVERAGE_BOUND_PCT} %\n"
+            );
+            out!(s, "The first table's metric, among the configurations whose coverage mismatch against that reference is at most {COVERAGE_BOUND_PCT} % of the pixels.\n");
+            equal_error(&mut s, &rows, Metric::BothHitCoverage);
         }
     }
     out!(s, "## Mapping distortion (exact reference of each mapping against the smooth shell of the preset's mesh)\n");

@@ -10,7 +10,7 @@ pub use crate::bench::knob::Knob;
 use crate::bench::stats::median_p95;
 use crate::gpu::Device;
 use crate::reference::exact::ExactReference;
-use crate::reference::metrics::{depth_error, flip_mean, psnr};
+use crate::reference::metrics::{depth_error, flip_mean, psnr, union_p99, DepthError};
 use crate::reference::smooth;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::method::{KnobKind, MethodId, Opt};
@@ -48,8 +48,8 @@ pub struct SweepSpec {
     pub px_per_edge: Vec<f32>,
     pub pom_steps: Vec<u32>,
     pub views: usize,
-    pub warmup: usize,
-    pub frames: usize,
+    /// The timed rounds (`bench::rounds`).
+    pub rounds: crate::bench::rounds::RoundSpec,
     /// Measure errors against the references (the costly part).
     pub errors: bool,
 }
@@ -64,6 +64,9 @@ pub struct ErrorSummary {
     pub holes: usize,
     pub depth_mean: f64,
     pub depth_p99: f64,
+    /// p99 over the union of covered pixels, a miss counted as s (`metrics::union_p99`),
+    /// over s.
+    pub depth_p99_union_rel: f64,
     pub depth_max: f64,
     /// Mean depth error divided by the displacement scale s.
     pub depth_mean_rel: f64,
@@ -112,6 +115,16 @@ pub struct ConfigResult {
     /// of the preset's own mesh: the mapping's own distortion (independent of N; repeated
     /// per row).
     pub tetra_distortion: Option<ErrorSummary>,
+    /// Rounds, each round's median GPU frame (what `tetradisp diff` resamples), and the
+    /// frame's 95 % interval over them (`bench::interval::median_interval`).
+    pub rounds: usize,
+    pub gpu_frame_ms_rounds: Vec<f64>,
+    pub gpu_frame_ms_interval: (f64, f64),
+    /// Frames run before timing until steady (`bench::perf::warm_up`).
+    pub warmup_frames: usize,
+    /// Timed frames beyond Tukey's far fence, and whether they are more than 5 %.
+    pub outliers: usize,
+    pub noisy: bool,
 }
 
 impl Default for ConfigResult {
@@ -145,6 +158,12 @@ impl Default for ConfigResult {
             vs_exact: None,
             vs_smooth: None,
             tetra_distortion: None,
+            rounds: 0,
+            gpu_frame_ms_rounds: Vec::new(),
+            gpu_frame_ms_interval: (f64::NAN, f64::NAN),
+            warmup_frames: 0,
+            outliers: 0,
+            noisy: false,
         }
     }
 }
@@ -206,6 +225,7 @@ fn summarize(
         s.holes += e.holes;
         s.depth_mean += e.mean / n;
         s.depth_p99 += e.p99 / n;
+        s.depth_p99_union_rel += e.union_p99 / n / scale.abs().max(1e-30);
         s.depth_max = s.depth_max.max(e.max);
         s.off_edge_mean_rel += e.off_edge_mean / n / scale.abs().max(1e-30);
         s.off_edge_p99_rel += e.off_edge_p99 / n / scale.abs().max(1e-30);
@@ -365,10 +385,15 @@ pub fn run(
                             Some(smooth) => Some(references(&scene, &views, smooth.clone())?),
                             None => None,
                         };
+                        // Every method's renderer of this scene, built once; each
+                        // configuration's errors measured untimed, then all of them timed
+                        // in interleaved rounds (`bench::rounds`).
+                        let mut fl = FrameLoop::new(device, size.0, size.1)?;
+                        let mut renderers = Vec::new();
+                        let mut pending = Vec::new();
                         for &method in &spec.modes {
-                            let mut fl = FrameLoop::new(device, size.0, size.1)?;
-                            // The bench times the whole frame, decomposition included, also where
-                            // a view repeats over its frames.
+                            // The bench times the whole frame, decomposition included, also
+                            // where a view repeats over its frames.
                             let mut options = RenderOptions {
                                 reuse: false,
                                 method,
@@ -391,8 +416,8 @@ pub fn run(
                                     &views,
                                     n,
                                     max_step,
-                                    spec,
                                     refs.as_ref(),
+                                    scene.scale() as f64,
                                 )?;
                                 let res = ConfigResult {
                                     preset: name.clone(),
@@ -419,9 +444,42 @@ pub fn run(
                                     tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
                                     ..m.timing
                                 };
-                                progress(&res);
-                                results.push(res);
+                                let config_views: Vec<FrameView> = views
+                                    .iter()
+                                    .map(|v| FrameView {
+                                        samples: n,
+                                        max_step,
+                                        ..*v
+                                    })
+                                    .collect();
+                                pending.push((
+                                    res,
+                                    (upload, knob),
+                                    crate::bench::rounds::Config {
+                                        renderer: renderers.len(),
+                                        views: config_views,
+                                    },
+                                ));
                             }
+                            renderers.push(r);
+                        }
+                        let configs: Vec<_> = pending.iter().map(|p| &p.2).cloned().collect();
+                        let switches: Vec<_> = pending.iter().map(|p| p.1).collect();
+                        let timed = crate::bench::rounds::interleaved(
+                            &mut fl,
+                            &mut renderers,
+                            &configs,
+                            &spec.rounds,
+                            |i, r: &mut ShellRenderer| {
+                                let (upload, knob) = switches[i];
+                                r.set_upload(upload);
+                                knob.apply(r, &configs[i].views[0]);
+                            },
+                        )?;
+                        for ((mut res, _, _), t) in pending.into_iter().zip(timed) {
+                            fill_timing(&mut res, &t);
+                            progress(&res);
+                            results.push(res);
                         }
                     }
                 }
@@ -429,6 +487,29 @@ pub fn run(
         }
     }
     Ok(results)
+}
+
+/// The timing fields of `res` from its rounds: medians over every timed frame (p95 beside
+/// them), the frame's interval over the rounds' medians.
+fn fill_timing(res: &mut ConfigResult, t: &crate::bench::rounds::Timed) {
+    let m = |f: &dyn Fn(&crate::gpu::timing::FrameReport) -> Option<f64>| {
+        median_p95(&t.frames.iter().filter_map(f).collect::<Vec<_>>())
+    };
+    let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
+    let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
+    res.gpu_frame_ms_median = frame;
+    res.gpu_frame_ms_p95 = frame95;
+    res.gpu_upload_ms_median = m(&|r| r.gpu_ms("upload")).0;
+    res.gpu_draw_ms_median = draw;
+    res.gpu_draw_ms_p95 = draw95;
+    res.gpu_resolve_ms_median = m(&|r| r.gpu_ms("resolve")).0;
+    res.cpu_decompose_ms_median = m(&|r| r.cpu_ms("decompose").or(Some(0.0))).0;
+    res.rounds = t.round_medians.len();
+    res.gpu_frame_ms_interval = t.interval();
+    res.gpu_frame_ms_rounds = t.round_medians.clone();
+    res.warmup_frames = t.warmup_frames;
+    res.outliers = t.outliers();
+    res.noisy = t.noisy();
 }
 
 /// What one configuration measured over the views: its timing fields (the rest of the
@@ -439,23 +520,24 @@ struct Measured {
     smooth: Vec<(crate::reference::metrics::DepthError, f64, f64)>,
 }
 
+/// Untimed: one frame per view, its work and its errors against both references (the
+/// timing is `bench::rounds`').
 fn measure(
     fl: &mut FrameLoop,
     r: &mut ShellRenderer,
     views: &[FrameView],
     n: Samples,
     max_step: f32,
-    spec: &SweepSpec,
     refs: Option<&References>,
+    scale: f64,
 ) -> Result<Measured> {
-    let (mut frames, mut tris, mut fs, mut covered) = (Vec::new(), Vec::new(), Vec::new(), 0usize);
+    let (mut tris, mut fs, mut covered) = (Vec::new(), Vec::new(), 0usize);
     let (mut ex, mut sm) = (Vec::new(), Vec::new());
     let width = views[0].width;
     for (vi, v) in views.iter().enumerate() {
         let mut v = *v;
         v.samples = n;
         v.max_step = max_step;
-        frames.extend(fl.run(r, &v, spec.warmup, spec.frames)?);
         let out = fl.render_one(r, &v)?;
         tris.push(r.counts().triangles as f64);
         fs.push(
@@ -468,29 +550,20 @@ fn measure(
             for (images, errs) in [(&refs.exact, &mut ex), (&refs.smooth, &mut sm)] {
                 let (d, c) = &images[vi];
                 errs.push((
-                    depth_error(d, &out.depth, width),
+                    DepthError {
+                        union_p99: union_p99(d, &out.depth, scale),
+                        ..depth_error(d, &out.depth, width)
+                    },
                     flip_mean(c, &out.color) as f64,
                     psnr(c, &out.color),
                 ));
             }
         }
     }
-    let m = |f: &dyn Fn(&crate::gpu::timing::FrameReport) -> Option<f64>| {
-        median_p95(&frames.iter().filter_map(f).collect::<Vec<_>>())
-    };
-    let (frame, frame95) = m(&|r| r.gpu_ms("frame"));
-    let (draw, draw95) = m(&|r| r.gpu_ms("draw"));
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     Ok(Measured {
         timing: ConfigResult {
             pt_triangles_mean: mean(&tris),
-            gpu_frame_ms_median: frame,
-            gpu_frame_ms_p95: frame95,
-            gpu_upload_ms_median: m(&|r| r.gpu_ms("upload")).0,
-            gpu_draw_ms_median: draw,
-            gpu_draw_ms_p95: draw95,
-            gpu_resolve_ms_median: m(&|r| r.gpu_ms("resolve")).0,
-            cpu_decompose_ms_median: m(&|r| r.cpu_ms("decompose").or(Some(0.0))).0,
             fragment_invocations_mean: mean(&fs),
             fragments_per_covered_pixel: fs.iter().sum::<f64>() / covered.max(1) as f64,
             ..ConfigResult::default()
@@ -530,7 +603,10 @@ fn references(scene: &Scene, views: &[FrameView], smooth: Images) -> Result<Refe
         .zip(&smooth)
         .map(|((de, ce), (ds, cs))| {
             (
-                depth_error(ds, de, w),
+                DepthError {
+                    union_p99: union_p99(ds, de, scene.scale() as f64),
+                    ..depth_error(ds, de, w)
+                },
                 flip_mean(cs, ce) as f64,
                 psnr(cs, ce),
             )

@@ -68,12 +68,20 @@ pub struct BenchArgs {
     /// A camera flight (JSON keyframes, as `view --record-path` writes) instead of the orbit.
     #[arg(long)]
     pub camera_path: Option<std::path::PathBuf>,
-    /// Warm-up frames per view.
-    #[arg(long, default_value_t = 3)]
+    /// Frames drawn and dropped each time a configuration is switched in, in every round
+    /// (each one warms up until steady once, before the rounds).
+    #[arg(long, default_value_t = 1)]
     pub warmup: usize,
-    /// Timed frames per view (views × frames per configuration).
-    #[arg(long, default_value_t = 8)]
+    /// Rounds: every configuration of a scene is timed once per round, in an order shuffled
+    /// from --seed, so the host's drift hits all of them alike.
+    #[arg(long, default_value_t = 4)]
+    pub rounds: usize,
+    /// Timed frames per view per round (views × frames × rounds per configuration).
+    #[arg(long, default_value_t = 2)]
     pub frames: usize,
+    /// The seed of the rounds' order (printed with the results).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// Skip the references (timing only).
     #[arg(long)]
     pub no_errors: bool,
@@ -147,9 +155,9 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
     if a.views == 0 {
         return Err(Error::input("--views must be at least 1"));
     }
-    if a.frames == 0 {
+    if a.frames == 0 || a.rounds == 0 {
         return Err(Error::input(
-            "--frames must be at least 1 (the timings are medians over the timed frames)",
+            "--frames and --rounds must be at least 1 (the timings are medians over the rounds' timed frames)",
         ));
     }
     for (what, empty) in [
@@ -218,8 +226,12 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         px_per_edge: a.px_per_edge.clone(),
         pom_steps: a.pom_steps.clone(),
         views: a.views,
-        warmup: a.warmup,
-        frames: a.frames,
+        rounds: crate::bench::rounds::RoundSpec {
+            rounds: a.rounds,
+            frames: a.frames,
+            switch_in: a.warmup,
+            seed: a.seed,
+        },
         errors: !a.no_errors,
     })
 }

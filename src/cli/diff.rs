@@ -15,7 +15,7 @@ use crate::{Error, Result};
 
 #[derive(clap::Args)]
 pub struct DiffArgs {
-    /// The baseline: a `perf frames --json` file.
+    /// The baseline: a `perf frames --json` file or a bench's results.json.
     pub a: PathBuf,
     /// The candidate, of the same kind.
     pub b: PathBuf,
@@ -24,11 +24,40 @@ pub struct DiffArgs {
     pub json: Option<PathBuf>,
 }
 
-/// A row's configuration key and the attributes compared beside it.
-const KEY: &[&str] = &["preset", "method", "width", "height"];
-const ATTRIBUTES: &[&str] = &["samples", "tetrahedra", "base_triangles"];
+/// What a results file holds: where its rows are, the fields that name a configuration,
+/// and the attributes compared beside it.
+struct Kind {
+    rows: &'static str,
+    key: &'static [&'static str],
+    attributes: &'static [&'static str],
+}
+
+const PERF_FRAMES: Kind = Kind {
+    rows: "rows",
+    key: &["preset", "method", "width", "height"],
+    attributes: &["samples", "tetrahedra", "base_triangles"],
+};
+const BENCH: Kind = Kind {
+    rows: "results",
+    key: &[
+        "preset",
+        "mode",
+        "quality",
+        "mapping",
+        "refine_to",
+        "subdivisions",
+        "width",
+        "height",
+        "shell",
+        "upload",
+        "scale",
+    ],
+    attributes: &["tetrahedra", "base_triangles"],
+};
 
 struct Results {
+    kind: &'static str,
+    attributes: &'static [&'static str],
     environment: Value,
     rows: BTreeMap<String, Value>,
 }
@@ -37,27 +66,36 @@ fn load(path: &Path) -> Result<Results> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::file(path, e))?;
     let v: Value =
         serde_json::from_str(&text).map_err(|e| Error::file(path, format!("not JSON: {e}")))?;
-    if v.get("kind").and_then(Value::as_str) != Some("perf frames") {
-        return Err(Error::file(
-            path,
-            "not a `perf frames --json` results file (diff needs the rounds it records; \
-             bench's results.json has none yet)",
-        ));
-    }
+    let (name, kind) = match v.get("kind").and_then(Value::as_str) {
+        Some("perf frames") => ("perf frames", PERF_FRAMES),
+        Some("bench") => ("bench", BENCH),
+        _ => {
+            return Err(Error::file(
+                path,
+                "not a timing results file: diff reads `perf frames --json` files and bench's \
+                 results.json (written since they record their rounds)",
+            ))
+        }
+    };
     let rows = v
-        .get("rows")
+        .get(kind.rows)
         .and_then(Value::as_array)
-        .ok_or_else(|| Error::file(path, "no \"rows\" array"))?;
+        .ok_or_else(|| Error::file(path, format!("no \"{}\" array", kind.rows)))?;
     let mut by_key = BTreeMap::new();
     for row in rows {
-        let key: Vec<String> = KEY
+        let key: Vec<String> = kind
+            .key
             .iter()
             .map(|k| match &row[*k] {
                 Value::String(s) => s.clone(),
                 other => other.to_string(),
             })
             .collect();
-        let key = format!("{} {} {}×{}", key[0], key[1], key[2], key[3]);
+        // preset, method, then the rest; width × height as a size.
+        let key = match name {
+            "perf frames" => format!("{} {} {}×{}", key[0], key[1], key[2], key[3]),
+            _ => key.join(" "),
+        };
         if by_key.insert(key.clone(), row.clone()).is_some() {
             return Err(Error::file(
                 path,
@@ -66,6 +104,8 @@ fn load(path: &Path) -> Result<Results> {
         }
     }
     Ok(Results {
+        kind: name,
+        attributes: kind.attributes,
         environment: v.get("environment").cloned().unwrap_or(Value::Null),
         rows: by_key,
     })
@@ -131,12 +171,22 @@ struct Compared {
 
 pub fn run(args: &DiffArgs) -> Result<()> {
     let (a, b) = (load(&args.a)?, load(&args.b)?);
+    if a.kind != b.kind {
+        return Err(Error::input(format!(
+            "diff: {} is a {} result and {} a {} one: compare results of one kind",
+            args.a.display(),
+            a.kind,
+            args.b.display(),
+            b.kind
+        )));
+    }
     let mut compared = Vec::new();
     for (key, ra) in &a.rows {
         let Some(rb) = b.rows.get(key) else { continue };
         let (xa, xb) = (rounds(ra), rounds(rb));
         let (ratio, lo, hi) = ratio_interval(&xa, &xb);
-        let differs_in = ATTRIBUTES
+        let differs_in = a
+            .attributes
             .iter()
             .filter(|f| ra[**f] != rb[**f])
             .map(|f| (f.to_string(), ra[*f].to_string(), rb[*f].to_string()))

@@ -95,6 +95,32 @@ pub struct DepthError {
     pub off_edge_mean: f64,
     pub off_edge_p99: f64,
     pub off_edge_pixels: usize,
+    /// p99 |Δ view depth| over the pixels either image hits, a pixel hit by one only
+    /// counted as an error of `miss` ([`union_p99`]; 0 until a caller that knows the shell
+    /// thickness sets it).
+    pub union_p99: f64,
+}
+
+/// p99 |Δ view depth| over the union of the pixels the two images hit, where a pixel only
+/// one of them hits counts as an error of `miss`. With `miss` = the shell's thickness s (the
+/// largest depth error a hit inside the shell can have at normal incidence), a method that
+/// loses its silhouettes cannot score better than it draws: more than 1 % of the union
+/// missed puts the p99 at s.
+pub fn union_p99(reference: &[f32], test: &[f32], miss: f64) -> f64 {
+    let mut v: Vec<f64> = reference
+        .iter()
+        .zip(test)
+        .filter_map(|(&a, &b)| match (a.is_finite(), b.is_finite()) {
+            (true, true) => Some((a as f64 - b as f64).abs()),
+            (false, false) => None,
+            _ => Some(miss),
+        })
+        .collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * 0.99).round() as usize]
 }
 
 /// A pixel is off the depth edges when its 3 × 3 neighbourhood is hit in both images and in
