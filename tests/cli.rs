@@ -1018,3 +1018,49 @@ fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
     assert!(stderr.contains("other.json"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `tools/gpu-study` runs from a built binary (smoke sizes, validation on) and leaves one
+/// folder: the devices, perf frames of every method with its JSON, the bench's report,
+/// plots and results, perf decompose, and a README with the environment and the tables.
+#[test]
+fn the_gpu_study_script_writes_its_folder() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tools/gpu-study"))
+        .arg(env!("CARGO_BIN_EXE_tetradisp"))
+        .arg(&dir)
+        .env("TETRADISP_STUDY", "smoke")
+        .env("TETRADISP_STUDY_VALIDATE", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let log = std::fs::read_to_string(dir.join("study.log")).unwrap();
+    assert!(!log.contains("vulkan:"), "validation messages: {log}");
+    for f in [
+        "devices.txt",
+        "devices.json",
+        "perf-frames.md",
+        "perf-frames.json",
+        "perf-decompose.md",
+        "bench/report.md",
+        "bench/results.json",
+        "bench/plot.png",
+        "README.md",
+    ] {
+        assert!(dir.join(f).exists(), "the study wrote no {f}: {stderr}");
+    }
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    assert!(
+        readme.contains("## Environment") && readme.contains("- device: "),
+        "{readme}"
+    );
+    // Every method the renderer core draws has its perf-frames row.
+    for m in ["tetra", "tetra-gpu", "traverse", "prism", "tess", "pom"] {
+        assert!(
+            readme.contains(&format!("| crater | {m} |")),
+            "{m}: {readme}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -74,10 +74,11 @@ pub struct BenchArgs {
     pub warmup: usize,
     /// Rounds: every configuration of a scene is timed once per round, in an order shuffled
     /// from --seed, so the host's drift hits all of them alike.
-    #[arg(long, default_value_t = 4)]
+    /// 6: the fewest whose median interval reaches 95 % (`bench::interval`).
+    #[arg(long, default_value_t = 6)]
     pub rounds: usize,
     /// Timed frames per view per round (views × frames × rounds per configuration).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 1)]
     pub frames: usize,
     /// The seed of the rounds' order (printed with the results).
     #[arg(long, default_value_t = 1)]

@@ -138,9 +138,12 @@ impl Live {
             .join()
             .map_err(|_| Error::Runtime("view: the renderer build panicked".into()))?;
         let message = match joined {
-            Ok((renderer, counts)) => {
+            Ok((mut renderer, counts)) => {
+                // The baselines' knobs act at once, also while a build ran: the newest win.
+                renderer.set_baseline_settings(self.knobs.settings);
                 self.renderer = renderer;
                 self.shown = Built { counts, ..p.built };
+                self.shown.knobs.settings = self.knobs.settings;
                 format!(
                     "{}: built in {ms:.0} ms in the background ({} frames drawn meanwhile)",
                     p.what, p.frames_meanwhile
