@@ -185,20 +185,41 @@ fn medians(reports: &[FrameReport], f: impl Fn(&FrameReport) -> Option<f64>) -> 
     median_p95(&reports.iter().filter_map(f).collect::<Vec<_>>())
 }
 
-/// Runs `rounds` × (`per_round` tetra frames, `per_round` plain-mesh frames, `per_round`
-/// ceiling-probe frames) after a warm-up of each, and returns medians of the per-pass
-/// figures. With a `flight`, each renderer's `per_round` frames of a round fly it once, at
-/// equal steps of its time, instead of repeating the scene's view; the work counts
-/// (fragments per covered pixel) are then those of the flight's first camera.
+/// One row of `perf frames` while it is timed: the method's renderer, its ceiling probe
+/// (swapped in for its frames) and what its rounds measured.
+struct Row {
+    options: RenderOptions,
+    renderer: ShellRenderer,
+    ceiling: Option<Box<dyn crate::render::method::DrawMethod>>,
+    warmup_frames: usize,
+    /// Every timed frame: the method's, the ceiling's, the plain pass's.
+    tr: Vec<FrameReport>,
+    cr: Vec<FrameReport>,
+    pr: Vec<FrameReport>,
+    /// Per round: the median frame of the method and of its ceiling.
+    t_rounds: Vec<f64>,
+    c_rounds: Vec<f64>,
+    /// Per round: the same round's mesh median (pairs with `t_rounds`).
+    m_rounds: Vec<f64>,
+    t_wall: f64,
+}
+
+/// Times every method of `rows` on `scene`, interleaved: each round runs the plain mesh's
+/// `per_round` frames once, then each method's (and its ceiling's and the plain pass's) in an
+/// order shuffled from `seed` (`bench::rounds::round_order`), after a warm-up of each until
+/// steady. Returns one breakdown per row, medians of its per-pass figures, its ratios paired
+/// with the same round's mesh. With a `flight`, each renderer's `per_round` frames of a round
+/// fly it once, at equal steps of its time, instead of repeating the scene's view; the work
+/// counts (fragments per covered pixel) are then those of the flight's first camera.
 pub fn frames(
     device: &std::sync::Arc<Device>,
     scene: &Scene,
-    options: RenderOptions,
-    keep_empty: bool,
+    rows: &[(RenderOptions, bool)],
     rounds: usize,
     per_round: usize,
     flight: Option<&crate::scene::camera_path::CameraPath>,
-) -> Result<FrameBreakdown> {
+    seed: u64,
+) -> Result<Vec<FrameBreakdown>> {
     let base = FrameView::from_scene(scene);
     let views: Vec<FrameView> = match flight {
         Some(path) => path
@@ -210,52 +231,104 @@ pub fn frames(
     };
     let view = views[0];
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
-    let mut tetra = ShellRenderer::for_scene(device, &fl, scene, options, keep_empty)?
-        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let mut mesh = MeshRenderer::new(device, &fl.ring, &scene.mesh)?;
-    // The ceiling is the ray cast's: a baseline has no such layer (its columns stay
-    // empty). It is built once and swapped in for its frames.
-    let mut ceiling = if options.method.info().ray_cast && options.method != MethodId::Ceiling {
-        Some(tetra.build_method(MethodId::Ceiling)?)
-    } else {
-        None
-    };
-    let warmup_frames = warm_up(&mut fl, &mut tetra, &views)?;
-    let mesh_warmup_frames = warm_up(&mut fl, &mut mesh, &views)?;
-    let (mut tr, mut mr, mut cr, mut pr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut t_wall, mut m_wall) = (0.0, 0.0);
-    // Per round: the median frames of tetra, the mesh and the ceiling.
-    let (mut t_rounds, mut m_rounds, mut c_rounds) = (Vec::new(), Vec::new(), Vec::new());
-    let frame_median = |v: &[FrameReport]| medians(v, |r| r.gpu_ms("frame")).0;
-    for _ in 0..rounds {
-        for (r, reports, wall, per) in [
-            (
-                &mut tetra as &mut dyn Renderer,
-                &mut tr,
-                &mut t_wall,
-                &mut t_rounds,
-            ),
-            (&mut mesh, &mut mr, &mut m_wall, &mut m_rounds),
-        ] {
-            let t0 = Instant::now();
-            let round = fl.run_views(r, &views, 0, per_round)?;
-            *wall += t0.elapsed().as_secs_f64();
-            per.push(frame_median(&round));
-            reports.extend(round);
-        }
-        let Some(probe) = ceiling.take() else {
-            continue;
+    let mut timed = Vec::with_capacity(rows.len());
+    for &(options, keep_empty) in rows {
+        let mut renderer = ShellRenderer::for_scene(device, &fl, scene, options, keep_empty)?
+            .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
+        // The ceiling is the ray cast's: a baseline has no such layer (its columns stay
+        // empty). It is built once and swapped in for its frames.
+        let ceiling = if options.method.info().ray_cast && options.method != MethodId::Ceiling {
+            Some(renderer.build_method(MethodId::Ceiling)?)
+        } else {
+            None
         };
-        let method = tetra.swap_method(probe)?;
-        let round = fl.run_views(&mut tetra, &views, 1, per_round)?;
-        c_rounds.push(frame_median(&round));
-        cr.extend(round);
-        tetra.set_plain_resolve(true);
-        pr.extend(fl.run_views(&mut tetra, &views, 1, per_round)?);
-        tetra.set_plain_resolve(false);
-        ceiling = Some(tetra.swap_method(method)?);
+        let warmup_frames = warm_up(&mut fl, &mut renderer, &views)?;
+        timed.push(Row {
+            options,
+            renderer,
+            ceiling,
+            warmup_frames,
+            tr: Vec::new(),
+            cr: Vec::new(),
+            pr: Vec::new(),
+            t_rounds: Vec::new(),
+            c_rounds: Vec::new(),
+            m_rounds: Vec::new(),
+            t_wall: 0.0,
+        });
     }
-    let last = fl.render_one(&mut tetra, &view)?;
+    let mesh_warmup_frames = warm_up(&mut fl, &mut mesh, &views)?;
+    let frame_median = |v: &[FrameReport]| medians(v, |r| r.gpu_ms("frame")).0;
+    let (mut mr, mut m_wall) = (Vec::new(), 0.0);
+    for k in 0..rounds {
+        let t0 = Instant::now();
+        let round = fl.run_views(&mut mesh, &views, 0, per_round)?;
+        m_wall += t0.elapsed().as_secs_f64();
+        let m_round = frame_median(&round);
+        mr.extend(round);
+        for i in crate::bench::rounds::round_order(timed.len(), seed, k) {
+            let row = &mut timed[i];
+            let t0 = Instant::now();
+            // One frame dropped after switching the row in (its own pipelines and tables).
+            let round = fl.run_views(&mut row.renderer, &views, 1, per_round)?;
+            row.t_wall += t0.elapsed().as_secs_f64();
+            row.t_rounds.push(frame_median(&round));
+            row.m_rounds.push(m_round);
+            row.tr.extend(round);
+            let Some(probe) = row.ceiling.take() else {
+                continue;
+            };
+            let method = row.renderer.swap_method(probe)?;
+            let round = fl.run_views(&mut row.renderer, &views, 1, per_round)?;
+            row.c_rounds.push(frame_median(&round));
+            row.cr.extend(round);
+            row.renderer.set_plain_resolve(true);
+            row.pr
+                .extend(fl.run_views(&mut row.renderer, &views, 1, per_round)?);
+            row.renderer.set_plain_resolve(false);
+            row.ceiling = Some(row.renderer.swap_method(method)?);
+        }
+    }
+    let mut out = Vec::with_capacity(timed.len());
+    for row in timed {
+        out.push(breakdown(
+            &mut fl,
+            scene,
+            &view,
+            row,
+            (&mr, m_wall, mesh_warmup_frames),
+            rounds * per_round,
+        )?);
+    }
+    Ok(out)
+}
+
+/// A timed row's breakdown: its medians and intervals, and the counts of one untimed frame
+/// (pipeline statistics) and one counted frame (the heat map).
+fn breakdown(
+    fl: &mut FrameLoop,
+    scene: &Scene,
+    view: &FrameView,
+    row: Row,
+    (mr, m_wall, mesh_warmup_frames): (&[FrameReport], f64, usize),
+    timed_frames: usize,
+) -> Result<FrameBreakdown> {
+    let Row {
+        options,
+        renderer: mut tetra,
+        tr,
+        cr,
+        pr,
+        t_rounds,
+        c_rounds,
+        m_rounds,
+        t_wall,
+        warmup_frames,
+        ..
+    } = row;
+    let rounds = t_rounds.len();
+    let last = fl.render_one(&mut tetra, view)?;
     let work = if options
         .method
         .info()
@@ -263,7 +336,7 @@ pub fn frames(
     {
         use crate::render::core::instrument::Instrument;
         tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
-        fl.render_one(&mut tetra, &view)?;
+        fl.render_one(&mut tetra, view)?;
         let counts = tetra.instrument().and_then(|i| i.heatmap());
         tetra.set_instrument(None, view.width, view.height)?;
         counts.map(|(f, s)| {
@@ -291,11 +364,11 @@ pub fn frames(
         .pass_stats("draw")
         .map_or(0, |s| s.fragment_shader_invocations);
     let (frame, frame_p95) = medians(&tr, |r| r.gpu_ms("frame"));
-    let (mesh_frame, _) = medians(&mr, |r| r.gpu_ms("frame"));
+    let (mesh_frame, _) = medians(mr, |r| r.gpu_ms("frame"));
     let (ceiling_frame, _) = medians(&cr, |r| r.gpu_ms("frame"));
     let ceiling_resolve = medians(&cr, |r| r.gpu_ms("resolve")).0;
     let plain = medians(&pr, |r| r.gpu_ms("resolve")).0;
-    let n = (rounds * per_round) as f64;
+    let n = timed_frames as f64;
     Ok(FrameBreakdown {
         preset: scene.name.clone(),
         width: view.width,

@@ -45,9 +45,14 @@ pub struct FramesArgs {
         value_delimiter = ','
     )]
     presets: Vec<String>,
-    /// Rounds of interleaving (tetra frames, mesh frames, ceiling frames).
+    /// Rounds: each runs the plain mesh's frames, then every method's (with its ceiling's
+    /// and the plain pass's) in an order shuffled from --seed. 6: the fewest whose median
+    /// interval reaches 95 %.
     #[arg(long, default_value_t = 6)]
     rounds: usize,
+    /// The seed of the rounds' order.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Frames per renderer per round.
     #[arg(long, default_value_t = 10)]
     frames: usize,
@@ -205,6 +210,10 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         "{}",
         crate::bench::environment::Environment::of(&device).markdown()
     );
+    println!(
+        "rounds: {} of {} frames per renderer, the methods of a preset interleaved in an order shuffled from seed {}",
+        a.rounds, a.frames, a.seed
+    );
     if let (Some(p), Some(f)) = (&a.camera_path, &flight) {
         println!(
             "flight: {} ({} keyframes over {:.2} s), each renderer's {} frames a round at equal steps of it",
@@ -219,25 +228,28 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
-    for (scene, method) in scenes
-        .iter()
-        .flat_map(|s| methods.iter().map(move |m| (s, *m)))
-    {
-        // perf frames' defaults: the device's upload, every frame decomposes (no reuse).
-        let defaults = crate::render::RenderOptions {
-            reuse: false,
-            ..crate::render::RenderOptions::for_device(&device)
-        };
-        let options = a.method.apply(method, defaults)?;
-        let r = perf::frames(
+    // perf frames' defaults: the device's upload, every frame decomposes (no reuse).
+    let defaults = crate::render::RenderOptions {
+        reuse: false,
+        ..crate::render::RenderOptions::for_device(&device)
+    };
+    let mut rows = Vec::new();
+    for &m in &methods {
+        rows.push((a.method.apply(m, defaults)?, a.method.keep_empty));
+    }
+    let mut breakdowns = Vec::new();
+    for scene in &scenes {
+        breakdowns.extend(perf::frames(
             &device,
             scene,
-            options,
-            a.method.keep_empty,
+            &rows,
             a.rounds,
             a.frames,
             flight.as_ref(),
-        )?;
+            a.seed,
+        )?);
+    }
+    for r in breakdowns {
         let interval = |(lo, hi): (f64, f64)| format!("[{lo:.2}, {hi:.2}]");
         let work = |f: fn(&perf::WorkCounts) -> f64| {
             r.work
