@@ -129,7 +129,25 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
                                 cov_of(r),
                                 r.fragments_per_covered_pixel
                             ),
-                            None => out!(s, "| ≤ {name} | {reference} | {m} | no error data | | | | |"),
+                            None => {
+                                // Nothing within the coverage bound: say how close it came.
+                                let least = rows
+                                    .iter()
+                                    .filter(|r| r.mode == m && cov_of(r).is_finite())
+                                    .min_by(|a, b| cov_of(a).total_cmp(&cov_of(b)));
+                                match (metric, least) {
+                                    (Metric::BothHitCoverage, Some(r)) => out!(
+                                        s,
+                                        "| ≤ {name} | {reference} | {m} | never within {COVERAGE_BOUND_PCT} % coverage mismatch (least: {} with {:.3} %) | {:.2} | — | {:.3} | {:.2} |",
+                                        r.sampling(),
+                                        cov_of(r),
+                                        r.gpu_frame_ms_median,
+                                        cov_of(r),
+                                        r.fragments_per_covered_pixel
+                                    ),
+                                    _ => out!(s, "| ≤ {name} | {reference} | {m} | no error data | | | | |"),
+                                }
+                            }
                         }
                     }
                 }
