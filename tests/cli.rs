@@ -1064,3 +1064,112 @@ fn the_gpu_study_script_writes_its_folder() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An OBJ grid of n × n quads over [-0.5, 0.5]² (y up), with `edit` applied to its faces.
+fn grid_obj(n: usize, edit: impl FnOnce(&mut Vec<[usize; 3]>, &mut Vec<[f32; 5]>)) -> String {
+    let mut v: Vec<[f32; 5]> = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (u, w) = (i as f32 / n as f32, j as f32 / n as f32);
+            v.push([u - 0.5, 0.0, w - 0.5, u, w]);
+        }
+    }
+    let idx = |i: usize, j: usize| j * (n + 1) + i + 1;
+    let mut f = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
+            f.push([a, d, c]);
+            f.push([a, c, b]);
+        }
+    }
+    edit(&mut f, &mut v);
+    let mut s = String::new();
+    for p in &v {
+        s += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+    }
+    for p in &v {
+        s += &format!("vt {} {}\n", p[3], p[4]);
+    }
+    for t in &f {
+        s += &format!("f {0}/{0} {1}/{1} {2}/{2}\n", t[0], t[1], t[2]);
+    }
+    s
+}
+
+/// The traversal walks only meshes it can walk (issue 26): on a duplicated triangle, a
+/// flipped one and a non-manifold edge it exits 2 naming the triangles or the edge, while the
+/// projected tetrahedra draw all three; on the intact grid (the control) both draw, with the
+/// same coverage.
+#[test]
+fn the_traversal_refuses_meshes_it_cannot_walk() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-walk-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let meshes: [(&str, String, Option<&str>); 4] = [
+        ("good", grid_obj(8, |_, _| {}), None),
+        (
+            "dup",
+            grid_obj(8, |f, _| f.push(f[40])),
+            Some("are the same triangle"),
+        ),
+        (
+            "flip",
+            grid_obj(8, |f, _| f[40].swap(1, 2)),
+            Some("one is flipped against the other"),
+        ),
+        (
+            "fin",
+            grid_obj(8, |f, v| {
+                v.push([0.0, 0.3, 0.0, 0.5, 0.7]);
+                let [a, b, _] = f[40];
+                f.push([a, b, v.len()]);
+            }),
+            Some("not a manifold"),
+        ),
+    ];
+    for (name, obj, refused_with) in &meshes {
+        std::fs::write(dir.join(format!("{name}.obj")), obj).unwrap();
+        std::fs::write(
+            dir.join(format!("{name}.toml")),
+            format!(
+                "[mesh]\nkind = \"obj\"\npath = \"{name}.obj\"\n[displacement]\nprocedural = \"sine\"\nresolution = 64\nscale = 0.1\n[camera]\neye = [0.6, 1.2, 0.9]\ntarget = [0.0, 0.0, 0.0]\n[render]\nwidth = 64\nheight = 64\n"
+            ),
+        )
+        .unwrap();
+        let render = |mode: &str| {
+            let mut c = tetradisp();
+            c.current_dir(&dir)
+                .args(["--validate", "render", "--scene", &format!("{name}.toml")])
+                .args(["--mode", mode, "-o", &format!("{name}-{mode}.png")])
+                .args(["--depth-out", &format!("{name}-{mode}.pfm")]);
+            c
+        };
+        runs(&mut render("tetra"));
+        match refused_with {
+            Some(why) => {
+                let stderr = refused(&mut render("traverse"));
+                assert!(
+                    stderr.contains(why) && stderr.contains("--mode tetra"),
+                    "{name}: {stderr}"
+                );
+            }
+            None => {
+                runs(&mut render("traverse"));
+                let hit = |mode: &str| {
+                    let (_, _, d) =
+                        tetradisp::image_io::read_pfm(&dir.join(format!("{name}-{mode}.pfm")))
+                            .unwrap();
+                    d.iter().map(|z| z.is_finite()).collect::<Vec<_>>()
+                };
+                let (t, w) = (hit("tetra"), hit("traverse"));
+                assert!(
+                    t.iter().filter(|h| **h).count() > 1000,
+                    "the view sees the grid"
+                );
+                assert_eq!(t, w, "coverage differs on the intact grid");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -12,6 +12,7 @@ pub mod mesh;
 pub mod obj;
 pub mod presets;
 pub mod samples;
+pub mod walkable;
 
 pub use camera::{Camera, Light};
 pub use file::{load_scene, Samples, Scene, SceneDesc};

@@ -147,6 +147,15 @@ pub struct Traverse {
 }
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
+    // A renderer built from a bare shell (tests) has no mesh to check; its shell is the
+    // generators' own, which are walkable.
+    if let Some(why) = ctx.mesh.and_then(crate::scene::walkable::defect) {
+        return Err(crate::Error::input(format!(
+            "--mode traverse walks the shell across shared faces, which needs an oriented \
+             manifold mesh, and this one is not: {why}. The projected tetrahedra \
+             (--mode tetra) draw it"
+        )));
+    }
     let tets = ctx.shell.tetrahedra.len();
     // The tetrahedron table, the adjacency (16 B a tetrahedron) and at most all four faces
     // of every tetrahedron as boundary (4 × 3 × 16 B).
