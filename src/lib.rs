@@ -21,6 +21,26 @@
 //! - [`cli`]: the `tetradisp` command: one module per command, the flags' spellings.
 #![deny(unsafe_op_in_unsafe_fn)]
 
+/// `println!` that survives a closed stdout: `tetradisp … | head -1` must still write the
+/// files it was asked for, so a broken pipe only ends the printing (Rust ignores SIGPIPE, and
+/// `println!` would panic on EPIPE).
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that survives a closed stdout (see [`say!`]).
+#[macro_export]
+macro_rules! say_inline {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 pub mod bench;
 pub mod cli;
 pub mod diagnose;

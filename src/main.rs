@@ -6,13 +6,11 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    // Rust ignores SIGPIPE, so `tetradisp compare … | head` panicked in println! once head
-    // closed the pipe; the default action ends the process quietly, as a Unix tool should.
+    // SIGPIPE stays ignored (Rust's default): `tetradisp … | head -1` must still write the
+    // files it was asked for, and the output macros (`say!`) drop what a closed stdout
+    // refuses. SIGINT and SIGTERM remove unfinished outputs before the process ends.
     #[cfg(unix)]
-    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid handler.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    tetradisp::cli::output::clean_up_on_signals();
     let cli = tetradisp::cli::Cli::parse();
     match tetradisp::cli::run(&cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,7 +7,6 @@
 //! one relaxed atomic load.
 
 use std::cell::Cell;
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Mutex;
 
@@ -293,16 +292,14 @@ pub fn to_json(
     })
 }
 
-/// Writes `events` to `path` as Chrome trace-event JSON.
-pub fn write(
-    path: &Path,
+/// `events` as Chrome trace-event JSON text.
+pub fn json_text(
     events: &[Event],
     threads: &[(u32, String)],
     alignment: &ClockAlignment,
-) -> crate::Result<()> {
-    let text = serde_json::to_string(&to_json(events, threads, alignment))
-        .map_err(|e| crate::Error::Runtime(format!("trace: {e}")))?;
-    std::fs::write(path, text).map_err(|e| crate::Error::file(path, format!("writing: {e}")))
+) -> crate::Result<String> {
+    serde_json::to_string(&to_json(events, threads, alignment))
+        .map_err(|e| crate::Error::Runtime(format!("trace: {e}")))
 }
 
 #[cfg(test)]

@@ -1173,3 +1173,169 @@ fn the_traversal_refuses_meshes_it_cannot_walk() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The files in `dir`, sorted.
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Starts `cmd` paused before its outputs' commit (the test hook), waits until it says so,
+/// sends `signal` and returns its exit code and stderr.
+fn interrupted_at_commit(cmd: &mut Command, signal: &str) -> (Option<i32>, String) {
+    use std::io::BufRead;
+    let mut child = cmd
+        .env("TETRADISP_PAUSE_BEFORE_COMMIT", "60000")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = String::new();
+    for l in lines.by_ref() {
+        let l = l.unwrap();
+        seen += &l;
+        seen.push('\n');
+        if l.contains("pausing before the commit") {
+            break;
+        }
+    }
+    assert!(
+        seen.contains("pausing before the commit"),
+        "never paused: {seen}"
+    );
+    let killed = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    for l in lines {
+        seen += &l.unwrap();
+        seen.push('\n');
+    }
+    (child.wait().unwrap().code(), seen)
+}
+
+/// SIGINT and SIGTERM at the moment every output exists under its temporary name (a test
+/// hook pauses there) leave nothing: no final file and no temporary, exit 128 + signal.
+/// SIGPIPE does not stop the files: with stdout closed at once, render, compare and perf
+/// frames still write what they were asked for. Control: the same render, not interrupted,
+/// writes its three files.
+#[test]
+fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-signals-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let render = |stem: &str| {
+        let mut c = tetradisp();
+        c.current_dir(&dir)
+            .args([
+                "render", "--preset", "crater", "--size", "32x32", "--warmup", "0",
+            ])
+            .args([
+                "-o",
+                &format!("{stem}.png"),
+                "--depth-out",
+                &format!("{stem}.pfm"),
+            ])
+            .args(["--report", &format!("{stem}.json")]);
+        c
+    };
+    let (code, stderr) = interrupted_at_commit(&mut render("int"), "-INT");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(
+        stderr.contains("removed 3 unfinished output files"),
+        "{stderr}"
+    );
+    assert_eq!(listing(&dir), Vec::<String>::new(), "left behind");
+    let (code, stderr) = interrupted_at_commit(&mut render("term"), "-TERM");
+    assert_eq!(code, Some(143), "{stderr}");
+    assert_eq!(listing(&dir), Vec::<String>::new(), "left behind");
+    // bench writes its folder in one commit too.
+    let mut bench = tetradisp();
+    bench
+        .current_dir(&dir)
+        .args([
+            "bench",
+            "--presets",
+            "crater",
+            "--samples",
+            "2",
+            "--sizes",
+            "32x32",
+        ])
+        .args([
+            "--views",
+            "1",
+            "--rounds",
+            "1",
+            "--no-errors",
+            "--quiet",
+            "--out",
+            "b",
+        ]);
+    let (code, stderr) = interrupted_at_commit(&mut bench, "-INT");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert_eq!(
+        listing(&dir.join("b")),
+        Vec::<String>::new(),
+        "bench left files"
+    );
+    std::fs::remove_dir(dir.join("b")).unwrap();
+    // A trace that cannot be written takes the command's files with it, and the message
+    // names the user's path, not the temporary.
+    let out = render("traced")
+        .args(["--trace", "/proc/tetradisp-trace.json"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("/proc/tetradisp-trace.json: writing"),
+        "{stderr}"
+    );
+    assert_eq!(
+        listing(&dir),
+        Vec::<String>::new(),
+        "a failed trace left files"
+    );
+    // A closed stdout: the reader end is dropped before the command prints anything.
+    let closed = |cmd: &mut Command| {
+        let mut child = cmd
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    closed(&mut render("pipe"));
+    closed(tetradisp().current_dir(&dir).args([
+        "compare",
+        "pipe.pfm",
+        "pipe.pfm",
+        "--heatmap",
+        "h.png",
+    ]));
+    closed(
+        tetradisp()
+            .current_dir(&dir)
+            .args(["perf", "frames", "--presets", "crater", "--size", "32x32"])
+            .args(["--rounds", "1", "--frames", "1", "--json", "perf.json"]),
+    );
+    assert_eq!(
+        listing(&dir),
+        ["h.png", "perf.json", "pipe.json", "pipe.pfm", "pipe.png"],
+        "the outputs under a closed pipe"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

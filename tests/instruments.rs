@@ -69,11 +69,8 @@ fn trace_puts_every_gpu_scope_inside_its_frames_submit_to_fence_window() {
     }
     let (events, threads) = tetradisp::trace::take();
     let alignment = tetradisp::trace::alignment();
-    let path = std::env::temp_dir().join(format!("tetradisp-trace-{}.json", std::process::id()));
-    tetradisp::trace::write(&path, &events, &threads, &alignment).unwrap();
-    let trace: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let _ = std::fs::remove_file(&path);
+    let text = tetradisp::trace::json_text(&events, &threads, &alignment).unwrap();
+    let trace: serde_json::Value = serde_json::from_str(&text).unwrap();
 
     if t.device.calibrated_timestamps.is_some() {
         assert!(alignment.method.starts_with("calibrated"), "{alignment:?}");

@@ -234,6 +234,7 @@ fn draw<DB: DrawingBackend>(
 /// Writes `<stem>.svg` and `<stem>.png` into `dir`; returns their paths, or Err with why the
 /// charts could not be drawn (the report says so; the tables do not depend on them).
 pub fn write(
+    files: &mut crate::cli::output::Outputs,
     dir: &Path,
     stem: &str,
     results: &[ConfigResult],
@@ -241,10 +242,36 @@ pub fn write(
     title: &str,
     y_label: &str,
 ) -> Result<Vec<PathBuf>> {
+    let (svg, png) = (
+        dir.join(format!("{stem}.svg")),
+        dir.join(format!("{stem}.png")),
+    );
+    let drawn = draw_files(
+        files.temp(&svg),
+        files.temp(&png),
+        results,
+        error_of,
+        title,
+        y_label,
+    );
+    if drawn.is_err() {
+        files.discard(&svg);
+        files.discard(&png);
+    }
+    drawn.map(|()| vec![svg, png])
+}
+
+/// Draws the plot into `svg` and `png` (the caller's temporaries).
+fn draw_files(
+    svg: PathBuf,
+    png: PathBuf,
+    results: &[ConfigResult],
+    error_of: fn(&ConfigResult) -> f64,
+    title: &str,
+    y_label: &str,
+) -> Result<()> {
     font().map_err(Error::Runtime)?;
     let all = series(results, error_of);
-    let svg = dir.join(format!("{stem}.svg"));
-    let png = dir.join(format!("{stem}.png"));
     draw(
         SVGBackend::new(&svg, SIZE).into_drawing_area(),
         &all,
@@ -266,5 +293,5 @@ pub fn write(
         .ok_or_else(|| Error::Runtime("plot buffer of the wrong size".into()))?
         .save(&png)
         .map_err(|e| Error::file(&png, format!("writing: {e}")))?;
-    Ok(vec![svg, png])
+    Ok(())
 }

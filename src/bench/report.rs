@@ -166,16 +166,19 @@ pub fn write_all(
     wall_s: f64,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, format!("creating: {e}")))?;
-    let w = |name: &str, text: String| {
+    // Every file under a temporary name, all renamed together at the end: an interrupted
+    // or failed bench leaves none of them (`cli::output::Outputs`).
+    let mut files = crate::cli::output::Outputs::default();
+    let w = |files: &mut crate::cli::output::Outputs, name: &str, text: String| {
         let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| Error::file(&p, format!("writing: {e}")))
+        std::fs::write(files.temp(&p), text).map_err(|e| Error::file(&p, format!("writing: {e}")))
     };
     let json = serde_json::to_string_pretty(
         &serde_json::json!({ "kind": "bench", "environment": environment, "device": device, "results": results }),
     )
     .map_err(|e| Error::Runtime(format!("results.json: {e}")))?;
-    w("results.json", json)?;
-    w("results.csv", csv(results))?;
+    w(&mut files, "results.json", json)?;
+    w(&mut files, "results.csv", csv(results))?;
     let mut plots = Vec::new();
     for (stem, error_of, what) in [
         (
@@ -189,6 +192,7 @@ pub fn write_all(
             stem,
             what,
             crate::bench::plot::write(
+                &mut files,
                 dir,
                 stem,
                 results,
@@ -209,7 +213,8 @@ pub fn write_all(
             Err(e) => out!(md, "\n(plot {stem} not drawn: {e})"),
         }
     }
-    w("report.md", md)?;
+    w(&mut files, "report.md", md)?;
+    files.commit()?;
     Ok(())
 }
 

@@ -271,11 +271,11 @@ pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     report::write_all(&a.out, &spec, &device.info, &environment, &results, wall)?;
     let md = a.out.join("report.md");
-    print!(
+    crate::say_inline!(
         "{}",
         std::fs::read_to_string(&md).map_err(|e| Error::file(&md, e))?
     );
-    println!(
+    crate::say!(
         "\nwrote {}/results.json, results.csv, report.md, plot.{{svg,png}}, plot_smooth.{{svg,png}} in {wall:.0} s",
         a.out.display()
     );

@@ -56,17 +56,19 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         )));
     }
     let e = metrics::depth_error(&a, &b, w);
-    println!(
+    crate::say!(
         "coverage mismatch {:.3} % | holes {} | depth over {} pixels hit in both: mean {:.3e}, p99 {:.3e}, max {:.3e}",
         e.coverage_mismatch_pct, e.holes, e.hit_both, e.mean, e.p99, e.max
     );
-    println!(
+    crate::say!(
         "off depth edges ({} pixels): mean {:.3e}, p99 {:.3e}",
-        e.off_edge_pixels, e.off_edge_mean, e.off_edge_p99
+        e.off_edge_pixels,
+        e.off_edge_mean,
+        e.off_edge_p99
     );
     if let Some(s) = args.scale {
         let (m, p, x) = e.relative_to(s);
-        println!(
+        crate::say!(
             "relative to s = {s}: mean {m:.3e}, p99 {p:.3e}, max {x:.3e}; off depth edges: mean {:.3e}, p99 {:.3e}",
             e.off_edge_mean / s,
             e.off_edge_p99 / s
@@ -82,7 +84,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
                 tb.display()
             )));
         }
-        println!(
+        crate::say!(
             "FLIP mean {:.5} | PSNR {:.2} dB | darker by > 0.25 luminance: {} pixels",
             metrics::flip_mean(&ia, &ib),
             metrics::psnr(&ia, &ib),
@@ -100,7 +102,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         metrics::depth_error_image(&a, &b, w, h, max)
             .save_with_format(files.temp(p), image::ImageFormat::Png)
             .map_err(|e| Error::file(p, format!("writing PNG: {e}")))?;
-        println!("{} (|Δdepth| heat map)", output::wrote(&files.commit()?));
+        crate::say!("{} (|Δdepth| heat map)", output::wrote(&files.commit()?));
     }
     Ok(())
 }

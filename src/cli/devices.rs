@@ -15,34 +15,38 @@ pub fn run(cli: &Cli, json: bool) -> Result<()> {
         let infos: Vec<_> = list.iter().map(|(_, i)| i).collect();
         let text = serde_json::to_string_pretty(&infos)
             .map_err(|e| Error::Runtime(format!("device list: {e}")))?;
-        println!("{text}");
+        crate::say!("{text}");
         return Ok(());
     }
     for (_, d) in &list {
         let mark = if Some(d.index) == chosen { "*" } else { " " };
-        println!(
+        crate::say!(
             "{mark}[{}] {} ({}, Vulkan {})",
-            d.index, d.name, d.device_type, d.api_version
+            d.index,
+            d.name,
+            d.device_type,
+            d.api_version
         );
-        println!(
+        crate::say!(
             "     driver                 {} — {}",
-            d.driver_name, d.driver_info
+            d.driver_name,
+            d.driver_info
         );
-        println!("     timestampPeriod        {} ns", d.timestamp_period);
-        println!("     timestampValidBits     {}", d.timestamp_valid_bits);
-        println!("     pipeline statistics    {}", d.pipeline_statistics);
-        println!("     geometry shader        {}", d.geometry_shader);
-        println!("     tessellation shader    {}", d.tessellation_shader);
-        println!("     wireframe (non-solid)  {}", d.fill_mode_non_solid);
-        println!(
+        crate::say!("     timestampPeriod        {} ns", d.timestamp_period);
+        crate::say!("     timestampValidBits     {}", d.timestamp_valid_bits);
+        crate::say!("     pipeline statistics    {}", d.pipeline_statistics);
+        crate::say!("     geometry shader        {}", d.geometry_shader);
+        crate::say!("     tessellation shader    {}", d.tessellation_shader);
+        crate::say!("     wireframe (non-solid)  {}", d.fill_mode_non_solid);
+        crate::say!(
             "     max fragment inputs    {} components",
             d.max_fragment_input_components
         );
-        println!(
+        crate::say!(
             "     max push constants     {} bytes",
             d.max_push_constants_size
         );
-        println!(
+        crate::say!(
             "     memory types           {} ({})",
             d.memory_types,
             if d.unified_memory {
@@ -52,7 +56,7 @@ pub fn run(cli: &Cli, json: bool) -> Result<()> {
             }
         );
         if !d.usable {
-            println!("     (not usable: needs Vulkan 1.3 and a graphics queue)");
+            crate::say!("     (not usable: needs Vulkan 1.3 and a graphics queue)");
         }
     }
     Ok(())

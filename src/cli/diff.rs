@@ -222,30 +222,30 @@ pub fn run(args: &DiffArgs) -> Result<()> {
         }))
         .map_err(|e| Error::Runtime(format!("diff: {e}")))?;
         if p.as_os_str() == "-" {
-            println!("{text}");
+            crate::say!("{text}");
             return Ok(());
         }
         let mut files = crate::cli::output::Outputs::default();
         std::fs::write(files.temp(p), text).map_err(|e| Error::file(p, e))?;
         files.commit()?;
     }
-    println!(
+    crate::say!(
         "B = {}, A = {}: GPU frame ms, median over the rounds' medians; B/A with a 95 % bootstrap interval; changes under {:.0} % are no change",
         args.b.display(),
         args.a.display(),
         NOISE_THRESHOLD * 100.0
     );
-    println!(
+    crate::say!(
         "| configuration | A ms | B ms | B / A [95 % CI] | verdict | rounds (A, B) | differs in |"
     );
-    println!("|---|---:|---:|---:|---|---:|---|");
+    crate::say!("|---|---:|---:|---:|---|---:|---|");
     for c in &compared {
         let differs: Vec<String> = c
             .differs_in
             .iter()
             .map(|(f, x, y)| format!("{f} {x} → {y}"))
             .collect();
-        println!(
+        crate::say!(
             "| {} | {:.3} | {:.3} | {:.3} [{:.3}, {:.3}] | {} | {}, {} | {} |",
             c.configuration,
             c.a_ms,
@@ -261,18 +261,18 @@ pub fn run(args: &DiffArgs) -> Result<()> {
     }
     for (name, list) in [("A", &only_a), ("B", &only_b)] {
         if !list.is_empty() {
-            println!("only in {name}: {}", list.join(", "));
+            crate::say!("only in {name}: {}", list.join(", "));
         }
     }
     if environment.is_empty() {
-        println!("environments: the same (the date aside)");
+        crate::say!("environments: the same (the date aside)");
     } else {
-        println!(
+        crate::say!(
             "warning: the environments differ in {} fields; a verdict may reflect them as well as the change under study:",
             environment.len()
         );
         for (k, x, y) in &environment {
-            println!("  {k}: {x} → {y}");
+            crate::say!("  {k}: {x} → {y}");
         }
     }
     Ok(())

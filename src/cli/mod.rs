@@ -397,12 +397,25 @@ fn run_with_trace(cli: &Cli) -> Result<()> {
     };
     output::check(path, output::Kind::Json, "--trace")?;
     crate::trace::enable();
-    run_command(cli)?;
+    // One transaction: the command's files are renamed with the trace's, or not at all.
+    output::defer_commits();
+    if let Err(e) = run_command(cli) {
+        output::discard_deferred();
+        return Err(e);
+    }
     let (events, threads) = crate::trace::take();
     let alignment = crate::trace::alignment();
     let mut files = output::Outputs::default();
-    crate::trace::write(&files.temp(path), &events, &threads, &alignment)?;
-    files.commit()?;
+    // Errors name the user's path, not the temporary's.
+    let written = crate::trace::json_text(&events, &threads, &alignment).and_then(|text| {
+        std::fs::write(files.temp(path), text)
+            .map_err(|e| Error::file(path, format!("writing: {e}")))
+    });
+    if let Err(e) = written {
+        output::discard_deferred();
+        return Err(e);
+    }
+    output::commit_deferred(files)?;
     let gpu = events
         .iter()
         .filter(|e| e.pid == crate::trace::GPU_PID && e.tid == 0)
@@ -441,7 +454,7 @@ fn run_command(cli: &Cli) -> Result<()> {
         Command::Devices { json } => devices::run(cli, *json),
         Command::Scenes => {
             for (name, what) in presets::PRESETS {
-                println!("{name:12} {what}");
+                crate::say!("{name:12} {what}");
             }
             Ok(())
         }

@@ -95,8 +95,88 @@ pub fn check(path: &Path, kind: Kind, flag: &str) -> Result<()> {
     Ok(())
 }
 
+/// Every temporary of every uncommitted [`Outputs`] in the process: what the signal watcher
+/// removes. A commit holds the lock while it renames, so a signal lands before or after it.
+static TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// While a command runs under `--trace`, its commits are held here and renamed with the
+/// trace's own file, so a trace that cannot be written leaves none of the command's files.
+static DEFERRED: std::sync::Mutex<Option<Vec<(PathBuf, PathBuf)>>> = std::sync::Mutex::new(None);
+
+fn deferred() -> std::sync::MutexGuard<'static, Option<Vec<(PathBuf, PathBuf)>>> {
+    DEFERRED
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// From now on, commits are held until [`commit_deferred`] (or dropped by
+/// [`discard_deferred`]).
+pub fn defer_commits() {
+    *deferred() = Some(Vec::new());
+}
+
+/// Renames every held output into place together with `also` (the trace's own outputs).
+pub fn commit_deferred(also: Outputs) -> Result<Vec<PathBuf>> {
+    let held = deferred().take().unwrap_or_default();
+    let mut all = Outputs { pending: held };
+    all.pending.extend(also.take());
+    all.commit()
+}
+
+/// Removes every held output (the trace failed).
+pub fn discard_deferred() {
+    if let Some(held) = deferred().take() {
+        drop(Outputs { pending: held });
+    }
+}
+
+fn temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    TEMPORARIES
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// SIGINT and SIGTERM end the process without leaving temporaries: they are blocked in every
+/// thread (so call this first in `main`, before any thread exists; threads inherit the
+/// mask), and one thread waits for them with `sigwait`, removes the temporaries and exits
+/// with 128 + the signal. Outside a signal handler, the removal may lock and allocate.
+#[cfg(unix)]
+pub fn clean_up_on_signals() {
+    // SAFETY: sigset_t is plain data, initialised by sigemptyset before use; the mask is
+    // set for this (the only) thread.
+    let set = unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGINT);
+        libc::sigaddset(&mut set, libc::SIGTERM);
+        libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut());
+        set
+    };
+    let watcher = move || loop {
+        let mut signal = 0;
+        // SAFETY: `set` is initialised; `signal` is a valid out-pointer.
+        if unsafe { libc::sigwait(&set, &mut signal) } != 0 {
+            continue;
+        }
+        let pending = temporaries();
+        for t in pending.iter() {
+            let _ = std::fs::remove_file(t);
+        }
+        eprintln!(
+            "interrupted (signal {signal}): removed {} unfinished output files",
+            pending.len()
+        );
+        // SAFETY: _exit ends the process at once: no destructor or atexit handler runs
+        // while other threads may hold the driver's locks.
+        unsafe { libc::_exit(128 + signal) };
+    };
+    let _ = std::thread::Builder::new()
+        .name("signal watcher".into())
+        .spawn(watcher);
+}
+
 /// Files written under temporary names, renamed into place by [`Outputs::commit`]; dropped
-/// without a commit, they are removed.
+/// without a commit, or on SIGINT or SIGTERM ([`clean_up_on_signals`]), they are removed.
 #[derive(Default)]
 pub struct Outputs {
     pending: Vec<(PathBuf, PathBuf)>,
@@ -111,26 +191,76 @@ impl Outputs {
             .unwrap_or_default();
         // The temporary keeps the real extension last: the image crate picks formats by it.
         let tmp = path.with_file_name(format!(".{name}.{}.tmp.{name}", std::process::id()));
+        temporaries().push(tmp.clone());
         self.pending.push((tmp.clone(), path.to_path_buf()));
         tmp
     }
 
-    /// Renames every temporary into place; returns the paths written, in order.
+    /// Gives up `path`'s output (its writer failed and says so elsewhere): its temporary is
+    /// removed and the commit skips it.
+    pub fn discard(&mut self, path: &Path) {
+        let mut all = temporaries();
+        self.pending.retain(|(tmp, p)| {
+            let keep = p != path;
+            if !keep {
+                let _ = std::fs::remove_file(tmp);
+                all.retain(|t| t != tmp);
+            }
+            keep
+        });
+    }
+
+    /// Renames every temporary into place; returns the paths written, in order. With
+    /// `TETRADISP_PAUSE_BEFORE_COMMIT=ms` it first says so on stderr and waits: the moment
+    /// the signal tests interrupt.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        if let Some(held) = deferred().as_mut() {
+            let pending = self.take();
+            let paths = pending.iter().map(|(_, p)| p.clone()).collect();
+            held.extend(pending);
+            return Ok(paths);
+        }
+        if let Some(ms) = std::env::var("TETRADISP_PAUSE_BEFORE_COMMIT")
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+        {
+            eprintln!(
+                "outputs: {} written, pausing before the commit",
+                self.pending.len()
+            );
+            std::thread::sleep(std::time::Duration::from_millis(ms));
+        }
+        let mut all = temporaries();
+        let pending = std::mem::take(&mut self.pending);
+        all.retain(|t| !pending.iter().any(|(tmp, _)| tmp == t));
         let mut written = Vec::new();
-        for (tmp, path) in std::mem::take(&mut self.pending) {
-            std::fs::rename(&tmp, &path)
-                .map_err(|e| Error::file(&path, format!("writing: {e}")))?;
-            written.push(path);
+        for (k, (tmp, path)) in pending.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, path) {
+                for (rest, _) in &pending[k..] {
+                    let _ = std::fs::remove_file(rest);
+                }
+                return Err(Error::file(path, format!("writing: {e}")));
+            }
+            written.push(path.clone());
         }
         Ok(written)
     }
 }
 
+impl Outputs {
+    /// The pending (temporary, final) pairs, leaving this one empty (nothing to remove on
+    /// drop).
+    fn take(mut self) -> Vec<(PathBuf, PathBuf)> {
+        std::mem::take(&mut self.pending)
+    }
+}
+
 impl Drop for Outputs {
     fn drop(&mut self) {
+        let mut all = temporaries();
         for (tmp, _) in &self.pending {
             let _ = std::fs::remove_file(tmp);
+            all.retain(|t| t != tmp);
         }
     }
 }

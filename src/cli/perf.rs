@@ -118,12 +118,12 @@ fn decompose(names: &[String], reps: usize, subdivisions: &[u32]) -> Result<()> 
             scenes.push(desc.build(&format!("{name}@{n}"), std::path::Path::new("."))?);
         }
     }
-    println!("| preset | threads | tetrahedra | PT triangles | ms (median) | M tetrahedra/s | M tetrahedra/s per thread | bytes staged / tetrahedron |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    crate::say!("| preset | threads | tetrahedra | PT triangles | ms (median) | M tetrahedra/s | M tetrahedra/s per thread | bytes staged / tetrahedron |");
+    crate::say!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for scene in &scenes {
         for threads in [1, cores] {
             let r = perf::decompose(scene, threads, reps)?;
-            println!(
+            crate::say!(
                 "| {} | {} | {} | {} | {:.3} | {:.2} | {:.2} | {:.0} |",
                 r.preset,
                 r.threads,
@@ -196,7 +196,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         .map(crate::scene::camera_path::CameraPath::load)
         .transpose()?;
     let device = cli.device()?;
-    println!(
+    crate::say!(
         "device: {} ({}), {}",
         device.info.name,
         device.info.driver_info,
@@ -206,16 +206,16 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "validation off"
         }
     );
-    println!(
+    crate::say!(
         "{}",
         crate::bench::environment::Environment::of(&device).markdown()
     );
-    println!(
+    crate::say!(
         "rounds: {} of {} frames per renderer, the methods of a preset interleaved in an order shuffled from seed {}",
         a.rounds, a.frames, a.seed
     );
     if let (Some(p), Some(f)) = (&a.camera_path, &flight) {
-        println!(
+        crate::say!(
             "flight: {} ({} keyframes over {:.2} s), each renderer's {} frames a round at equal steps of it",
             p.display(),
             f.keyframes.len(),
@@ -223,8 +223,8 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.frames
         );
     }
-    println!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | tetra / mesh [95 % CI] | ceiling frame ms (draw, resolve) | tetra / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
-    println!(
+    crate::say!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | tetra / mesh [95 % CI] | ceiling frame ms (draw, resolve) | tetra / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
+    crate::say!(
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut all = Vec::new();
@@ -256,7 +256,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
                 .as_ref()
                 .map_or("–".to_string(), |w| format!("{:.2}", f(w)))
         };
-        println!(
+        crate::say!(
             "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {:.2} ({:.2}, {:.2}) | {:.2} {} | {:.2} | {:.2} |",
             r.preset,
             r.method,
@@ -311,7 +311,9 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             "rows": all,
         }))
         .map_err(|e| Error::Runtime(format!("perf results: {e}")))?;
-        std::fs::write(p, text).map_err(|e| Error::file(p, format!("writing: {e}")))?;
+        let mut files = output::Outputs::default();
+        std::fs::write(files.temp(p), text).map_err(|e| Error::file(p, format!("writing: {e}")))?;
+        files.commit()?;
     }
     Ok(())
 }

@@ -47,6 +47,6 @@ pub fn run(cli: &Cli, args: &ProbeArgs) -> Result<()> {
     drop(device.wait_idle());
     check_validation(&device)?;
     files.commit()?;
-    println!("{report}");
+    crate::say!("{report}");
     Ok(())
 }

@@ -65,12 +65,12 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
             }
             check_validation(&device)?;
             let written = files.commit()?;
-            println!(
+            crate::say!(
                 "{}: smooth-shell reference in {:.0} ms",
                 scene.name,
                 t0.elapsed().as_secs_f64() * 1e3
             );
-            println!("{}", output::wrote(&written));
+            crate::say!("{}", output::wrote(&written));
         }
         RefKind::Exact => {
             let shell = Shell::for_scene(&scene, Some(view.entry_tolerance))
@@ -83,7 +83,7 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
             }
             let written = files.commit()?;
             let hits = img.depth.iter().filter(|d| d.is_finite()).count();
-            println!(
+            crate::say!(
                 "{}: exact reference {}×{} in {:.0} ms ({} threads), {hits} pixels hit",
                 scene.name,
                 img.width,
@@ -91,7 +91,7 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
                 t0.elapsed().as_secs_f64() * 1e3,
                 rayon::current_num_threads()
             );
-            println!("{}", output::wrote(&written));
+            crate::say!("{}", output::wrote(&written));
         }
     }
     Ok(())

@@ -287,7 +287,7 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
         scene.desc.camera = crate::scene::camera_path::CameraPath::load(p)?.camera_at(t);
     }
     if args.dump_scene {
-        print!("{}", scene.desc.to_toml());
+        crate::say_inline!("{}", scene.desc.to_toml());
         return Ok(());
     }
     let output = args
@@ -416,15 +416,15 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     drop(frames);
     check_validation(&device)?;
     let written = files.commit()?;
-    println!("{}", out.report);
+    crate::say!("{}", out.report);
     if let Some(l) = heat_line {
-        println!("{l}");
+        crate::say!("{l}");
     }
     if !timed.is_empty() {
-        println!("{}", crate::bench::distribution::summary(&timed));
+        crate::say!("{}", crate::bench::distribution::summary(&timed));
     }
-    println!("{}", output::wrote(&written));
-    println!("{}", next_commands(args, &scene.name, &output));
+    crate::say!("{}", output::wrote(&written));
+    crate::say!("{}", next_commands(args, &scene.name, &output));
     Ok(())
 }
 

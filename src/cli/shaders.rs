@@ -49,7 +49,7 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
             std::fs::write(&path, spirv)
                 .map_err(|e| Error::file(&path, format!("writing: {e}")))?;
         }
-        println!(
+        crate::say!(
             "{} shaders written to {} (disassemble with spirv-dis)",
             shaders::ALL.len(),
             dir.display()
@@ -65,10 +65,11 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
 
 fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool) -> Result<()> {
     let Some(ext) = device.executable_properties.as_ref() else {
-        println!(
+        crate::say!(
             "{} ({}) does not offer VK_KHR_pipeline_executable_properties: no executable \
              statistics from this driver (the SPIR-V is available with --dump-spirv)",
-            device.info.name, device.info.driver_info
+            device.info.name,
+            device.info.driver_info
         );
         return Ok(());
     };
@@ -92,14 +93,14 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
             .into_owned()
     };
     for (name, pipeline) in device.captured_pipelines() {
-        println!("pipeline {name}");
+        crate::say!("pipeline {name}");
         let info = vk::PipelineInfoKHR::default().pipeline(pipeline);
         // SAFETY: the pipeline is alive (its renderer is) and was created with the capture
         // flags on a device with the extension enabled.
         let executables = unsafe { ext.get_pipeline_executable_properties(&info) }
             .map_err(crate::gpu::GpuError::from)?;
         for (i, e) in executables.iter().enumerate() {
-            println!(
+            crate::say!(
                 "  executable {i}: {} — {} (subgroup {})",
                 text(&e.name),
                 text(&e.description),
@@ -126,7 +127,7 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
                         _ => "?".into(),
                     }
                 };
-                println!(
+                crate::say!(
                     "    {:32} {value:>12}  {}",
                     text(&s.name),
                     text(&s.description)
@@ -138,7 +139,7 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
                 match reps {
                     Ok(reps) => {
                         for r in &reps {
-                            println!(
+                            crate::say!(
                                 "    -- {} ({} bytes{})",
                                 text(&r.name),
                                 r.data_size,
@@ -146,7 +147,7 @@ fn stats(device: &std::sync::Arc<Device>, scene: &crate::scene::Scene, ir: bool)
                             );
                         }
                     }
-                    Err(e) => println!("    internal representations: {e}"),
+                    Err(e) => crate::say!("    internal representations: {e}"),
                 }
             }
         }

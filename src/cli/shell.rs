@@ -9,7 +9,7 @@ pub fn run(args: &SceneArgs) -> Result<()> {
     let shell = Shell::for_scene(&scene, None)
         .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
     let st = &shell.stats;
-    println!(
+    crate::say!(
         "{}: {} triangles, {} prisms, {} tetrahedra, shell volume {:.6} (bounds: {}), mean thickness {:.6}, built in {:.3} ms",
         scene.name,
         st.triangles,
@@ -31,14 +31,14 @@ pub fn run(args: &SceneArgs) -> Result<()> {
             .iter()
             .map(|h| h.edges.iter().flatten().count())
             .sum();
-        println!(
+        crate::say!(
             "  smooth mapping hand-over: {fitted} edges fitted; beyond an edge the prism's own map errs by up to {:.2e} in h − D, the fit by {:.2e}",
             max(|h| h.margin),
             max(|h| h.residual)
         );
     }
     if scene.mesh_fixes.degenerate_triangles_dropped > 0 {
-        println!(
+        crate::say!(
             "  dropped {} degenerate triangles",
             scene.mesh_fixes.degenerate_triangles_dropped
         );

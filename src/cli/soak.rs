@@ -54,12 +54,12 @@ pub fn run(cli: &Cli, args: &SoakArgs) -> Result<()> {
         eprint!("\r{k}/{} frames", args.frames);
     })?;
     eprintln!();
-    println!("| frame | RSS MB |");
-    println!("|---:|---:|");
+    crate::say!("| frame | RSS MB |");
+    crate::say!("|---:|---:|");
     for s in &r.samples {
-        println!("| {} | {:.1} |", s.frame, s.rss_kb as f64 / 1024.0);
+        crate::say!("| {} | {:.1} |", s.frame, s.rss_kb as f64 / 1024.0);
     }
-    println!(
+    crate::say!(
         "{} frames in {:.0} s: RSS {:.1} MB after warm-up, {:.1} MB at the end, {:+.1} bytes/frame; {} validation messages",
         r.frames,
         r.wall_s,

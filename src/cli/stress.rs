@@ -45,10 +45,10 @@ pub fn run(cli: &Cli, args: &StressArgs) -> Result<()> {
         switches: cli.switches(),
         swapchain: false,
     })?;
-    println!("| case | expected | result | ms |");
-    println!("|---|---|---|---:|");
+    crate::say!("| case | expected | result | ms |");
+    crate::say!("|---|---|---|---:|");
     let results = stress::run_all(&device, args.size, &args.out, |r| {
-        println!(
+        crate::say!(
             "| {} | {:?} | {} {} | {:.0} |",
             r.name,
             r.expect,
@@ -58,7 +58,7 @@ pub fn run(cli: &Cli, args: &StressArgs) -> Result<()> {
         );
     });
     let failed = results.iter().filter(|r| !r.passed).count();
-    println!(
+    crate::say!(
         "\n{} cases, {} passed, {failed} failed; scene files in {}",
         results.len(),
         results.len() - failed,

@@ -384,7 +384,7 @@ impl App {
             Some(l) if l.knobs.wireframe => " --wireframe",
             _ => "",
         };
-        println!(
+        crate::say!(
             "# view begin: {from}; reproduce with `tetradisp render --scene FILE --mode {}{wireframe}`\n{}# view end",
             self.method.info().name,
             desc.to_toml()

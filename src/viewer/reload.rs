@@ -110,7 +110,7 @@ impl App {
         std::fs::write(files.temp(&json), text).map_err(|e| Error::file(&json, e))?;
         let written = files.commit()?;
         let shown = report.to_string();
-        println!("{shown}");
+        crate::say!("{shown}");
         eprintln!("view: probe ({x}, {y}): {}", output::wrote(&written));
         self.panel = shown.lines().take(10).map(str::to_string).collect();
         Ok(())
