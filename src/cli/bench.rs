@@ -239,12 +239,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
 
 pub fn run(cli: &Cli, a: &BenchArgs) -> Result<()> {
     let spec = spec(a)?;
-    if a.out.exists() && !a.out.is_dir() {
-        return Err(Error::input(format!(
-            "--out {}: exists and is not a folder",
-            a.out.display()
-        )));
-    }
+    crate::cli::output::folder(&a.out, "--out")?;
     let device = cli.device()?;
     let environment = crate::bench::environment::Environment::of(&device);
     let bar = if a.quiet {

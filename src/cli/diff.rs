@@ -170,6 +170,9 @@ struct Compared {
 }
 
 pub fn run(args: &DiffArgs) -> Result<()> {
+    if let Some(p) = args.json.as_deref().filter(|p| p.as_os_str() != "-") {
+        crate::cli::output::check(p, crate::cli::output::Kind::Json, "--json")?;
+    }
     let (a, b) = (load(&args.a)?, load(&args.b)?);
     if a.kind != b.kind {
         return Err(Error::input(format!(

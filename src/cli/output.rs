@@ -175,6 +175,20 @@ pub fn clean_up_on_signals() {
         .spawn(watcher);
 }
 
+/// Checks and creates an output folder (`flag` names it in errors): it is a folder already,
+/// or it can be made now, before any work. Creating it up front is the check: whether a
+/// path can become a folder depends on permissions and mounts no inspection predicts.
+pub fn folder(path: &Path, flag: &str) -> Result<()> {
+    if path.exists() && !path.is_dir() {
+        return Err(Error::input(format!(
+            "{flag} {}: exists and is not a folder",
+            path.display()
+        )));
+    }
+    std::fs::create_dir_all(path)
+        .map_err(|e| Error::input(format!("{flag} {}: cannot create it: {e}", path.display())))
+}
+
 /// Files written under temporary names, renamed into place by [`Outputs::commit`]; dropped
 /// without a commit, or on SIGINT or SIGTERM ([`clean_up_on_signals`]), they are removed.
 #[derive(Default)]

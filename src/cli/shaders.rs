@@ -37,18 +37,23 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
         return Err(Error::input("--ir prints with --stats: give both"));
     }
     // The scene first: a bad --preset must fail before the SPIR-V folder is written.
+    if let Some(dir) = &args.dump_spirv {
+        crate::cli::output::folder(dir, "--dump-spirv")?;
+    }
     let scene = if args.stats {
         Some(load_scene(&args.scene, "crater")?)
     } else {
         None
     };
     if let Some(dir) = &args.dump_spirv {
-        std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, format!("creating: {e}")))?;
+        // All or none, as every command's outputs (`cli::output::Outputs`).
+        let mut files = crate::cli::output::Outputs::default();
         for (name, spirv) in shaders::ALL {
             let path = dir.join(format!("{name}.spv"));
-            std::fs::write(&path, spirv)
+            std::fs::write(files.temp(&path), spirv)
                 .map_err(|e| Error::file(&path, format!("writing: {e}")))?;
         }
+        files.commit()?;
         crate::say!(
             "{} shaders written to {} (disassemble with spirv-dis)",
             shaders::ALL.len(),

@@ -22,18 +22,7 @@ pub fn run(cli: &Cli, args: &StressArgs) -> Result<()> {
         return Err(Error::input("--size must be within 1..=4096"));
     }
     // The cases write their scene files there: a file in its place would fail every case.
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(Error::input(format!(
-            "--out {}: exists and is not a folder",
-            args.out.display()
-        )));
-    }
-    std::fs::create_dir_all(&args.out).map_err(|e| {
-        Error::input(format!(
-            "--out {}: cannot create it: {e}",
-            args.out.display()
-        ))
-    })?;
+    crate::cli::output::folder(&args.out, "--out")?;
     let device = Device::new(&DeviceOptions {
         instance: InstanceOptions {
             validation: true,
