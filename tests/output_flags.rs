@@ -174,7 +174,7 @@ fn path_flags() -> Vec<(String, String)> {
             if a.get_value_parser().type_id() == clap::builder::ValueParser::path_buf().type_id() {
                 let name = a.get_long().unwrap_or(a.get_id().as_str()).to_string();
                 // Global flags are listed once, at the top.
-                if !(a.is_global_set() && !path.is_empty()) {
+                if !a.is_global_set() || path.is_empty() {
                     out.push((path.to_string(), name));
                 }
             }

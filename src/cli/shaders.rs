@@ -37,14 +37,15 @@ pub fn run(cli: &Cli, args: &ShadersArgs) -> Result<()> {
         return Err(Error::input("--ir prints with --stats: give both"));
     }
     // The scene first: a bad --preset must fail before the SPIR-V folder is written.
-    if let Some(dir) = &args.dump_spirv {
-        crate::cli::output::folder(dir, "--dump-spirv")?;
-    }
+    // The scene first: a bad --preset must not leave the folder behind.
     let scene = if args.stats {
         Some(load_scene(&args.scene, "crater")?)
     } else {
         None
     };
+    if let Some(dir) = &args.dump_spirv {
+        crate::cli::output::folder(dir, "--dump-spirv")?;
+    }
     if let Some(dir) = &args.dump_spirv {
         // All or none, as every command's outputs (`cli::output::Outputs`).
         let mut files = crate::cli::output::Outputs::default();
