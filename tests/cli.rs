@@ -1286,8 +1286,10 @@ fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
         "bench left files"
     );
     std::fs::remove_dir(dir.join("b")).unwrap();
-    // A trace that cannot be written takes the command's files with it, and the message
-    // names the user's path, not the temporary.
+    // A trace into a folder that takes no new files is refused before the render (the
+    // folder check makes a file there), naming the flag and the user's path; no file is
+    // left. (Were the trace's write to fail later, the command's deferred commit would be
+    // dropped with it: `output::defer_commits`.)
     let out = render("traced")
         .args(["--trace", "/proc/tetradisp-trace.json"])
         .output()
@@ -1295,13 +1297,13 @@ fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("/proc/tetradisp-trace.json: writing"),
+        stderr.contains("--trace /proc/tetradisp-trace.json: folder /proc does not take new files"),
         "{stderr}"
     );
     assert_eq!(
         listing(&dir),
         Vec::<String>::new(),
-        "a failed trace left files"
+        "a refused trace left files"
     );
     // A closed stdout: the reader end is dropped before the command prints anything.
     let closed = |cmd: &mut Command| {

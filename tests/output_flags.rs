@@ -1,5 +1,6 @@
 //! Every output flag of every command, from clap's own definitions, is checked before any
-//! work: pointed into a folder that cannot exist (under /proc, which refuses new entries),
+//! work: pointed into a folder that cannot exist (under /proc, which refuses new entries) or
+//! into /proc itself (a folder that takes no new files),
 //! the command exits 2 within seconds, naming the flag, although its arguments ask for work
 //! that takes far longer (big renders, many frames, the default sweep). Every path-valued flag
 //! clap defines must be classified below as an input or an output, so a new output flag
@@ -229,8 +230,13 @@ fn every_path_flag_is_an_input_or_a_checked_output() {
         r#"{"kind": "perf frames", "environment": {}, "rows": []}"#,
     )
     .unwrap();
-    for (command, flag, args, file) in all {
-        let bad = format!("/proc/tetradisp-no-such-folder/{file}");
+    // A folder that does not exist, and one that exists but takes no new files.
+    let bad_places = ["/proc/tetradisp-no-such-folder/", "/proc/"];
+    for ((command, flag, args, file), place) in all
+        .iter()
+        .flat_map(|o| bad_places.iter().map(move |p| (o.clone(), *p)))
+    {
+        let bad = format!("{place}{file}");
         let value = if flag == "capture" {
             format!("1:{bad}")
         } else {

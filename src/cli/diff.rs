@@ -83,19 +83,27 @@ fn load(path: &Path) -> Result<Results> {
         .ok_or_else(|| Error::file(path, format!("no \"{}\" array", kind.rows)))?;
     let mut by_key = BTreeMap::new();
     for row in rows {
-        let key: Vec<String> = kind
-            .key
-            .iter()
-            .map(|k| match &row[*k] {
+        // The fields in order, absent ones (no refinement) left out, fractions to 4
+        // significant digits (s = 0.12, not its f32 widened to 0.119999997…), and
+        // width × height as one size.
+        let mut parts: Vec<String> = Vec::new();
+        for k in kind.key {
+            let text = match &row[*k] {
+                Value::Null => continue,
                 Value::String(s) => s.clone(),
+                Value::Number(n) if n.is_f64() => {
+                    format!("{k} {}", format_significant(n.as_f64().unwrap_or(f64::NAN)))
+                }
                 other => other.to_string(),
-            })
-            .collect();
-        // preset, method, then the rest; width × height as a size.
-        let key = match name {
-            "perf frames" => format!("{} {} {}×{}", key[0], key[1], key[2], key[3]),
-            _ => key.join(" "),
-        };
+            };
+            if *k == "height" {
+                let w = parts.pop().unwrap_or_default();
+                parts.push(format!("{w}×{text}"));
+            } else {
+                parts.push(text);
+            }
+        }
+        let key = parts.join(" ");
         if by_key.insert(key.clone(), row.clone()).is_some() {
             return Err(Error::file(
                 path,
@@ -109,6 +117,20 @@ fn load(path: &Path) -> Result<Results> {
         environment: v.get("environment").cloned().unwrap_or(Value::Null),
         rows: by_key,
     })
+}
+
+/// `x` to 4 significant digits, without trailing zeros.
+fn format_significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return x.to_string();
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// Leaf fields of `v` as dotted paths.

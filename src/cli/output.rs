@@ -92,7 +92,23 @@ pub fn check(path: &Path, kind: Kind, flag: &str) -> Result<()> {
     if !parent.is_dir() {
         return Err(bad(format!("folder {} does not exist", parent.display())));
     }
-    Ok(())
+    // Whether the folder takes new files is only known by making one: a read-only mount or
+    // /proc would otherwise fail after the work, on the temporary's name.
+    let probe = parent.join(format!(".tetradisp-probe.{}", std::process::id()));
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(bad(format!(
+            "folder {} does not take new files: {e}",
+            parent.display()
+        ))),
+    }
 }
 
 /// Every temporary of every uncommitted [`Outputs`] in the process: what the signal watcher
@@ -283,4 +299,39 @@ impl Drop for Outputs {
 pub fn wrote(paths: &[PathBuf]) -> String {
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
     format!("wrote {}", names.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Under `--trace` a command's commit is held: nothing is at its final path until the
+    /// trace's commit renames both, and a failed trace removes the held temporaries too.
+    /// (The only unit test that commits, so the process-wide deferral cannot catch another.)
+    #[test]
+    fn deferred_commits_land_together_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("tetradisp-defer-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str| {
+            let mut files = Outputs::default();
+            std::fs::write(files.temp(&dir.join(name)), name).unwrap();
+            files
+        };
+        for trace_fails in [true, false] {
+            defer_commits();
+            let committed = write("a.png").commit().unwrap();
+            assert_eq!(committed, vec![dir.join("a.png")]);
+            assert!(!dir.join("a.png").exists(), "held, not renamed");
+            if trace_fails {
+                discard_deferred();
+                assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "left behind");
+            } else {
+                let written = commit_deferred(write("t.json")).unwrap();
+                assert_eq!(written, vec![dir.join("a.png"), dir.join("t.json")]);
+                assert!(dir.join("a.png").exists() && dir.join("t.json").exists());
+            }
+        }
+        assert!(temporaries().is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
