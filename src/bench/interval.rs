@@ -229,6 +229,7 @@ mod tests {
             narrow_hits += usize::from(v[11] <= 10.0 && 10.0 <= v[18]);
         }
         let rate = hits as f64 / trials as f64;
+        eprintln!("coverage {rate} against the exact {p}");
         assert!((rate - p).abs() < 0.045, "coverage {rate} against {p}");
         let narrow = narrow_hits as f64 / trials as f64;
         assert!((narrow - p).abs() >= 0.045, "the control covers {narrow}");
@@ -253,6 +254,7 @@ mod tests {
             let (_, lo, hi) = ratio_interval(&a, &slower);
             detected += usize::from(verdict(lo, hi) == Verdict::Slower);
         }
+        eprintln!("{false_changes} of 200 same-distribution pairs called changed, {detected} of 200 shifted pairs called slower");
         assert!(false_changes <= 20, "{false_changes} of 200 called changed");
         assert!(detected >= 180, "{detected} of 200 called slower");
         let a = [10.0, 10.5, 9.8, 10.1, 10.2, 9.9];

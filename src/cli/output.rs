@@ -324,7 +324,10 @@ mod tests {
             assert!(!dir.join("a.png").exists(), "held, not renamed");
             if trace_fails {
                 discard_deferred();
-                assert!(std::fs::read_dir(&dir).unwrap().next().is_none(), "left behind");
+                assert!(
+                    std::fs::read_dir(&dir).unwrap().next().is_none(),
+                    "left behind"
+                );
             } else {
                 let written = commit_deferred(write("t.json")).unwrap();
                 assert_eq!(written, vec![dir.join("a.png"), dir.join("t.json")]);
