@@ -8,6 +8,7 @@ pub mod interval;
 pub mod knob;
 pub mod perf;
 pub mod plot;
+pub mod references;
 pub mod report;
 pub mod rounds;
 pub mod stats;

@@ -19,6 +19,7 @@ pub mod frames;
 pub mod instance;
 pub mod memory;
 pub mod owned;
+pub mod physical;
 pub mod pipeline;
 pub mod shaders;
 pub mod spirv;

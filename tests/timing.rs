@@ -1,0 +1,203 @@
+//! Timing studies from the command line: perf frames (its rows, a flight, its work counts
+//! against the heat map), `diff` on real runs, and `tools/gpu-study`.
+
+mod common;
+
+use std::process::Command;
+
+use common::{refused, runs};
+
+fn tetradisp() -> Command {
+    Command::new(common::bin())
+}
+
+/// `perf frames` runs (its table and JSON row), also flying a camera path, which it names;
+/// a path file that is not one is refused with its name, before any device work.
+#[test]
+fn perf_frames_times_the_preset_view_and_a_flight() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-perf-frames-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/paths/crater.json");
+    for flight in [None, Some(path)] {
+        let json = dir.join("perf.json");
+        let mut cmd = tetradisp();
+        cmd.args(["--validate", "perf", "frames", "--presets", "crater"])
+            .args(["--size", "48x40", "--rounds", "1", "--frames", "2"])
+            .arg("--json")
+            .arg(&json);
+        if let Some(p) = flight {
+            cmd.args(["--camera-path", p]);
+        }
+        let out = cmd.output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+        assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
+        assert!(stdout.contains("| crater | tetra | 48×40 |"), "{stdout}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let rows = &v["rows"];
+        assert_eq!(rows.as_array().map(Vec::len), Some(1));
+        assert!(rows[0]["gpu_frame_ms"].as_f64().is_some_and(|ms| ms > 0.0));
+        assert_eq!(
+            rows[0]["gpu_frame_ms_rounds"].as_array().map(Vec::len),
+            Some(1)
+        );
+        assert!(v["environment"]["device"]["name"].is_string());
+        // The work counts are the heat map's totals of the same view: what `render
+        // --heatmap` counts.
+        if flight.is_none() {
+            for (kind, field) in [
+                ("fragments", "fragments_total"),
+                ("samples", "samples_total"),
+            ] {
+                let out = tetradisp()
+                    .current_dir(&dir)
+                    .args([
+                        "--validate",
+                        "render",
+                        "--preset",
+                        "crater",
+                        "--size",
+                        "48x40",
+                    ])
+                    .args(["--heatmap", kind, "-o", "heat.png"])
+                    .output()
+                    .unwrap();
+                let stdout = String::from_utf8_lossy(&out.stdout).into_owned()
+                    + &String::from_utf8_lossy(&out.stderr);
+                let total: u64 = stdout
+                    .split("): total ")
+                    .nth(1)
+                    .and_then(|t| t.split_whitespace().next())
+                    .and_then(|t| t.parse().ok())
+                    .unwrap_or_else(|| panic!("no heat-map total: {stdout}"));
+                assert_eq!(rows[0]["work"][field].as_u64(), Some(total), "{kind}");
+            }
+        }
+    }
+    let bad = dir.join("not-a-path.json");
+    std::fs::write(&bad, "{\"keyframes\": 3}").unwrap();
+    let stderr = refused(
+        tetradisp()
+            .args(["perf", "frames", "--presets", "crater", "--camera-path"])
+            .arg(&bad),
+    );
+    assert!(stderr.contains("not-a-path.json"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `diff` on two real runs: N = 16 against N = 4 on crater is slower (the ray cast takes
+/// four times the samples; the interval over 6 rounds is a few per cent wide), a run against
+/// itself is no change, and the attribute that differs (samples) is named. A file that is
+/// not a perf-frames result is refused with its name.
+#[test]
+fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-diff-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for n in ["4", "16"] {
+        runs(
+            tetradisp()
+                .args(["--validate", "perf", "frames", "--presets", "crater"])
+                .args(["--size", "160x120", "--rounds", "6", "--frames", "3"])
+                .args(["--samples", n, "--json"])
+                .arg(dir.join(format!("n{n}.json"))),
+        );
+    }
+    let diff = |a: &str, b: &str| {
+        let out = tetradisp()
+            .arg("diff")
+            .arg(dir.join(a))
+            .arg(dir.join(b))
+            .args(["--json", "-"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v
+    };
+    let slower = diff("n4.json", "n16.json");
+    let c = &slower["compared"][0];
+    assert_eq!(c["verdict"], "slower", "{slower:#}");
+    assert_eq!(c["differs_in"][0][0], "samples", "{slower:#}");
+    let same = diff("n4.json", "n4.json");
+    assert_eq!(same["compared"][0]["verdict"], "no_change", "{same:#}");
+    assert_eq!(same["compared"][0]["ratio"], 1.0);
+    assert_eq!(
+        same["environment_differs"].as_array().map(Vec::len),
+        Some(0)
+    );
+    let table = tetradisp()
+        .arg("diff")
+        .arg(dir.join("n4.json"))
+        .arg(dir.join("n16.json"))
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        table.contains("| crater tetra 160×120 |") && table.contains("| slower |"),
+        "{table}"
+    );
+    std::fs::write(dir.join("other.json"), "[]").unwrap();
+    let stderr = refused(
+        tetradisp()
+            .arg("diff")
+            .arg(dir.join("other.json"))
+            .arg(dir.join("n4.json")),
+    );
+    assert!(stderr.contains("other.json"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `tools/gpu-study` runs from a built binary (smoke sizes, validation on) and leaves one
+/// folder: the devices, perf frames of every method with its JSON, the bench's report,
+/// plots and results, perf decompose, and a README with the environment and the tables.
+#[test]
+fn the_gpu_study_script_writes_its_folder() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tools/gpu-study"))
+        .arg(env!("CARGO_BIN_EXE_tetradisp"))
+        .arg(&dir)
+        .env("TETRADISP_STUDY", "smoke")
+        .env("TETRADISP_STUDY_VALIDATE", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let log = std::fs::read_to_string(dir.join("study.log")).unwrap();
+    assert!(!log.contains("vulkan:"), "validation messages: {log}");
+    for f in [
+        "devices.txt",
+        "devices.json",
+        "perf-frames.md",
+        "perf-frames.json",
+        "perf-decompose.md",
+        "bench/report.md",
+        "bench/results.json",
+        "bench/plot.png",
+        "README.md",
+    ] {
+        assert!(dir.join(f).exists(), "the study wrote no {f}: {stderr}");
+    }
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    assert!(
+        readme.contains("## Environment") && readme.contains("- device: "),
+        "{readme}"
+    );
+    // Every method the renderer core draws has its perf-frames row.
+    for m in ["tetra", "tetra-gpu", "traverse", "prism", "tess", "pom"] {
+        assert!(
+            readme.contains(&format!("| crater | {m} |")),
+            "{m}: {readme}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
