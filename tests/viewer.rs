@@ -119,7 +119,8 @@ fn root_window_rgb(display: &str, w: u32, h: u32) -> Vec<[u8; 3]> {
 }
 
 /// Runs `view ARGS --script SCRIPT --screenshot SHOT` (validation on) and captures the root
-/// window's `size` pixels once the screenshot exists. The script must leave the view alone
+/// window's `size` pixels once the screenshot exists; asserts the run succeeded without a
+/// validation message and returns the capture, its stdout and its stderr. The script must leave the view alone
 /// after its `o` key and quit much later: the window then shows that frame until it exits.
 fn view_until_screenshot(
     x: &Xvfb,
@@ -128,7 +129,7 @@ fn view_until_screenshot(
     script: &Path,
     shot: &Path,
     (w, h): (u32, u32),
-) -> (Vec<[u8; 3]>, std::process::Output) {
+) -> (Vec<[u8; 3]>, String, String) {
     let mut viewer = Command::new(bin())
         .current_dir(dir)
         .env("DISPLAY", &x.display)
@@ -160,7 +161,15 @@ fn view_until_screenshot(
     // A few frames later: the heat map shows the counts of the frame before it.
     std::thread::sleep(Duration::from_millis(300));
     let root = root_window_rgb(&x.display, w, h);
-    (root, viewer.wait_with_output().unwrap())
+    let out = viewer.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "view failed: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    (
+        root,
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr,
+    )
 }
 
 fn rgb(png: &Path) -> Vec<[u8; 3]> {
@@ -197,7 +206,7 @@ fn the_viewer_shows_the_frame_render_writes() {
     let script_path = dir.join("script.txt");
     std::fs::write(&script_path, &script).unwrap();
     let shot = dir.join("shot.png");
-    let (root, out) = view_until_screenshot(
+    let (root, stdout, stderr) = view_until_screenshot(
         &x,
         &dir,
         &["--preset", "crater", "--size", &format!("{W}x{H}")],
@@ -205,10 +214,6 @@ fn the_viewer_shows_the_frame_render_writes() {
         &shot,
         (W, H),
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "view failed: {stderr}");
-    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
     assert!(
         stderr.contains(", 0 frames drawn while minimised"),
         "a minimised window drew: {stderr}"
@@ -466,7 +471,7 @@ fn the_hud_is_drawn_over_the_frame() {
     std::fs::write(&script, "100 key o\n400 quit\n").unwrap();
     let (w, h) = (320, 240);
     let shot = dir.join("shot.png");
-    let (root, out) = view_until_screenshot(
+    let (root, _, _) = view_until_screenshot(
         &x,
         &dir,
         &["--preset", "crater", "--size", &format!("{w}x{h}")],
@@ -474,9 +479,6 @@ fn the_hud_is_drawn_over_the_frame() {
         &shot,
         (w, h),
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "view failed: {stderr}");
-    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
     let frame = rgb(&shot);
     let (mut outside, mut ink, mut background, mut graph) = (0, 0, 0, 0);
     for (i, (p, q)) in root.iter().zip(&frame).enumerate() {
@@ -515,7 +517,7 @@ fn the_heat_map_key_shows_what_render_counts() {
     let script = dir.join("script.txt");
     std::fs::write(&script, "2 key h\n3 key f\n4 key o\n300 quit\n").unwrap();
     let shot = dir.join("shot.png");
-    let (root, out) = view_until_screenshot(
+    let (root, stdout, stderr) = view_until_screenshot(
         &x,
         &dir,
         &["--preset", "crater", "--size", &format!("{W}x{H}")],
@@ -523,10 +525,6 @@ fn the_heat_map_key_shows_what_render_counts() {
         &shot,
         (W, H),
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "view failed: {stderr}");
-    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
     assert!(
         stderr.contains("heat map fragments per pixel: built in"),
         "{stderr}"
