@@ -133,7 +133,7 @@ fn listing(dir: &std::path::Path) -> Vec<String> {
 
 /// Starts `cmd` paused before its outputs' commit (the test hook), waits until it says so,
 /// sends `signal` and returns its exit code and stderr.
-fn interrupted_at_commit(cmd: &mut Command, signal: &str) -> (Option<i32>, String) {
+fn interrupted_at_commit(cmd: &mut Command, signal: libc::c_int) -> (Option<i32>, String) {
     use std::io::BufRead;
     let mut child = cmd
         .env("TETRADISP_PAUSE_BEFORE_COMMIT", "60000")
@@ -155,11 +155,9 @@ fn interrupted_at_commit(cmd: &mut Command, signal: &str) -> (Option<i32>, Strin
         seen.contains("pausing before the commit"),
         "never paused: {seen}"
     );
-    let killed = Command::new("kill")
-        .args([signal, &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
+    // SAFETY: kill(2) with the pid of our own child, which has not been waited for.
+    let killed = unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+    assert_eq!(killed, 0, "kill failed");
     for l in lines {
         seen += &l.unwrap();
         seen.push('\n');
@@ -192,14 +190,14 @@ fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
             .args(["--report", &format!("{stem}.json")]);
         c
     };
-    let (code, stderr) = interrupted_at_commit(&mut render("int"), "-INT");
+    let (code, stderr) = interrupted_at_commit(&mut render("int"), libc::SIGINT);
     assert_eq!(code, Some(130), "{stderr}");
     assert!(
         stderr.contains("removed 3 unfinished output files"),
         "{stderr}"
     );
     assert_eq!(listing(&dir), Vec::<String>::new(), "left behind");
-    let (code, stderr) = interrupted_at_commit(&mut render("term"), "-TERM");
+    let (code, stderr) = interrupted_at_commit(&mut render("term"), libc::SIGTERM);
     assert_eq!(code, Some(143), "{stderr}");
     assert_eq!(listing(&dir), Vec::<String>::new(), "left behind");
     // bench writes its folder in one commit too.
@@ -225,7 +223,7 @@ fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
             "--out",
             "b",
         ]);
-    let (code, stderr) = interrupted_at_commit(&mut bench, "-INT");
+    let (code, stderr) = interrupted_at_commit(&mut bench, libc::SIGINT);
     assert_eq!(code, Some(130), "{stderr}");
     assert_eq!(
         listing(&dir.join("b")),
