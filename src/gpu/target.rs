@@ -53,6 +53,23 @@ impl OffscreenTarget {
         })
     }
 
+    /// A buffer ↔ image copy of the whole target (one aspect), rows packed from `offset`.
+    fn whole_image(&self, aspect: vk::ImageAspectFlags, offset: u64) -> [vk::BufferImageCopy; 1] {
+        [vk::BufferImageCopy::default()
+            .buffer_offset(offset)
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            })]
+    }
+
     /// After the frame's passes: replaces the colour with `buffer`'s texels at `offset`
     /// (RGBA8 sRGB, the target's extent, rows packed), leaving the image in
     /// TRANSFER_DST_OPTIMAL after a COPY write (what a blit from it must wait for).
@@ -73,19 +90,7 @@ impl OffscreenTarget {
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             ),
         );
-        let region = [vk::BufferImageCopy::default()
-            .buffer_offset(offset)
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: self.extent.width,
-                height: self.extent.height,
-                depth: 1,
-            })];
+        let region = self.whole_image(vk::ImageAspectFlags::COLOR, offset);
         // SAFETY: the image is in TRANSFER_DST_OPTIMAL (barrier above); the caller staged
         // width·height·4 bytes at `offset` and keeps them until the frame retires.
         unsafe {
@@ -188,21 +193,7 @@ impl OffscreenTarget {
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             ),
         );
-        let region = |aspect, offset| {
-            [vk::BufferImageCopy::default()
-                .buffer_offset(offset)
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: aspect,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: self.extent.width,
-                    height: self.extent.height,
-                    depth: 1,
-                })]
-        };
+        let region = |aspect, offset| self.whole_image(aspect, offset);
         // SAFETY: images are in TRANSFER_SRC_OPTIMAL; the regions hold w·h·4 bytes each.
         unsafe {
             d.raw.cmd_copy_image_to_buffer(
