@@ -67,13 +67,34 @@ pub fn read(path: &Path, limit: Limit) -> Result<Vec<u8>, String> {
 /// An image file read with [`read`] and decoded: the format from the extension, as
 /// `image::open` picks it, else from the content.
 pub fn read_image(path: &Path) -> Result<image::DynamicImage, String> {
+    read_image_checked(path, |_, _, _| Ok(()))
+}
+
+/// [`read_image`], with `check` given the header's size and colour type before anything is
+/// decoded: a map or texture too large is refused before its memory is taken.
+pub fn read_image_checked(
+    path: &Path,
+    check: impl FnOnce(u32, u32, image::ColorType) -> Result<(), String>,
+) -> Result<image::DynamicImage, String> {
     let bytes = read(path, Limit::Image)?;
     let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
     match image::ImageFormat::from_path(path) {
         Ok(format) => reader.set_format(format),
         Err(_) => reader = reader.with_guessed_format().map_err(|e| e.to_string())?,
     }
-    reader.decode().map_err(|e| e.to_string())
+    decode_checked(reader, check)
+}
+
+/// Decodes after `check` has seen the header (shared with built-in assets).
+pub fn decode_checked<R: std::io::BufRead + std::io::Seek>(
+    reader: image::ImageReader<R>,
+    check: impl FnOnce(u32, u32, image::ColorType) -> Result<(), String>,
+) -> Result<image::DynamicImage, String> {
+    use image::ImageDecoder;
+    let decoder = reader.into_decoder().map_err(|e| e.to_string())?;
+    let (w, h) = decoder.dimensions();
+    check(w, h, decoder.color_type())?;
+    image::DynamicImage::from_decoder(decoder).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! Hostile inputs and interrupted runs from the command line (issue 26): meshes the
 //! traversal cannot walk, SIGINT and SIGTERM at the commit, a closed stdout, a trace that
-//! cannot be written.
+//! cannot be written, height maps larger than the memory.
 
 mod common;
 
@@ -284,5 +284,199 @@ fn signals_leave_nothing_behind_and_a_closed_pipe_stops_no_output() {
         ["h.png", "perf.json", "pipe.json", "pipe.pfm", "pipe.png"],
         "the outputs under a closed pipe"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A plane scene over a procedural sine map of `n`² texels, at 64².
+fn map_scene(dir: &std::path::Path, n: u32) -> std::path::PathBuf {
+    let p = dir.join(format!("map{n}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 16\n\
+             [displacement]\nprocedural = \"sine\"\nresolution = {n}\nscale = 0.1\n\
+             [camera]\neye = [1.6, 1.1, 1.9]\ntarget = [0.0, 0.0, 0.0]\n\
+             [render]\nwidth = 64\nheight = 64\n"
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// Runs `cmd` to the end and returns its exit code, stderr and peak resident memory (bytes,
+/// the child's own: wait4, not the children of the whole test process).
+fn run_measured(cmd: &mut Command) -> (Option<i32>, String, u64) {
+    let mut child = cmd
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    let mut status = 0;
+    // SAFETY: all-zero bytes are a valid rusage (plain integers).
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child once; `status` and `usage` are valid for writes.
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32, "wait4 failed");
+    let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
+    (code, stderr, usage.ru_maxrss as u64 * 1024)
+}
+
+/// Where a height map's memory goes (`scene::map_memory`), held two ways.
+/// - The accounting is an upper bound of what a render holds: a 4096² map stays under the
+///   footprint's host and device sums plus what the process holds with a 16² map (lavapipe
+///   keeps device memory in host memory, so both count). Before the waste was cut it took
+///   3.0 GB, over twice that bound; now about 0.74 GB.
+/// - A map beyond the device's memory is refused with exit 2 and the figures before the
+///   shell is built: `TETRADISP_DEVICE_MEMORY` plays a 64 MB device for a 2048² map (its
+///   textures 101 MB). Control: the same map on the real device renders.
+#[test]
+fn height_map_memory_is_accounted_and_checked_before_work() {
+    use tetradisp::scene::heightmap::Wrap;
+    use tetradisp::scene::map_memory::MapFootprint;
+    let dir = std::env::temp_dir().join(format!("tetradisp-mapmem-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let render = |n: u32| {
+        let mut c = tetradisp();
+        c.arg("render")
+            .arg("--validate")
+            .arg("--scene")
+            .arg(map_scene(&dir, n))
+            .arg("-o")
+            .arg(dir.join(format!("out{n}.png")));
+        c
+    };
+    let (code, err, small) = run_measured(&mut render(16));
+    assert_eq!(code, Some(0), "{err}");
+    let (code, err, large) = run_measured(&mut render(4096));
+    assert_eq!(code, Some(0), "{err}");
+    // A procedural map has no decoded file (0 bytes a texel).
+    let f = MapFootprint::new(4096, 4096, Wrap::Clamp, 0);
+    let bound = small + f.host_bytes() + f.device_bytes();
+    eprintln!(
+        "4096² map: {:.0} MB resident; bound {:.0} MB (16² map {:.0} MB + host {:.0} + device {:.0})",
+        large as f64 / 1e6,
+        bound as f64 / 1e6,
+        small as f64 / 1e6,
+        f.host_bytes() as f64 / 1e6,
+        f.device_bytes() as f64 / 1e6
+    );
+    assert!(
+        large <= bound,
+        "{large} bytes resident, over the accounted {bound}"
+    );
+
+    let err = refused(render(2048).env("TETRADISP_DEVICE_MEMORY", "64000000"));
+    for words in [
+        "2048×2048 height map",
+        "gradients 34 MB",
+        "cell min-max pyramid 51 MB",
+        "needs 100.8 MB of GPU memory",
+        "57.6 MB of 64.0 MB",
+    ] {
+        assert!(err.contains(words), "missing {words:?}: {err}");
+    }
+    runs(&mut render(2048));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A colour texture over the image limit names its key and file, read from the header
+/// (before, the device's own limit named neither); a frame over the device's memory names
+/// the flag and the keys that set its size (a 1 GB device played, so that every device
+/// refuses the 16384² frame's 10.7 GB).
+#[test]
+fn size_limits_name_their_file_or_key() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbImage::new(16385, 2)
+        .save(dir.join("wide.png"))
+        .unwrap();
+    let scene = map_scene(&dir, 16);
+    let mut text = std::fs::read_to_string(&scene).unwrap();
+    text.push_str("[texture]\nmap = \"wide.png\"\n");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("o.png");
+    let err = refused(
+        tetradisp()
+            .args(["render", "--scene"])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out),
+    );
+    for words in ["[texture] map", "wide.png", "16385×2", "at most 16384"] {
+        assert!(err.contains(words), "missing {words:?}: {err}");
+    }
+    let err = refused(
+        tetradisp()
+            .args([
+                "render",
+                "--preset",
+                "crater",
+                "--size",
+                "16384x16384",
+                "-o",
+            ])
+            .arg(&out)
+            .env("TETRADISP_DEVICE_MEMORY", "1000000000"),
+    );
+    for words in ["16384×16384 frame", "--size", "[render] width and height"] {
+        assert!(err.contains(words), "missing {words:?}: {err}");
+    }
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The host checks, on a host played small (`TETRADISP_HOST_MEMORY`): a 1024² PNG height map
+/// (its accounting about 50 MB) on a 20 MB host is refused from its header with the
+/// breakdown, and a 4000² exact reference (about 2.3 GB at 144 bytes a pixel) on a 1 GB host
+/// before its shell is built. Controls: the same map on the real host renders, and a 64²
+/// reference on the played host is made.
+#[test]
+fn host_memory_is_checked_before_decoding_or_tracing() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-hostmem-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = image::ImageBuffer::from_fn(1024, 1024, |x, y| {
+        image::Luma([((x * 64 + y * 32) % 65536) as u16])
+    });
+    map.save(dir.join("h.png")).unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        std::fs::read_to_string(map_scene(&dir, 16))
+            .unwrap()
+            .replace("procedural = \"sine\"\nresolution = 16", "map = \"h.png\""),
+    )
+    .unwrap();
+    let out = dir.join("o.png");
+    let mut render = tetradisp();
+    render
+        .args(["render", "--scene"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out);
+    let err = refused(render.env("TETRADISP_HOST_MEMORY", "20000000"));
+    for words in [
+        "h.png",
+        "1024×1024 height map",
+        "heights 4 MB",
+        "20 MB available",
+    ] {
+        assert!(err.contains(words), "missing {words:?}: {err}");
+    }
+    runs(render.env_remove("TETRADISP_HOST_MEMORY"));
+
+    let reference = |size: &str| {
+        let mut c = tetradisp();
+        c.args(["reference", "--preset", "crater", "--size", size, "-o"])
+            .arg(dir.join("r.png"))
+            .env("TETRADISP_HOST_MEMORY", "1000000000");
+        c
+    };
+    let err = refused(&mut reference("4000x4000"));
+    for words in ["4000×4000", "144 bytes a pixel", "--size"] {
+        assert!(err.contains(words), "missing {words:?}: {err}");
+    }
+    runs(&mut reference("64x64"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

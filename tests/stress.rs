@@ -5,16 +5,25 @@ mod common;
 
 use tetradisp::diagnose::stress::Expect;
 
-/// The 28 cases of the suite, in order, each with the outcome it must have: a case that
+/// The 31 cases of the suite, in order, each with the outcome it must have: a case that
 /// goes missing, is renamed, moves, is added or changes its expectation fails here.
-const CASES: [(&str, Expect); 28] = [
+const CASES: [(&str, Expect); 31] = [
     ("grazing 1e-4 above a plane", Expect::Renders),
     ("camera on the surface", Expect::RendersMaybeEmpty),
     ("camera inside the shell", Expect::Renders),
     ("camera below the terrain", Expect::Renders),
     ("camera inside a sphere", Expect::Renders),
     ("near plane through the shell", Expect::Renders),
-    ("thin shell (s = 1e-5)", Expect::Renders),
+    ("thin shell (s = 2e-4, at the f32 floor)", Expect::Renders),
+    (
+        "scale below the f32 floor (s = 1e-5)",
+        Expect::Refused("f32 floor"),
+    ),
+    (
+        "1e5-wide plane, s = 0.1 (below its floor 8.6)",
+        Expect::Refused("f32 floor"),
+    ),
+    ("1e20-wide plane", Expect::Refused("more than 1e6")),
     ("thick shell (s = 1 > edge 0.25)", Expect::Renders),
     ("negative scale (engraving)", Expect::Renders),
     ("zero scale", Expect::Renders),
@@ -165,5 +174,35 @@ fn every_stress_case_has_its_expected_outcome() {
         failed.len(),
         failed.join("\n")
     );
+    t.finish();
+}
+
+/// At 8² the grazing case's band of hits (rays falling 0° to 0.57°, against 5.6° a pixel)
+/// misses every pixel centre, in the exact reference as in the render: the case passes on
+/// the reference's word, not on an empty image alone. Control: at 96² both see the band.
+#[test]
+fn a_tiny_grazing_view_is_judged_by_the_exact_reference() {
+    let t = common::gpu();
+    let dir = std::env::temp_dir().join(format!("tetradisp-grazing-{}", std::process::id()));
+    let cases = tetradisp::diagnose::stress::cases();
+    let grazing = cases
+        .iter()
+        .find(|c| c.name == "grazing 1e-4 above a plane")
+        .expect("the grazing case");
+    let tiny = tetradisp::diagnose::stress::run_case(&t.device, grazing, 8, &dir);
+    assert_eq!(
+        (tiny.hit_pixels, tiny.reference_hits),
+        (0, 0),
+        "{}",
+        tiny.outcome
+    );
+    assert!(tiny.passed, "{}", tiny.outcome);
+    let full = tetradisp::diagnose::stress::run_case(&t.device, grazing, 96, &dir);
+    assert!(
+        full.reference_hits > 0 && full.hit_pixels > 0 && full.passed,
+        "{}",
+        full.outcome
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     t.finish();
 }

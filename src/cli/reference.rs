@@ -50,6 +50,9 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
         output::check(p, Kind::Pfm, "--depth-out")?;
     }
     let view = FrameView::from_scene(&scene);
+    if args.kind == RefKind::Exact {
+        check_exact_memory(view.width, view.height)?;
+    }
     let t0 = std::time::Instant::now();
     let mut files = Outputs::default();
     match args.kind {
@@ -76,7 +79,7 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
             let shell = Shell::for_scene(&scene, Some(view.entry_tolerance))
                 .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;
             let r = ExactReference::new(&shell, heights, scene.texture.as_ref());
-            let img = r.render(&view);
+            let img = r.render_with_progress(&view, &progress(view.height));
             image_io::write_png(&files.temp(&out), &img.color)?;
             if let Some(p) = &args.depth_out {
                 image_io::write_pfm(&files.temp(p), img.width, img.height, &img.depth)?;
@@ -95,4 +98,33 @@ pub fn run(cli: &Cli, args: &ReferenceArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The exact reference holds about 144 bytes a pixel at its peak (`image_bytes`): a 16384²
+/// image needs 39 GB. Refused before the shell is built where the host has less available.
+fn check_exact_memory(width: u32, height: u32) -> Result<()> {
+    let need = ExactReference::image_bytes(width, height);
+    match crate::scene::map_memory::host_available_bytes() {
+        Some(available) if need > available => Err(Error::input(format!(
+            "an exact reference of {width}×{height} needs about {:.1} GB of host memory ({} \
+             bytes a pixel), more than the {:.1} GB available; use a smaller --size",
+            need as f64 / 1e9,
+            need / (width as u64 * height as u64),
+            available as f64 / 1e9
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Rows done, on stderr where it is a terminal (indicatif draws nothing otherwise): a large
+/// reference takes minutes (500² of crater: 0.5 s on 2 cores, so 16384² about 9 min).
+fn progress(rows: u32) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(rows as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "exact reference {elapsed_precise} [{bar:30}] {pos}/{len} rows, eta {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }

@@ -47,6 +47,10 @@ pub struct CaseResult {
     /// What happened, in words (the error message, or the render's figures).
     pub outcome: String,
     pub hit_pixels: usize,
+    /// Pixels the exact reference hits at this size: a thin band (the grazing view, the
+    /// 179° view) can fall between the pixel centres of a tiny image, which is sampling,
+    /// not a hole.
+    pub reference_hits: usize,
     pub nan: usize,
     pub interior_holes: usize,
     pub leaks: usize,
@@ -149,7 +153,15 @@ pub fn cases() -> Vec<Case> {
             cam([0.0, 0.0, 0.0], [1.0, 0.3, 0.2], ""))),
         c("near plane through the shell", Expect::Renders, format!("{PLANE}{crater}{}{r4}",
             cam([0.3, 0.35, 0.4], [0.0, 0.0, 0.0], "near = 0.3\n"))),
-        c("thin shell (s = 1e-5)", Expect::Renders, format!("{PLANE}{}{default_cam}{r4}", disp(CRATER_MAP, 1e-5))),
+        // The f32 floor of this 2×2 plane is 2^-14 · 2√2 = 1.73e-4 (`shell::MIN_SCALE_FRACTION`).
+        c("thin shell (s = 2e-4, at the f32 floor)", Expect::Renders, format!("{PLANE}{}{default_cam}{r4}", disp(CRATER_MAP, 2e-4))),
+        c("scale below the f32 floor (s = 1e-5)", Expect::Refused("f32 floor"), format!("{PLANE}{}{default_cam}{r4}", disp(CRATER_MAP, 1e-5))),
+        c("1e5-wide plane, s = 0.1 (below its floor 8.6)", Expect::Refused("f32 floor"), format!(
+            "[mesh]\nkind = \"plane\"\nsize = [1e5, 1e5]\nsubdivisions = 16\n{}{}{r4}",
+            disp(CRATER_MAP, 0.1), cam([1.0, 2.0, 3.0], [0.0, 0.0, 0.0], ""))),
+        c("1e20-wide plane", Expect::Refused("more than 1e6"), format!(
+            "[mesh]\nkind = \"plane\"\nsize = [1e20, 1e20]\nsubdivisions = 16\n{}{}{r4}",
+            disp(CRATER_MAP, 1e17), cam([1.0, 2.0, 3.0], [0.0, 0.0, 0.0], ""))),
         c("thick shell (s = 1 > edge 0.25)", Expect::Renders, format!("{PLANE}{}{default_cam}{}", disp(CRATER_MAP, 1.0), render(sz, sz, 32))),
         c("negative scale (engraving)", Expect::Renders, format!("{PLANE}{}{default_cam}{r4}", disp(CRATER_MAP, -0.12))),
         c("zero scale", Expect::Renders, format!("{PLANE}{}{default_cam}{r4}", disp(CRATER_MAP, 0.0))),
@@ -204,6 +216,7 @@ pub fn run_case(device: &Arc<Device>, case: &Case, size: u32, dir: &Path) -> Cas
         passed: false,
         outcome: String::new(),
         hit_pixels: 0,
+        reference_hits: 0,
         nan: 0,
         interior_holes: 0,
         leaks: 0,
@@ -224,12 +237,18 @@ pub fn run_case(device: &Arc<Device>, case: &Case, size: u32, dir: &Path) -> Cas
     })();
     match (outcome, case.expect) {
         (Ok(what), Expect::Renders | Expect::RendersMaybeEmpty) => {
-            let visible = res.hit_pixels > 0 || case.expect == Expect::RendersMaybeEmpty;
+            // "Renders" means some surface wherever the exact reference sees some: at 2² to
+            // 16² the grazing view's band of hits (rays falling 0° to 0.57° reach the surface
+            // beyond the near plane, under one pixel's 2.8° at 16²) misses every pixel centre
+            // in the reference too. Holes against the reference are counted either way.
+            let visible = res.hit_pixels > 0
+                || case.expect == Expect::RendersMaybeEmpty
+                || res.reference_hits == 0;
             res.passed = res.nan == 0 && res.leaks == 0 && visible && what.is_empty();
             res.outcome = if what.is_empty() {
                 format!(
-                    "rendered: {} pixels hit, {} NaN, {} interior holes ({} leaks)",
-                    res.hit_pixels, res.nan, res.interior_holes, res.leaks
+                    "rendered: {} pixels hit (exact reference: {}), {} NaN, {} interior holes ({} leaks)",
+                    res.hit_pixels, res.reference_hits, res.nan, res.interior_holes, res.leaks
                 )
             } else {
                 what
@@ -291,6 +310,7 @@ fn render_checked(device: &Arc<Device>, scene: &Scene, res: &mut CaseResult) -> 
     }
     let exact = ExactReference::new(&shell, heights, None);
     let reference = exact.render(&view);
+    res.reference_hits = reference.depth.iter().filter(|d| d.is_finite()).count();
     let rule = SampledRule::for_view(&view, device.info.sub_texel_precision_bits);
     let holes = interior_holes(&reference.depth, &out.depth, view.width);
     res.interior_holes = holes.len();

@@ -127,11 +127,17 @@ impl Device {
                 v11.max_memory_allocation_size,
             )
         };
-        let device_local_bytes = memory.memory_heaps[..memory.memory_heap_count as usize]
+        let device_local_bytes: u64 = memory.memory_heaps[..memory.memory_heap_count as usize]
             .iter()
             .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
             .map(|h| h.size)
             .sum();
+        // `TETRADISP_DEVICE_MEMORY=BYTES` plays a smaller device (a study of what fits a
+        // 4 GB card, or a test of the memory checks without a map larger than the host).
+        let device_local_bytes = std::env::var("TETRADISP_DEVICE_MEMORY")
+            .ok()
+            .and_then(|v| v.parse::<u64>().ok())
+            .map_or(device_local_bytes, |b| b.min(device_local_bytes));
         let limits = DeviceLimits {
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
             device_local_bytes,

@@ -86,40 +86,6 @@ impl Texture {
         let Some(&(w0, h0, _)) = levels.first() else {
             return Err(GpuError::Allocation(format!("{name}: no texture data")));
         };
-        let total: usize = levels.iter().map(|l| l.2.len()).sum();
-        let mut staging = Buffer::new(
-            device,
-            total as u64,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-            &format!("{name} staging"),
-        )?;
-        let mut regions = Vec::new();
-        {
-            let bytes = staging.mapped_mut().ok_or_else(|| {
-                GpuError::Allocation(format!("{name}: staging memory is not host visible"))
-            })?;
-            let mut offset = 0;
-            for (mip, (w, h, data)) in levels.iter().enumerate() {
-                bytes[offset..offset + data.len()].copy_from_slice(data);
-                regions.push(
-                    vk::BufferImageCopy::default()
-                        .buffer_offset(offset as u64)
-                        .image_subresource(vk::ImageSubresourceLayers {
-                            aspect_mask: vk::ImageAspectFlags::COLOR,
-                            mip_level: mip as u32,
-                            base_array_layer: 0,
-                            layer_count: 1,
-                        })
-                        .image_extent(vk::Extent3D {
-                            width: *w,
-                            height: *h,
-                            depth: 1,
-                        }),
-                );
-                offset += data.len();
-            }
-        }
         let image = Image::new(
             device,
             vk::Extent2D {
@@ -131,50 +97,7 @@ impl Texture {
             levels.len() as u32,
             name,
         )?;
-        one_shot(device, &format!("upload {name}"), |cmd| {
-            image_barrier(
-                device,
-                cmd,
-                image.raw(),
-                image.full_range(),
-                (
-                    vk::PipelineStageFlags2::NONE,
-                    vk::AccessFlags2::NONE,
-                    vk::ImageLayout::UNDEFINED,
-                ),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-            );
-            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the regions lie in `staging`.
-            unsafe {
-                device.raw.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw(),
-                    image.raw(),
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                )
-            };
-            image_barrier(
-                device,
-                cmd,
-                image.raw(),
-                image.full_range(),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-                (
-                    vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                    vk::AccessFlags2::SHADER_SAMPLED_READ,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-            );
-        })?;
+        upload_levels(device, &image, levels, name)?;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
@@ -203,6 +126,163 @@ impl Texture {
     pub fn view(&self) -> vk::ImageView {
         self.image.view()
     }
+}
+
+/// The most bytes a texture upload stages at once. A whole-texture staging buffer would
+/// double the peak memory of a large map (on lavapipe, where device memory is host memory,
+/// a 4096² map's cell pyramid and its staging copy were 0.7 GB each); chunks of 16 MiB cost
+/// one submit and fence wait each, a few milliseconds per chunk at load time.
+pub const STAGING_CHUNK_BYTES: usize = 16 << 20;
+
+/// One copy of `rows` rows of mip `level`, starting at row `first_row`.
+struct Piece {
+    level: usize,
+    first_row: u32,
+    rows: u32,
+}
+
+/// Splits the levels into pieces of whole rows that fit the staging chunk (a row longer
+/// than the chunk is its own piece; the staging buffer grows to it).
+fn pieces(levels: &[(u32, u32, &[u8])]) -> Vec<Piece> {
+    let mut out = Vec::new();
+    for (level, (_, h, data)) in levels.iter().enumerate() {
+        let row_bytes = data.len() / (*h).max(1) as usize;
+        let per_piece = (STAGING_CHUNK_BYTES / row_bytes.max(1)).max(1) as u32;
+        let mut first_row = 0;
+        while first_row < *h {
+            let rows = per_piece.min(h - first_row);
+            out.push(Piece {
+                level,
+                first_row,
+                rows,
+            });
+            first_row += rows;
+        }
+    }
+    out
+}
+
+/// Copies every level into `image` through one staging buffer of at most
+/// [`STAGING_CHUNK_BYTES`] (or one row), reused across submits: each batch of pieces is
+/// written, submitted and waited for before the next overwrites the buffer. The image ends
+/// in SHADER_READ_ONLY_OPTIMAL.
+fn upload_levels(
+    device: &Arc<Device>,
+    image: &Image,
+    levels: &[(u32, u32, &[u8])],
+    name: &str,
+) -> Result<(), GpuError> {
+    let pieces = pieces(levels);
+    let piece_bytes = |p: &Piece| {
+        let (_, h, data) = levels[p.level];
+        data.len() / h as usize * p.rows as usize
+    };
+    let capacity = pieces
+        .iter()
+        .map(piece_bytes)
+        .max()
+        .unwrap_or(0)
+        .max(STAGING_CHUNK_BYTES.min(levels.iter().map(|l| l.2.len()).sum()));
+    let mut staging = Buffer::new(
+        device,
+        capacity as u64,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+        &format!("{name} staging"),
+    )?;
+    let mut next = 0;
+    let mut first_batch = true;
+    while next < pieces.len() {
+        let mut regions = Vec::new();
+        let mut offset = 0;
+        {
+            let bytes = staging.mapped_mut().ok_or_else(|| {
+                GpuError::Allocation(format!("{name}: staging memory is not host visible"))
+            })?;
+            while next < pieces.len() && offset + piece_bytes(&pieces[next]) <= capacity {
+                let p = &pieces[next];
+                let (w, h, data) = levels[p.level];
+                let row_bytes = data.len() / h as usize;
+                let src = &data[p.first_row as usize * row_bytes..][..piece_bytes(p)];
+                bytes[offset..offset + src.len()].copy_from_slice(src);
+                regions.push(
+                    vk::BufferImageCopy::default()
+                        .buffer_offset(offset as u64)
+                        .image_subresource(vk::ImageSubresourceLayers {
+                            aspect_mask: vk::ImageAspectFlags::COLOR,
+                            mip_level: p.level as u32,
+                            base_array_layer: 0,
+                            layer_count: 1,
+                        })
+                        .image_offset(vk::Offset3D {
+                            x: 0,
+                            y: p.first_row as i32,
+                            z: 0,
+                        })
+                        .image_extent(vk::Extent3D {
+                            width: w,
+                            height: p.rows,
+                            depth: 1,
+                        }),
+                );
+                offset += src.len();
+                next += 1;
+            }
+        }
+        let last_batch = next == pieces.len();
+        let to_copy = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        );
+        // The first batch transitions the image; later ones order their copies after the
+        // earlier batches' (the same layout: a dependency, no transition).
+        let before = if first_batch {
+            (
+                vk::PipelineStageFlags2::NONE,
+                vk::AccessFlags2::NONE,
+                vk::ImageLayout::UNDEFINED,
+            )
+        } else {
+            to_copy
+        };
+        one_shot(device, &format!("upload {name}"), |cmd| {
+            image_barrier(
+                device,
+                cmd,
+                image.raw(),
+                image.full_range(),
+                before,
+                to_copy,
+            );
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and the regions lie in `staging`.
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw(),
+                    image.raw(),
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                )
+            };
+            if last_batch {
+                image_barrier(
+                    device,
+                    cmd,
+                    image.raw(),
+                    image.full_range(),
+                    to_copy,
+                    (
+                        vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                        vk::AccessFlags2::SHADER_SAMPLED_READ,
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                );
+            }
+        })?;
+        first_batch = false;
+    }
+    Ok(())
 }
 
 /// Box-filtered RGBA8 mip chain of a colour image (for trilinear sampling).

@@ -369,7 +369,7 @@ pub const FRAME_SET: &[SetBinding] = &[binding(
     vk::DescriptorType::UNIFORM_BUFFER,
     vk::ShaderStageFlags::ALL_GRAPHICS,
 )];
-/// Set 1 of the displacement renderers: height + gradients (0), colour texture (1), the
+/// Set 1 of the displacement renderers: the gradients (0, RG32F), colour texture (1), the
 /// height alone for the march (2: a quarter of the bytes a sample reads), the cell min–max
 /// pyramid of the exact intersection (3, `scene::cell_pyramid`).
 pub const TEXTURE_SET: &[SetBinding] = &[

@@ -90,7 +90,7 @@ impl FrameLoop {
         let pixels = width as u64 * height as u64;
         device.check_budget(
             pixels * (4 + 4 + 16 + 8 * frames_in_flight.max(1) as u64),
-            &format!("a {width}×{height} frame"),
+            &format!("a {width}×{height} frame (its size: --size, or [render] width and height)"),
         )?;
         Ok(Self {
             device: device.clone(),

@@ -40,12 +40,27 @@ pub(crate) fn resolve(name: &str, base: &Path) -> Result<Result<&'static [u8], P
     Ok(Err(base.join(name)))
 }
 
+/// A colour texture: at most `MAX_MAP_SIDE` a side, checked from the header (the device's
+/// own limit would name neither the file nor the key).
 pub(crate) fn load_image(name: &str, base: &Path) -> Result<image::DynamicImage, String> {
-    match resolve(name, base)? {
-        Ok(bytes) => image::load_from_memory(bytes).map_err(|e| format!("{name}: {e}")),
-        Err(path) => {
-            crate::input::read_image(&path).map_err(|e| format!("{}: {e}", path.display()))
+    let check = |w: u32, h: u32, _| {
+        let max = crate::scene::heightmap::MAX_MAP_SIDE;
+        if w > max || h > max {
+            return Err(format!(
+                "the image is {w}×{h}; a colour texture may be at most {max} per side (the GPU texture's limit on most devices)"
+            ));
         }
+        Ok(())
+    };
+    match resolve(name, base)? {
+        Ok(bytes) => {
+            let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+                .with_guessed_format()
+                .map_err(|e| format!("{name}: {e}"))?;
+            crate::input::decode_checked(reader, check).map_err(|e| format!("{name}: {e}"))
+        }
+        Err(path) => crate::input::read_image_checked(&path, check)
+            .map_err(|e| format!("{}: {e}", path.display())),
     }
 }
 

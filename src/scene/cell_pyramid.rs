@@ -12,7 +12,7 @@
 //! multiple of 2^(levels − 1); a repeating axis offers only the levels whose node size
 //! divides W, so that nodes wrap with the map.
 
-use crate::scene::heightmap::HeightMap;
+use crate::scene::heightmap::{HeightMap, Wrap};
 
 /// Largest image side the pyramid may need (maxImageDimension2D of lavapipe and most GPUs).
 pub const MAX_SIDE: u32 = 16384;
@@ -37,12 +37,21 @@ fn round_up(n: u32, multiple: u32) -> u32 {
     n.div_ceil(multiple) * multiple
 }
 
-impl CellPyramid {
-    /// The pyramid of `map`, or why it cannot be built within `MAX_SIDE`.
-    pub fn new(map: &HeightMap) -> Result<Self, String> {
-        let (ru, rv) = (map.wrap.repeats_u(), map.wrap.repeats_v());
-        let (cu, lu) = axis(map.width, ru);
-        let (cv, lv) = axis(map.height, rv);
+/// The pyramid's level-0 grid (cells, padded) and its number of levels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Grid {
+    pub width: u32,
+    pub height: u32,
+    pub levels: u32,
+}
+
+impl Grid {
+    /// The grid a `width`×`height` map with `wrap` gets, or why it cannot be built within
+    /// `MAX_SIDE`: decided from the size alone, so memory can be checked before loading.
+    pub fn for_map(width: u32, height: u32, wrap: Wrap) -> Result<Self, String> {
+        let (ru, rv) = (wrap.repeats_u(), wrap.repeats_v());
+        let (cu, lu) = axis(width, ru);
+        let (cv, lv) = axis(height, rv);
         let mut levels = lu.min(lv);
         let side = |cells: u32, repeat: bool, levels: u32| {
             if repeat {
@@ -51,7 +60,20 @@ impl CellPyramid {
                 round_up(cells, 1 << (levels - 1))
             }
         };
-        while levels > 1 && (side(cu, ru, levels) > MAX_SIDE || side(cv, rv, levels) > MAX_SIDE) {
+        // A clamped axis of 2^k texels has 2^k + 1 cells, and padding it to a whole top
+        // node doubles the side (a 4096² map: an 8192² grid, 0.7 GB with its levels). The
+        // top level may hold many nodes (the shader walks them like any level), so levels
+        // are dropped until the padding is at most 1/16 of the side, or 16 cells on small
+        // maps: the grid then costs at most (17/16)² ≈ 1.13 × the cells it covers.
+        let padded_too_much = |cells: u32, repeat: bool, levels: u32| {
+            side(cells, repeat, levels) - cells > (cells / 16).max(16)
+        };
+        while levels > 1
+            && (side(cu, ru, levels) > MAX_SIDE
+                || side(cv, rv, levels) > MAX_SIDE
+                || padded_too_much(cu, ru, levels)
+                || padded_too_much(cv, rv, levels))
+        {
             levels -= 1;
         }
         let (w0, h0) = (side(cu, ru, levels), side(cv, rv, levels));
@@ -60,9 +82,33 @@ impl CellPyramid {
                 "the exact intersection needs a cell grid of {w0}×{h0} for this \
                  {}×{} map, more than the {MAX_SIDE} a side images allow (a clamped axis has \
                  one cell more than texels)",
-                map.width, map.height
+                width, height
             ));
         }
+        Ok(Grid {
+            width: w0,
+            height: h0,
+            levels,
+        })
+    }
+
+    /// Bytes of all levels, (min, max) as two f32 per node.
+    pub fn bytes(&self) -> u64 {
+        (0..self.levels)
+            .map(|k| (self.width >> k) as u64 * (self.height >> k) as u64 * 8)
+            .sum()
+    }
+}
+
+impl CellPyramid {
+    /// The pyramid of `map`, or why it cannot be built within `MAX_SIDE`.
+    pub fn new(map: &HeightMap) -> Result<Self, String> {
+        let (ru, rv) = (map.wrap.repeats_u(), map.wrap.repeats_v());
+        let Grid {
+            width: w0,
+            height: h0,
+            levels,
+        } = Grid::for_map(map.width, map.height, map.wrap)?;
         let (ou, ov) = (i64::from(!ru), i64::from(!rv));
         let mut base = Vec::with_capacity((w0 * h0) as usize);
         for ky in 0..h0 as i64 {
@@ -106,7 +152,6 @@ impl CellPyramid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::heightmap::Wrap;
 
     fn map(w: u32, h: u32, wrap: Wrap) -> HeightMap {
         let data = (0..w * h)
@@ -159,6 +204,26 @@ mod tests {
                 assert!(p.levels[0].0 > w);
             }
         }
+    }
+
+    /// A clamped 1024² map has 1025 cells a side. Padding them to one top node (2048) would
+    /// quadruple the grid; the padding stays within 1/16 of the side and the pyramid keeps
+    /// the levels that padding allows (nodes of 64 cells: 1025 → 1088).
+    #[test]
+    fn clamped_power_of_two_maps_pad_little() {
+        let p = CellPyramid::new(&map(1024, 1024, Wrap::Clamp)).expect("fits");
+        let (w0, h0, _) = &p.levels[0];
+        assert_eq!((*w0, *h0), (1088, 1088));
+        assert_eq!(p.levels.len(), 7);
+        let (tw, th, _) = p.levels.last().unwrap();
+        assert_eq!((*tw, *th), (17, 17), "the top level holds several nodes");
+        let built: u64 = p.levels.iter().map(|l| l.2.len() as u64 * 8).sum();
+        let grid = Grid::for_map(1024, 1024, Wrap::Clamp).unwrap();
+        assert_eq!(
+            grid.bytes(),
+            built,
+            "the size-only estimate is the pyramid's size"
+        );
     }
 
     #[test]

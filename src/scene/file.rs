@@ -390,7 +390,30 @@ impl SceneDesc {
                 ),
             ));
         }
+        if extent > crate::shell::MAX_MESH_EXTENT {
+            return Err(invalid(
+                "[mesh]",
+                format!(
+                    "the mesh spans {extent:.3e}, more than {:.0e}: the near-plane table's face planes grow like the cube of the shell's size and would overflow f32; scale the mesh down",
+                    crate::shell::MAX_MESH_EXTENT
+                ),
+            ));
+        }
         if let Some(d) = &self.displacement {
+            // A non-zero scale below the f32 floor would be built at the floor instead
+            // (`shell::geometric_scale`): a surface taller than asked by up to 2^-14 of the
+            // mesh's size, which a close view shows (a 1e5-wide plane: 8.6 units, over a
+            // camera 2 units above it). Said here instead of rendered silently.
+            let floor = crate::shell::MIN_SCALE_FRACTION * extent;
+            if d.scale != 0.0 && d.scale.abs() < floor {
+                return Err(invalid(
+                    "[displacement] scale",
+                    format!(
+                        "{} is below the f32 floor of 2^-14 × the mesh's size ({floor:.3e} for a mesh spanning {extent:.3e}): the shell's faces would lie closer than f32 coordinates of that size separate; raise the scale to at least {floor:.3e}, or scale the mesh down",
+                        d.scale
+                    ),
+                ));
+            }
             let limit = crate::shell::MAX_SCALE_FACTOR * crate::shell::mesh_extent(&mesh);
             if d.scale.abs() > limit {
                 return Err(invalid(

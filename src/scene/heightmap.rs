@@ -8,6 +8,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::scene::map_memory::MapFootprint;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Wrap {
@@ -104,6 +106,19 @@ impl HeightMap {
         }
     }
 
+    /// At least 2×2 (bilinear cells) and at most `MAX_MAP_SIDE` a side.
+    pub fn check_size(width: u32, height: u32) -> Result<(), String> {
+        if width < 2 || height < 2 {
+            return Err(format!("height map is {width}×{height}; need at least 2×2"));
+        }
+        if width > MAX_MAP_SIDE || height > MAX_MAP_SIDE {
+            return Err(format!(
+                "height map is {width}×{height}; at most {MAX_MAP_SIDE} per side (the GPU texture's limit on most devices)"
+            ));
+        }
+        Ok(())
+    }
+
     /// Loads a grayscale PNG (8-bit: /255, 16-bit: /65535). A colour image needs `channel`.
     pub fn load_png(
         path: &Path,
@@ -114,7 +129,15 @@ impl HeightMap {
             path: path.display().to_string(),
             message,
         };
-        let img = crate::input::read_image(path).map_err(err)?;
+        let img = crate::input::read_image_checked(path, |w, h, color| {
+            Self::check_size(w, h)?;
+            let footprint = MapFootprint::new(w, h, wrap, color.bytes_per_pixel() as u64);
+            match crate::scene::map_memory::host_available_bytes() {
+                Some(available) => footprint.check_host(available),
+                None => Ok(()),
+            }
+        })
+        .map_err(err)?;
         Self::from_image(&img, channel, wrap).map_err(err)
     }
 
@@ -125,14 +148,7 @@ impl HeightMap {
         wrap: Wrap,
     ) -> Result<Self, String> {
         let (width, height) = (img.width(), img.height());
-        if width < 2 || height < 2 {
-            return Err(format!("height map is {width}×{height}; need at least 2×2"));
-        }
-        if width > MAX_MAP_SIDE || height > MAX_MAP_SIDE {
-            return Err(format!(
-                "height map is {width}×{height}; at most {MAX_MAP_SIDE} per side (the GPU texture's limit on most devices)"
-            ));
-        }
+        Self::check_size(width, height)?;
         let color = img.color();
         let gray = matches!(
             color,
@@ -213,42 +229,6 @@ impl HeightMap {
             }
         }
         out
-    }
-
-    /// The paper's combined texture: RGBA = (dD/du, dD/dv, 0, D) per texel, level 0 of the
-    /// mip chain, followed by box-filtered mips down to 1×1.
-    pub fn combined_texture_mips(&self) -> Vec<(u32, u32, Vec<[f32; 4]>)> {
-        let g = self.sobel_gradients();
-        let base: Vec<[f32; 4]> = g
-            .iter()
-            .zip(&self.data)
-            .map(|(g, &d)| [g[0], g[1], 0.0, d])
-            .collect();
-        let mut levels = vec![(self.width, self.height, base)];
-        while let Some((w, h, prev)) = levels.last() {
-            if *w == 1 && *h == 1 {
-                break;
-            }
-            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-            let mut next = vec![[0f32; 4]; (nw * nh) as usize];
-            for y in 0..nh {
-                for x in 0..nw {
-                    let mut acc = [0f32; 4];
-                    let mut n = 0.0;
-                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                        let (sx, sy) = ((2 * x + dx).min(w - 1), (2 * y + dy).min(h - 1));
-                        let p = prev[(sy * w + sx) as usize];
-                        for c in 0..4 {
-                            acc[c] += p[c];
-                        }
-                        n += 1.0;
-                    }
-                    next[(y * nw + x) as usize] = acc.map(|a| a / n);
-                }
-            }
-            levels.push((nw, nh, next));
-        }
-        levels
     }
 
     pub fn min_max_pyramid(&self) -> MinMaxPyramid {

@@ -8,6 +8,7 @@ pub mod file;
 pub mod fixed;
 pub mod generators;
 pub mod heightmap;
+pub mod map_memory;
 pub mod mesh;
 pub mod obj;
 pub mod presets;

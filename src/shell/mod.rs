@@ -108,7 +108,15 @@ pub struct Shell {
 /// faces then lie ≥ 2^-14·L·min_thickness apart (≥ 14 f32 ulps of coordinates of size L at
 /// the default min_thickness 0.01), and the rendered surface P + s_g·N·D sits within
 /// 2^-14·L (0.04 px at the presets' views) of the requested one. Shading keeps the real s.
+/// Scene files reach it only with s = 0: a non-zero scale below it is refused where it
+/// enters (`scene::file`), because at a view close to a large mesh the difference shows.
 pub const MIN_SCALE_FRACTION: f32 = 1.0 / 16384.0;
+
+/// Largest bounding-box diagonal of a mesh, in world units. The near-plane table's face
+/// plane offsets grow like (s·Δh)³ with s ≤ 1e4·L (`MAX_SCALE_FACTOR`): at L = 1e6 that is
+/// (1e10)³ = 1e30, eight orders below f32's 3.4e38; beyond it the bound is not argued, so
+/// such meshes are refused (scale them down: the renderer has no unit).
+pub const MAX_MESH_EXTENT: f32 = 1e6;
 
 /// Largest |s| accepted, as a multiple of L: the near-plane table stores face planes whose
 /// offsets grow like (s·Δh)³ in f32 (max 3.4e38); 1e4·L keeps every term below 1e20 for

@@ -436,6 +436,28 @@ impl<'a> ExactReference<'a> {
     /// (`Camera::pixel_ray`): at long range with a narrow field of view neighbouring pixels'
     /// directions differ by less than f32 resolves.
     pub fn render(&self, view: &FrameView) -> ExactImage {
+        self.render_with_progress(view, &indicatif::ProgressBar::hidden())
+    }
+
+    /// Host bytes a `width`×`height` render holds at its peak: the per-pixel hit records
+    /// (depth, normal, ray, uv), the colour texture's per-pixel uv and albedo, the depth and
+    /// the colour image. The tables of the shell come on top (small beside this at large
+    /// sizes).
+    pub fn image_bytes(width: u32, height: u32) -> u64 {
+        let per_pixel = std::mem::size_of::<Option<(f32, DVec3, DVec3, DVec2)>>()
+            + std::mem::size_of::<Option<DVec2>>()
+            + std::mem::size_of::<Option<DVec3>>()
+            + 4
+            + 4;
+        width as u64 * height as u64 * per_pixel as u64
+    }
+
+    /// [`Self::render`], counting finished rows on `progress`.
+    pub fn render_with_progress(
+        &self,
+        view: &FrameView,
+        progress: &indicatif::ProgressBar,
+    ) -> ExactImage {
         let (w, h) = (view.width, view.height);
         let cam = view.camera;
         let tol = view.entry_tolerance as f64;
@@ -445,14 +467,16 @@ impl<'a> ExactReference<'a> {
             .into_par_iter()
             .flat_map_iter(|py| {
                 let mut hits = Vec::new();
-                (0..w)
+                let row = (0..w)
                     .map(|px| {
                         let (eye, d) = cam.pixel_ray(px, py, w, h);
                         let (z, ti) = self.first_hit(eye, d, cam.near as f64, tol, &mut hits)?;
                         let (nrm, tex) = self.surface(&self.tets[ti], eye + d * z, view);
                         Some((z as f32, nrm, d, tex))
                     })
-                    .collect::<Vec<_>>()
+                    .collect::<Vec<_>>();
+                progress.inc(1);
+                row
             })
             .collect();
         let albedo = match (&self.texture, view.texture_uv) {

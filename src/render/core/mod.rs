@@ -128,12 +128,18 @@ impl ShellRenderer {
         first: &FrameView,
         options: RenderOptions,
     ) -> crate::Result<Self> {
-        // The prism table (144 B each) and the height map (16 B a texel, with its mips 4/3 of
-        // that); a method checks its own tables when it is built.
-        let texels = heights.width as u64 * heights.height as u64;
+        // The prism table (144 B each) and the height map's textures; a method checks its
+        // own tables when it is built.
+        let map = check_map_fits(device, heights)?;
         device.check_budget(
-            shell.prisms.len() as u64 * 144 + texels * 16 * 4 / 3,
-            &format!("a shell of {} prisms", shell.prisms.len()),
+            shell.prisms.len() as u64 * 144 + map.device_bytes(),
+            &format!(
+                "a shell of {} prisms on a {}×{} height map ({})",
+                shell.prisms.len(),
+                heights.width,
+                heights.height,
+                map.describe_device()
+            ),
         )?;
         let resources = {
             let _span = crate::trace::span("build: core resources");
@@ -240,6 +246,8 @@ impl ShellRenderer {
                 options.method
             )));
         }
+        // Before the shell, whose bounds alone take seconds on a map this check refuses.
+        check_map_fits(device, heights)?;
         let keep_empty = keep_empty || options.method.info().keeps_empty;
         let shell = {
             let _span = crate::trace::span("build: shell");
@@ -537,4 +545,36 @@ impl Renderer for ShellRenderer {
             i.record_host_visible(&self.device, cmd);
         }
     }
+}
+
+/// Refuses a height map whose textures (`scene::map_memory`) exceed the device's memory or
+/// whose largest texture exceeds its largest allocation (each is one), with the figures.
+fn check_map_fits(
+    device: &Device,
+    heights: &HeightMap,
+) -> crate::Result<crate::scene::map_memory::MapFootprint> {
+    let map =
+        crate::scene::map_memory::MapFootprint::new(heights.width, heights.height, heights.wrap, 2);
+    device.check_budget(
+        map.device_bytes(),
+        &format!(
+            "a {}×{} height map ({})",
+            heights.width,
+            heights.height,
+            map.describe_device()
+        ),
+    )?;
+    let (largest, bytes) = map.largest_device_image();
+    if bytes > device.limits.max_allocation_bytes {
+        return Err(GpuError::Limit(format!(
+            "the {largest} texture of a {}×{} height map is {:.0} MB, more than this device's \
+             largest allocation ({:.0} MB); use a smaller map",
+            heights.width,
+            heights.height,
+            bytes as f64 / 1e6,
+            device.limits.max_allocation_bytes as f64 / 1e6
+        ))
+        .into());
+    }
+    Ok(map)
 }

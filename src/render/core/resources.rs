@@ -1,4 +1,4 @@
-//! The renderer core's static resources: the height + gradient texture, the colour texture,
+//! The renderer core's static resources: the gradient texture, the colour texture,
 //! the height alone and the cell min–max pyramid (set 1), the prism and hand-over tables of
 //! the smooth mapping (set 2), their set layouts and descriptor sets. Built once per shell
 //! and shared by every method; a method's own tables (the tetrahedra of the near-plane
@@ -78,7 +78,7 @@ pub struct CoreResources {
     pub texture_layout: Owned<vk::DescriptorSetLayout>,
     pub raycast_layout: Owned<vk::DescriptorSetLayout>,
     sets: DescriptorSets,
-    _height: Texture,
+    _gradients: Texture,
     _height_only: Texture,
     _cell_pyramid: Texture,
     /// Why the exact intersection is not available for this map (its cell grid too large).
@@ -97,24 +97,27 @@ impl CoreResources {
         color: Option<&image::RgbaImage>,
     ) -> Result<Self, GpuError> {
         let (au, av) = wrap_modes(heights.wrap);
-        let mips = heights.combined_texture_mips();
-        // The whole mip chain is uploaded (for renderers that filter it), but this sampler
-        // reads the base level, bilinear: the ray cast must see the map the reference sees.
-        let levels: Vec<(u32, u32, &[u8])> = mips
-            .iter()
-            .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 4], u8>(d)))
-            .collect();
-        let height = Texture::new(
+        // The paper's combined texture held (dD/du, dD/dv, 0, D) and a mip chain. The march
+        // reads D from the R32F texture below, every sampler here reads level 0 (the ray cast
+        // must see the map the reference sees) and the normal needs only the gradients: so
+        // RG32F, one level, 8 bytes a texel instead of 16 × 4/3 (a 4096² map: 134 MB, not 358).
+        let gradients = heights.sobel_gradients();
+        let gradient_texture = Texture::new(
             device,
-            vk::Format::R32G32B32A32_SFLOAT,
-            &levels,
+            vk::Format::R32G32_SFLOAT,
+            &[(
+                heights.width,
+                heights.height,
+                bytemuck::cast_slice::<[f32; 2], u8>(&gradients),
+            )],
             SamplerDesc {
                 address_u: au,
                 address_v: av,
                 trilinear: false,
             },
-            "height + gradients",
+            "gradients",
         )?;
+        drop(gradients);
         // The march reads the height alone: R32F (4 bytes a texel instead of the combined
         // texture's 16) measured 17 % off the ray cast on lavapipe (crater 21.6 → 17.7 ms,
         // earth 60.6 → 50.5, medians of 5 interleaved runs); R16_UNORM was slower (its
@@ -135,32 +138,36 @@ impl CoreResources {
             "height",
         )?;
         // The exact intersection's skipping structure; read with texelFetch (no filtering).
-        let (pyramid, exact_unavailable) = match CellPyramid::new(heights) {
-            Ok(p) => (p, None),
-            // Bound anyway (the binding is statically used): one cell that never skips.
-            Err(why) => (
-                CellPyramid {
-                    levels: vec![(1, 1, vec![[f32::NEG_INFINITY, f32::INFINITY]])],
+        // Its CPU copy is dropped once uploaded (the block's end).
+        let (cell_pyramid, exact_unavailable) = {
+            let (pyramid, exact_unavailable) = match CellPyramid::new(heights) {
+                Ok(p) => (p, None),
+                // Bound anyway (the binding is statically used): one cell that never skips.
+                Err(why) => (
+                    CellPyramid {
+                        levels: vec![(1, 1, vec![[f32::NEG_INFINITY, f32::INFINITY]])],
+                    },
+                    Some(why),
+                ),
+            };
+            let levels: Vec<(u32, u32, &[u8])> = pyramid
+                .levels
+                .iter()
+                .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 2], u8>(d)))
+                .collect();
+            let cell_pyramid = Texture::new(
+                device,
+                vk::Format::R32G32_SFLOAT,
+                &levels,
+                SamplerDesc {
+                    address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                    trilinear: false,
                 },
-                Some(why),
-            ),
+                "cell min-max pyramid",
+            )?;
+            (cell_pyramid, exact_unavailable)
         };
-        let levels: Vec<(u32, u32, &[u8])> = pyramid
-            .levels
-            .iter()
-            .map(|(w, h, d)| (*w, *h, bytemuck::cast_slice::<[f32; 2], u8>(d)))
-            .collect();
-        let cell_pyramid = Texture::new(
-            device,
-            vk::Format::R32G32_SFLOAT,
-            &levels,
-            SamplerDesc {
-                address_u: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                address_v: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-                trilinear: false,
-            },
-            "cell min-max pyramid",
-        )?;
         let fallback = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
         let color_levels = rgba8_mips(color.unwrap_or(&fallback));
         let levels: Vec<(u32, u32, &[u8])> = color_levels
@@ -218,7 +225,7 @@ impl CoreResources {
             &["tetra texture set", "tetra ray-cast set"],
             "tetra descriptor pool",
         )?;
-        sets.write_image(0, 0, height.view(), height.sampler());
+        sets.write_image(0, 0, gradient_texture.view(), gradient_texture.sampler());
         sets.write_image(0, 1, color.view(), color.sampler());
         sets.write_image(0, 2, height_only.view(), height_only.sampler());
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
@@ -259,7 +266,7 @@ impl CoreResources {
             texture_layout,
             raycast_layout,
             sets,
-            _height: height,
+            _gradients: gradient_texture,
             _height_only: height_only,
             _cell_pyramid: cell_pyramid,
             exact_unavailable,
