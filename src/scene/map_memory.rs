@@ -152,7 +152,10 @@ mod tests {
             f.largest_device_image(),
             ("cell min-max pyramid", grid.bytes())
         );
-        assert!(f.device_bytes() < 400_000_000, "{}", f.describe_device());
+        assert_eq!(f.device_bytes(), texels * 12 + grid.bytes());
+        // The old layout: RGBA32F with a full mip chain, R32F, and the grid padded to 8192².
+        let old = texels * 16 * 4 / 3 + texels * 4 + 8192 * 8192 * 8 * 4 / 3;
+        assert!(f.device_bytes() * 2 < old, "{}", f.describe_device());
     }
 
     /// A map over the available memory is refused with the breakdown; one under it passes.
