@@ -18,6 +18,7 @@ layout(location = 3) in vec3 v_grad_v;
 layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
 layout(location = 6) flat in uint v_tetrahedron;
+layout(location = 28) flat in vec2 v_range;  // prism_height_range, read per vertex
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
@@ -36,7 +37,7 @@ void main() {
     // Where the map is flat over the tetrahedron the surface is the plane h = v_flat (the
     // shell sets it only where the smooth map is the affine one, i.e. over flat prisms).
     vec3 tex;
-    float t = march_tet(tf, tb, v_flat, zf, zb, v_tetrahedron / 3u, tex);
+    float t = march_tet(tf, tb, v_flat, v_range, zf, zb, v_tetrahedron / 3u, tex);
     if (t < 0.0) {
         instrument_end(0u, -1.0, 0.0);
         END_FRAGMENT();

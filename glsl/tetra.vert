@@ -34,6 +34,8 @@ layout(location = 6) flat out uint v_tetrahedron;  // its index in the shell (pr
 layout(location = 7) flat out vec4 v_prism[9];
 // The hand-over's three records of the prism (smooth.glsl, handover_edge), for the same reason.
 layout(location = 16) flat out vec4 v_handover[12];
+// The prism's height range for the clip of the segment (prism.glsl), per vertex likewise.
+layout(location = 28) flat out vec2 v_range;
 
 void main() {
     gl_Position = in_clip;
@@ -44,6 +46,7 @@ void main() {
     v_sign = in_back_tex_sign.w;
     v_flat = in_flat;
     v_tetrahedron = in_tetrahedron;
+    v_range = prism_height_range(in_tetrahedron / 3u, frame.displacement.z);
     if (MAPPING_SMOOTH) {
         // Three tetrahedra per prism, in order (shell::split_prisms).
         PrismData P = prisms[in_tetrahedron / 3u];

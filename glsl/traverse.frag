@@ -93,7 +93,8 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             vec3 tb = tf + (z_out - z_in) * dtex;
             float flat_d = uintBitsToFloat(meta.z);
             vec3 tex;
-            float t = march_tet(tf, tb, flat_d, z_in, z_out, meta.x, tex);
+            vec2 range = prism_height_range(meta.x, frame.displacement.z);
+            float t = march_tet(tf, tb, flat_d, range, z_in, z_out, meta.x, tex);
             if (t >= 0.0) {
                 hit_z = mix(z_in, z_out, t);
                 hit_t = t;

@@ -9,10 +9,10 @@ layout(constant_id = SPEC_MAPPING_SMOOTH) const bool MAPPING_SMOOTH = false;
 
 struct PrismData {
     vec4 p2;      // xyz: P2, w: the shell's geometric scale s
-    vec4 e0;      // xyz: P0 − P2
-    vec4 e1;      // xyz: P1 − P2
+    vec4 e0;      // xyz: P0 − P2, w: dmin of the map over the prism's uv triangle
+    vec4 e1;      // xyz: P1 − P2, w: dmax
     vec4 n2;      // xyz: N2, w: 1 where the prism is flat (all normals equal), else 0
-    vec4 f0;      // xyz: N0 − N2
+    vec4 f0;      // xyz: N0 − N2, w: 1 where e0.w, e1.w hold the height range
     vec4 f1;      // xyz: N1 − N2
     vec4 uv;      // xy: uv2, zw: uv0 − uv2
     vec4 uv_e1;   // xy: uv1 − uv2
@@ -22,6 +22,20 @@ struct PrismData {
 layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
     PrismData prisms[];
 };
+
+// The heights (h) where a segment in prism p can meet the map: [dmin, dmax] of the map over
+// the prism's uv triangle (src/render/core/resources.rs, set_height_range), widened by the
+// entry tolerance `tol` and by 1e-5 (the filter's rounding, a few ulps of values ≤ 1) on
+// both sides, so that where a clipped segment starts the entry rule cannot hold. Unbounded
+// where the range is not known and under the smooth mapping (its samples can leave the
+// triangle's uv).
+vec2 prism_height_range(uint p, float tol) {
+    if (MAPPING_SMOOTH || prisms[p].f0.w == 0.0) {
+        return vec2(-3.0e38, 3.0e38);
+    }
+    float margin = tol + 1e-5;
+    return vec2(prisms[p].e0.w - margin, prisms[p].e1.w + margin);
+}
 
 // The hand-over to neighbouring prisms (smooth.glsl, handed_over), specialised in only where
 // some prism of the shell has an edge that needs it (RenderOptions::handover,

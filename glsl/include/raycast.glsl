@@ -106,15 +106,44 @@ float march_mapped(vec3 tf, vec3 tb, float zf, float zb, uint prism, out vec3 te
     return t;
 }
 
+// The part [t0, t1] of the segment tf → tb (t in [0, 1]) where h lies within `range`, false
+// where none does. h is affine in t, so outside that part f = σ·(h − D) keeps one sign and
+// the first sign change (or an entry hit) can only lie inside it.
+bool clip_to_range(float h0, float h1, vec2 range, out float t0, out float t1) {
+    float dh = h1 - h0;
+    if (abs(dh) < 1e-30) {
+        t0 = 0.0;
+        t1 = 1.0;
+        return h0 >= range.x && h0 <= range.y;
+    }
+    float a = (range.x - h0) / dh;
+    float b = (range.y - h0) / dh;
+    t0 = max(0.0, min(a, b));
+    t1 = min(1.0, max(a, b));
+    return t0 <= t1;
+}
+
 // A tetrahedron's segment: where the map is flat over it (flat_d ≥ 0) the surface is the
-// plane h = flat_d, march_plane(); else march_mapped().
-float march_tet(vec3 tf, vec3 tb, float flat_d, float zf, float zb, uint prism, out vec3 tex) {
+// plane h = flat_d, march_plane(); else march_mapped() over the part of the segment within
+// the prism's height range `range` (prism_height_range): a ray through the air above the
+// relief, or the part of it there, takes no samples, and `auto` spends its samples where the
+// surface can be. Unbounded, the part is the whole segment and the march is unchanged
+// (mix(tf, tb, 0) = tf and mix(tf, tb, 1) = tb exactly).
+float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, uint prism,
+                out vec3 tex) {
     float t;
     if (flat_d >= 0.0) {
         t = march_plane(tf, tb, flat_d);
         tex = mix(tf, tb, t);
     } else {
-        t = march_mapped(tf, tb, zf, zb, prism, tex);
+        float t0, t1;
+        if (!clip_to_range(tf.z, tb.z, range, t0, t1)) {
+            tex = tf;
+            return -1.0;
+        }
+        float s = march_mapped(mix(tf, tb, t0), mix(tf, tb, t1), mix(zf, zb, t0),
+                               mix(zf, zb, t1), prism, tex);
+        t = s < 0.0 ? -1.0 : t0 + (t1 - t0) * s;
     }
     return t;
 }

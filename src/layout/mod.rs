@@ -289,11 +289,13 @@ pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
 pub struct PrismData {
     /// xyz: P2; w: the shell's geometric scale s.
     pub p2: [f32; 4],
-    /// xyz: P0 − P2, P1 − P2.
+    /// xyz: P0 − P2, P1 − P2. w: the map's height range over the prism's uv triangle,
+    /// dmin (e0) and dmax (e1), where f0.w = 1 (`core::resources::set_height_range`).
     pub e0: [f32; 4],
     pub e1: [f32; 4],
     /// xyz: N2; w: 1 where all three normals are equal (the smooth map is the affine one,
-    /// and the ray cast takes the affine path), else 0. f0, f1: N0 − N2, N1 − N2.
+    /// and the ray cast takes the affine path), else 0. f0, f1: N0 − N2, N1 − N2; f0.w: 1
+    /// where e0.w, e1.w hold the height range, else 0 (the ray cast then clips nothing).
     pub n2: [f32; 4],
     pub f0: [f32; 4],
     pub f1: [f32; 4],
