@@ -46,7 +46,9 @@ void main() {
     v_sign = in_back_tex_sign.w;
     v_flat = in_flat;
     v_tetrahedron = in_tetrahedron;
-    v_range = prism_height_range(in_tetrahedron / 3u, frame.displacement.z);
+    // flat −2 marks the ceiling's synthetic layer (src/render/method/ceiling.rs): no prism.
+    v_range = in_flat <= -2.0 ? vec2(-3.0e38, 3.0e38)
+                              : prism_height_range(in_tetrahedron / 3u, frame.displacement.z);
     if (MAPPING_SMOOTH) {
         // Three tetrahedra per prism, in order (shell::split_prisms).
         PrismData P = prisms[in_tetrahedron / 3u];

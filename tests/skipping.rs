@@ -339,3 +339,79 @@ fn adaptive_sampling_hits_every_spike_a_ray_crosses() {
     }
     t.finish();
 }
+
+/// The height clip skips samples, not hits: tetra and traverse on crater and half-donut at
+/// 128² draw the same image with the clip as without, depth bit for bit (the samples taken
+/// are the whole march's from the last one before the clipped part on: march_range), and the
+/// heat map counts fewer samples with it. Negative control: ranges narrowed by 0.05 of the
+/// height (real crossings then lie outside them) change the depth, and the comparison sees it.
+#[test]
+fn the_height_clip_skips_samples_not_hits() {
+    use tetradisp::render::core::instrument::Instrument;
+    use tetradisp::render::MethodId;
+    let t = common::gpu();
+    for preset in ["crater", "half-donut"] {
+        let mut sc = tetradisp::scene::presets::scene(preset).unwrap();
+        sc.desc.render.width = 128;
+        sc.desc.render.height = 128;
+        let view = FrameView::from_scene(&sc);
+        for method in [MethodId::Tetra, MethodId::Traverse] {
+            let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
+            let base = RenderOptions::for_device(&t.device).with_method(method);
+            let mut run = |options: RenderOptions| {
+                let mut r = ShellRenderer::for_scene(&t.device, &fl, &sc, options, false)
+                    .unwrap()
+                    .unwrap();
+                let out = fl.render_one(&mut r, &view).unwrap();
+                r.set_instrument(Some(Instrument::Heatmap), 128, 128)
+                    .unwrap();
+                fl.render_one(&mut r, &view).unwrap();
+                let (_, samples) = r.instrument().unwrap().heatmap().unwrap();
+                (out, samples.iter().map(|&s| s as u64).sum::<u64>())
+            };
+            let (clipped, clipped_samples) = run(base);
+            let (whole, whole_samples) = run(RenderOptions {
+                height_clip: false,
+                ..base
+            });
+            let (narrowed, _) = run(RenderOptions {
+                height_range_inflate: -0.05,
+                ..base
+            });
+            let same = |a: &RenderOutput, b: &RenderOutput| {
+                a.depth
+                    .iter()
+                    .zip(&b.depth)
+                    .filter(|(x, y)| x.to_bits() != y.to_bits())
+                    .count()
+            };
+            let what = format!("{preset} {method:?}");
+            eprintln!(
+                "{what}: samples {whole_samples} → {clipped_samples} with the clip; narrowed ranges change {} pixels",
+                same(&narrowed, &whole)
+            );
+            assert_eq!(
+                same(&clipped, &whole),
+                0,
+                "{what}: the clip changed the depth{}",
+                common::save_depth_failure(
+                    &format!("the_height_clip_skips_samples_not_hits/{preset}_{method:?}"),
+                    128,
+                    128,
+                    &clipped.depth,
+                    &whole.depth
+                )
+            );
+            assert!(clipped.color == whole.color, "{what}: the clip changed the colour");
+            assert!(
+                clipped_samples < whole_samples,
+                "{what}: {clipped_samples} samples with the clip, {whole_samples} without"
+            );
+            assert!(
+                same(&narrowed, &whole) > 0,
+                "{what}: narrowed ranges went unnoticed"
+            );
+        }
+    }
+    t.finish();
+}

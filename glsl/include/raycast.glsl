@@ -45,22 +45,32 @@ int sample_count(vec3 tf, vec3 tb) {
 #include "smooth.glsl"
 #include "surface.glsl"
 
-float march(vec3 tf, vec3 tb) {
+// march() over the samples of [t_lo, t_hi] only, where the caller knows that no crossing
+// and no entry hit lies outside it (clip_to_range): the same sample grid t = i / (n − 1)
+// from the sample at or before t_lo to the one at or after t_hi, so the result is the full
+// march's bit for bit. The side comes from the first sample taken: f keeps its sign before
+// t_lo. t_lo's rounding (~1e-7) is far inside the clip's margin (≥ 1e-5 of height, so ≥ 1e-5
+// in t for the |Δh| ≤ 1 of a shell segment): the grid sample at or before the true t_lo is
+// the one floor() picks.
+float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
     if (INTERSECT_EXACT) {
         return march_exact(tf, tb);
     }
     int n = sample_count(tf, tb);
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
-    float d_prev = sigma * (tf.z - height_at(tf.xy));
-    instrument_sample(0.0, d_prev);
-    if (d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
+    int first = min(n - 1, int(floor(t_lo * float(n - 1))));
+    int last = min(n - 1, int(ceil(t_hi * float(n - 1))));
+    float t_prev = first == 0 ? 0.0 : float(first) / float(n - 1);
+    vec3 p0 = first == 0 ? tf : mix(tf, tb, t_prev);
+    float d_prev = sigma * (p0.z - height_at(p0.xy));
+    instrument_sample(t_prev, d_prev);
+    if (first == 0 && d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
         return 0.0;
     }
     // The side the entry lies on; from here on d > 0 means "still on that side".
     float side = d_prev > 0.0 ? sigma : -sigma;
     d_prev = abs(d_prev);
-    float t_prev = 0.0;
-    for (int i = 1; i < n; ++i) {
+    for (int i = first + 1; i <= last; ++i) {
         float t = float(i) / float(n - 1);
         vec3 p = mix(tf, tb, t);
         float d = side * (p.z - height_at(p.xy));
@@ -73,6 +83,10 @@ float march(vec3 tf, vec3 tb) {
         d_prev = d;
     }
     return -1.0;
+}
+
+float march(vec3 tf, vec3 tb) {
+    return march_range(tf, tb, 0.0, 1.0);
 }
 
 // march() where D is the constant c over the segment: f = σ(h − c) is linear in t, so the
@@ -124,11 +138,10 @@ bool clip_to_range(float h0, float h1, vec2 range, out float t0, out float t1) {
 }
 
 // A tetrahedron's segment: where the map is flat over it (flat_d ≥ 0) the surface is the
-// plane h = flat_d, march_plane(); else march_mapped() over the part of the segment within
-// the prism's height range `range` (prism_height_range): a ray through the air above the
-// relief, or the part of it there, takes no samples, and `auto` spends its samples where the
-// surface can be. Unbounded, the part is the whole segment and the march is unchanged
-// (mix(tf, tb, 0) = tf and mix(tf, tb, 1) = tb exactly).
+// plane h = flat_d, march_plane(); else march_mapped(), taking only the samples of the part
+// of the segment within the prism's height range `range` (prism_height_range, unbounded
+// under the smooth mapping): a ray through the air above the relief takes none, and one
+// that enters it skips the samples before. The result is the whole march's (march_range).
 float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, uint prism,
                 out vec3 tex) {
     float t;
@@ -141,9 +154,12 @@ float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, 
             tex = tf;
             return -1.0;
         }
-        float s = march_mapped(mix(tf, tb, t0), mix(tf, tb, t1), mix(zf, zb, t0),
-                               mix(zf, zb, t1), prism, tex);
-        t = s < 0.0 ? -1.0 : t0 + (t1 - t0) * s;
+        if (MAPPING_SMOOTH) {
+            t = march_mapped(tf, tb, zf, zb, prism, tex);
+        } else {
+            t = march_range(tf, tb, t0, t1);
+            tex = mix(tf, tb, t);
+        }
     }
     return t;
 }

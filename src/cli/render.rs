@@ -90,6 +90,10 @@ pub struct MethodArgs {
     /// tetra: classify every tetrahedron, without culling clusters outside the frustum first.
     #[arg(long)]
     pub no_frustum_cull: bool,
+    /// tetra, tetra-gpu, traverse: march the whole segment, without clipping it to its
+    /// prism's height range first (same image, more samples).
+    #[arg(long)]
+    pub no_height_clip: bool,
     /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the
     /// neighbour prism (on|off, default on). Off misses parts of the relief on coarse meshes.
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
@@ -109,6 +113,7 @@ impl MethodArgs {
             (self.keep_empty, Opt::KeepEmpty),
             (self.reuse.is_some(), Opt::Reuse),
             (self.no_frustum_cull, Opt::FrustumCull),
+            (self.no_height_clip, Opt::HeightClip),
             (self.handover.is_some(), Opt::Handover),
             (b.px_per_edge.is_some(), Opt::PxPerEdge),
             (b.pom_min.is_some() || b.pom_max.is_some(), Opt::PomSteps),
@@ -150,6 +155,7 @@ impl MethodArgs {
         o.wireframe = self.wireframe;
         o.reuse = self.reuse.unwrap_or(base.reuse);
         o.frustum_cull = !self.no_frustum_cull;
+        o.height_clip = !self.no_height_clip;
         if let Some(h) = self.handover {
             o.handover = h;
         }

@@ -143,7 +143,8 @@ impl ShellRenderer {
         )?;
         let resources = {
             let _span = crate::trace::span("build: core resources");
-            CoreResources::new(device, &shell, heights, color)?
+            let clip = options.height_clip.then_some(options.height_range_inflate);
+            CoreResources::new(device, &shell, heights, color, clip)?
         };
         let frame_layout = resources.frame_layout.raw();
         let pipelines = RaycastPipelines::new(

@@ -26,6 +26,13 @@ pub struct RenderOptions {
     pub reuse: bool,
     /// The baselines' quality knobs (tess, pom).
     pub settings: BaselineSettings,
+    /// tetra, tetra-gpu, traverse: clip each segment to its prism's height range before the
+    /// march (`core::resources::set_height_range`, affine mapping). Speed only; the samples
+    /// taken are the whole march's that can matter, so the image is the same.
+    pub height_clip: bool,
+    /// Growth of each prism's height range, in height units (0 in use; the tests narrow the
+    /// ranges to show that a wrong range changes the image).
+    pub height_range_inflate: f32,
     /// Growth of the cluster boxes relative to their diagonal (0 in use; the tests shrink
     /// them to show that a wrong box changes the image).
     pub cluster_inflate: f32,
@@ -59,6 +66,8 @@ impl RenderOptions {
             reuse: true,
             settings: BaselineSettings::default(),
             cluster_inflate: 0.0,
+            height_clip: true,
+            height_range_inflate: 0.0,
             handover: true,
         }
     }

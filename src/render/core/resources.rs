@@ -70,6 +70,7 @@ pub fn set_height_range(
     p: &Prism,
     pyramid: &crate::scene::heightmap::MinMaxPyramid,
     heights: &HeightMap,
+    inflate: f32,
 ) {
     let (pu, pv) = (
         RANGE_PAD_TEXELS / heights.width as f32,
@@ -83,8 +84,8 @@ pub fn set_height_range(
         v.iter().copied().fold(f32::INFINITY, f32::min) - pv,
         v.iter().copied().fold(f32::NEG_INFINITY, f32::max) + pv,
     );
-    data.e0[3] = dmin;
-    data.e1[3] = dmax;
+    data.e0[3] = dmin - inflate;
+    data.e1[3] = dmax + inflate;
     data.f0[3] = 1.0;
 }
 
@@ -128,6 +129,7 @@ impl CoreResources {
         shell: &Shell,
         heights: &HeightMap,
         color: Option<&image::RgbaImage>,
+        height_clip: Option<f32>,
     ) -> Result<Self, GpuError> {
         let (au, av) = wrap_modes(heights.wrap);
         // The paper's combined texture held (dD/du, dD/dv, 0, D) and a mip chain. The march
@@ -223,15 +225,21 @@ impl CoreResources {
             .iter()
             .map(|p| prism_data(p, shell.geometric_scale))
             .collect();
-        if shell.mapping == crate::shell::Mapping::Affine {
+        // `height_clip`: the ranges' growth (RenderOptions::height_range_inflate), None for
+        // no clip (the records then say "no range").
+        if let (Some(inflate), crate::shell::Mapping::Affine) = (height_clip, shell.mapping) {
             let pyramid = heights.min_max_pyramid();
             for (data, p) in prisms.iter_mut().zip(&shell.prisms) {
-                set_height_range(data, p, &pyramid, heights);
+                set_height_range(data, p, &pyramid, heights, inflate);
             }
         }
         // A shell from parts has no prisms: one record per tetrahedron's prism index, each
         // with no height range (the ray cast reads the range per tetrahedron).
-        let needed = shell.tet_id.iter().max().map_or(1, |&id| id as usize / 3 + 1);
+        let needed = shell
+            .tet_id
+            .iter()
+            .max()
+            .map_or(1, |&id| id as usize / 3 + 1);
         if prisms.len() < needed {
             prisms.resize(needed, PrismData::default());
         }

@@ -47,7 +47,9 @@ impl DrawMethod for CeilingProbe {
                 sign: 1.0,
                 grad_u: [1.0, 0.0, 0.0],
                 grad_v: [0.0, 0.0, 1.0],
-                flat: -1.0,
+                // −2: not flat, and no prism's height range clips the layer's segment
+                // (tetra.vert): it keeps its whole height 1 → 0.
+                flat: -2.0,
                 tetrahedron: 0,
             };
         }
