@@ -36,6 +36,7 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
     for (shader, spirv) in [
         ("mesh.vert", MESH_VERT),
         ("tetra.frag", TETRA_FRAG),
+        ("tetra_smooth.frag", TETRA_SMOOTH_FRAG),
         ("tetra_near.vert", TETRA_NEAR_VERT),
         ("tetra_near.frag", TETRA_NEAR_FRAG),
         ("resolve.frag", RESOLVE_FRAG),
@@ -67,9 +68,12 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
         );
     }
     // The projected tetrahedra read the prism table and the hand-over's records in the vertex
-    // stage (tetra.vert), the near-plane path and the traversal per fragment.
+    // stage (tetra_smooth.vert; the affine tetra.vert reads only the prism's height range),
+    // the near-plane path and the traversal per fragment.
+    let n = check_struct(TETRA_VERT, "PrismData", PRISM_DATA_MEMBERS).unwrap();
+    assert_eq!(n, PRISM_DATA_MEMBERS.len(), "tetra.vert: PrismData");
     for (shader, spirv) in [
-        ("tetra.vert", TETRA_VERT),
+        ("tetra_smooth.vert", TETRA_SMOOTH_VERT),
         ("tetra_near.frag", TETRA_NEAR_FRAG),
         ("traverse.frag", TRAVERSE_FRAG),
     ] {
@@ -128,6 +132,7 @@ fn check_vertex<V: VertexLayout>(spirv: &[u8]) -> Result<(), String> {
 fn vertex_streams_match_the_shader_inputs() {
     check_vertex::<MeshVertex>(MESH_VERT).unwrap();
     check_vertex::<PtVertex>(TETRA_VERT).unwrap();
+    check_vertex::<PtVertex>(TETRA_SMOOTH_VERT).unwrap();
     check_vertex::<NearVertex>(TETRA_NEAR_VERT).unwrap();
     check_vertex::<WireVertex>(WIRE_VERT).unwrap();
     check_vertex::<BaseVertex>(TESS_VERT).unwrap();
@@ -187,7 +192,7 @@ fn descriptor_bindings_match_the_set_layouts() {
     let tc = vk::ShaderStageFlags::TESSELLATION_CONTROL;
     let te = vk::ShaderStageFlags::TESSELLATION_EVALUATION;
     let raycast_sets: &[&[SetBinding]] = &[FRAME_SET, TEXTURE_SET, RAYCAST_SET];
-    let cases: [Case; 18] = [
+    let cases: [Case; 20] = [
         ("tess.vert", TESS_VERT, v, raycast_sets),
         ("tess.tesc", TESS_TESC, tc, raycast_sets),
         ("tess.tese", TESS_TESE, te, raycast_sets),
@@ -214,6 +219,13 @@ fn descriptor_bindings_match_the_set_layouts() {
         (
             "tetra.frag",
             TETRA_FRAG,
+            f,
+            &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
+        ),
+        ("tetra_smooth.vert", TETRA_SMOOTH_VERT, v, raycast_sets),
+        (
+            "tetra_smooth.frag",
+            TETRA_SMOOTH_FRAG,
             f,
             &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
         ),

@@ -402,7 +402,10 @@ fn the_height_clip_skips_samples_not_hits() {
                     &whole.depth
                 )
             );
-            assert!(clipped.color == whole.color, "{what}: the clip changed the colour");
+            assert!(
+                clipped.color == whole.color,
+                "{what}: the clip changed the colour"
+            );
             assert!(
                 clipped_samples < whole_samples,
                 "{what}: {clipped_samples} samples with the clip, {whole_samples} without"

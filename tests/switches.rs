@@ -395,6 +395,7 @@ const MAY_MISS: &[&str] = &[
     "pom.frag",
     "prism.frag",
     "tetra.frag",
+    "tetra_smooth.frag",
     "tetra_near.frag",
     "traverse.frag",
 ];
@@ -444,7 +445,21 @@ fn spirv_of(name: &str) -> &'static [u8] {
 /// The stage's GLSL without its `//` comments (the stages use no block comments).
 fn glsl_code(name: &str) -> String {
     let path = format!("{}/glsl/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    // A stage built twice (tetra.frag, tetra_smooth.frag) is a wrapper around its body in
+    // include/<stage>_frag.glsl: that body is the stage's own code, so it is read with it.
+    // Other includes are shared helpers and stay out (END_FRAGMENT is defined in one).
+    for body in text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("#include \""))
+        .filter_map(|l| l.strip_suffix('"'))
+        .filter(|f| f.ends_with("_frag.glsl") || f.ends_with("_vert.glsl"))
+        .map(|f| format!("{}/glsl/include/{f}", env!("CARGO_MANIFEST_DIR")))
+        .collect::<Vec<_>>()
+    {
+        text.push('\n');
+        text.push_str(&std::fs::read_to_string(&body).unwrap_or_else(|e| panic!("{body}: {e}")));
+    }
     assert!(
         !text.contains("/*"),
         "{path}: block comments are not stripped here"

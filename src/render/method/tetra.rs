@@ -62,8 +62,15 @@ pub fn raycast_pipeline(
     cache: &mut RaycastPipelines,
     variant: RaycastVariant,
 ) -> crate::Result<PipelineRef> {
+    // The smooth mapping's build carries the prism records as flat varyings; the affine
+    // one leaves them out (glsl/include/tetra_vert.glsl says what that saves).
+    let (vs, fs) = if variant.smooth {
+        (shaders::TETRA_SMOOTH_VERT, shaders::TETRA_SMOOTH_FRAG)
+    } else {
+        (shaders::TETRA_VERT, shaders::TETRA_FRAG)
+    };
     Ok(cache.get("tetra ray cast", variant, |name| {
-        PipelineDesc::new(name, shaders::TETRA_VERT, shaders::TETRA_FRAG).vertices::<PtVertex>()
+        PipelineDesc::new(name, vs, fs).vertices::<PtVertex>()
     })?)
 }
 
