@@ -305,6 +305,8 @@ fn map_scene(dir: &std::path::Path, n: u32) -> std::path::PathBuf {
 
 /// Runs `cmd` to the end and returns its exit code, stderr and peak resident memory (bytes,
 /// the child's own: wait4, not the children of the whole test process).
+// The child is reaped by wait4 below (for its rusage), which clippy cannot see.
+#[allow(clippy::zombie_processes)]
 fn run_measured(cmd: &mut Command) -> (Option<i32>, String, u64) {
     let mut child = cmd
         .stdout(std::process::Stdio::null())
