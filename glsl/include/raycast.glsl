@@ -12,7 +12,8 @@ layout(constant_id = SPEC_SAMPLES) const int SAMPLES = 4;
 layout(constant_id = SPEC_MAX_STEP) const float MAX_STEP = 1.0;
 layout(constant_id = SPEC_MAX_SAMPLES) const int MAX_SAMPLES = 64;
 
-// (dD/du, dD/dv, 0, D): the paper's combined texture. Sampled bilinear, base level.
+// The gradients (dD/du, dD/dv), RG32F, one level (the paper's combined texture less its
+// height, which height_only holds). Sampled bilinear.
 layout(set = 1, binding = 0) uniform sampler2D height_map;
 layout(set = 1, binding = 1) uniform sampler2D color_map;
 layout(set = 1, binding = 2) uniform sampler2D height_only;
