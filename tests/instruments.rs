@@ -548,3 +548,62 @@ fn driver_switches_keep_the_image_except_the_diagnostic_one() {
     }
     t.finish();
 }
+
+/// pom's heat map counts its own work: with N linear steps (min = max, secant refinement)
+/// a fragment going down reads the height at its entry and at most N more times, so every
+/// covered pixel's samples lie within [fragments, fragments × (N + 1)]; the instrument does
+/// not change the image (depth bit for bit). Control: 16 steps count more samples than 8.
+#[test]
+fn pom_heat_map_counts_its_steps() {
+    use tetradisp::render::method::{BaselineSettings, MethodId, PomRefine};
+    let t = common::gpu();
+    let scene = preset("crater", 96);
+    let view = FrameView::from_scene(&scene);
+    let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
+    let mut run = |steps: u32| {
+        let options = RenderOptions {
+            settings: BaselineSettings {
+                pom_min: steps,
+                pom_max: steps,
+                pom_refine: PomRefine::Secant,
+                ..BaselineSettings::default()
+            },
+            ..RenderOptions::for_device(&t.device).with_method(MethodId::Pom)
+        };
+        let mut r = ShellRenderer::for_scene(&t.device, &fl, &scene, options, false)
+            .unwrap()
+            .unwrap();
+        let plain = fl.render_one(&mut r, &view).unwrap();
+        r.set_instrument(Some(Instrument::Heatmap), 96, 96).unwrap();
+        let out = fl.render_one(&mut r, &view).unwrap();
+        assert!(
+            plain
+                .depth
+                .iter()
+                .zip(&out.depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "the heat map changed pom's depth"
+        );
+        let (fragments, samples) = r.instrument().unwrap().heatmap().unwrap();
+        let mut covered = 0;
+        for (i, (&f, &s)) in fragments.iter().zip(&samples).enumerate() {
+            if out.depth[i].is_finite() {
+                covered += 1;
+                assert!(
+                    f >= 1 && s >= f && s <= f * (steps + 1),
+                    "pixel {i}: {f} fragments, {s} samples with {steps} steps"
+                );
+            }
+        }
+        assert!(covered > 96 * 96 / 4, "only {covered} pixels covered");
+        samples.iter().map(|&s| s as u64).sum::<u64>()
+    };
+    let (eight, sixteen) = (run(8), run(16));
+    drop(fl);
+    eprintln!("pom samples: {eight} with 8 steps, {sixteen} with 16");
+    assert!(
+        sixteen > eight,
+        "{sixteen} samples with 16 steps, {eight} with 8"
+    );
+    t.finish();
+}

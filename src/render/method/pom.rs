@@ -7,18 +7,26 @@ use crate::gpu::pipeline::PipelineDesc;
 use crate::gpu::shaders;
 use crate::layout::BaseVertex;
 use crate::render::method::static_geometry::{shading_only, Baseline, Vertices};
-use crate::render::method::{BuildContext, DrawMethod, MethodId};
+use crate::render::method::{BuildContext, DrawMethod, MethodId, RaycastVariant};
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
-    // The stages read only the bump and termination switches of the variant.
+    // The stages read the bump and termination switches of the variant, and its instrument
+    // (the heat map counts pom's steps as samples).
     Baseline::build(
         ctx,
         MethodId::Pom,
         Vertices::BaseMesh,
         false,
         describe,
-        shading_only,
+        shading_and_instrument,
     )
+}
+
+fn shading_and_instrument(variant: RaycastVariant) -> RaycastVariant {
+    RaycastVariant {
+        instrument: variant.instrument,
+        ..shading_only(variant)
+    }
 }
 
 /// The base mesh, drawn from both sides (a mesh's winding is not reliable; the shaders

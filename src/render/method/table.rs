@@ -209,7 +209,7 @@ pub const METHODS: &[MethodInfo] = &[
         name: "pom",
         summary: "parallax occlusion mapping on the shell's top (no silhouettes)",
         knob: KnobKind::PomSteps,
-        accepts: &[Opt::PomSteps, Opt::PomRefine, Opt::Wireframe],
+        accepts: &[Opt::PomSteps, Opt::PomRefine, Opt::Wireframe, Opt::Heatmap],
         ray_cast: false,
         keeps_empty: false,
         renders_scene: true,
