@@ -89,21 +89,23 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// `diff` on two real runs: N = 16 against N = 4 on crater is slower (the ray cast takes
-/// four times the samples; the interval over 6 rounds is a few per cent wide), a run against
-/// itself is no change, and the attribute that differs (samples) is named. A file that is
-/// not a perf-frames result is refused with its name.
+/// `diff` on two real runs: N = 64 against N = 4 on crater is slower, a run against itself
+/// is no change, and the attribute that differs (samples) is named. A file that is not a
+/// perf-frames result is refused with its name. The contrast is chosen to dwarf the noise:
+/// with the height clip off every fragment takes all its N samples, 16 × as many, and the
+/// frame measured 4.3× [4.0, 5.5] (N = 16 against 4 was only 1.14× [0.98, 1.20] once the
+/// clip and the lighter affine ray cast had cut the fixed cost, and failed in CI).
 #[test]
 fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
     let dir = std::env::temp_dir().join(format!("tetradisp-diff-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    for n in ["4", "16"] {
+    for n in ["4", "64"] {
         runs(
             tetradisp()
                 .args(["--validate", "perf", "frames", "--presets", "crater"])
                 .args(["--size", "160x120", "--rounds", "6", "--frames", "3"])
-                .args(["--samples", n, "--json"])
+                .args(["--no-height-clip", "--samples", n, "--json"])
                 .arg(dir.join(format!("n{n}.json"))),
         );
     }
@@ -123,7 +125,7 @@ fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         v
     };
-    let slower = diff("n4.json", "n16.json");
+    let slower = diff("n4.json", "n64.json");
     let c = &slower["compared"][0];
     assert_eq!(c["verdict"], "slower", "{slower:#}");
     assert_eq!(c["differs_in"][0][0], "samples", "{slower:#}");
@@ -137,7 +139,7 @@ fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
     let table = tetradisp()
         .arg("diff")
         .arg(dir.join("n4.json"))
-        .arg(dir.join("n16.json"))
+        .arg(dir.join("n64.json"))
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&table.stdout);
