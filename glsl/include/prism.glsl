@@ -24,7 +24,7 @@ layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
 };
 
 // The heights (h) where a segment in prism p can meet the map: [dmin, dmax] of the map over
-// the prism's uv triangle (src/render/core/resources.rs, set_height_range), widened by the
+// the prism's uv triangle (src/shell/mod.rs, prism_height_ranges), widened by the
 // entry tolerance `tol` and by 1e-5 (the filter's rounding, a few ulps of values ≤ 1) on
 // both sides, so that where a clipped segment starts the entry rule cannot hold. Unbounded
 // where the range is not known and under the smooth mapping (its samples can leave the

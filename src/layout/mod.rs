@@ -290,7 +290,7 @@ pub struct PrismData {
     /// xyz: P2; w: the shell's geometric scale s.
     pub p2: [f32; 4],
     /// xyz: P0 − P2, P1 − P2. w: the map's height range over the prism's uv triangle,
-    /// dmin (e0) and dmax (e1), where f0.w = 1 (`core::resources::set_height_range`).
+    /// dmin (e0) and dmax (e1), where f0.w = 1 (`shell::prism_height_ranges`).
     pub e0: [f32; 4],
     pub e1: [f32; 4],
     /// xyz: N2; w: 1 where all three normals are equal (the smooth map is the affine one,

@@ -17,7 +17,7 @@ use std::time::Instant;
 use glam::Vec3;
 use serde::Serialize;
 
-use crate::scene::heightmap::HeightMap;
+use crate::scene::heightmap::{HeightMap, MinMaxPyramid};
 use crate::scene::Mesh;
 
 /// One shell vertex: world position and texture-space coordinates (u, v, h).
@@ -73,6 +73,8 @@ pub struct Shell {
     /// there (every texel its bilinear support touches equal), else −1. The ray cast then
     /// solves h = D as a plane.
     pub flat: Vec<f32>,
+    /// Per prism: the map's height range over its uv triangle (`prism_height_ranges`).
+    pub height_ranges: Vec<(f32, f32)>,
     pub bounds: Vec<(f32, f32)>,
     /// The base triangles (one prism each) and, per tetrahedron, its prism.
     pub prisms: Vec<Prism>,
@@ -123,14 +125,48 @@ pub const MAX_MESH_EXTENT: f32 = 1e6;
 /// meshes up to 1e4 units, and no view of such a shell resembles a displaced mesh anyway.
 pub const MAX_SCALE_FACTOR: f32 = 1e4;
 
+/// Pads a prism's uv box by this many texels before its height range is taken: the ray cast's
+/// interpolated uv leaves the triangle by rounding only (about 1e-6 of uv ≤ 1, so 0.016
+/// texels on a 16384-texel map), well inside 1/16 texel.
+pub const RANGE_PAD_TEXELS: f32 = 1.0 / 16.0;
+
+/// Per prism: the range [dmin, dmax] of every value the bilinear filter returns over its uv
+/// triangle (its box, padded by [`RANGE_PAD_TEXELS`]), for the ray cast's clip of a segment
+/// to the heights where it can meet the map (`core::resources`, glsl/include/prism.glsl
+/// `prism_height_range`). Every tetrahedron of a prism spans its three uv corners, so this
+/// bounds them all; valid under the affine mapping (the smooth map's samples can leave the
+/// triangle).
+fn prism_height_ranges(
+    prisms: &[Prism],
+    pyramid: &MinMaxPyramid,
+    heights: &HeightMap,
+) -> Vec<(f32, f32)> {
+    let (pu, pv) = (
+        RANGE_PAD_TEXELS / heights.width as f32,
+        RANGE_PAD_TEXELS / heights.height as f32,
+    );
+    prisms
+        .iter()
+        .map(|p| {
+            let u = p.uv.map(|t| t.x);
+            let v = p.uv.map(|t| t.y);
+            pyramid.bilinear_bounds(
+                u.iter().copied().fold(f32::INFINITY, f32::min) - pu,
+                u.iter().copied().fold(f32::NEG_INFINITY, f32::max) + pu,
+                v.iter().copied().fold(f32::INFINITY, f32::min) - pv,
+                v.iter().copied().fold(f32::NEG_INFINITY, f32::max) + pv,
+            )
+        })
+        .collect()
+}
+
 /// Per tetrahedron: D where the map is constant over the tetrahedron's uv box (its bilinear
 /// support, as the bounds see it), else −1.
 fn flat_heights(
     vertices: &[ShellVertex],
     tetrahedra: &[[u32; 4]],
-    heights: &HeightMap,
+    pyramid: &MinMaxPyramid,
 ) -> Vec<f32> {
-    let pyramid = heights.min_max_pyramid();
     tetrahedra
         .iter()
         .map(|t| {
@@ -226,7 +262,10 @@ impl Shell {
         // Three tetrahedra per prism, in triangle order.
         let prism_of: Vec<u32> = (0..tetrahedra.len() as u32).map(|k| k / 3).collect();
         let tetrahedra_len = tetrahedra.len();
-        let mut flat = flat_heights(&vertices, &tetrahedra, heights);
+        let pyramid = heights.min_max_pyramid();
+        let mut flat = flat_heights(&vertices, &tetrahedra, &pyramid);
+        let height_ranges = prism_height_ranges(&prisms, &pyramid, heights);
+        drop(pyramid);
         if options.mapping == Mapping::Smooth {
             // Over a curved prism h = c is not a plane under the smooth map.
             for (f, &p) in flat.iter_mut().zip(&prism_of) {
@@ -258,6 +297,7 @@ impl Shell {
             frames: frame::surface_frames(mesh),
             tetrahedra,
             flat,
+            height_ranges,
             bounds,
             prism_neighbours,
             handover: handovers,
@@ -319,6 +359,7 @@ impl Shell {
             vertices,
             frames,
             flat: vec![-1.0; tetrahedra.len()],
+            height_ranges: Vec::new(),
             prisms: Vec::new(),
             prism_neighbours: Vec::new(),
             handover: Vec::new(),

@@ -55,40 +55,6 @@ pub fn prism_data(p: &Prism, geometric_scale: f32) -> PrismData {
     }
 }
 
-/// Pads a prism's uv box by this many texels before its height range is taken: the ray cast's
-/// interpolated uv leaves the triangle by rounding only (about 1e-6 of uv ≤ 1, so 0.016
-/// texels on a 16384-texel map), well inside 1/16 texel.
-pub const RANGE_PAD_TEXELS: f32 = 1.0 / 16.0;
-
-/// Records in `data` the range [dmin, dmax] of every value the bilinear filter returns over
-/// prism `p`'s uv triangle (its box, padded by [`RANGE_PAD_TEXELS`]), for the ray cast's
-/// clip of a segment to the heights where it can meet the map (glsl/include/prism.glsl,
-/// `prism_height_range`). Affine mapping only: the smooth map's samples can leave the
-/// triangle (the hand-over).
-pub fn set_height_range(
-    data: &mut PrismData,
-    p: &Prism,
-    pyramid: &crate::scene::heightmap::MinMaxPyramid,
-    heights: &HeightMap,
-    inflate: f32,
-) {
-    let (pu, pv) = (
-        RANGE_PAD_TEXELS / heights.width as f32,
-        RANGE_PAD_TEXELS / heights.height as f32,
-    );
-    let u = p.uv.map(|t| t.x);
-    let v = p.uv.map(|t| t.y);
-    let (dmin, dmax) = pyramid.bilinear_bounds(
-        u.iter().copied().fold(f32::INFINITY, f32::min) - pu,
-        u.iter().copied().fold(f32::NEG_INFINITY, f32::max) + pu,
-        v.iter().copied().fold(f32::INFINITY, f32::min) - pv,
-        v.iter().copied().fold(f32::NEG_INFINITY, f32::max) + pv,
-    );
-    data.e0[3] = dmin - inflate;
-    data.e1[3] = dmax + inflate;
-    data.f0[3] = 1.0;
-}
-
 /// The hand-over table's three records of one prism (see [`HandoverEdge`]).
 pub fn handover_edges(h: &PrismHandover) -> [HandoverEdge; 3] {
     h.edges.map(|fit| {
@@ -228,9 +194,10 @@ impl CoreResources {
         // `height_clip`: the ranges' growth (RenderOptions::height_range_inflate), None for
         // no clip (the records then say "no range").
         if let (Some(inflate), crate::shell::Mapping::Affine) = (height_clip, shell.mapping) {
-            let pyramid = heights.min_max_pyramid();
-            for (data, p) in prisms.iter_mut().zip(&shell.prisms) {
-                set_height_range(data, p, &pyramid, heights, inflate);
+            for (data, &(dmin, dmax)) in prisms.iter_mut().zip(&shell.height_ranges) {
+                data.e0[3] = dmin - inflate;
+                data.e1[3] = dmax + inflate;
+                data.f0[3] = 1.0;
             }
         }
         // A shell from parts has no prisms: one record per tetrahedron's prism index, each
