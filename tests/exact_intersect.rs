@@ -82,6 +82,8 @@ fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
     let heights = sc.heights.as_ref().unwrap();
     let mut view = FrameView::from_scene(sc);
     view.samples = samples;
+    // A fixed N is the paper's rule here, with its one secant step (the negative control).
+    view.secant_steps = 0;
     // The renderer's own shell (empty tetrahedra dropped with its entry tolerance).
     let shell = Shell::for_scene(sc, Some(view.entry_tolerance)).unwrap();
     let exact = ExactReference::new(&shell, heights, None).render(&view);

@@ -39,6 +39,7 @@ fn top_view() -> FrameView {
         samples: tetradisp::scene::Samples::Fixed(4),
         max_step: 1.0,
         max_samples: 64,
+        secant_steps: 0,
         entry_tolerance: 1e-3,
         texture_uv: None,
     }

@@ -317,8 +317,9 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
             .filter(|(g, w)| w.is_some_and(|w| w != **g))
             .count();
         assert!(shifted > 100, "a shifted count matches too: {shifted}");
-        // N = 4 fixed: each fragment takes at most 4 samples (0 on the flat-plane path).
-        let n = 4;
+        // N = 4 fixed: each fragment takes at most 4 samples (0 on the flat-plane path), and
+        // the secant steps one more each where its samples found a bracket.
+        let n = 4 + view.secant_steps;
         assert!(fragments.iter().zip(&samples).all(|(&f, &s)| s <= n * f));
         assert!(samples.iter().sum::<u32>() > 0);
         // Pipeline statistics count invocations before the depth test, so every heat-map

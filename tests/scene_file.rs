@@ -103,6 +103,16 @@ fn semantic_errors_name_the_section() {
         &format!("[mesh]\nkind = \"plane\"\n[render]\nsamples = 0\n{CAMERA}"),
     );
     assert!(msg.contains("samples"), "{msg}");
+    // More secant steps than f32 can use (MAX_SECANT_STEPS) are a mistake, not a wish.
+    let msg = err_of(
+        &d,
+        "f.toml",
+        &format!("[mesh]\nkind = \"plane\"\n[render]\nsecant_steps = 9\n{CAMERA}"),
+    );
+    assert!(
+        msg.contains("[render]") && msg.contains("secant_steps = 9") && msg.contains("0..=8"),
+        "{msg}"
+    );
 }
 
 #[test]

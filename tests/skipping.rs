@@ -350,11 +350,19 @@ fn the_height_clip_skips_samples_not_hits() {
     use tetradisp::render::core::instrument::Instrument;
     use tetradisp::render::MethodId;
     let t = common::gpu();
-    for preset in ["crater", "half-donut"] {
+    // The default rule, and half-texel steps with the paper's one secant step (where a
+    // clipped march's first sample once rounded apart from the whole march's: segment_at).
+    let rules = [(None, None), (Some(0.5), Some(0))];
+    for (preset, (max_step, secant_steps)) in ["crater", "half-donut"]
+        .into_iter()
+        .flat_map(|p| rules.map(|r| (p, r)))
+    {
         let mut sc = tetradisp::scene::presets::scene(preset).unwrap();
         sc.desc.render.width = 128;
         sc.desc.render.height = 128;
-        let view = FrameView::from_scene(&sc);
+        let mut view = FrameView::from_scene(&sc);
+        view.max_step = max_step.unwrap_or(view.max_step);
+        view.secant_steps = secant_steps.unwrap_or(view.secant_steps);
         for method in [MethodId::Tetra, MethodId::Traverse] {
             let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
             let base = RenderOptions::for_device(&t.device).with_method(method);
@@ -385,7 +393,10 @@ fn the_height_clip_skips_samples_not_hits() {
                     .filter(|(x, y)| x.to_bits() != y.to_bits())
                     .count()
             };
-            let what = format!("{preset} {method:?}");
+            let what = format!(
+                "{preset} {method:?} auto/{}+{}s",
+                view.max_step, view.secant_steps
+            );
             eprintln!(
                 "{what}: samples {whole_samples} → {clipped_samples} with the clip; narrowed ranges change {} pixels",
                 same(&narrowed, &whole)
@@ -395,7 +406,10 @@ fn the_height_clip_skips_samples_not_hits() {
                 0,
                 "{what}: the clip changed the depth{}",
                 common::save_depth_failure(
-                    &format!("the_height_clip_skips_samples_not_hits/{preset}_{method:?}"),
+                    &format!(
+                        "the_height_clip_skips_samples_not_hits/{preset}_{method:?}_{}",
+                        view.max_step
+                    ),
                     128,
                     128,
                     &clipped.depth,

@@ -11,6 +11,8 @@
 layout(constant_id = SPEC_SAMPLES) const int SAMPLES = 4;
 layout(constant_id = SPEC_MAX_STEP) const float MAX_STEP = 1.0;
 layout(constant_id = SPEC_MAX_SAMPLES) const int MAX_SAMPLES = 64;
+// Regula falsi steps inside the bracket of the first sign change (refine_bracket).
+layout(constant_id = SPEC_SECANT_STEPS) const int SECANT_STEPS = 0;
 
 // The gradients (dD/du, dD/dv), RG32F, one level (the paper's combined texture less its
 // height, which height_only holds). Sampled bilinear.
@@ -46,8 +48,51 @@ int sample_count(vec3 tf, vec3 tb) {
 #include "smooth.glsl"
 #include "surface.glsl"
 
+// The sample point at t on the segment tf → tb, one expression for every sample (the first,
+// the loop's, the secant steps'): the driver's compiler may contract or reassociate one
+// mix() differently in two places (seen: 1-ulp depth differences between a clipped and an
+// unclipped march at one-texel steps), and march_range's bit-for-bit claim needs a clipped
+// march's samples to be the whole march's own. fma rounds once wherever it stands.
+vec3 segment_at(vec3 tf, vec3 tb, float t) {
+    return fma(vec3(t), tb - tf, tf);
+}
+
+// The crossing inside a bracket [t_out, t_in] of the march (d_out > 0 ≥ d_in, both
+// side·(h − D)): SECANT_STEPS steps of regula falsi, each a sample at the secant's zero that
+// replaces the bracket's end of the same sign, then the secant's zero of the last bracket
+// (SECANT_STEPS 0: the paper's one secant step). The Illinois rule halves the kept end's
+// difference when the same end is kept twice, so that a convex stretch of f cannot pin one
+// end and leave the bracket long (plain regula falsi converges only linearly there). The
+// bracket only shrinks, so the hit stays between the two samples that found it:
+// refinement moves a depth, never a hit or a miss. A bilinear D is smooth between texel
+// lines, where this converges superlinearly; so the steps buy depth accuracy at one sample
+// each per hit, where a shorter step would pay at every sample of every fragment.
+float refine_bracket(vec3 tf, vec3 tb, float side, float t_out, float d_out, float t_in,
+                     float d_in) {
+    // Which end the last step replaced: +1 the outer, −1 the inner, 0 none yet.
+    float last = 0.0;
+    for (int k = 0; k < SECANT_STEPS; ++k) {
+        float tm = t_out + (t_in - t_out) * d_out / (d_out - d_in);
+        vec3 p = segment_at(tf, tb, tm);
+        float dm = side * (p.z - height_at(p.xy));
+        instrument_sample(tm, dm);
+        if (dm <= 0.0) {
+            t_in = tm;
+            d_in = dm;
+            d_out *= last < 0.0 ? 0.5 : 1.0;
+            last = -1.0;
+        } else {
+            t_out = tm;
+            d_out = dm;
+            d_in *= last > 0.0 ? 0.5 : 1.0;
+            last = 1.0;
+        }
+    }
+    return t_out + (t_in - t_out) * d_out / (d_out - d_in);
+}
+
 // march() over the samples of [t_lo, t_hi] only, where the caller knows that no crossing
-// and no entry hit lies outside it (clip_to_range): the same sample grid t = i / (n − 1)
+// and no entry hit lies outside it (clip_to_range): the same sample grid t = i · 1/(n − 1)
 // from the sample at or before t_lo to the one at or after t_hi, so the result is the full
 // march's bit for bit. The side comes from the first sample taken: f keeps its sign before
 // t_lo. t_lo's rounding (~1e-7) is far inside the clip's margin (≥ 1e-5 of height, so ≥ 1e-5
@@ -61,8 +106,11 @@ float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
     float sigma = frame.displacement.x < 0.0 ? -1.0 : 1.0;
     int first = min(n - 1, int(floor(t_lo * float(n - 1))));
     int last = min(n - 1, int(ceil(t_hi * float(n - 1))));
-    float t_prev = first == 0 ? 0.0 : float(first) / float(n - 1);
-    vec3 p0 = first == 0 ? tf : mix(tf, tb, t_prev);
+    // Grid point i is i · dt everywhere (a division in one place and a hoisted reciprocal in
+    // another would differ in the last bit).
+    float dt = 1.0 / float(n - 1);
+    float t_prev = float(first) * dt;
+    vec3 p0 = segment_at(tf, tb, t_prev);
     float d_prev = sigma * (p0.z - height_at(p0.xy));
     instrument_sample(t_prev, d_prev);
     if (first == 0 && d_prev <= 0.0 && d_prev >= -frame.displacement.z) {
@@ -71,19 +119,30 @@ float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
     // The side the entry lies on; from here on d > 0 means "still on that side".
     float side = d_prev > 0.0 ? sigma : -sigma;
     d_prev = abs(d_prev);
+    // The bracket [t_prev, t_next] of the first sign change; refined after the loop, not in
+    // its exit branch, which llvmpipe runs (masked) at every step whether a lane takes it or
+    // not (docs/lavapipe.md).
+    bool bracketed = false;
+    float t_next = 0.0;
+    float d_next = 0.0;
     for (int i = first + 1; i <= last; ++i) {
-        float t = float(i) / float(n - 1);
-        vec3 p = mix(tf, tb, t);
+        float t = float(i) * dt;
+        vec3 p = segment_at(tf, tb, t);
         float d = side * (p.z - height_at(p.xy));
         instrument_sample(t, d);
         if (d <= 0.0) {
-            // Secant step: zero of the line through the two differences.
-            return t_prev + (t - t_prev) * d_prev / (d_prev - d);
+            bracketed = true;
+            t_next = t;
+            d_next = d;
+            break;
         }
         t_prev = t;
         d_prev = d;
     }
-    return -1.0;
+    if (!bracketed) {
+        return -1.0;
+    }
+    return refine_bracket(tf, tb, side, t_prev, d_prev, t_next, d_next);
 }
 
 float march(vec3 tf, vec3 tb) {

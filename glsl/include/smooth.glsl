@@ -203,6 +203,9 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
     float d_prev = abs(d0);
     float t_prev = 0.0;
     int n_cubic = entry ? 0 : n;
+    bool bracketed = false;
+    float t_next = 0.0;
+    float d_next = 0.0;
     for (int i = 1; i < n_cubic; ++i) {
         float t = float(i) / float(n - 1);
         vec3 p = mix(a, b, t) + t * (c1 + t * (c2 + t * c3));
@@ -212,11 +215,39 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
         float dd = side * (p.z - height_at(p.xy));
         instrument_sample(t, dd);
         if (dd <= 0.0) {
-            t_hit = t_prev + (t - t_prev) * d_prev / (d_prev - dd);
+            bracketed = true;
+            t_next = t;
+            d_next = dd;
             break;
         }
         t_prev = t;
         d_prev = dd;
+    }
+    // raycast.glsl's refine_bracket (Illinois regula falsi) on the smooth samples, after the
+    // loop for the reason below.
+    if (bracketed) {
+        float last = 0.0;
+        for (int k = 0; k < SECANT_STEPS; ++k) {
+            float tm = t_prev + (t_next - t_prev) * d_prev / (d_prev - d_next);
+            vec3 p = mix(a, b, tm) + tm * (c1 + tm * (c2 + tm * c3));
+            if (SMOOTH_HANDOVER) {
+                p = handed_over(handover, p, tm);
+            }
+            float dm = side * (p.z - height_at(p.xy));
+            instrument_sample(tm, dm);
+            if (dm <= 0.0) {
+                t_next = tm;
+                d_next = dm;
+                d_prev *= last < 0.0 ? 0.5 : 1.0;
+                last = -1.0;
+            } else {
+                t_prev = tm;
+                d_prev = dm;
+                d_next *= last > 0.0 ? 0.5 : 1.0;
+                last = 1.0;
+            }
+        }
+        t_hit = t_prev + (t_next - t_prev) * d_prev / (d_prev - d_next);
     }
     // The hit's (u, v, h) after the loop, not in its hit branch: llvmpipe runs an if's body
     // at every sample, masked, whether a lane takes it or not. Moved here, the torus preset's

@@ -218,6 +218,16 @@ pub fn write_all(
     Ok(())
 }
 
+/// A CSV text field: quoted (RFC 4180) where it holds a comma, a quote or a line break, as
+/// "8–32 steps, 8 bisections" does.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 fn csv(results: &[ConfigResult]) -> String {
     let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_ci_lo,gpu_frame_ms_ci_hi,rounds,warmup_frames,outliers,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,exact_depth_p99_union_rel,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr,smooth_depth_p99_union_rel\n");
     for r in results {
@@ -239,15 +249,15 @@ fn csv(results: &[ConfigResult]) -> String {
         out!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.preset,
+            csv_field(&r.preset),
             r.mode,
-            r.quality,
+            csv_field(&r.quality),
             r.mapping,
             r.refine_to.map_or(String::new(), |e| e.to_string()),
             r.base_triangles,
             r.scale,
-            r.sampling(),
-            r.subdivisions,
+            csv_field(&r.sampling()),
+            csv_field(&r.subdivisions),
             r.width,
             r.height,
             r.shell,

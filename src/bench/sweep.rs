@@ -6,7 +6,7 @@ use std::sync::Arc;
 use glam::{Quat, Vec3};
 use serde::Serialize;
 
-pub use crate::bench::knob::Knob;
+pub use crate::bench::knob::{Knob, SampleRule};
 use crate::bench::references::{references, smooth_references, summarize, References};
 use crate::bench::stats::median_p95;
 use crate::gpu::Device;
@@ -27,6 +27,8 @@ pub struct SweepSpec {
     pub samples: Vec<Samples>,
     /// Longest steps (texels) the adaptive entries of `samples` sweep over.
     pub max_steps: Vec<f32>,
+    /// Regula falsi steps the N and auto entries of `samples` sweep over.
+    pub secant_steps: Vec<u32>,
     /// Base-mesh subdivisions; empty = each preset's own.
     pub subdivisions: Vec<u32>,
     pub sizes: Vec<(u32, u32)>,
@@ -46,6 +48,8 @@ pub struct SweepSpec {
     pub modes: Vec<MethodId>,
     pub px_per_edge: Vec<f32>,
     pub pom_steps: Vec<u32>,
+    /// pom's refinements of its bracket (one secant step, or bisections).
+    pub pom_refines: Vec<crate::render::method::PomRefine>,
     pub views: usize,
     /// The timed rounds (`bench::rounds`).
     pub rounds: crate::bench::rounds::RoundSpec,
@@ -85,6 +89,8 @@ pub struct ConfigResult {
     pub samples: Samples,
     /// The adaptive rule's longest step (texels), when `samples` is auto.
     pub max_step: f32,
+    /// Regula falsi steps after the bracket (N and auto).
+    pub secant_steps: u32,
     /// The method, and its quality knob in words ("N=4", "8 px/edge", "8–32 steps").
     pub mode: MethodId,
     pub quality: String,
@@ -133,6 +139,7 @@ impl Default for ConfigResult {
             scale: 0.0,
             samples: Samples::Fixed(4),
             max_step: crate::scene::file::DEFAULT_MAX_STEP,
+            secant_steps: 0,
             mode: MethodId::Tetra,
             quality: String::new(),
             subdivisions: String::new(),
@@ -174,11 +181,12 @@ impl ConfigResult {
         if self.mode.info().knob != KnobKind::Samples || self.mode == MethodId::Prism {
             return format!("{} {}", self.mode, self.quality);
         }
-        match self.samples {
-            Samples::Fixed(n) => n.to_string(),
-            Samples::Auto => format!("auto/{}", self.max_step),
-            Samples::Exact => "exact".into(),
+        SampleRule {
+            samples: self.samples,
+            max_step: self.max_step,
+            secant_steps: self.secant_steps,
         }
+        .describe()
     }
 
     /// The shell's geometry in words: "affine", "smooth", "affine, refined to 0.001".
@@ -234,15 +242,19 @@ impl SweepSpec {
             KnobKind::Samples => self
                 .sample_rules()
                 .into_iter()
-                .filter(|(n, _)| supported(*n, mapping))
-                .map(|(n, m)| Knob::Samples(n, m))
+                .filter(|rule| supported(rule.samples, mapping))
+                .map(Knob::Samples)
                 .collect(),
             KnobKind::PxPerEdge => self
                 .px_per_edge
                 .iter()
                 .map(|&p| Knob::PxPerEdge(p))
                 .collect(),
-            KnobKind::PomSteps => self.pom_steps.iter().map(|&p| Knob::PomSteps(p)).collect(),
+            KnobKind::PomSteps => self
+                .pom_refines
+                .iter()
+                .flat_map(|&r| self.pom_steps.iter().map(move |&p| Knob::PomSteps(p, r)))
+                .collect(),
             KnobKind::None => Vec::new(),
         };
         let uploads: &[UploadMode] = if info.accepts(Opt::Upload) {
@@ -256,16 +268,32 @@ impl SweepSpec {
             .collect()
     }
 
-    /// (samples, max step) of every sampling configuration: each fixed N once, "auto" once
-    /// per max step.
-    pub fn sample_rules(&self) -> Vec<(Samples, f32)> {
+    /// Every sampling configuration: each fixed N once per secant step count, "auto" once
+    /// per max step and secant step count, exact once.
+    pub fn sample_rules(&self) -> Vec<SampleRule> {
+        let default_step = crate::scene::file::DEFAULT_MAX_STEP;
+        let secant: &[u32] = if self.secant_steps.is_empty() {
+            &[crate::scene::samples::DEFAULT_SECANT_STEPS]
+        } else {
+            &self.secant_steps
+        };
         let mut out = Vec::new();
-        for &s in &self.samples {
-            match s {
-                Samples::Fixed(_) | Samples::Exact => {
-                    out.push((s, crate::scene::file::DEFAULT_MAX_STEP))
-                }
-                Samples::Auto => out.extend(self.max_steps.iter().map(|&m| (s, m))),
+        for &samples in &self.samples {
+            let steps: &[f32] = match samples {
+                Samples::Auto => &self.max_steps,
+                _ => std::slice::from_ref(&default_step),
+            };
+            for &max_step in steps {
+                let secant: &[u32] = if samples == Samples::Exact {
+                    &[0]
+                } else {
+                    secant
+                };
+                out.extend(secant.iter().map(|&secant_steps| SampleRule {
+                    samples,
+                    max_step,
+                    secant_steps,
+                }));
             }
         }
         out
@@ -378,21 +406,21 @@ pub fn run(
                                     })?;
                             for (upload, knob) in spec.knobs(method, mapping) {
                                 r.set_upload(upload);
-                                let (n, max_step) = knob.apply(&mut r, &views[0]);
+                                let rule = knob.apply(&mut r, &views[0]);
                                 let m = measure(
                                     &mut fl,
                                     &mut r,
                                     &views,
-                                    n,
-                                    max_step,
+                                    rule,
                                     refs.as_ref(),
                                     scene.scale() as f64,
                                 )?;
                                 let res = ConfigResult {
                                     preset: name.clone(),
                                     scale: scene.scale(),
-                                    samples: n,
-                                    max_step,
+                                    samples: rule.samples,
+                                    max_step: rule.max_step,
+                                    secant_steps: rule.secant_steps,
                                     mode: method,
                                     quality: knob.describe(),
                                     subdivisions: sub.map_or("preset".into(), |s| s.to_string()),
@@ -413,14 +441,8 @@ pub fn run(
                                     tetra_distortion: refs.as_ref().map(|r| r.distortion.clone()),
                                     ..m.timing
                                 };
-                                let config_views: Vec<FrameView> = views
-                                    .iter()
-                                    .map(|v| FrameView {
-                                        samples: n,
-                                        max_step,
-                                        ..*v
-                                    })
-                                    .collect();
+                                let config_views: Vec<FrameView> =
+                                    views.iter().map(|v| rule.on(v)).collect();
                                 pending.push((
                                     res,
                                     (upload, knob),
@@ -495,8 +517,7 @@ fn measure(
     fl: &mut FrameLoop,
     r: &mut ShellRenderer,
     views: &[FrameView],
-    n: Samples,
-    max_step: f32,
+    rule: SampleRule,
     refs: Option<&References>,
     scale: f64,
 ) -> Result<Measured> {
@@ -504,9 +525,7 @@ fn measure(
     let (mut ex, mut sm) = (Vec::new(), Vec::new());
     let width = views[0].width;
     for (vi, v) in views.iter().enumerate() {
-        let mut v = *v;
-        v.samples = n;
-        v.max_step = max_step;
+        let v = rule.on(v);
         let out = fl.render_one(r, &v)?;
         tris.push(r.counts().triangles as f64);
         fs.push(

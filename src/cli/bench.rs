@@ -20,8 +20,12 @@ pub struct BenchArgs {
     #[arg(long, default_value = "2,4,8,16", value_delimiter = ',')]
     pub samples: Vec<crate::scene::Samples>,
     /// With "auto" in --samples: the longest steps between samples (texels) to sweep.
-    #[arg(long, default_value = "0.25", value_delimiter = ',')]
+    #[arg(long, default_value = "1", value_delimiter = ',')]
     pub max_steps: Vec<f32>,
+    /// With N or "auto" in --samples: the regula falsi steps after the bracket to sweep
+    /// (see `render --secant-steps`; default: the scene's own).
+    #[arg(long, value_delimiter = ',')]
+    pub secant_steps: Vec<u32>,
     /// Base-mesh subdivisions (plane: n × n quads; cylinder/sphere: n around × n/2 along);
     /// default: each preset's own.
     #[arg(long, value_delimiter = ',')]
@@ -58,6 +62,9 @@ pub struct BenchArgs {
     /// pom: most linear steps (at grazing incidence; a quarter of them at normal) to sweep.
     #[arg(long, default_value = "8,16,32,64", value_delimiter = ',')]
     pub pom_steps: Vec<u32>,
+    /// pom: how it refines the bracket, secant and/or binary (see `render --pom-refine`).
+    #[arg(long, default_value = "secant", value_delimiter = ',', value_parser = values::pom_refine())]
+    pub pom_refines: Vec<crate::render::method::PomRefine>,
     /// Base-mesh refinement tolerances in units of s ("none": the preset's own mesh), e.g.
     /// none,0.001.
     #[arg(long, default_value = "none", value_delimiter = ',', value_parser = parse_refine)]
@@ -125,6 +132,10 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         crate::scene::file::check_adaptive(m, crate::scene::file::DEFAULT_MAX_SAMPLES)
             .map_err(|e| Error::input(format!("--max-steps: {e}")))?;
     }
+    for &k in &a.secant_steps {
+        crate::scene::samples::check_secant_steps(k)
+            .map_err(|e| Error::input(format!("--secant-steps: {e}")))?;
+    }
     if a.subdivisions.contains(&0) {
         return Err(Error::input("--subdivisions must be positive"));
     }
@@ -173,6 +184,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         ("--modes", a.modes.is_empty()),
         ("--px-per-edge", a.px_per_edge.is_empty()),
         ("--pom-steps", a.pom_steps.is_empty()),
+        ("--pom-refines", a.pom_refines.is_empty()),
     ] {
         if empty {
             return Err(Error::input(format!("{what} needs at least one value")));
@@ -215,6 +227,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         presets: a.presets.clone(),
         samples: a.samples.clone(),
         max_steps: a.max_steps.clone(),
+        secant_steps: a.secant_steps.clone(),
         subdivisions: a.subdivisions.clone(),
         sizes: a.sizes.clone(),
         loose,
@@ -226,6 +239,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         modes,
         px_per_edge: a.px_per_edge.clone(),
         pom_steps: a.pom_steps.clone(),
+        pom_refines: a.pom_refines.clone(),
         views: a.views,
         rounds: crate::bench::rounds::RoundSpec {
             rounds: a.rounds,

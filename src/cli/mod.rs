@@ -159,12 +159,16 @@ pub struct SceneArgs {
     /// --samples exact).
     #[arg(long, value_enum)]
     pub intersect: Option<Intersect>,
-    /// With --samples auto: the longest step between samples, in texels (default 0.25).
+    /// With --samples auto: the longest step between samples, in texels (default 1).
     #[arg(long)]
     pub max_step: Option<f32>,
     /// With --samples auto: the most samples a fragment takes (default 64).
     #[arg(long)]
     pub max_samples: Option<u32>,
+    /// With --samples N or auto: regula falsi steps inside the bracket of the first sign
+    /// change, one height sample each per hit (0: the paper's single secant step).
+    #[arg(long, value_name = "K")]
+    pub secant_steps: Option<u32>,
     /// The paper's [0, 1] shell instead of tight per-vertex bounds.
     #[arg(long)]
     pub loose_shell: bool,
@@ -338,6 +342,9 @@ pub fn load_scene(args: &SceneArgs, default_preset: &str) -> Result<Scene> {
     r.max_step = args.max_step.unwrap_or(r.max_step);
     r.max_samples = args.max_samples.unwrap_or(r.max_samples);
     crate::scene::file::check_adaptive(r.max_step, r.max_samples)
+        .map_err(|m| Error::input(format!("--{}", m.replace('_', "-"))))?;
+    r.secant_steps = args.secant_steps.unwrap_or(r.secant_steps);
+    crate::scene::samples::check_secant_steps(r.secant_steps)
         .map_err(|m| Error::input(format!("--{}", m.replace('_', "-"))))?;
     if args.loose_shell {
         scene.desc.shell.loose = true;

@@ -59,12 +59,15 @@ pub struct FramesArgs {
     /// Image size WIDTHxHEIGHT (default: each preset's own, 500x500).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
-    /// Ray samples per fragment, N, "auto" or "exact" (closed-form intersection per texel cell) (default: each preset's own, 4).
+    /// Ray samples per fragment, N, "auto" or "exact" (closed-form intersection per texel cell) (default: each preset's own, auto).
     #[arg(long)]
     samples: Option<crate::scene::Samples>,
-    /// With --samples auto: the longest step between samples, in texels.
+    /// With --samples auto: the longest step between samples, in texels (default 1).
     #[arg(long)]
     max_step: Option<f32>,
+    /// With --samples N or auto: regula falsi steps after the bracket (`render --secant-steps`).
+    #[arg(long, value_name = "K")]
+    secant_steps: Option<u32>,
     /// Re-mesh each preset with this many subdivisions.
     #[arg(long)]
     subdivisions: Option<u32>,
@@ -161,6 +164,11 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         }
         if let Some(m) = a.max_step {
             desc.render.max_step = m;
+        }
+        if let Some(k) = a.secant_steps {
+            crate::scene::samples::check_secant_steps(k)
+                .map_err(|m| Error::input(format!("--{}", m.replace('_', "-"))))?;
+            desc.render.secant_steps = k;
         }
         if let Some(m) = a.mapping {
             desc.shell.mapping = m;

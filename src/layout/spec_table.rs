@@ -44,6 +44,7 @@ pub mod id {
     pub const SMOOTH_HANDOVER: u32 = 14;
     pub const COLOR_TEXTURE: u32 = 15;
     pub const DECOMPOSE_PASS: u32 = 16;
+    pub const SECANT_STEPS: u32 = 17;
 }
 
 pub const SPEC_CONSTANTS: &[SpecConstant] = &[
@@ -148,6 +149,12 @@ pub const SPEC_CONSTANTS: &[SpecConstant] = &[
         name: "DECOMPOSE_PASS",
         kind: SpecKind::Int,
         meaning: "GPU decomposition: 0 projects the vertices, 1 classifies the tetrahedra",
+    },
+    SpecConstant {
+        id: id::SECANT_STEPS,
+        name: "SECANT_STEPS",
+        kind: SpecKind::Int,
+        meaning: "regula falsi steps inside the bracket of the first sign change (samples)",
     },
 ];
 

@@ -35,6 +35,9 @@ pub struct FrameView {
     /// Adaptive sampling: the longest step (texels) and the most samples.
     pub max_step: f32,
     pub max_samples: u32,
+    /// Regula falsi steps inside the bracket of the first sign change, one sample each per
+    /// hit (N and auto; 0: the paper's single secant step).
+    pub secant_steps: u32,
     /// Entry tolerance in height units (DESIGN §1): an entry at most this far below the
     /// surface is a hit at the entry. 1e-3 covers the GPU's bilinear weight quantisation
     /// (Vulkan allows 4 sub-texel bits; a neighbour difference of 0.01 then errs ≤ 6e-4)
@@ -57,6 +60,7 @@ impl FrameView {
             samples: r.samples,
             max_step: r.max_step,
             max_samples: r.max_samples,
+            secant_steps: r.secant_steps,
             entry_tolerance: 1e-3,
             texture_uv: scene
                 .desc

@@ -10,7 +10,8 @@ use crate::scene::assets::{load_height_map, load_image, resolve};
 use crate::scene::heightmap::{procedural, Channel, HeightMap, Wrap};
 use crate::scene::mesh::{Mesh, MeshFixes};
 pub use crate::scene::samples::{
-    check_adaptive, check_samples, Samples, DEFAULT_MAX_SAMPLES, DEFAULT_MAX_STEP, SAMPLES,
+    check_adaptive, check_samples, check_secant_steps, Samples, DEFAULT_MAX_SAMPLES,
+    DEFAULT_MAX_STEP, DEFAULT_SECANT_STEPS, SAMPLES,
 };
 use crate::scene::{generators, obj, Camera, Light};
 
@@ -131,6 +132,10 @@ pub struct RenderDesc {
     /// auto: the most samples a fragment takes.
     #[serde(skip_serializing_if = "is_default_max_samples")]
     pub max_samples: u32,
+    /// N and auto: regula falsi steps inside the bracket of the first sign change, one
+    /// sample each per hit (0: the paper's single secant step).
+    #[serde(skip_serializing_if = "is_default_secant_steps")]
+    pub secant_steps: u32,
 }
 
 fn is_default_max_step(v: &f32) -> bool {
@@ -139,6 +144,9 @@ fn is_default_max_step(v: &f32) -> bool {
 fn is_default_max_samples(v: &u32) -> bool {
     *v == DEFAULT_MAX_SAMPLES
 }
+fn is_default_secant_steps(v: &u32) -> bool {
+    *v == DEFAULT_SECANT_STEPS
+}
 
 impl Default for RenderDesc {
     fn default() -> Self {
@@ -146,11 +154,13 @@ impl Default for RenderDesc {
             width: 500,
             height: 500,
             // Not the paper's N = 4 (`samples = 4` keeps it): its undersampling streaks the
-            // ridges of crater and earth. auto with quarter-texel steps is the cheapest one
-            // rule measured to keep every preset within s/256 (docs/defaults.md).
+            // ridges of crater and earth. auto with one-texel steps and four secant steps is
+            // the cheapest rule measured to keep every preset far within s/256
+            // (docs/defaults.md).
             samples: Samples::Auto,
             max_step: DEFAULT_MAX_STEP,
             max_samples: DEFAULT_MAX_SAMPLES,
+            secant_steps: DEFAULT_SECANT_STEPS,
         }
     }
 }
@@ -341,6 +351,7 @@ impl SceneDesc {
             check_samples(n).map_err(|m| invalid("[render] samples", m))?;
         }
         check_adaptive(r.max_step, r.max_samples).map_err(|m| invalid("[render]", m))?;
+        check_secant_steps(r.secant_steps).map_err(|m| invalid("[render]", m))?;
         if !(self.shell.min_thickness > 0.0 && self.shell.min_thickness <= 1.0) {
             return Err(invalid(
                 "[shell] min_thickness",

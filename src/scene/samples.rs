@@ -3,11 +3,22 @@
 
 use serde::{Deserialize, Serialize};
 
-/// auto's longest step, a quarter texel: the largest measured with which the default rule
-/// (`auto`) keeps every preset within s/256 of the exact surface off depth edges, over four
-/// orbit views (half a texel leaves earth at s/218; docs/defaults.md).
-pub const DEFAULT_MAX_STEP: f32 = 0.25;
+/// auto's longest step, one texel, with [`DEFAULT_SECANT_STEPS`] after it: the steps make
+/// the crossing's depth accurate (every preset within 1.5e-5·s off depth edges over four
+/// orbit views, against 1.3e-3·s for quarter-texel steps without them), so the step only has
+/// to find the crossing; one texel, not two, keeps the pixels it misses (thin ridges) at
+/// 0.023 % on earth instead of 0.049 % (docs/defaults.md).
+pub const DEFAULT_MAX_STEP: f32 = 1.0;
 pub const DEFAULT_MAX_SAMPLES: u32 = 64;
+/// Regula falsi steps after the samples bracket a crossing (`[render] secant_steps`): four
+/// take the depth error to the f32 floor on the presets (two leave crater at 1.1e-3·s,
+/// six gain nothing more; docs/defaults.md).
+pub const DEFAULT_SECANT_STEPS: u32 = 4;
+/// More steps than this buy nothing in f32: each step at least halves the bracket on the
+/// bilinear map's smooth pieces, and 8 of them take a texel-long bracket below 2^-8 texel,
+/// past which the f32 texture coordinate's own rounding (2^-24 of a 4096-texel map's uv)
+/// is the error.
+pub const MAX_SECANT_STEPS: u32 = 8;
 
 /// How many ray samples a fragment takes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -95,6 +106,16 @@ pub fn check_samples(n: u32) -> Result<u32, String> {
             SAMPLES.end()
         ))
     }
+}
+
+/// The one check of the secant steps.
+pub fn check_secant_steps(k: u32) -> Result<(), String> {
+    if k > MAX_SECANT_STEPS {
+        return Err(format!(
+            "secant_steps = {k} must be within 0..={MAX_SECANT_STEPS}"
+        ));
+    }
+    Ok(())
 }
 
 /// The one check of the adaptive sampling's parameters.

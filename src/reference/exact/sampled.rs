@@ -16,6 +16,8 @@ pub struct SampledRule {
     pub samples: crate::scene::Samples,
     pub max_step: f32,
     pub max_samples: u32,
+    /// Regula falsi steps inside the bracket (raycast.glsl, `refine_bracket`).
+    pub secant_steps: u32,
     /// Fractional bits of the device's bilinear weights (subTexelPrecisionBits).
     pub sub_texel_bits: u32,
 }
@@ -27,6 +29,7 @@ impl SampledRule {
             samples: view.samples,
             max_step: view.max_step,
             max_samples: view.max_samples,
+            secant_steps: view.secant_steps,
             sub_texel_bits,
         }
     }
@@ -41,6 +44,39 @@ pub struct SampledImage {
     /// The GPU must cover this pixel: some tetrahedron on its ray hits by the rule with
     /// every deciding sample clear of the device's rounding.
     pub must_hit: Vec<bool>,
+}
+
+/// The shader's `refine_bracket`: `steps` regula falsi steps (Illinois: the end kept twice
+/// has its difference halved) on the bracket [t_out, t_in] of `f` (f(t_out) = d_out > 0 ≥
+/// d_in = f(t_in)), then the last bracket's secant zero.
+fn refine_bracket(
+    f: impl Fn(f64) -> f64,
+    steps: u32,
+    mut t_out: f64,
+    mut d_out: f64,
+    mut t_in: f64,
+    mut d_in: f64,
+) -> f64 {
+    // Which end the last step replaced: +1 the outer, −1 the inner, 0 none yet.
+    let mut last = 0;
+    for _ in 0..steps {
+        let tm = t_out + (t_in - t_out) * d_out / (d_out - d_in);
+        let dm = f(tm);
+        if dm <= 0.0 {
+            (t_in, d_in) = (tm, dm);
+            if last < 0 {
+                d_out *= 0.5;
+            }
+            last = -1;
+        } else {
+            (t_out, d_out) = (tm, dm);
+            if last > 0 {
+                d_in *= 0.5;
+            }
+            last = 1;
+        }
+    }
+    t_out + (t_in - t_out) * d_out / (d_out - d_in)
 }
 
 impl ExactReference<'_> {
@@ -111,7 +147,14 @@ impl ExactReference<'_> {
                 robust = side_robust;
             }
             if dv <= 0.0 && hit.is_none() {
-                let root = s_prev + (s - s_prev) * d_prev / (d_prev - dv);
+                let root = refine_bracket(
+                    |s| side * f_at(s).0,
+                    rule.secant_steps,
+                    s_prev,
+                    d_prev,
+                    s,
+                    dv,
+                );
                 hit = Some(za + (zb - za) * root);
             }
             if hit.is_some() && (robust || dv > 0.0) {

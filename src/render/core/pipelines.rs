@@ -18,6 +18,8 @@ pub struct RaycastVariant {
     /// Adaptive: the longest step in 1/1024 texels, and the most samples.
     pub max_step_1024: u32,
     pub max_samples: u32,
+    /// Regula falsi steps inside the bracket that the samples found (0: one secant step).
+    pub secant_steps: u32,
     /// Skip fragments behind the pixel's nearest hit so far (needs fragment atomics).
     pub early_out: bool,
     /// The closed-form intersection per texel cell instead of samples, and the map's address
@@ -74,6 +76,11 @@ impl RaycastVariant {
             samples,
             max_step_1024,
             max_samples,
+            secant_steps: if view.samples == crate::scene::Samples::Exact {
+                0
+            } else {
+                view.secant_steps
+            },
             early_out,
             exact: view.samples == crate::scene::Samples::Exact,
             repeat: (wrap.repeats_u(), wrap.repeats_v()),
@@ -109,16 +116,20 @@ impl RaycastVariant {
     }
 
     fn sampling(&self) -> String {
+        let secant = match self.secant_steps {
+            0 => String::new(),
+            k => format!(", {k} secant steps"),
+        };
         if self.exact {
             "exact".into()
         } else if self.samples == 0 {
             format!(
-                "auto (step {} texels, ≤ {} samples)",
+                "auto (step {} texels, ≤ {} samples{secant})",
                 self.max_step_1024 as f32 / 1024.0,
                 self.max_samples
             )
         } else {
-            format!("N={}", self.samples)
+            format!("N={}{secant}", self.samples)
         }
     }
 }
@@ -209,6 +220,7 @@ fn constants(variant: &RaycastVariant) -> Vec<(u32, u32)> {
             (variant.max_step_1024 as f32 / 1024.0).to_bits(),
         ),
         (id::MAX_SAMPLES, variant.max_samples),
+        (id::SECANT_STEPS, variant.secant_steps),
         (id::INTERSECT_EXACT, variant.exact as u32),
         (id::REPEAT_U, variant.repeat.0 as u32),
         (id::REPEAT_V, variant.repeat.1 as u32),

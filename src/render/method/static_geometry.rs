@@ -72,7 +72,13 @@ impl BaselineSettings {
     pub fn describe(&self, kind: KnobKind) -> Option<String> {
         match kind {
             KnobKind::PxPerEdge => Some(format!("{} px/edge", self.px_per_edge)),
-            KnobKind::PomSteps => Some(format!("{}–{} steps", self.pom_min, self.pom_max)),
+            KnobKind::PomSteps => Some(match self.pom_refine {
+                PomRefine::Secant => format!("{}–{} steps", self.pom_min, self.pom_max),
+                PomRefine::Binary => format!(
+                    "{}–{} steps, {POM_BISECTIONS} bisections",
+                    self.pom_min, self.pom_max
+                ),
+            }),
             KnobKind::Samples | KnobKind::None => None,
         }
     }
