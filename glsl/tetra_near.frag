@@ -11,7 +11,7 @@
 layout(location = 0) flat in uint v_tet;
 
 void main() {
-    TetData td = tets[v_tet];
+    TetData td = load_tet(v_tet);
     uint path = PROBE_NEAR | (MAPPING_SMOOTH ? PROBE_SMOOTH : 0u) | (INTERSECT_EXACT ? PROBE_EXACT : 0u);
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d

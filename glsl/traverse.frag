@@ -18,9 +18,12 @@ layout(location = 0) flat in uint v_tet;
 // Per tetrahedron and face: 4 × neighbour + its face there; on the boundary the top bit and
 // the row (after the tetrahedra's) of the boundary faces across the face's three edges,
 // 4 × tetrahedron + face each (~0u: none).
-layout(set = 2, binding = 4, std430) readonly buffer Neighbours {
-    uvec4 neighbours[];
-};
+// A texel buffer like the tetrahedron table (include/tet.glsl), read at every step.
+layout(set = 2, binding = 4) uniform usamplerBuffer neighbour_table;
+
+uvec4 neighbours_of(uint row) {
+    return texelFetch(neighbour_table, int(row));
+}
 
 // More tetrahedra than any ray crosses in the presets by far (a bound against cycles).
 const int MAX_WALK = 1024;
@@ -55,7 +58,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         float z_back = 3.0e38;
         for (int i = 0; i < 4; ++i) {
             float den, num;
-            ray_plane(tets[ti].planes[i], eye, d, den, num);
+            ray_plane(tet_vec4(ti, TET_PLANES + uint(i)), eye, d, den, num);
             if (den < 0.0) {
                 if (first) {
                     z_in = max(z_in, num / den);
@@ -79,8 +82,9 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         }
         z_out = max(z_out, z_in);
         if (z_out > z_in) {
-            vec4 r0 = tets[ti].tex_rows[0], r1 = tets[ti].tex_rows[1], r2 = tets[ti].tex_rows[2];
-            uvec4 meta = tets[ti].meta;
+            vec4 r0 = tet_vec4(ti, TET_TEX_ROWS), r1 = tet_vec4(ti, TET_TEX_ROWS + 1u),
+                 r2 = tet_vec4(ti, TET_TEX_ROWS + 2u);
+            uvec4 meta = tet_words(ti, TET_META);
             vec3 xf = eye + z_in * d;
             vec3 tf = apply_rows(r0, r1, r2, xf);
             // The carried point where this tetrahedron's map agrees with the previous one's
@@ -105,7 +109,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             carried = tb;
             have_carried = true;
         }
-        uint next = neighbours[ti][exit_face];
+        uint next = neighbours_of(ti)[exit_face];
         if ((next & 0x80000000u) != 0u) {
             boundary_row = next & 0x7fffffffu;
             z_exit = z_out;
@@ -120,7 +124,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         return false;
     }
     vec3 x = eye + hit_z * d;
-    TetData td = tets[hit_ti];
+    TetData td = load_tet(hit_ti);
     vec3 gu, gv;
     float sgn;
     tet_frame(td, x, gu, gv, sgn);
@@ -137,7 +141,7 @@ bool fold_reentry(uint row, float z, vec3 eye, vec3 d, out uint t_next, out uint
     t_next = 0u;
     m_next = 4u;
     z_next = z;
-    uvec4 around = neighbours[row];
+    uvec4 around = neighbours_of(row);
     for (int k = 0; k < 3; ++k) {
         uint f = around[k];
         if (f == 0xffffffffu) {
@@ -145,7 +149,7 @@ bool fold_reentry(uint row, float z, vec3 eye, vec3 d, out uint t_next, out uint
         }
         uint t2 = f >> 2;
         uint m2 = f & 3u;
-        vec4 pl = tets[t2].planes[m2];
+        vec4 pl = tet_vec4(t2, TET_PLANES + m2);
         float den = dot(pl.xyz, d);
         if (!(den < 0.0)) {
             continue;
@@ -158,7 +162,7 @@ bool fold_reentry(uint row, float z, vec3 eye, vec3 d, out uint t_next, out uint
         vec3 x = eye + z2 * d;
         bool inside = true;
         for (int i = 0; i < 4; ++i) {
-            vec4 q = tets[t2].planes[i];
+            vec4 q = tet_vec4(t2, TET_PLANES + uint(i));
             if (uint(i) != m2 && dot(q.xyz, x) - q.w > 1e-4 * length(q.xyz) * (1.0 + length(x))) {
                 inside = false;
             }

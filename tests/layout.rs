@@ -46,14 +46,6 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             .unwrap_or_else(|e| panic!("{shader}: {e}"));
         assert!(n >= 3, "{shader}: only {n} FrameUniforms members seen");
     }
-    for spirv in [TETRA_NEAR_FRAG, TRAVERSE_FRAG] {
-        let n = check_struct(spirv, "TetData", TET_DATA_MEMBERS).unwrap();
-        assert_eq!(
-            n,
-            TET_DATA_MEMBERS.len(),
-            "every TetData member is declared"
-        );
-    }
     for (name, members) in [
         ("ShellVertex", DECOMPOSE_VERTEX_MEMBERS),
         ("Tet", DECOMPOSE_TET_MEMBERS),
@@ -392,4 +384,35 @@ fn specialisation_check_sees_a_wrong_id() {
         "{wrong_kind:?}"
     );
     assert!(check_spec_constants("tetra.frag", &patched(999)).is_err());
+}
+
+/// The tetrahedron table is a texel buffer (no struct offsets in the SPIR-V): its texel
+/// offsets are the `const uint TET_<MEMBER> = <texel>u;` lines of glsl/include/tet.glsl, and
+/// each must be the Rust member's byte offset over 16 (one R32G32B32A32 texel).
+#[test]
+fn tetrahedron_table_texel_offsets_match_the_rust_mirror() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/glsl/include/tet.glsl");
+    let glsl = std::fs::read_to_string(path).expect("glsl/include/tet.glsl");
+    let constant = |name: &str| -> usize {
+        let prefix = format!("const uint {name} = ");
+        let line = glsl
+            .lines()
+            .find(|l| l.trim_start().starts_with(&prefix))
+            .unwrap_or_else(|| panic!("tet.glsl declares no {name}"));
+        let value = line.trim_start()[prefix.len()..].trim_end_matches(';');
+        value
+            .trim_end_matches('u')
+            .parse()
+            .unwrap_or_else(|e| panic!("{name} = {value}: {e}"))
+    };
+    for (member, offset) in TET_DATA_MEMBERS {
+        assert_eq!(offset % 16, 0, "TetData.{member} starts inside a texel");
+        assert_eq!(
+            constant(&format!("TET_{}", member.to_uppercase())),
+            offset / 16,
+            "TetData.{member}: tet.glsl's texel offset against Rust's"
+        );
+    }
+    assert_eq!(constant("TET_TEXELS"), TET_TEXELS);
+    assert_eq!(std::mem::size_of::<TetData>(), TET_TEXELS * 16);
 }

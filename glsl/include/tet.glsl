@@ -1,7 +1,30 @@
 // Per-tetrahedron table of the near-plane path and the traversal (set 2). Mirrored by
-// `layout::TetData` (src/layout/mod.rs).
+// `layout::TetData` (src/layout/mod.rs): TET_TEXELS texels per tetrahedron, each member at
+// its TET_<MEMBER> texel (tests/layout.rs checks both sides agree). A texel buffer, not a
+// storage buffer: llvmpipe loads a storage buffer lane by lane with a bounds check per
+// component, a texel fetch with one vector gather (docs/lavapipe.md); the traversal reads
+// the table at every step of its walk.
 #ifndef TET_GLSL
 #define TET_GLSL
+
+const uint TET_PLANES = 0u;
+const uint TET_TEX_ROWS = 4u;
+const uint TET_BARY_ROWS = 7u;
+const uint TET_GRAD_U = 10u;
+const uint TET_GRAD_V = 14u;
+const uint TET_META = 18u;
+const uint TET_TEXELS = 19u;
+
+// Raw 32-bit words (R32G32B32A32_UINT): floats come back bit for bit through uintBitsToFloat.
+layout(set = 2, binding = 0) uniform usamplerBuffer tet_table;
+
+uvec4 tet_words(uint ti, uint k) {
+    return texelFetch(tet_table, int(ti * TET_TEXELS + k));
+}
+
+vec4 tet_vec4(uint ti, uint k) {
+    return uintBitsToFloat(tet_words(ti, k));
+}
 
 struct TetData {
     vec4 planes[4];     // outward face planes: dot(n, x) = w
@@ -13,9 +36,21 @@ struct TetData {
                         // constant height (f32 bits, -1 where the map is not flat over it)
 };
 
-layout(set = 2, binding = 0, std430) readonly buffer TetTable {
-    TetData tets[];
-};
+// The whole entry of tetrahedron ti.
+TetData load_tet(uint ti) {
+    TetData td;
+    for (uint k = 0u; k < 4u; ++k) {
+        td.planes[k] = tet_vec4(ti, TET_PLANES + k);
+        td.grad_u[k] = tet_vec4(ti, TET_GRAD_U + k);
+        td.grad_v[k] = tet_vec4(ti, TET_GRAD_V + k);
+    }
+    for (uint k = 0u; k < 3u; ++k) {
+        td.tex_rows[k] = tet_vec4(ti, TET_TEX_ROWS + k);
+        td.bary_rows[k] = tet_vec4(ti, TET_BARY_ROWS + k);
+    }
+    td.meta = tet_words(ti, TET_META);
+    return td;
+}
 
 // The affine map whose rows are r0..r2 (3×4: world → (u, v, h), or → barycentrics) at world
 // point x: the rows' dot products with (x, 1).

@@ -72,6 +72,18 @@ impl DescriptorSets {
         unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
     }
 
+    /// Points binding `binding` of set `i` at a uniform texel buffer's view.
+    pub fn write_texel_buffer(&self, i: usize, binding: u32, view: vk::BufferView) {
+        let views = [view];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(self.sets[i])
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+            .texel_buffer_view(&views)];
+        // SAFETY: as for `write_image`; the view is live.
+        unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
+    }
+
     /// Points binding `binding` of set `i` at a storage image in GENERAL layout.
     pub fn write_storage_image(&self, i: usize, binding: u32, view: vk::ImageView) {
         let info = [vk::DescriptorImageInfo {

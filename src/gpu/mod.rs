@@ -27,6 +27,7 @@ pub mod staging;
 pub mod swapchain;
 pub mod switches;
 pub mod target;
+pub mod texel_buffer;
 pub mod texture;
 pub mod timing;
 

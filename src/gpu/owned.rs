@@ -41,6 +41,7 @@ device_objects!(
     Sampler => destroy_sampler,
     QueryPool => destroy_query_pool,
     ImageView => destroy_image_view,
+    BufferView => destroy_buffer_view,
     ShaderModule => destroy_shader_module,
     Buffer => destroy_buffer,
     Image => destroy_image,
@@ -225,6 +226,18 @@ impl Device {
         self.fault_point("image view")?;
         // SAFETY: the caller's image is bound to memory and matches the view's format.
         let raw = unsafe { self.raw.create_image_view(info, None) }?;
+        Ok(Owned::new(self, raw, name))
+    }
+
+    pub fn create_buffer_view(
+        self: &Arc<Self>,
+        info: &vk::BufferViewCreateInfo,
+        name: &str,
+    ) -> Result<Owned<vk::BufferView>, GpuError> {
+        self.fault_point("buffer view")?;
+        // SAFETY: the caller's buffer is bound to memory, has the texel-buffer usage and
+        // a format whose texel-buffer feature the device has.
+        let raw = unsafe { self.raw.create_buffer_view(info, None) }?;
         Ok(Owned::new(self, raw, name))
     }
 

@@ -9,6 +9,8 @@ use ash::vk;
 use crate::layout::ScalarKind;
 
 const MAGIC: u32 = 0x0723_0203;
+/// OpTypeImage's Dim operand for a texel buffer.
+const DIM_BUFFER: u32 = 5;
 
 mod op {
     pub const NAME: u32 = 5;
@@ -55,12 +57,15 @@ enum Type {
     Vector(u32, u32),
     Struct,
     Pointer(u32),
-    /// `storage`: the image's Sampled operand is 2 (read/written without a sampler).
+    /// `storage`: the image's Sampled operand is 2 (read/written without a sampler);
+    /// `buffer`: its Dim is Buffer (a texel buffer).
     Image {
         storage: bool,
+        buffer: bool,
     },
     Sampler,
-    SampledImage,
+    /// The image type it samples.
+    SampledImage(u32),
     Array(u32),
     Other,
 }
@@ -171,6 +176,7 @@ impl Module {
                         arg(1),
                         Type::Image {
                             storage: arg(7) == 2,
+                            buffer: arg(3) == DIM_BUFFER,
                         },
                     );
                 }
@@ -178,7 +184,7 @@ impl Module {
                     m.types.insert(arg(1), Type::Sampler);
                 }
                 op::TYPE_SAMPLED_IMAGE => {
-                    m.types.insert(arg(1), Type::SampledImage);
+                    m.types.insert(arg(1), Type::SampledImage(arg(2)));
                 }
                 op::TYPE_ARRAY | op::TYPE_RUNTIME_ARRAY => {
                     m.types.insert(arg(1), Type::Array(arg(2)));
@@ -321,14 +327,39 @@ impl Module {
                     pointee = *e;
                 }
                 let ty = match (sc, self.types.get(&pointee)?) {
-                    (storage::UNIFORM_CONSTANT, Type::SampledImage) => {
-                        vk::DescriptorType::COMBINED_IMAGE_SAMPLER
+                    (storage::UNIFORM_CONSTANT, Type::SampledImage(image)) => {
+                        match self.types.get(image) {
+                            Some(Type::Image { buffer: true, .. }) => {
+                                vk::DescriptorType::UNIFORM_TEXEL_BUFFER
+                            }
+                            _ => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                        }
                     }
-                    (storage::UNIFORM_CONSTANT, Type::Image { storage: true }) => {
-                        vk::DescriptorType::STORAGE_IMAGE
+                    (
+                        storage::UNIFORM_CONSTANT,
+                        Type::Image {
+                            storage: true,
+                            buffer,
+                        },
+                    ) => {
+                        if *buffer {
+                            vk::DescriptorType::STORAGE_TEXEL_BUFFER
+                        } else {
+                            vk::DescriptorType::STORAGE_IMAGE
+                        }
                     }
-                    (storage::UNIFORM_CONSTANT, Type::Image { storage: false }) => {
-                        vk::DescriptorType::SAMPLED_IMAGE
+                    (
+                        storage::UNIFORM_CONSTANT,
+                        Type::Image {
+                            storage: false,
+                            buffer,
+                        },
+                    ) => {
+                        if *buffer {
+                            vk::DescriptorType::UNIFORM_TEXEL_BUFFER
+                        } else {
+                            vk::DescriptorType::SAMPLED_IMAGE
+                        }
                     }
                     (storage::UNIFORM_CONSTANT, Type::Sampler) => vk::DescriptorType::SAMPLER,
                     (storage::STORAGE_BUFFER, Type::Struct) => vk::DescriptorType::STORAGE_BUFFER,

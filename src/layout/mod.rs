@@ -249,8 +249,10 @@ impl VertexLayout for WireVertex {
     )];
 }
 
-/// Per-tetrahedron data of the per-fragment ray/tetrahedron path (std430, `TetData` in
-/// `glsl/include/tet.glsl`). Depends only on the shell, so it is built once.
+/// Per-tetrahedron data of the per-fragment ray/tetrahedron path: [`TET_TEXELS`] texels of a
+/// texel buffer per tetrahedron, each member at the texel offset `TET_<MEMBER>` that
+/// `glsl/include/tet.glsl` reads it from (`tests/layout.rs` checks the two agree). Depends
+/// only on the shell, so it is built once.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct TetData {
@@ -269,7 +271,9 @@ pub struct TetData {
     pub meta: [u32; 4],
 }
 
-const _: () = assert!(size_of::<TetData>() == 19 * 16);
+const _: () = assert!(size_of::<TetData>() == TET_TEXELS * 16);
+/// Texels of the tetrahedron table per tetrahedron (`TET_TEXELS` in glsl/include/tet.glsl).
+pub const TET_TEXELS: usize = 19;
 
 pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
     ("planes", offset_of!(TetData, planes)),
@@ -400,16 +404,17 @@ pub const TEXTURE_SET: &[SetBinding] = &[
         vk::ShaderStageFlags::FRAGMENT,
     ),
 ];
-/// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0), the
+/// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0, a texel
+/// buffer, `gpu::texel_buffer`), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
 /// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
 /// heat-map counts or probe records, `render::core::instrument`), the traversal's face
-/// adjacency (4, `shell::adjacency`) and the smooth mapping's hand-over table (5,
+/// adjacency (4, `shell::adjacency`, a texel buffer too) and the smooth mapping's hand-over table (5,
 /// [`HandoverEdge`]).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
-        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
     binding(
@@ -430,7 +435,7 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     ),
     binding(
         4,
-        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         vk::ShaderStageFlags::FRAGMENT,
     ),
     binding(

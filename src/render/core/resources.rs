@@ -11,6 +11,7 @@ use ash::vk;
 use crate::gpu::descriptors::DescriptorSets;
 use crate::gpu::memory::Buffer;
 use crate::gpu::owned::Owned;
+use crate::gpu::texel_buffer::{TexelBuffer, TEXEL_BYTES};
 use crate::gpu::texture::{rgba8_mips, SamplerDesc, Texture};
 use crate::gpu::{Device, GpuError};
 use crate::layout::{HandoverEdge, PrismData, FRAME_SET, RAYCAST_SET, TEXTURE_SET};
@@ -87,6 +88,8 @@ pub struct CoreResources {
     _prism_table: Buffer,
     _handover_table: Buffer,
     instrument_placeholder: Buffer,
+    /// One zero texel, bound at the tables' texel-buffer bindings of a method without them.
+    table_placeholder: TexelBuffer,
 }
 
 impl CoreResources {
@@ -270,13 +273,10 @@ impl CoreResources {
         );
         // The methods' tables (bindings 0 and 4) are bound with the method; the placeholder
         // stands in (never read) for a method without them.
+        let table_placeholder =
+            TexelBuffer::with_data(device, &[0; TEXEL_BYTES], "table placeholder")?;
         for binding in [0, 4] {
-            sets.write_buffer(
-                1,
-                binding,
-                vk::DescriptorType::STORAGE_BUFFER,
-                instrument_placeholder.raw(),
-            );
+            sets.write_texel_buffer(1, binding, table_placeholder.view());
         }
         Ok(Self {
             frame_layout,
@@ -291,6 +291,7 @@ impl CoreResources {
             _prism_table: prism_table,
             _handover_table: handover_table,
             instrument_placeholder,
+            table_placeholder,
         })
     }
 
@@ -312,14 +313,10 @@ impl CoreResources {
     /// Points the method's bindings of the ray-cast set at its tables (the placeholder where
     /// it has none). No frame may be using the set.
     pub fn bind_method(&self, bindings: MethodBindings) {
-        let placeholder = self.instrument_placeholder.raw();
-        for (binding, buffer) in [(0, bindings.tetrahedra), (4, bindings.neighbours)] {
-            self.sets.write_buffer(
-                1,
-                binding,
-                vk::DescriptorType::STORAGE_BUFFER,
-                buffer.unwrap_or(placeholder),
-            );
+        let placeholder = self.table_placeholder.view();
+        for (binding, view) in [(0, bindings.tetrahedra), (4, bindings.neighbours)] {
+            self.sets
+                .write_texel_buffer(1, binding, view.unwrap_or(placeholder));
         }
     }
 

@@ -81,20 +81,21 @@ pub struct PrepareContext<'a> {
     pub variant: RaycastVariant,
 }
 
-/// The buffers a method binds into the core's ray-cast set (None: the core's placeholder).
+/// The texel-buffer views a method binds into the core's ray-cast set (None: the core's
+/// placeholder).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MethodBindings {
     /// The per-tetrahedron table of the near-plane paths (set 2, binding 0).
-    pub tetrahedra: Option<vk::Buffer>,
+    pub tetrahedra: Option<vk::BufferView>,
     /// The traversal's face adjacency (set 2, binding 4).
-    pub neighbours: Option<vk::Buffer>,
+    pub neighbours: Option<vk::BufferView>,
 }
 
 impl MethodBindings {
     /// The bindings of a method whose only table is the tetrahedron table.
     pub fn tetrahedra(table: &tet_table::TetTable) -> Self {
         Self {
-            tetrahedra: Some(table.raw()),
+            tetrahedra: Some(table.view()),
             neighbours: None,
         }
     }

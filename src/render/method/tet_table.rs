@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::gpu::memory::Buffer;
+use crate::gpu::texel_buffer::TexelBuffer;
 use crate::gpu::{Device, GpuError};
 use crate::layout::TetData;
 use crate::shell::{tetra, Shell};
@@ -40,7 +40,7 @@ pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> 
 
 /// The table on the device.
 pub struct TetTable {
-    buffer: Buffer,
+    table: TexelBuffer,
 }
 
 impl TetTable {
@@ -56,17 +56,16 @@ impl TetTable {
             })
             .collect();
         Ok(Self {
-            buffer: Buffer::with_data(
+            table: TexelBuffer::with_data(
                 device,
                 bytemuck::cast_slice(&table),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
                 "tetrahedron table",
             )?,
         })
     }
 
-    pub fn raw(&self) -> vk::Buffer {
-        self.buffer.raw()
+    pub fn view(&self) -> vk::BufferView {
+        self.table.view()
     }
 
     /// Bytes of the table for a shell of `tetrahedra`, for the budget check before it is

@@ -13,6 +13,7 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::PipelineDesc;
 use crate::gpu::shaders;
 use crate::gpu::staging::Region;
+use crate::gpu::texel_buffer::TexelBuffer;
 use crate::gpu::{Device, GpuError};
 use crate::layout::NearVertex;
 use crate::pt::DecomposeCounts;
@@ -32,7 +33,7 @@ const BOUNDARY_BIT: u32 = 1 << 31;
 pub struct Traversal {
     boundary: Buffer,
     pub boundary_vertices: u32,
-    pub neighbours: Buffer,
+    pub neighbours: TexelBuffer,
     /// Per-frame scratch of the near-plane cut, kept so a frame allocates nothing: each shell
     /// vertex's clip w, and the tetrahedra cut.
     clip_w: Vec<f32>,
@@ -81,10 +82,9 @@ impl Traversal {
                 "traversal boundary faces",
             )?,
             boundary_vertices: verts.len() as u32,
-            neighbours: Buffer::with_data(
+            neighbours: TexelBuffer::with_data(
                 device,
                 bytemuck::cast_slice(&words),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
                 "traversal face adjacency",
             )?,
             clip_w: Vec::new(),
@@ -240,8 +240,8 @@ impl DrawMethod for Traverse {
 
     fn bindings(&self) -> MethodBindings {
         MethodBindings {
-            tetrahedra: Some(self.table.raw()),
-            neighbours: Some(self.traversal.neighbours.raw()),
+            tetrahedra: Some(self.table.view()),
+            neighbours: Some(self.traversal.neighbours.view()),
         }
     }
 }
