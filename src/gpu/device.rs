@@ -90,6 +90,9 @@ pub struct DeviceLimits {
     pub min_uniform_buffer_offset_alignment: u64,
     /// Largest tessellation level (0 without tessellation shaders).
     pub max_tessellation_generation_level: u32,
+    /// Texels of one texel-buffer view at most (`gpu::texel_buffer`; the spec's minimum is
+    /// 65,536, lavapipe and desktop drivers give 2^27 or more).
+    pub max_texel_buffer_elements: u32,
 }
 
 /// Destroys a freshly created `ash::Device` unless construction completes.
@@ -149,6 +152,7 @@ impl Device {
             } else {
                 0
             },
+            max_texel_buffer_elements: props.limits.max_texel_buffer_elements,
         };
 
         let features = EnabledFeatures {

@@ -1,5 +1,6 @@
 //! Read-only tables a fragment shader indexes per lane, as uniform texel buffers of
-//! R32G32B32A32_UINT texels (`usamplerBuffer`, read with `texelFetch`). llvmpipe loads a
+//! R32G32B32A32_UINT texels (a format the spec requires every device to support for
+//! uniform texel buffers) (`usamplerBuffer`, read with `texelFetch`). llvmpipe loads a
 //! storage buffer one lane at a time with a bounds check per component, where a texel fetch
 //! takes the sampler's vector gather (docs/lavapipe.md); the texels are raw 32-bit words, so
 //! floats go through `uintBitsToFloat` untouched (no denormal flush).
@@ -32,6 +33,14 @@ impl TexelBuffer {
             0,
             "{name}: a texel buffer holds whole texels"
         );
+        let texels = bytes.len() / TEXEL_BYTES;
+        let max = device.limits.max_texel_buffer_elements as usize;
+        if texels > max {
+            return Err(GpuError::Limit(format!(
+                "{name}: {texels} texels exceed the device's maxTexelBufferElements ({max}); \
+                 use a coarser base mesh"
+            )));
+        }
         let buffer = Buffer::with_data(
             device,
             bytes,
