@@ -28,13 +28,24 @@ uvec4 neighbours_of(uint row) {
 // More tetrahedra than any ray crosses in the presets by far (a bound against cycles).
 const int MAX_WALK = 1024;
 
+// The hit a walk found: its t on the segment, view depth, texture point and tetrahedron.
+struct Hit {
+    float t;
+    float z;
+    vec3 tex;
+    uint ti;
+};
+
 // Walks from tetrahedron `ti` (entered through `from_face`, 4: the first, whose entry is
-// its entering planes' and the near plane's) until a hit (written; true) or the shell's
-// boundary: then `boundary_row` is the exit face's row of edge-adjacent boundary faces and
-// `z_exit` where the ray left (~0u where the walk ended otherwise).
-bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint boundary_row, out float z_exit) {
+// its entering planes' and the near plane's) until a hit (true, `hit` set; shaded by the
+// caller) or the shell's boundary: then `boundary_row` is the exit face's row of
+// edge-adjacent boundary faces and `z_exit` where the ray left (~0u where the walk ended
+// otherwise).
+bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint boundary_row,
+          out float z_exit, out Hit hit) {
     boundary_row = 0xffffffffu;
     z_exit = 0.0;
+    hit = Hit(-1.0, 0.0, vec3(0.0), 0u);
     bool first = from_face > 3u;
     // The texture point where the ray left the previous tetrahedron: the next one's entry,
     // carried instead of evaluated again, since evaluating the f32 world→texture rows at an
@@ -42,12 +53,9 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
     // at the shared face (the projected tetrahedra interpolate there instead).
     vec3 carried = vec3(0.0);
     bool have_carried = false;
-    // The hit, shaded after the loop: llvmpipe would run the shading (the tetrahedron's
-    // frame rows, the G-buffer writes) at every step, masked, were it in the hit branch.
-    float hit_t = -1.0;
-    float hit_z = 0.0;
-    vec3 hit_tex = vec3(0.0);
-    uint hit_ti = 0u;
+    // The hit is recorded in the loop and shaded after it, by main(): llvmpipe would run
+    // the shading (the tetrahedron's frame rows, the G-buffer writes) at every step,
+    // masked, were it in the hit branch, and once per walk were it in walk().
     for (int step = 0; step < MAX_WALK; ++step) {
         // Only the planes and the texture map per step; the shading frame at the hit.
         float z_out = 3.0e38;
@@ -100,10 +108,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             vec2 range = prism_height_range(meta.x, frame.displacement.z);
             float t = march_tet(tf, tb, flat_d, range, z_in, z_out, meta.x, tex);
             if (t >= 0.0) {
-                hit_z = mix(z_in, z_out, t);
-                hit_t = t;
-                hit_tex = tex;
-                hit_ti = ti;
+                hit = Hit(t, mix(z_in, z_out, t), tex, ti);
                 break;
             }
             carried = tb;
@@ -120,17 +125,7 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
         z_in = z_out;
         first = false;
     }
-    if (hit_t < 0.0) {
-        return false;
-    }
-    vec3 x = eye + hit_z * d;
-    TetData td = load_tet(hit_ti);
-    vec3 gu, gv;
-    float sgn;
-    tet_frame(td, x, gu, gv, sgn);
-    instrument_end(PROBE_HIT, hit_t, depth_from_view_z(hit_z));
-    write_hit(hit_tex, hit_z, gu, gv, sgn);
-    return true;
+    return hit.t >= 0.0;
 }
 
 // Where the boundary folds, the ray that left through a boundary face at z enters again at
@@ -182,22 +177,41 @@ void main() {
     vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
     // The instruments see one fragment per walk; its samples are all the walk's.
     instrument_begin(v_tet, 0u, vec4(0.0), vec4(0.0));
-    uint row;
-    float z_exit;
-    if (walk(v_tet, 4u, frame.depth_params.x, eye, d, row, z_exit)) {
-        return;
-    }
-    // One continuation across a fold per fragment (checked once, not per step: llvmpipe
-    // would run a per-step check for every lane).
-    uint t2, m2;
-    float z2;
-    if (row != 0xffffffffu && fold_reentry(row, z_exit, eye, d, t2, m2, z2)) {
-        uint row2;
-        float z_exit2;
-        if (walk(t2, m2, z2, eye, d, row2, z_exit2)) {
-            return;
+    // The walk from this face, then at most one continuation across a fold (checked once
+    // per walk, not per step: llvmpipe would run a per-step check for every lane). One loop
+    // for both, so that the walk is compiled once and its second pass runs only while a
+    // lane needs it (an if around a second copy ran it, masked, for every lane: 11 % of
+    // the draw).
+    uint ti = v_tet;
+    uint from_face = 4u;
+    float z_in = frame.depth_params.x;
+    bool found = false;
+    Hit hit;
+    for (int entry = 0; entry < 2; ++entry) {
+        uint row;
+        float z_exit;
+        if (walk(ti, from_face, z_in, eye, d, row, z_exit, hit)) {
+            found = true;
+            break;
         }
+        uint t2, m2;
+        float z2;
+        if (entry == 1 || row == 0xffffffffu || !fold_reentry(row, z_exit, eye, d, t2, m2, z2)) {
+            break;
+        }
+        ti = t2;
+        from_face = m2;
+        z_in = z2;
     }
-    instrument_end(0u, -1.0, 0.0);
-    END_FRAGMENT();
+    if (!found) {
+        instrument_end(0u, -1.0, 0.0);
+        END_FRAGMENT();
+    }
+    // Shaded once, after both walks.
+    vec3 x = eye + hit.z * d;
+    vec3 gu, gv;
+    float sgn;
+    tet_frame(load_tet(hit.ti), x, gu, gv, sgn);
+    instrument_end(PROBE_HIT, hit.t, depth_from_view_z(hit.z));
+    write_hit(hit.tex, hit.z, gu, gv, sgn);
 }
