@@ -126,16 +126,7 @@ fn count(
     // The depth bound: where the renderer and the exact reference find the same crossing,
     // the secant root lies in the bracketing sample interval, whose depth extent is at most
     // the longest tetrahedron edge over N − 1.
-    let longest = truth
-        .tetrahedra
-        .iter()
-        .flat_map(|tt| {
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| {
-                (truth.vertices[tt[a] as usize].position - truth.vertices[tt[b] as usize].position)
-                    .length()
-            })
-        })
-        .fold(0.0f32, f32::max) as f64;
+    let longest = common::longest_tetrahedron_edge(&truth);
     let bound = longest / (samples.max(2) - 1) as f64;
     let mut c = Counts {
         leaks: 0,

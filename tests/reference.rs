@@ -300,17 +300,7 @@ fn gpu_converges_to_the_exact_reference() {
                 &exact.depth,
             )
         };
-        let longest = shell
-            .tetrahedra
-            .iter()
-            .flat_map(|tt| {
-                [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| {
-                    (shell.vertices[tt[a] as usize].position
-                        - shell.vertices[tt[b] as usize].position)
-                        .length()
-                })
-            })
-            .fold(0.0f32, f32::max) as f64;
+        let longest = common::longest_tetrahedron_edge(&shell);
         let bound = longest / 63.0;
         eprintln!("{name}: N=4 {e4:?}\n{name}: N=64 {e64:?}\nbound {bound:.3e}");
         assert!(

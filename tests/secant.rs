@@ -49,17 +49,7 @@ fn secant_steps_move_depths_toward_the_surface_and_never_a_hit() {
         // The sample spacing in depth, as tests/pinholes.rs bounds it: a segment through a
         // tetrahedron is no longer than its longest edge, so N = 4 samples are at most a
         // third of that apart.
-        let longest = shell
-            .tetrahedra
-            .iter()
-            .flat_map(|tt| {
-                [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| {
-                    (shell.vertices[tt[a] as usize].position
-                        - shell.vertices[tt[b] as usize].position)
-                        .length()
-                })
-            })
-            .fold(0.0f32, f32::max) as f64;
+        let longest = common::longest_tetrahedron_edge(&shell);
         let spacing = longest / 3.0;
         for method in [MethodId::Tetra, MethodId::Traverse] {
             let mut fl = FrameLoop::new(&t.device, SIZE, SIZE).unwrap();

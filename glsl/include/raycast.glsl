@@ -45,6 +45,30 @@ int sample_count(vec3 tf, vec3 tb) {
     return clamp(int(ceil(texels / MAX_STEP)) + 1, 2, MAX_SAMPLES);
 }
 
+// The zero of the secant through (t_out, d_out) and (t_in, d_in), d_out > 0 ≥ d_in.
+float secant_zero(float t_out, float d_out, float t_in, float d_in) {
+    return t_out + (t_in - t_out) * d_out / (d_out - d_in);
+}
+
+// One Illinois step of refine_bracket (and of the smooth march's refinement): the sample
+// (tm, dm) at the secant's zero replaces the bracket's end of its sign, and the kept end's
+// difference is halved when that end was kept the step before too (`last`: +1 the outer end
+// was replaced, −1 the inner, 0 none yet).
+void illinois_step(float tm, float dm, inout float t_out, inout float d_out, inout float t_in,
+                   inout float d_in, inout float last) {
+    if (dm <= 0.0) {
+        t_in = tm;
+        d_in = dm;
+        d_out *= last < 0.0 ? 0.5 : 1.0;
+        last = -1.0;
+    } else {
+        t_out = tm;
+        d_out = dm;
+        d_in *= last > 0.0 ? 0.5 : 1.0;
+        last = 1.0;
+    }
+}
+
 #include "smooth.glsl"
 #include "surface.glsl"
 
@@ -72,23 +96,13 @@ float refine_bracket(vec3 tf, vec3 tb, float side, float t_out, float d_out, flo
     // Which end the last step replaced: +1 the outer, −1 the inner, 0 none yet.
     float last = 0.0;
     for (int k = 0; k < SECANT_STEPS; ++k) {
-        float tm = t_out + (t_in - t_out) * d_out / (d_out - d_in);
+        float tm = secant_zero(t_out, d_out, t_in, d_in);
         vec3 p = segment_at(tf, tb, tm);
         float dm = side * (p.z - height_at(p.xy));
         instrument_sample(tm, dm);
-        if (dm <= 0.0) {
-            t_in = tm;
-            d_in = dm;
-            d_out *= last < 0.0 ? 0.5 : 1.0;
-            last = -1.0;
-        } else {
-            t_out = tm;
-            d_out = dm;
-            d_in *= last > 0.0 ? 0.5 : 1.0;
-            last = 1.0;
-        }
+        illinois_step(tm, dm, t_out, d_out, t_in, d_in, last);
     }
-    return t_out + (t_in - t_out) * d_out / (d_out - d_in);
+    return secant_zero(t_out, d_out, t_in, d_in);
 }
 
 // march() over the samples of [t_lo, t_hi] only, where the caller knows that no crossing

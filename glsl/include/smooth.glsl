@@ -2,7 +2,7 @@
 // mapped through its prism's smooth shell X(b, h) = P(b) + s·h·N̂(b) — the (b, h) with
 // X(b, h) = x, by Newton's method from the tetrahedron's affine estimate — so that h = D(uv(b))
 // is the smooth displaced surface instead of the tetrahedra's affine approximation.
-// Included by raycast.glsl after height_at and sample_count.
+// Included by raycast.glsl after height_at, sample_count, secant_zero and illinois_step.
 #ifndef SMOOTH_GLSL
 #define SMOOTH_GLSL
 
@@ -228,26 +228,16 @@ float march_smooth_with(PrismData P, uint prism, vec3 tf, vec3 tb, float zf, flo
     if (bracketed) {
         float last = 0.0;
         for (int k = 0; k < SECANT_STEPS; ++k) {
-            float tm = t_prev + (t_next - t_prev) * d_prev / (d_prev - d_next);
+            float tm = secant_zero(t_prev, d_prev, t_next, d_next);
             vec3 p = mix(a, b, tm) + tm * (c1 + tm * (c2 + tm * c3));
             if (SMOOTH_HANDOVER) {
                 p = handed_over(handover, p, tm);
             }
             float dm = side * (p.z - height_at(p.xy));
             instrument_sample(tm, dm);
-            if (dm <= 0.0) {
-                t_next = tm;
-                d_next = dm;
-                d_prev *= last < 0.0 ? 0.5 : 1.0;
-                last = -1.0;
-            } else {
-                t_prev = tm;
-                d_prev = dm;
-                d_next *= last > 0.0 ? 0.5 : 1.0;
-                last = 1.0;
-            }
+            illinois_step(tm, dm, t_prev, d_prev, t_next, d_next, last);
         }
-        t_hit = t_prev + (t_next - t_prev) * d_prev / (d_prev - d_next);
+        t_hit = secant_zero(t_prev, d_prev, t_next, d_next);
     }
     // The hit's (u, v, h) after the loop, not in its hit branch: llvmpipe runs an if's body
     // at every sample, masked, whether a lane takes it or not. Moved here, the torus preset's

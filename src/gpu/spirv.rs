@@ -335,30 +335,12 @@ impl Module {
                             _ => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                         }
                     }
-                    (
-                        storage::UNIFORM_CONSTANT,
-                        Type::Image {
-                            storage: true,
-                            buffer,
-                        },
-                    ) => {
-                        if *buffer {
-                            vk::DescriptorType::STORAGE_TEXEL_BUFFER
-                        } else {
-                            vk::DescriptorType::STORAGE_IMAGE
-                        }
-                    }
-                    (
-                        storage::UNIFORM_CONSTANT,
-                        Type::Image {
-                            storage: false,
-                            buffer,
-                        },
-                    ) => {
-                        if *buffer {
-                            vk::DescriptorType::UNIFORM_TEXEL_BUFFER
-                        } else {
-                            vk::DescriptorType::SAMPLED_IMAGE
+                    (storage::UNIFORM_CONSTANT, &Type::Image { storage, buffer }) => {
+                        match (storage, buffer) {
+                            (true, true) => vk::DescriptorType::STORAGE_TEXEL_BUFFER,
+                            (true, false) => vk::DescriptorType::STORAGE_IMAGE,
+                            (false, true) => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                            (false, false) => vk::DescriptorType::SAMPLED_IMAGE,
                         }
                     }
                     (storage::UNIFORM_CONSTANT, Type::Sampler) => vk::DescriptorType::SAMPLER,

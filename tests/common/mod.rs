@@ -339,3 +339,15 @@ pub fn runs(cmd: &mut std::process::Command) {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The longest tetrahedron edge of `shell` (over `Shell::edges`): a segment through a
+/// tetrahedron is no longer, so it bounds the depth spacing of a march's samples.
+pub fn longest_tetrahedron_edge(shell: &tetradisp::shell::Shell) -> f64 {
+    shell
+        .edges()
+        .iter()
+        .map(|&[a, b]| {
+            (shell.vertices[a as usize].position - shell.vertices[b as usize].position).length()
+        })
+        .fold(0.0f32, f32::max) as f64
+}
