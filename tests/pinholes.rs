@@ -126,7 +126,7 @@ fn count(
     // The depth bound: where the renderer and the exact reference find the same crossing,
     // the secant root lies in the bracketing sample interval, whose depth extent is at most
     // the longest tetrahedron edge over N − 1.
-    let longest = common::longest_tetrahedron_edge(&truth);
+    let longest = common::longest_tetrahedron_edge(truth);
     let bound = longest / (samples.max(2) - 1) as f64;
     let mut c = Counts {
         leaks: 0,
