@@ -29,7 +29,7 @@ void main() {
         }
     }
     if (z_in >= z_out) {
-        instrument_begin(td.meta.y, path, vec4(0.0), vec4(0.0));
+        instrument_begin(tet_id(td), path, vec4(0.0), vec4(0.0));
         instrument_end(PROBE_OUTSIDE, -1.0, 0.0);
         END_FRAGMENT();
     }
@@ -37,7 +37,7 @@ void main() {
     vec3 xb = eye + z_out * d;
     vec3 tf = tet_tex(td, xf);
     vec3 tb = tet_tex(td, xb);
-    instrument_begin(td.meta.y, path, vec4(tf, z_in), vec4(tb, z_out));
+    instrument_begin(tet_id(td), path, vec4(tf, z_in), vec4(tb, z_out));
     if (behind_nearest_hit(depth_from_view_z(z_in))) {
         instrument_end(PROBE_EARLY_OUT, -1.0, 0.0);
         END_FRAGMENT();

@@ -103,9 +103,9 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             // Along the ray the map is affine: its derivative, not a second evaluation.
             vec3 dtex = vec3(dot(r0.xyz, d), dot(r1.xyz, d), dot(r2.xyz, d));
             vec3 tb = tf + (z_out - z_in) * dtex;
-            float flat_d = uintBitsToFloat(meta.z);
+            float flat_d = uintBitsToFloat(meta.y);
             vec3 tex;
-            vec2 range = prism_height_range(meta.x, frame.displacement.z);
+            vec2 range = tet_height_range(meta, frame.displacement.z);
             float t = march_tet(tf, tb, flat_d, range, z_in, z_out, meta.x, tex);
             if (t >= 0.0) {
                 hit = Hit(t, mix(z_in, z_out, t), tex, ti);

@@ -416,3 +416,40 @@ fn tetrahedron_table_texel_offsets_match_the_rust_mirror() {
     assert_eq!(constant("TET_TEXELS"), TET_TEXELS);
     assert_eq!(std::mem::size_of::<TetData>(), TET_TEXELS * 16);
 }
+
+/// The traversal reads a tetrahedron's clip range from the table's meta texel, not from the
+/// prism table: each entry carries its prism's range bit for bit (`Shell::clip_range`, the
+/// same one the prism table holds), ∓UNBOUNDED_HEIGHT without a clip, and its id in
+/// grad_v[0].w. Whether the shader reads those words is shown on the GPU by
+/// tests/skipping.rs (ranges narrowed through this table change the traversal's depth).
+#[test]
+fn tetrahedron_table_carries_its_prisms_clip_range_and_id() {
+    use tetradisp::render::method::tet_table::tet_data;
+    let scene = tetradisp::scene::presets::lookup("crater")
+        .unwrap()
+        .with_subdivisions(4)
+        .build("crater@4", std::path::Path::new("."))
+        .unwrap();
+    let shell = tetradisp::shell::Shell::for_scene(&scene, None).unwrap();
+    let mut bounded = 0;
+    for (ti, t) in shell.tetrahedra.iter().enumerate() {
+        let (prism, id) = (shell.prism_of[ti], shell.tet_id[ti]);
+        for clip in [Some(0.0), Some(-0.05), None] {
+            let range = shell.clip_range(prism as usize, clip);
+            let d = tet_data(&shell, t, prism, id, shell.flat[ti], range);
+            let range = (f32::from_bits(d.meta[2]), f32::from_bits(d.meta[3]));
+            match clip {
+                Some(inflate) => {
+                    let (dmin, dmax) = shell.height_ranges[prism as usize];
+                    assert_eq!(range, (dmin - inflate, dmax + inflate), "tetrahedron {ti}");
+                    bounded += 1;
+                }
+                None => assert_eq!(range, (-UNBOUNDED_HEIGHT, UNBOUNDED_HEIGHT)),
+            }
+            assert_eq!(d.meta[0], prism);
+            assert_eq!(d.meta[1], shell.flat[ti].to_bits());
+            assert_eq!(d.grad_v[0][3].to_bits(), id, "tetrahedron {ti}'s id");
+        }
+    }
+    assert!(bounded > 0);
+}

@@ -29,12 +29,20 @@ layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
 // both sides, so that where a clipped segment starts the entry rule cannot hold. Unbounded
 // where the range is not known and under the smooth mapping (its samples can leave the
 // triangle's uv).
-vec2 prism_height_range(uint p, float tol) {
-    if (MAPPING_SMOOTH || prisms[p].f0.w == 0.0) {
+vec2 widened_height_range(float dmin, float dmax, float tol) {
+    if (MAPPING_SMOOTH) {
         return vec2(-3.0e38, 3.0e38);
     }
     float margin = tol + 1e-5;
-    return vec2(prisms[p].e0.w - margin, prisms[p].e1.w + margin);
+    return vec2(dmin - margin, dmax + margin);
+}
+
+// Prism p's range, from the prism table (f0.w = 0: none).
+vec2 prism_height_range(uint p, float tol) {
+    if (!MAPPING_SMOOTH && prisms[p].f0.w == 0.0) {
+        return vec2(-3.0e38, 3.0e38);
+    }
+    return widened_height_range(prisms[p].e0.w, prisms[p].e1.w, tol);
 }
 
 // The hand-over to neighbouring prisms (smooth.glsl, handed_over), specialised in only where

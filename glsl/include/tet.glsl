@@ -7,6 +7,8 @@
 #ifndef TET_GLSL
 #define TET_GLSL
 
+#include "prism.glsl"  // widened_height_range
+
 const uint TET_PLANES = 0u;
 const uint TET_TEX_ROWS = 4u;
 const uint TET_BARY_ROWS = 7u;
@@ -31,10 +33,25 @@ struct TetData {
     vec4 tex_rows[3];   // world -> (u, v, h), rows of a 3x4 affine map
     vec4 bary_rows[3];  // world -> barycentrics of vertices 0..2
     vec4 grad_u[4];     // per vertex: grad u (xyz), sign (w)
-    vec4 grad_v[4];     // per vertex: grad v (xyz)
-    uvec4 meta;         // x: the tetrahedron's prism (smooth mapping), y: its id, z: its
-                        // constant height (f32 bits, -1 where the map is not flat over it)
+    vec4 grad_v[4];     // per vertex: grad v (xyz); grad_v[0].w: the tetrahedron's id
+                        // (u32 bits, tet_id)
+    uvec4 meta;         // what the traversal reads per step: x: the tetrahedron's prism
+                        // (smooth mapping), y: its constant height (f32 bits, -1 where the
+                        // map is not flat over it), z, w: the height range its segments are
+                        // clipped to (f32 bits, -+3e38 where none: layout::UNBOUNDED_HEIGHT)
 };
+
+// The tetrahedron's id (Shell::tet_id), for the instruments.
+uint tet_id(TetData td) {
+    return floatBitsToUint(td.grad_v[0].w);
+}
+
+// The heights where the segment through the tetrahedron whose meta words are `meta` can
+// meet the map, widened by the entry tolerance (prism.glsl: the prism's range, copied per
+// tetrahedron so that the traversal's step reads it with the texel it reads anyway).
+vec2 tet_height_range(uvec4 meta, float tol) {
+    return widened_height_range(uintBitsToFloat(meta.z), uintBitsToFloat(meta.w), tol);
+}
 
 // The whole entry of tetrahedron ti.
 TetData load_tet(uint ti) {

@@ -264,12 +264,20 @@ pub struct TetData {
     pub bary_rows: [[f32; 4]; 3],
     /// Per vertex: ∇u (xyz), sign (w).
     pub grad_u: [[f32; 4]; 4],
-    /// Per vertex: ∇v (xyz).
+    /// Per vertex: ∇v (xyz). The w of vertex 0: the tetrahedron's id (`Shell::tet_id`, u32
+    /// bits; read only by the instruments); the other w unused.
     pub grad_v: [[f32; 4]; 4],
-    /// x: the tetrahedron's prism ([`PrismData`]); y: its id (`Shell::tet_id`); z: its
-    /// constant height (f32 bits, −1 where the map is not flat over it); w unused.
+    /// What the traversal reads at every step, in one texel: x: the tetrahedron's prism
+    /// ([`PrismData`]); y: its constant height (f32 bits, −1 where the map is not flat over
+    /// it); z, w: the height range its segments are clipped to (f32 bits; ∓[`UNBOUNDED_HEIGHT`]
+    /// where there is none, `Shell::clip_range`).
     pub meta: [u32; 4],
 }
+
+/// The height range's bound where a tetrahedron has none (as glsl/include/prism.glsl's
+/// `prism_height_range` returns then): beyond every height, finite so that growing it by
+/// the entry tolerance stays finite.
+pub const UNBOUNDED_HEIGHT: f32 = 3.0e38;
 
 const _: () = assert!(size_of::<TetData>() == TET_TEXELS * 16);
 /// Texels of the tetrahedron table per tetrahedron (`TET_TEXELS` in glsl/include/tet.glsl).

@@ -334,6 +334,16 @@ impl Shell {
         Some(shell)
     }
 
+    /// The heights the ray cast clips prism `prism`'s segments to: its range
+    /// ([`Shell::height_ranges`]) grown by `inflate` on both sides (`RenderOptions::
+    /// height_clip_inflate`; `None`: no clip), under the affine mapping only. `None` where
+    /// there is no range to clip to (no clip, the smooth mapping, a shell from parts).
+    pub fn clip_range(&self, prism: usize, inflate: Option<f32>) -> Option<(f32, f32)> {
+        let inflate = inflate.filter(|_| self.mapping == Mapping::Affine)?;
+        let &(dmin, dmax) = self.height_ranges.get(prism)?;
+        Some((dmin - inflate, dmax + inflate))
+    }
+
     /// A shell from explicit vertices and tetrahedra (tests, synthetic cases): one frame
     /// per shell vertex, all flat.
     pub fn from_parts(vertices: Vec<ShellVertex>, tetrahedra: Vec<[u32; 4]>) -> Self {

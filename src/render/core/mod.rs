@@ -143,8 +143,7 @@ impl ShellRenderer {
         )?;
         let resources = {
             let _span = crate::trace::span("build: core resources");
-            let clip = options.height_clip.then_some(options.height_range_inflate);
-            CoreResources::new(device, &shell, heights, color, clip)?
+            CoreResources::new(device, &shell, heights, color, options.height_clip_inflate())?
         };
         let frame_layout = resources.frame_layout.raw();
         let pipelines = RaycastPipelines::new(

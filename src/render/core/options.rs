@@ -72,6 +72,12 @@ impl RenderOptions {
         }
     }
 
+    /// The growth of the prism height ranges that the ray cast clips to, None for no clip
+    /// (`Shell::clip_range`).
+    pub fn height_clip_inflate(&self) -> Option<f32> {
+        self.height_clip.then_some(self.height_range_inflate)
+    }
+
     /// The same options drawing `method`.
     pub fn with_method(self, method: MethodId) -> Self {
         Self { method, ..self }

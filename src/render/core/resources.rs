@@ -194,12 +194,11 @@ impl CoreResources {
             .iter()
             .map(|p| prism_data(p, shell.geometric_scale))
             .collect();
-        // `height_clip`: the ranges' growth (RenderOptions::height_range_inflate), None for
-        // no clip (the records then say "no range").
-        if let (Some(inflate), crate::shell::Mapping::Affine) = (height_clip, shell.mapping) {
-            for (data, &(dmin, dmax)) in prisms.iter_mut().zip(&shell.height_ranges) {
-                data.e0[3] = dmin - inflate;
-                data.e1[3] = dmax + inflate;
+        // Without a range to clip to the records say "no range" (f0.w = 0).
+        for (p, data) in prisms.iter_mut().enumerate() {
+            if let Some((dmin, dmax)) = shell.clip_range(p, height_clip) {
+                data.e0[3] = dmin;
+                data.e1[3] = dmax;
                 data.f0[3] = 1.0;
             }
         }

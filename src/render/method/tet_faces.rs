@@ -53,7 +53,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             "tetrahedron faces",
         )?,
         vertex_count: vertices.len() as u32,
-        table: TetTable::new(ctx.device, shell)?,
+        table: TetTable::new(ctx.device, shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

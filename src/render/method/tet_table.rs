@@ -10,14 +10,22 @@ use ash::vk;
 
 use crate::gpu::texel_buffer::TexelBuffer;
 use crate::gpu::{Device, GpuError};
-use crate::layout::TetData;
+use crate::layout::{TetData, UNBOUNDED_HEIGHT};
 use crate::shell::{tetra, Shell};
 
 /// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
 /// the shading frames of its four vertices).
-pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> TetData {
+pub fn tet_data(
+    shell: &Shell,
+    t: &[u32; 4],
+    prism: u32,
+    id: u32,
+    flat: f32,
+    clip_range: Option<(f32, f32)>,
+) -> TetData {
+    let (dmin, dmax) = clip_range.unwrap_or((-UNBOUNDED_HEIGHT, UNBOUNDED_HEIGHT));
     let mut d = TetData {
-        meta: [prism, id, flat.to_bits(), 0],
+        meta: [prism, flat.to_bits(), dmin.to_bits(), dmax.to_bits()],
         ..Default::default()
     };
     if let Some(g) = tetra::geometry(&shell.vertices, t) {
@@ -35,6 +43,7 @@ pub fn tet_data(shell: &Shell, t: &[u32; 4], prism: u32, id: u32, flat: f32) -> 
         d.grad_u[k] = f.grad_u.extend(f.sign).into();
         d.grad_v[k] = f.grad_v.extend(0.0).into();
     }
+    d.grad_v[0][3] = f32::from_bits(id);
     d
 }
 
@@ -44,7 +53,12 @@ pub struct TetTable {
 }
 
 impl TetTable {
-    pub fn new(device: &Arc<Device>, shell: &Shell) -> Result<Self, GpuError> {
+    /// `height_clip`: the growth of the clip ranges (`RenderOptions::height_clip_inflate`).
+    pub fn new(
+        device: &Arc<Device>,
+        shell: &Shell,
+        height_clip: Option<f32>,
+    ) -> Result<Self, GpuError> {
         let _span = crate::trace::span("build: tetrahedron table");
         let table: Vec<TetData> = shell
             .tetrahedra
@@ -52,7 +66,8 @@ impl TetTable {
             .zip(shell.prism_of.iter().zip(&shell.tet_id))
             .enumerate()
             .map(|(ti, (t, (&p, &id)))| {
-                tet_data(shell, t, p, id, shell.flat.get(ti).copied().unwrap_or(-1.0))
+                let flat = shell.flat.get(ti).copied().unwrap_or(-1.0);
+                tet_data(shell, t, p, id, flat, shell.clip_range(p as usize, height_clip))
             })
             .collect();
         Ok(Self {

@@ -53,7 +53,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             }),
         ),
         retained: o.reuse.then(|| Retained::new(ctx.device)),
-        table: TetTable::new(ctx.device, ctx.shell)?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

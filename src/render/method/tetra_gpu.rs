@@ -343,7 +343,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     )?;
     Ok(Box::new(TetraGpu {
         decomposer: GpuDecomposer::new(ctx.device, ctx.shell)?,
-        table: TetTable::new(ctx.device, ctx.shell)?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

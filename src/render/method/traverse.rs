@@ -165,7 +165,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     )?;
     Ok(Box::new(Traverse {
         traversal: Traversal::new(ctx.device, ctx.shell)?,
-        table: TetTable::new(ctx.device, ctx.shell)?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 
