@@ -28,12 +28,19 @@ uvec4 neighbours_of(uint row) {
 // More tetrahedra than any ray crosses in the presets by far (a bound against cycles).
 const int MAX_WALK = 1024;
 
-// The hit a walk found: its t on the segment, view depth, texture point and tetrahedron.
+// The hit a walk found: its t on the segment tf → tb (view depths z_in → z_out), texture
+// point and tetrahedron; where `refine` is set, t is the bracket's inner end and main()
+// refines it (once per fragment, not at every step of the walk).
 struct Hit {
     float t;
-    float z;
+    float z_in;
+    float z_out;
+    vec3 tf;
+    vec3 tb;
     vec3 tex;
     uint ti;
+    bool refine;
+    Bracket br;
 };
 
 // Walks from tetrahedron `ti` (entered through `from_face`, 4: the first, whose entry is
@@ -45,7 +52,8 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
           out float z_exit, out Hit hit) {
     boundary_row = 0xffffffffu;
     z_exit = 0.0;
-    hit = Hit(-1.0, 0.0, vec3(0.0), 0u);
+    hit = Hit(-1.0, 0.0, 0.0, vec3(0.0), vec3(0.0), vec3(0.0), 0u, false,
+              Bracket(0.0, 0.0, 0.0, 0.0, 0.0));
     bool first = from_face > 3u;
     // The texture point where the ray left the previous tetrahedron: the next one's entry,
     // carried instead of evaluated again, since evaluating the f32 world→texture rows at an
@@ -106,9 +114,12 @@ bool walk(uint ti, uint from_face, float z_in, vec3 eye, vec3 d, out uint bounda
             float flat_d = uintBitsToFloat(meta.y);
             vec3 tex;
             vec2 range = tet_height_range(meta, frame.displacement.z);
-            float t = march_tet(tf, tb, flat_d, range, z_in, z_out, meta.x, tex);
+            bool refine;
+            Bracket br;
+            float t = march_tet_bracket(tf, tb, flat_d, range, z_in, z_out, meta.x, tex, refine,
+                                        br);
             if (t >= 0.0) {
-                hit = Hit(t, mix(z_in, z_out, t), tex, ti);
+                hit = Hit(t, z_in, z_out, tf, tb, tex, ti, refine, br);
                 break;
             }
             carried = tb;
@@ -207,11 +218,16 @@ void main() {
         instrument_end(0u, -1.0, 0.0);
         END_FRAGMENT();
     }
-    // Shaded once, after both walks.
-    vec3 x = eye + hit.z * d;
+    // Refined and shaded once, after both walks.
+    if (hit.refine) {
+        hit.t = refine_bracket(hit.tf, hit.tb, hit.br);
+        hit.tex = mix(hit.tf, hit.tb, hit.t);
+    }
+    float z = mix(hit.z_in, hit.z_out, hit.t);
+    vec3 x = eye + z * d;
     vec3 gu, gv;
     float sgn;
     tet_frame(load_tet(hit.ti), x, gu, gv, sgn);
-    instrument_end(PROBE_HIT, hit.t, depth_from_view_z(hit.z));
-    write_hit(hit.tex, hit.z, gu, gv, sgn);
+    instrument_end(PROBE_HIT, hit.t, depth_from_view_z(z));
+    write_hit(hit.tex, z, gu, gv, sgn);
 }

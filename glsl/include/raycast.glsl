@@ -91,6 +91,15 @@ vec3 segment_at(vec3 tf, vec3 tb, float t) {
 // refinement moves a depth, never a hit or a miss. A bilinear D is smooth between texel
 // lines, where this converges superlinearly; so the steps buy depth accuracy at one sample
 // each per hit, where a shorter step would pay at every sample of every fragment.
+// A bracket of the first sign change that the march found and has not yet refined.
+struct Bracket {
+    float side;
+    float t_out;
+    float d_out;
+    float t_in;
+    float d_in;
+};
+
 float refine_bracket(vec3 tf, vec3 tb, float side, float t_out, float d_out, float t_in,
                      float d_in) {
     // Which end the last step replaced: +1 the outer, −1 the inner, 0 none yet.
@@ -112,7 +121,16 @@ float refine_bracket(vec3 tf, vec3 tb, float side, float t_out, float d_out, flo
 // t_lo. t_lo's rounding (~1e-7) is far inside the clip's margin (≥ 1e-5 of height, so ≥ 1e-5
 // in t for the |Δh| ≤ 1 of a shell segment): the grid sample at or before the true t_lo is
 // the one floor() picks.
-float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
+//
+// march_range_bracket() stops short of the refinement: it returns −1 (no crossing), a final t
+// (`refine` false: the entry hit, the exact intersection), or, with `refine` true, the
+// bracket `br` whose crossing refine_bracket() finds. A caller that marches several
+// segments per fragment (the traversal) refines once after its loop: in the loop llvmpipe
+// would run the secant steps, masked, at every segment where some lane of the group hit.
+float march_range_bracket(vec3 tf, vec3 tb, float t_lo, float t_hi, out bool refine,
+                          out Bracket br) {
+    refine = false;
+    br = Bracket(0.0, 0.0, 0.0, 0.0, 0.0);
     if (INTERSECT_EXACT) {
         return march_exact(tf, tb);
     }
@@ -156,8 +174,25 @@ float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
     if (!bracketed) {
         return -1.0;
     }
-    return refine_bracket(tf, tb, side, t_prev, d_prev, t_next, d_next);
+    refine = true;
+    br = Bracket(side, t_prev, d_prev, t_next, d_next);
+    return t_next;
 }
+
+float refine_bracket(vec3 tf, vec3 tb, Bracket br) {
+    return refine_bracket(tf, tb, br.side, br.t_out, br.d_out, br.t_in, br.d_in);
+}
+
+float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
+    bool refine;
+    Bracket br;
+    float t = march_range_bracket(tf, tb, t_lo, t_hi, refine, br);
+    if (refine) {
+        t = refine_bracket(tf, tb, br);
+    }
+    return t;
+}
+
 
 float march(vec3 tf, vec3 tb) {
     return march_range(tf, tb, 0.0, 1.0);
@@ -215,10 +250,13 @@ bool clip_to_range(float h0, float h1, vec2 range, out float t0, out float t1) {
 // plane h = flat_d, march_plane(); else march_mapped(), taking only the samples of the part
 // of the segment within the prism's height range `range` (prism_height_range, unbounded
 // under the smooth mapping): a ray through the air above the relief takes none, and one
-// that enters it skips the samples before. The result is the whole march's (march_range).
-float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, uint prism,
-                out vec3 tex) {
+// that enters it skips the samples before. The result is the whole march's (march_range),
+// stopped short of the refinement where `refine` is set (march_range_bracket).
+float march_tet_bracket(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb,
+                        uint prism, out vec3 tex, out bool refine, out Bracket br) {
     float t;
+    refine = false;
+    br = Bracket(0.0, 0.0, 0.0, 0.0, 0.0);
     if (flat_d >= 0.0) {
         t = march_plane(tf, tb, flat_d);
         tex = mix(tf, tb, t);
@@ -231,9 +269,22 @@ float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, 
         if (MAPPING_SMOOTH) {
             t = march_mapped(tf, tb, zf, zb, prism, tex);
         } else {
-            t = march_range(tf, tb, t0, t1);
+            t = march_range_bracket(tf, tb, t0, t1, refine, br);
             tex = mix(tf, tb, t);
         }
+    }
+    return t;
+}
+
+// march_tet_bracket() refined: the hit's t (−1: none) and texture point.
+float march_tet(vec3 tf, vec3 tb, float flat_d, vec2 range, float zf, float zb, uint prism,
+                out vec3 tex) {
+    bool refine;
+    Bracket br;
+    float t = march_tet_bracket(tf, tb, flat_d, range, zf, zb, prism, tex, refine, br);
+    if (refine) {
+        t = refine_bracket(tf, tb, br);
+        tex = mix(tf, tb, t);
     }
     return t;
 }
