@@ -351,3 +351,25 @@ pub fn longest_tetrahedron_edge(shell: &tetradisp::shell::Shell) -> f64 {
         })
         .fold(0.0f32, f32::max) as f64
 }
+
+/// A preset at size² with the paper's fixed N = 4 (the instruments' counts are bounded by it).
+pub fn fixed_n_preset(name: &str, size: u32) -> Scene {
+    let mut sc = tetradisp::scene::presets::scene(name).unwrap();
+    sc.desc.render.width = size;
+    sc.desc.render.height = size;
+    sc.desc.render.samples = tetradisp::scene::Samples::Fixed(4);
+    sc
+}
+
+/// The tetrahedral renderer with the device's default options.
+pub fn default_renderer(t: &GpuTest, fl: &FrameLoop, scene: &Scene) -> ShellRenderer {
+    ShellRenderer::for_scene(
+        &t.device,
+        fl,
+        scene,
+        RenderOptions::for_device(&t.device),
+        false,
+    )
+    .unwrap()
+    .expect("the scene has displacement")
+}

@@ -143,7 +143,13 @@ impl ShellRenderer {
         )?;
         let resources = {
             let _span = crate::trace::span("build: core resources");
-            CoreResources::new(device, &shell, heights, color, options.height_clip_inflate())?
+            CoreResources::new(
+                device,
+                &shell,
+                heights,
+                color,
+                options.height_clip_inflate(),
+            )?
         };
         let frame_layout = resources.frame_layout.raw();
         let pipelines = RaycastPipelines::new(

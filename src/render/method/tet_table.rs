@@ -67,7 +67,14 @@ impl TetTable {
             .enumerate()
             .map(|(ti, (t, (&p, &id)))| {
                 let flat = shell.flat.get(ti).copied().unwrap_or(-1.0);
-                tet_data(shell, t, p, id, flat, shell.clip_range(p as usize, height_clip))
+                tet_data(
+                    shell,
+                    t,
+                    p,
+                    id,
+                    flat,
+                    shell.clip_range(p as usize, height_clip),
+                )
             })
             .collect();
         Ok(Self {
