@@ -419,18 +419,13 @@ fn tetrahedron_table_texel_offsets_match_the_rust_mirror() {
 
 /// The traversal reads a tetrahedron's clip range from the table's meta texel, not from the
 /// prism table: each entry carries its prism's range bit for bit (`Shell::clip_range`, the
-/// same one the prism table holds), ∓UNBOUNDED_HEIGHT without a clip, and its id in
-/// grad_v[0].w. Whether the shader reads those words is shown on the GPU by
-/// tests/skipping.rs (ranges narrowed through this table change the traversal's depth).
+/// same one the prism table holds), ∓UNBOUNDED_HEIGHT without a clip, and its sign and id.
+/// Whether the shader reads those words is shown on the GPU by tests/skipping.rs (ranges
+/// narrowed through this table change the traversal's depth).
 #[test]
 fn tetrahedron_table_carries_its_prisms_clip_range_and_id() {
     use tetradisp::render::method::tet_table::tet_data;
-    let scene = tetradisp::scene::presets::lookup("crater")
-        .unwrap()
-        .with_subdivisions(4)
-        .build("crater@4", std::path::Path::new("."))
-        .unwrap();
-    let shell = tetradisp::shell::Shell::for_scene(&scene, None).unwrap();
+    let shell = preset_shell("crater", 4);
     let mut bounded = 0;
     for (ti, t) in shell.tetrahedra.iter().enumerate() {
         let (prism, id) = (shell.prism_of[ti], shell.tet_id[ti]);
@@ -448,8 +443,57 @@ fn tetrahedron_table_carries_its_prisms_clip_range_and_id() {
             }
             assert_eq!(d.meta[0], prism);
             assert_eq!(d.meta[1], shell.flat[ti].to_bits());
-            assert_eq!(d.grad_v[0][3].to_bits(), id, "tetrahedron {ti}'s id");
+            assert_eq!(d.sign_id, [shell.frame_of(t[0]).sign.to_bits(), id, 0, 0]);
         }
     }
     assert!(bounded > 0);
+}
+
+/// The table's shading frame is one affine map world → ∇u (and ∇v) per tetrahedron, composed
+/// on the CPU from the vertices' gradients and the barycentrics: at vertex k it gives vertex
+/// k's own. On the head preset, whose frames differ from vertex to vertex (the control: some
+/// tetrahedron's rows are not constant). Bound: each of the four stored f32 coefficients is
+/// rounded by at most half an ulp of itself, so a component errs by ≤ ε/2 · Σ|term| (the
+/// f64 composition adds ~1e-16 relative); 2ε leaves a factor 4.
+#[test]
+fn tetrahedron_table_frame_rows_give_each_vertex_its_own_gradients() {
+    use tetradisp::render::method::tet_table::tet_data;
+    let shell = preset_shell("head", 8);
+    let mut varying = 0;
+    for (ti, t) in shell.tetrahedra.iter().enumerate() {
+        let d = tet_data(&shell, t, 0, 0, shell.flat[ti], None);
+        for (k, &v) in t.iter().enumerate() {
+            let x = shell.vertices[v as usize].position.as_dvec3().extend(1.0);
+            let f = shell.frame_of(v);
+            for (rows, want, what) in [
+                (d.grad_u_rows, f.grad_u, "u"),
+                (d.grad_v_rows, f.grad_v, "v"),
+            ] {
+                for c in 0..3 {
+                    let r = glam::Vec4::from(rows[c]).as_dvec4();
+                    let got = r.dot(x);
+                    let scale = (r * x).abs().element_sum();
+                    assert!(
+                        (got - want[c] as f64).abs() <= 2.0 * f32::EPSILON as f64 * scale,
+                        "tetrahedron {ti} vertex {k}: grad {what}[{c}] {got} against {}",
+                        want[c]
+                    );
+                }
+            }
+        }
+        varying += d.grad_u_rows.iter().any(|r| r[..3] != [0.0; 3]) as usize;
+    }
+    assert!(
+        varying > 0,
+        "no tetrahedron of the head has a varying frame"
+    );
+}
+
+fn preset_shell(name: &str, subdivisions: u32) -> tetradisp::shell::Shell {
+    let scene = tetradisp::scene::presets::lookup(name)
+        .unwrap()
+        .with_subdivisions(subdivisions)
+        .build(&format!("{name}@{subdivisions}"), std::path::Path::new("."))
+        .unwrap();
+    tetradisp::shell::Shell::for_scene(&scene, None).unwrap()
 }

@@ -11,11 +11,11 @@
 
 const uint TET_PLANES = 0u;
 const uint TET_TEX_ROWS = 4u;
-const uint TET_BARY_ROWS = 7u;
-const uint TET_GRAD_U = 10u;
-const uint TET_GRAD_V = 14u;
-const uint TET_META = 18u;
-const uint TET_TEXELS = 19u;
+const uint TET_GRAD_U_ROWS = 7u;
+const uint TET_GRAD_V_ROWS = 10u;
+const uint TET_META = 13u;
+const uint TET_SIGN_ID = 14u;
+const uint TET_TEXELS = 15u;
 
 // Raw 32-bit words (R32G32B32A32_UINT): floats come back bit for bit through uintBitsToFloat.
 layout(set = 2, binding = 0) uniform usamplerBuffer tet_table;
@@ -29,21 +29,20 @@ vec4 tet_vec4(uint ti, uint k) {
 }
 
 struct TetData {
-    vec4 planes[4];     // outward face planes: dot(n, x) = w
-    vec4 tex_rows[3];   // world -> (u, v, h), rows of a 3x4 affine map
-    vec4 bary_rows[3];  // world -> barycentrics of vertices 0..2
-    vec4 grad_u[4];     // per vertex: grad u (xyz), sign (w)
-    vec4 grad_v[4];     // per vertex: grad v (xyz); grad_v[0].w: the tetrahedron's id
-                        // (u32 bits, tet_id)
-    uvec4 meta;         // what the traversal reads per step: x: the tetrahedron's prism
-                        // (smooth mapping), y: its constant height (f32 bits, -1 where the
-                        // map is not flat over it), z, w: the height range its segments are
-                        // clipped to (f32 bits, -+3e38 where none: layout::UNBOUNDED_HEIGHT)
+    vec4 planes[4];       // outward face planes: dot(n, x) = w
+    vec4 tex_rows[3];     // world -> (u, v, h), rows of a 3x4 affine map
+    vec4 grad_u_rows[3];  // world -> grad u: the vertices' interpolated barycentrically
+    vec4 grad_v_rows[3];  // world -> grad v
+    uvec4 meta;           // what the traversal reads per step: x: the tetrahedron's prism
+                          // (smooth mapping), y: its constant height (f32 bits, -1 where the
+                          // map is not flat over it), z, w: the height range its segments are
+                          // clipped to (f32 bits, -+3e38 where none: layout::UNBOUNDED_HEIGHT)
+    uvec4 sign_id;        // x: the frame's sign (f32 bits), y: the tetrahedron's id (tet_id)
 };
 
 // The tetrahedron's id (Shell::tet_id), for the instruments.
 uint tet_id(TetData td) {
-    return floatBitsToUint(td.grad_v[0].w);
+    return td.sign_id.y;
 }
 
 // The heights where the segment through the tetrahedron whose meta words are `meta` can
@@ -58,14 +57,14 @@ TetData load_tet(uint ti) {
     TetData td;
     for (uint k = 0u; k < 4u; ++k) {
         td.planes[k] = tet_vec4(ti, TET_PLANES + k);
-        td.grad_u[k] = tet_vec4(ti, TET_GRAD_U + k);
-        td.grad_v[k] = tet_vec4(ti, TET_GRAD_V + k);
     }
     for (uint k = 0u; k < 3u; ++k) {
         td.tex_rows[k] = tet_vec4(ti, TET_TEX_ROWS + k);
-        td.bary_rows[k] = tet_vec4(ti, TET_BARY_ROWS + k);
+        td.grad_u_rows[k] = tet_vec4(ti, TET_GRAD_U_ROWS + k);
+        td.grad_v_rows[k] = tet_vec4(ti, TET_GRAD_V_ROWS + k);
     }
     td.meta = tet_words(ti, TET_META);
+    td.sign_id = tet_words(ti, TET_SIGN_ID);
     return td;
 }
 
@@ -89,13 +88,12 @@ void ray_plane(vec4 plane, vec3 eye, vec3 d, out float den, out float num) {
 }
 
 // The shading frame at world point x in the tetrahedron: ∇u and ∇v interpolated from its
-// vertices' by the barycentrics of x, and the sign (vertex 0's).
+// vertices' by the barycentrics of x (one affine map each, composed on the CPU), and the
+// sign.
 void tet_frame(TetData td, vec3 x, out vec3 grad_u, out vec3 grad_v, out float sgn) {
-    vec3 b = apply_rows(td.bary_rows[0], td.bary_rows[1], td.bary_rows[2], x);
-    vec4 w = vec4(b, 1.0 - b.x - b.y - b.z);
-    grad_u = w.x * td.grad_u[0].xyz + w.y * td.grad_u[1].xyz + w.z * td.grad_u[2].xyz + w.w * td.grad_u[3].xyz;
-    grad_v = w.x * td.grad_v[0].xyz + w.y * td.grad_v[1].xyz + w.z * td.grad_v[2].xyz + w.w * td.grad_v[3].xyz;
-    sgn = td.grad_u[0].w;
+    grad_u = apply_rows(td.grad_u_rows[0], td.grad_u_rows[1], td.grad_u_rows[2], x);
+    grad_v = apply_rows(td.grad_v_rows[0], td.grad_v_rows[1], td.grad_v_rows[2], x);
+    sgn = uintBitsToFloat(td.sign_id.x);
 }
 
 #endif

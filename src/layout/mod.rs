@@ -260,18 +260,19 @@ pub struct TetData {
     pub planes: [[f32; 4]; 4],
     /// Rows of the affine map world → (u, v, h).
     pub tex_rows: [[f32; 4]; 3],
-    /// Rows of the affine map world → barycentrics of vertices 0..2 (the 4th is 1 − sum).
-    pub bary_rows: [[f32; 4]; 3],
-    /// Per vertex: ∇u (xyz), sign (w).
-    pub grad_u: [[f32; 4]; 4],
-    /// Per vertex: ∇v (xyz). The w of vertex 0: the tetrahedron's id (`Shell::tet_id`, u32
-    /// bits; read only by the instruments); the other w unused.
-    pub grad_v: [[f32; 4]; 4],
+    /// Rows of the affine map world → ∇u: the vertices' ∇u interpolated by the barycentrics
+    /// of the point (the shading frame at the hit, one row per component).
+    pub grad_u_rows: [[f32; 4]; 3],
+    /// The same for ∇v.
+    pub grad_v_rows: [[f32; 4]; 3],
     /// What the traversal reads at every step, in one texel: x: the tetrahedron's prism
     /// ([`PrismData`]); y: its constant height (f32 bits, −1 where the map is not flat over
     /// it); z, w: the height range its segments are clipped to (f32 bits; ∓[`UNBOUNDED_HEIGHT`]
     /// where there is none, `Shell::clip_range`).
     pub meta: [u32; 4],
+    /// x: the shading frame's sign (f32 bits, vertex 0's: +1, or −1 where the uvs are mirrored);
+    /// y: the tetrahedron's id (`Shell::tet_id`, read only by the instruments); z, w unused.
+    pub sign_id: [u32; 4],
 }
 
 /// The height range's bound where a tetrahedron has none (as glsl/include/prism.glsl's
@@ -281,15 +282,15 @@ pub const UNBOUNDED_HEIGHT: f32 = 3.0e38;
 
 const _: () = assert!(size_of::<TetData>() == TET_TEXELS * 16);
 /// Texels of the tetrahedron table per tetrahedron (`TET_TEXELS` in glsl/include/tet.glsl).
-pub const TET_TEXELS: usize = 19;
+pub const TET_TEXELS: usize = 15;
 
 pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
     ("planes", offset_of!(TetData, planes)),
     ("tex_rows", offset_of!(TetData, tex_rows)),
-    ("bary_rows", offset_of!(TetData, bary_rows)),
-    ("grad_u", offset_of!(TetData, grad_u)),
-    ("grad_v", offset_of!(TetData, grad_v)),
+    ("grad_u_rows", offset_of!(TetData, grad_u_rows)),
+    ("grad_v_rows", offset_of!(TetData, grad_v_rows)),
     ("meta", offset_of!(TetData, meta)),
+    ("sign_id", offset_of!(TetData, sign_id)),
 ];
 
 /// One prism's smooth shell X(b, h) = P(b) + s·h·N̂(b) for the smooth mapping (std430,
