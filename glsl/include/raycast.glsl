@@ -81,6 +81,15 @@ vec3 segment_at(vec3 tf, vec3 tb, float t) {
     return fma(vec3(t), tb - tf, tf);
 }
 
+// A bracket of the first sign change that the march found and has not yet refined.
+struct Bracket {
+    float side;
+    float t_out;
+    float d_out;
+    float t_in;
+    float d_in;
+};
+
 // The crossing inside a bracket [t_out, t_in] of the march (d_out > 0 ≥ d_in, both
 // side·(h − D)): SECANT_STEPS steps of regula falsi, each a sample at the secant's zero that
 // replaces the bracket's end of the same sign, then the secant's zero of the last bracket
@@ -91,15 +100,6 @@ vec3 segment_at(vec3 tf, vec3 tb, float t) {
 // refinement moves a depth, never a hit or a miss. A bilinear D is smooth between texel
 // lines, where this converges superlinearly; so the steps buy depth accuracy at one sample
 // each per hit, where a shorter step would pay at every sample of every fragment.
-// A bracket of the first sign change that the march found and has not yet refined.
-struct Bracket {
-    float side;
-    float t_out;
-    float d_out;
-    float t_in;
-    float d_in;
-};
-
 float refine_bracket(vec3 tf, vec3 tb, float side, float t_out, float d_out, float t_in,
                      float d_in) {
     // Which end the last step replaced: +1 the outer, −1 the inner, 0 none yet.
@@ -192,7 +192,6 @@ float march_range(vec3 tf, vec3 tb, float t_lo, float t_hi) {
     }
     return t;
 }
-
 
 float march(vec3 tf, vec3 tb) {
     return march_range(tf, tb, 0.0, 1.0);

@@ -1,6 +1,6 @@
 //! The per-tetrahedron table (set 2, binding 0) that the near-plane paths read
 //! (glsl/tetra_near.frag, glsl/traverse.frag): each tetrahedron's face planes, its affine
-//! world → texture map, and its shading frame as affine maps world → ∇u, ∇v. 304 bytes
+//! world → texture map, and its shading frame as affine maps world → ∇u, ∇v. 240 bytes
 //! a tetrahedron, so only the methods that cast through single tetrahedra build it (tetra,
 //! tetra-gpu, traverse); pom, tess, prism and the ceiling do not.
 
@@ -14,8 +14,9 @@ use crate::gpu::{Device, GpuError};
 use crate::layout::{TetData, UNBOUNDED_HEIGHT};
 use crate::shell::{tetra, Shell};
 
-/// The near-plane path's table entry of one tetrahedron (f32 copy of its f64 geometry and
-/// the shading frames of its four vertices).
+/// The table entry of one tetrahedron: an f32 copy of its f64 geometry and shading frame,
+/// with its prism, id, flat height and the height range its segments are clipped to
+/// (`clip_range`, from `Shell::clip_range`; None: unbounded).
 pub fn tet_data(
     shell: &Shell,
     t: &[u32; 4],
