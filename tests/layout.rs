@@ -59,28 +59,6 @@ fn uniform_and_storage_structs_match_the_rust_mirrors() {
             "decompose.comp: every {name} member is declared"
         );
     }
-    // The projected tetrahedra read the prism table and the hand-over's records in the vertex
-    // stage (tetra_smooth.vert; the affine tetra.vert reads only the prism's height range),
-    // the near-plane path and the traversal per fragment.
-    let n = check_struct(TETRA_VERT, "PrismData", PRISM_DATA_MEMBERS).unwrap();
-    assert_eq!(n, PRISM_DATA_MEMBERS.len(), "tetra.vert: PrismData");
-    for (shader, spirv) in [
-        ("tetra_smooth.vert", TETRA_SMOOTH_VERT),
-        ("tetra_near.frag", TETRA_NEAR_FRAG),
-        ("traverse.frag", TRAVERSE_FRAG),
-    ] {
-        for (name, members) in [
-            ("PrismData", PRISM_DATA_MEMBERS),
-            ("HandoverEdge", HANDOVER_EDGE_MEMBERS),
-        ] {
-            let n = check_struct(spirv, name, members).unwrap_or_else(|e| panic!("{shader}: {e}"));
-            assert_eq!(
-                n,
-                members.len(),
-                "{shader}: every {name} member is declared"
-            );
-        }
-    }
 }
 
 /// Every input the vertex shader reads is fed by an attribute of the same location, with as
@@ -386,35 +364,106 @@ fn specialisation_check_sees_a_wrong_id() {
     assert!(check_spec_constants("tetra.frag", &patched(999)).is_err());
 }
 
-/// The tetrahedron table is a texel buffer (no struct offsets in the SPIR-V): its texel
-/// offsets are the `const uint TET_<MEMBER> = <texel>u;` lines of glsl/include/tet.glsl, and
-/// each must be the Rust member's byte offset over 16 (one R32G32B32A32 texel).
-#[test]
-fn tetrahedron_table_texel_offsets_match_the_rust_mirror() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/glsl/include/tet.glsl");
-    let glsl = std::fs::read_to_string(path).expect("glsl/include/tet.glsl");
-    let constant = |name: &str| -> usize {
-        let prefix = format!("const uint {name} = ");
-        let line = glsl
-            .lines()
-            .find(|l| l.trim_start().starts_with(&prefix))
-            .unwrap_or_else(|| panic!("tet.glsl declares no {name}"));
-        let value = line.trim_start()[prefix.len()..].trim_end_matches(';');
-        value
-            .trim_end_matches('u')
-            .parse()
-            .unwrap_or_else(|e| panic!("{name} = {value}: {e}"))
-    };
-    for (member, offset) in TET_DATA_MEMBERS {
-        assert_eq!(offset % 16, 0, "TetData.{member} starts inside a texel");
-        assert_eq!(
-            constant(&format!("TET_{}", member.to_uppercase())),
-            offset / 16,
-            "TetData.{member}: tet.glsl's texel offset against Rust's"
-        );
+/// The texel offset `const uint <name> = <texel>u;` that `glsl/include/<file>` declares.
+fn glsl_texel_constant(file: &str, name: &str) -> usize {
+    let path = format!("{}/glsl/include/{file}", env!("CARGO_MANIFEST_DIR"));
+    let glsl = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let prefix = format!("const uint {name} = ");
+    let line = glsl
+        .lines()
+        .find(|l| l.trim_start().starts_with(&prefix))
+        .unwrap_or_else(|| panic!("{file} declares no {name}"));
+    let value = line.trim_start()[prefix.len()..].trim_end_matches(';');
+    value
+        .trim_end_matches('u')
+        .parse()
+        .unwrap_or_else(|e| panic!("{name} = {value}: {e}"))
+}
+
+/// Each Rust member's byte offset over 16 (one R32G32B32A32 texel) is the texel offset
+/// `<PREFIX>_<MEMBER>` of the GLSL file, and `<PREFIX>_TEXELS` the record's size.
+fn check_texel_table(
+    file: &str,
+    prefix: &str,
+    members: &[(&str, usize)],
+    texels: usize,
+    size: usize,
+) -> Result<(), String> {
+    for (member, offset) in members {
+        if offset % 16 != 0 {
+            return Err(format!("{prefix}.{member} starts inside a texel"));
+        }
+        let name = format!("{prefix}_{}", member.to_uppercase());
+        let glsl = glsl_texel_constant(file, &name);
+        if glsl != offset / 16 {
+            return Err(format!(
+                "{name}: {file} reads texel {glsl}, Rust has it at {}",
+                offset / 16
+            ));
+        }
     }
-    assert_eq!(constant("TET_TEXELS"), TET_TEXELS);
-    assert_eq!(std::mem::size_of::<TetData>(), TET_TEXELS * 16);
+    let glsl = glsl_texel_constant(file, &format!("{prefix}_TEXELS"));
+    if glsl != texels || size != texels * 16 {
+        return Err(format!(
+            "{prefix}_TEXELS: {file} {glsl}, Rust {texels} ({size} bytes)"
+        ));
+    }
+    Ok(())
+}
+
+/// The tetrahedron, prism and hand-over tables are texel buffers (no struct offsets in the
+/// SPIR-V): their texel offsets are `const uint` lines of glsl/include, and each must be the
+/// Rust member's byte offset over 16.
+#[test]
+fn texel_table_offsets_match_the_rust_mirrors() {
+    use std::mem::size_of;
+    let tables: [(&str, &str, &[(&str, usize)], usize, usize); 3] = [
+        (
+            "tet.glsl",
+            "TET",
+            TET_DATA_MEMBERS,
+            TET_TEXELS,
+            size_of::<TetData>(),
+        ),
+        (
+            "prism.glsl",
+            "PRISM",
+            PRISM_DATA_MEMBERS,
+            PRISM_TEXELS,
+            size_of::<PrismData>(),
+        ),
+        (
+            "prism.glsl",
+            "HANDOVER",
+            HANDOVER_EDGE_MEMBERS,
+            HANDOVER_TEXELS,
+            size_of::<HandoverEdge>(),
+        ),
+    ];
+    for (file, prefix, members, texels, size) in tables {
+        check_texel_table(file, prefix, members, texels, size).unwrap_or_else(|e| panic!("{e}"));
+    }
+    // Negative control: a member moved by one texel, or a record one texel short, is seen.
+    let moved: Vec<(&str, usize)> = PRISM_DATA_MEMBERS
+        .iter()
+        .map(|&(m, o)| (m, if m == "f0" { o + 16 } else { o }))
+        .collect();
+    assert!(check_texel_table(
+        "prism.glsl",
+        "PRISM",
+        &moved,
+        PRISM_TEXELS,
+        size_of::<PrismData>()
+    )
+    .is_err());
+    assert!(check_texel_table(
+        "prism.glsl",
+        "HANDOVER",
+        HANDOVER_EDGE_MEMBERS,
+        HANDOVER_TEXELS - 1,
+        size_of::<HandoverEdge>()
+    )
+    .is_err());
 }
 
 /// The traversal reads a tetrahedron's clip range from the table's meta texel, not from the

@@ -19,9 +19,36 @@ struct PrismData {
     vec4 uv_inv;  // rows of [uv0 − uv2, uv1 − uv2]⁻¹
 };
 
-layout(set = 2, binding = 2, std430) readonly buffer PrismTable {
-    PrismData prisms[];
-};
+// The prism table (binding 2) and the hand-over table (binding 5) are texel buffers of raw
+// 32-bit words, PRISM_TEXELS and HANDOVER_TEXELS texels a record, each member at its
+// PRISM_<MEMBER> / HANDOVER_<MEMBER> texel (tests/layout.rs checks them against
+// `layout::PrismData` and `layout::HandoverEdge`). Not storage buffers: llvmpipe loads those
+// lane by lane with a bounds check per component, where a texel fetch is one vector gather
+// (docs/lavapipe.md), and the traversal reads its prism at every step of its walk.
+const uint PRISM_P2 = 0u;
+const uint PRISM_E0 = 1u;
+const uint PRISM_E1 = 2u;
+const uint PRISM_N2 = 3u;
+const uint PRISM_F0 = 4u;
+const uint PRISM_F1 = 5u;
+const uint PRISM_UV = 6u;
+const uint PRISM_UV_E1 = 7u;
+const uint PRISM_UV_INV = 8u;
+const uint PRISM_TEXELS = 9u;
+
+layout(set = 2, binding = 2) uniform usamplerBuffer prism_table;
+
+vec4 prism_vec4(uint p, uint k) {
+    return uintBitsToFloat(texelFetch(prism_table, int(p * PRISM_TEXELS + k)));
+}
+
+// Prism p's record.
+PrismData load_prism(uint p) {
+    return PrismData(prism_vec4(p, PRISM_P2), prism_vec4(p, PRISM_E0), prism_vec4(p, PRISM_E1),
+                     prism_vec4(p, PRISM_N2), prism_vec4(p, PRISM_F0), prism_vec4(p, PRISM_F1),
+                     prism_vec4(p, PRISM_UV), prism_vec4(p, PRISM_UV_E1),
+                     prism_vec4(p, PRISM_UV_INV));
+}
 
 // The heights (h) where a segment in prism p can meet the map: [dmin, dmax] of the map over
 // the prism's uv triangle (src/shell/mod.rs, prism_height_ranges), widened by the
@@ -39,10 +66,10 @@ vec2 widened_height_range(float dmin, float dmax, float tol) {
 
 // Prism p's range, from the prism table (f0.w = 0: none).
 vec2 prism_height_range(uint p, float tol) {
-    if (!MAPPING_SMOOTH && prisms[p].f0.w == 0.0) {
+    if (!MAPPING_SMOOTH && prism_vec4(p, PRISM_F0).w == 0.0) {
         return vec2(-3.0e38, 3.0e38);
     }
-    return widened_height_range(prisms[p].e0.w, prisms[p].e1.w, tol);
+    return widened_height_range(prism_vec4(p, PRISM_E0).w, prism_vec4(p, PRISM_E1).w, tol);
 }
 
 // The hand-over to neighbouring prisms (smooth.glsl, handed_over), specialised in only where
@@ -62,10 +89,23 @@ struct HandoverEdge {
     vec4 g3;
 };
 
+const uint HANDOVER_G0 = 0u;
+const uint HANDOVER_G1 = 1u;
+const uint HANDOVER_G2 = 2u;
+const uint HANDOVER_G3 = 3u;
+const uint HANDOVER_TEXELS = 4u;
+
 // Read in tetra.vert for the projected tetrahedra, per fragment by the other paths.
-layout(set = 2, binding = 5, std430) readonly buffer HandoverTable {
-    HandoverEdge handover_edges[];
-};
+layout(set = 2, binding = 5) uniform usamplerBuffer handover_table;
+
+// Record i (3 × prism + edge).
+HandoverEdge load_handover_edge(uint i) {
+    int b = int(i * HANDOVER_TEXELS);
+    return HandoverEdge(uintBitsToFloat(texelFetch(handover_table, b + int(HANDOVER_G0))),
+                        uintBitsToFloat(texelFetch(handover_table, b + int(HANDOVER_G1))),
+                        uintBitsToFloat(texelFetch(handover_table, b + int(HANDOVER_G2))),
+                        uintBitsToFloat(texelFetch(handover_table, b + int(HANDOVER_G3))));
+}
 
 // The affine estimate's (b0, b1, h) of texture point `tex`.
 vec3 affine_bh(PrismData P, vec3 tex) {

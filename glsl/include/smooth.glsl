@@ -50,9 +50,9 @@ vec3 weights(vec3 bh) {
 
 // The record of edge k of the prism: from the flat inputs HANDOVER_INPUTS where the
 // including shader has them (tetra.frag: its vertex stage read the prism's three records,
-// as it reads the prism's own), else from the table (on llvmpipe a gather per lane; read per
-// fragment, the torus preset's draw at N = 4 measured 340–400 ms against 251–262 ms from the
-// vertex stage).
+// as it reads the prism's own), else from the table (a texel buffer: as a storage buffer,
+// which llvmpipe read lane by lane, the torus preset's draw at N = 4 measured 340–400 ms
+// against 251–262 ms from the vertex stage).
 HandoverEdge handover_edge(uint prism, int k) {
 #ifdef HANDOVER_INPUTS
     return k == 0 ? HandoverEdge(HANDOVER_INPUTS[0], HANDOVER_INPUTS[1], HANDOVER_INPUTS[2],
@@ -62,7 +62,7 @@ HandoverEdge handover_edge(uint prism, int k) {
                   : HandoverEdge(HANDOVER_INPUTS[8], HANDOVER_INPUTS[9], HANDOVER_INPUTS[10],
                                  HANDOVER_INPUTS[11]);
 #else
-    return handover_edges[3u * prism + uint(k)];
+    return load_handover_edge(3u * prism + uint(k));
 #endif
 }
 
@@ -260,7 +260,7 @@ PrismData prism_data(uint prism) {
                      PRISM_INPUTS[4], PRISM_INPUTS[5], PRISM_INPUTS[6], PRISM_INPUTS[7],
                      PRISM_INPUTS[8]);
 #else
-    return prisms[prism];
+    return load_prism(prism);
 #endif
 }
 

@@ -58,7 +58,7 @@ void main() {
 #ifdef SMOOTH_VARYINGS
     if (MAPPING_SMOOTH) {
         // Three tetrahedra per prism, in order (shell::split_prisms).
-        PrismData P = prisms[in_tetrahedron / 3u];
+        PrismData P = load_prism(in_tetrahedron / 3u);
         v_prism = vec4[9](P.p2, P.e0, P.e1, P.n2, P.f0, P.f1, P.uv, P.uv_e1, P.uv_inv);
     } else {
         v_prism = vec4[9](vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0), vec4(0.0),
@@ -67,7 +67,7 @@ void main() {
     if (MAPPING_SMOOTH && SMOOTH_HANDOVER) {
         uint first = in_tetrahedron / 3u * 3u;
         for (int k = 0; k < 3; ++k) {
-            HandoverEdge e = handover_edges[first + uint(k)];
+            HandoverEdge e = load_handover_edge(first + uint(k));
             v_handover[4 * k] = e.g0;
             v_handover[4 * k + 1] = e.g1;
             v_handover[4 * k + 2] = e.g2;

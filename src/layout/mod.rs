@@ -293,8 +293,10 @@ pub const TET_DATA_MEMBERS: &[(&str, usize)] = &[
     ("sign_id", offset_of!(TetData, sign_id)),
 ];
 
-/// One prism's smooth shell X(b, h) = P(b) + s·h·N̂(b) for the smooth mapping (std430,
-/// `PrismData` in `glsl/include/smooth.glsl`): positions and normals relative to vertex 2
+/// One prism's smooth shell X(b, h) = P(b) + s·h·N̂(b) for the smooth mapping
+/// ([`PRISM_TEXELS`] texels of a texel buffer per prism, each member at the texel offset
+/// `PRISM_<MEMBER>` that `glsl/include/prism.glsl` reads it from; `PrismData` there):
+/// positions and normals relative to vertex 2
 /// (b = (b0, b1), b2 = 1 − b0 − b1), which keeps the f32 differences exact for far-off
 /// meshes, and the uv triangle with its inverse (the affine estimate's b from a uv).
 #[repr(C)]
@@ -320,7 +322,9 @@ pub struct PrismData {
     pub uv_inv: [f32; 4],
 }
 
-const _: () = assert!(size_of::<PrismData>() == 9 * 16);
+const _: () = assert!(size_of::<PrismData>() == PRISM_TEXELS * 16);
+/// Texels of the prism table per prism (`PRISM_TEXELS` in glsl/include/prism.glsl).
+pub const PRISM_TEXELS: usize = 9;
 
 pub const PRISM_DATA_MEMBERS: &[(&str, usize)] = &[
     ("p2", offset_of!(PrismData, p2)),
@@ -335,7 +339,8 @@ pub const PRISM_DATA_MEMBERS: &[(&str, usize)] = &[
 ];
 
 /// The smooth mapping's hand-over across one edge of a prism (`shell::handover_fit::EdgeFit`;
-/// std430, `HandoverEdge` in `glsl/include/prism.glsl`), three per prism, the k-th across the
+/// [`HANDOVER_TEXELS`] texels of a texel buffer, at the `HANDOVER_<MEMBER>` offsets of
+/// `glsl/include/prism.glsl`), three per prism, the k-th across the
 /// edge opposite corner k: xyz of g0..g3 the coefficients of ε, ε·w, ε·h, ε·w·h; w of g0, g1
 /// the seam, of g2, g3 its slope. All zero where the edge needs none.
 #[repr(C)]
@@ -347,7 +352,9 @@ pub struct HandoverEdge {
     pub g3: [f32; 4],
 }
 
-const _: () = assert!(size_of::<HandoverEdge>() == 4 * 16);
+const _: () = assert!(size_of::<HandoverEdge>() == HANDOVER_TEXELS * 16);
+/// Texels of the hand-over table per record (`HANDOVER_TEXELS` in glsl/include/prism.glsl).
+pub const HANDOVER_TEXELS: usize = 4;
 
 pub const HANDOVER_EDGE_MEMBERS: &[(&str, usize)] = &[
     ("g0", offset_of!(HandoverEdge, g0)),
@@ -416,10 +423,10 @@ pub const TEXTURE_SET: &[SetBinding] = &[
 /// Set 2 of the ray-cast pipelines: the tetrahedron table of the near-plane path (0, a texel
 /// buffer, `gpu::texel_buffer`), the
 /// per-pixel nearest hit so far (1, R32_UINT: the early-out of hidden fragments) and the
-/// prism table of the smooth mapping (2, [`PrismData`]) and the instruments' buffer (3:
+/// prism table of the smooth mapping (2, [`PrismData`], a texel buffer) and the instruments' buffer (3:
 /// heat-map counts or probe records, `render::core::instrument`), the traversal's face
 /// adjacency (4, `shell::adjacency`, a texel buffer too) and the smooth mapping's hand-over table (5,
-/// [`HandoverEdge`]).
+/// [`HandoverEdge`], a texel buffer).
 pub const RAYCAST_SET: &[SetBinding] = &[
     binding(
         0,
@@ -433,7 +440,7 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     ),
     binding(
         2,
-        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         // The projected tetrahedra's vertex stage reads the prism once per vertex.
         VERTEX_AND_FRAGMENT,
     ),
@@ -449,7 +456,7 @@ pub const RAYCAST_SET: &[SetBinding] = &[
     ),
     binding(
         5,
-        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         // Read like the prism table (binding 2).
         VERTEX_AND_FRAGMENT,
     ),

@@ -85,8 +85,8 @@ pub struct CoreResources {
     /// Why the exact intersection is not available for this map (its cell grid too large).
     pub exact_unavailable: Option<String>,
     pub color: Texture,
-    _prism_table: Buffer,
-    _handover_table: Buffer,
+    _prism_table: TexelBuffer,
+    _handover_table: TexelBuffer,
     instrument_placeholder: Buffer,
     /// One zero texel, bound at the tables' texel-buffer bindings of a method without them.
     table_placeholder: TexelBuffer,
@@ -218,18 +218,11 @@ impl CoreResources {
         if handover.is_empty() {
             handover.push(HandoverEdge::default());
         }
-        let handover_table = Buffer::with_data(
-            device,
-            bytemuck::cast_slice(&handover),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            "hand-over table",
-        )?;
-        let prism_table = Buffer::with_data(
-            device,
-            bytemuck::cast_slice(&prisms),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            "prism table",
-        )?;
+        // Texel buffers (gpu::texel_buffer): the traversal reads its prism at every step.
+        let handover_table =
+            TexelBuffer::with_data(device, bytemuck::cast_slice(&handover), "hand-over table")?;
+        let prism_table =
+            TexelBuffer::with_data(device, bytemuck::cast_slice(&prisms), "prism table")?;
         let frame_layout = device.create_descriptor_set_layout(FRAME_SET, "frame set layout")?;
         let texture_layout =
             device.create_descriptor_set_layout(TEXTURE_SET, "texture set layout")?;
@@ -248,13 +241,8 @@ impl CoreResources {
         sets.write_image(0, 1, color.view(), color.sampler());
         sets.write_image(0, 2, height_only.view(), height_only.sampler());
         sets.write_image(0, 3, cell_pyramid.view(), cell_pyramid.sampler());
-        sets.write_buffer(1, 2, vk::DescriptorType::STORAGE_BUFFER, prism_table.raw());
-        sets.write_buffer(
-            1,
-            5,
-            vk::DescriptorType::STORAGE_BUFFER,
-            handover_table.raw(),
-        );
+        sets.write_texel_buffer(1, 2, prism_table.view());
+        sets.write_texel_buffer(1, 5, handover_table.view());
         // The instruments' binding is statically used by every specialisation: a small
         // placeholder until an instrument is set (never written: INSTRUMENT 0).
         let instrument_placeholder = Buffer::new(
