@@ -20,11 +20,15 @@ use tetradisp::reference::exact::{ExactReference, SampledRule};
 use tetradisp::reference::metrics::{depth_error, interior_holes};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::FrameView;
-use tetradisp::render::{RenderOptions, ShellRenderer};
+use tetradisp::render::{MethodId, RenderOptions, ShellRenderer};
 use tetradisp::scene::{presets, Samples, Scene};
 use tetradisp::shell::Shell;
 
 const SIZE: u32 = 500;
+
+/// The hole-free methods: the projected tetrahedra (the paper's) and the traversal, which
+/// samples the same segments per tetrahedron, so the same rule and bounds apply to both.
+const METHODS: [MethodId; 2] = [MethodId::Tetra, MethodId::Traverse];
 
 /// 50 views: 10 azimuths × 5 elevations above the plane through the target (2° and 6° are
 /// grazing), at the preset's own eye distance.
@@ -102,6 +106,7 @@ fn count(
     shell: Shell,
     truth: &Shell,
     views: &[FrameView],
+    method: MethodId,
 ) -> Counts {
     let heights = scene.heights.as_ref().unwrap();
     let mut fl = FrameLoop::new(&t.device, SIZE, SIZE).unwrap();
@@ -117,7 +122,7 @@ fn count(
         heights,
         scene.texture.as_ref(),
         &first,
-        RenderOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device).with_method(method),
     )
     .unwrap();
     let outs = fl.render_many(&mut r, views).unwrap();
@@ -195,7 +200,10 @@ fn count(
 #[test]
 fn presets_have_no_leaks_from_fifty_views() {
     let t = common::gpu();
-    for name in ["half-donut", "crater", "head", "earth"] {
+    for (method, name) in METHODS
+        .iter()
+        .flat_map(|&m| ["half-donut", "crater", "head", "earth"].map(|n| (m, n)))
+    {
         let mut scene = presets::scene(name).unwrap();
         scene.desc.render.width = SIZE;
         scene.desc.render.height = SIZE;
@@ -206,7 +214,8 @@ fn presets_have_no_leaks_from_fifty_views() {
         let views = orbit(&view);
         let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
         let shell = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
-        let c = count(&t, &scene, shell, &truth, &views);
+        let c = count(&t, &scene, shell, &truth, &views, method);
+        let name = format!("{name} ({method:?})");
         eprintln!(
             "{name}: {} views, interior holes {} = leaks {} + undersampled {}; worst p99 |Δdepth| / sample-spacing bound: {:.3} against the exact reference ({} views where the rule finds the exact crossing; {:.3} in the {} others), {:.2e} against the rule (coverage {:.3} %)",
             views.len(), c.interior_holes, c.leaks, c.undersampled, c.worst_p99_exact, c.same_crossing_views, c.worst_p99_exact_undersampled, views.len() - c.same_crossing_views, c.worst_p99_rule, c.worst_coverage_rule_pct
@@ -293,33 +302,39 @@ fn a_lowered_bound_is_caught() {
     scene.desc.render.samples = Samples::Fixed(4);
     let view = FrameView::from_scene(&scene);
     let truth = Shell::for_scene(&scene, Some(view.entry_tolerance)).unwrap();
-    let mut broken = Shell::for_scene(&scene, None).unwrap();
-    let n = broken.base_vertex_count();
-    let i = (0..n)
-        .max_by(|&a, &b| broken.bounds[a].1.total_cmp(&broken.bounds[b].1))
-        .unwrap();
-    let (lo, hi) = broken.bounds[i];
-    let lowered = lo + 0.5 * (hi - lo);
-    let base = scene.mesh.positions[i];
-    let normal = scene.mesh.normals[i];
-    // Every top vertex of that base vertex's welded position (seam duplicates alike).
-    for k in 0..n {
-        if scene.mesh.weld[k] == scene.mesh.weld[i] {
-            let top = &mut broken.vertices[n + k];
-            top.tex.z = lowered;
-            top.position = base + normal * (broken.geometric_scale * lowered);
+    // One broken shell per method (Shell is not Clone).
+    let broken_shell = || {
+        let mut broken = Shell::for_scene(&scene, None).unwrap();
+        let n = broken.base_vertex_count();
+        let i = (0..n)
+            .max_by(|&a, &b| broken.bounds[a].1.total_cmp(&broken.bounds[b].1))
+            .unwrap();
+        let (lo, hi) = broken.bounds[i];
+        let lowered = lo + 0.5 * (hi - lo);
+        let base = scene.mesh.positions[i];
+        let normal = scene.mesh.normals[i];
+        // Every top vertex of that base vertex's welded position (seam duplicates alike).
+        for k in 0..n {
+            if scene.mesh.weld[k] == scene.mesh.weld[i] {
+                let top = &mut broken.vertices[n + k];
+                top.tex.z = lowered;
+                top.position = base + normal * (broken.geometric_scale * lowered);
+            }
         }
-    }
+        broken
+    };
     let views: Vec<FrameView> = orbit(&view).into_iter().step_by(5).collect();
-    let c = count(&t, &scene, broken, &truth, &views);
-    eprintln!(
-        "lowered bound: {} leaks over {} views",
-        c.leaks,
-        views.len()
-    );
-    assert!(
-        c.leaks > 0,
-        "a surface poking out of its shell went unnoticed"
-    );
+    for method in METHODS {
+        let c = count(&t, &scene, broken_shell(), &truth, &views, method);
+        eprintln!(
+            "lowered bound ({method:?}): {} leaks over {} views",
+            c.leaks,
+            views.len()
+        );
+        assert!(
+            c.leaks > 0,
+            "{method:?}: a surface poking out of its shell went unnoticed"
+        );
+    }
     t.finish();
 }
