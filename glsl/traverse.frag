@@ -188,6 +188,15 @@ void main() {
     vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d
     // The instruments see one fragment per walk; its samples are all the walk's.
     instrument_begin(v_tet, 0u, vec4(0.0), vec4(0.0));
+    // A boundary face's depth is where its walk enters the shell, and a hit is never nearer
+    // than its entry; the faces of the tetrahedra the near plane cuts are back faces (their
+    // walks start at the near plane), so only front faces may skip. The outer layer is
+    // drawn first (src/render/method/traverse.rs), so the walks that start behind a pixel's
+    // hit, on the inner layer's far side, mostly end here.
+    if (gl_FrontFacing && behind_nearest_hit(gl_FragCoord.z)) {
+        instrument_end(PROBE_EARLY_OUT, -1.0, 0.0);
+        END_FRAGMENT();
+    }
     // The walk from this face, then at most one continuation across a fold (checked once
     // per walk, not per step: llvmpipe would run a per-step check for every lane). One loop
     // for both, so that the walk is compiled once and its second pass runs only while a

@@ -313,7 +313,9 @@ impl SurfaceDiff {
 #[test]
 fn traversal_draws_the_projected_tetrahedras_surface() {
     let t = common::gpu();
-    for name in ["crater", "head", "earth", "half-donut"] {
+    // torus and earth are closed, so their inner layer is left undrawn (traverse.rs); the
+    // torus' texture seams are not welded, so its walks also cross seam walls.
+    for name in ["crater", "head", "earth", "half-donut", "torus"] {
         let (scene, views) = preset_views(name);
         let (pt, _) = render_with(&t, &scene, &views, MethodId::Tetra);
         let (tr, _) = render_with(&t, &scene, &views, MethodId::Traverse);

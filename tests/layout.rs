@@ -411,13 +411,23 @@ fn check_texel_table(
     Ok(())
 }
 
+/// A texel table's GLSL file, its constants' prefix, the Rust struct's members, its texel
+/// count and byte size.
+type TexelTable = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, usize)],
+    usize,
+    usize,
+);
+
 /// The tetrahedron, prism and hand-over tables are texel buffers (no struct offsets in the
 /// SPIR-V): their texel offsets are `const uint` lines of glsl/include, and each must be the
 /// Rust member's byte offset over 16.
 #[test]
 fn texel_table_offsets_match_the_rust_mirrors() {
     use std::mem::size_of;
-    let tables: [(&str, &str, &[(&str, usize)], usize, usize); 3] = [
+    let tables: [TexelTable; 3] = [
         (
             "tet.glsl",
             "TET",
