@@ -432,3 +432,93 @@ fn the_height_clip_skips_samples_not_hits() {
     }
     t.finish();
 }
+
+/// The traversal leaves a closed shell's inner layer undrawn where none of its walks can win
+/// (the eye outside the volume it encloses): torus and earth at 128² from the preset's view
+/// and three more around it draw the same image as with the layer drawn, depth bit for bit,
+/// with fewer fragments (heat map). From an eye inside that volume the layer is drawn again
+/// (the same image as drawn). Negative control: from that eye, never drawing it
+/// (`InnerLayerDraw::Never`) changes pixels, and the comparison sees it.
+#[test]
+fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
+    use tetradisp::render::core::instrument::Instrument;
+    use tetradisp::render::core::InnerLayerDraw;
+    use tetradisp::render::MethodId;
+    let t = common::gpu();
+    // An eye inside the torus' tube and one inside the sphere, each looking along the inside.
+    for (preset, inside_eye, inside_target) in [
+        ("torus", [1.0, 0.0, 0.05], [0.0, 0.0, 0.0]),
+        ("earth", [0.0, 0.1, 0.3], [0.0, 0.0, 1.0]),
+    ] {
+        let mut sc = tetradisp::scene::presets::scene(preset).unwrap();
+        sc.desc.render.width = 128;
+        sc.desc.render.height = 128;
+        let view = FrameView::from_scene(&sc);
+        let outside: Vec<FrameView> = (0..4)
+            .map(|k| {
+                let mut v = view.clone();
+                let eye = Vec3::from(v.camera.eye);
+                let turned = glam::Quat::from_rotation_y(k as f32 * 1.3) * eye;
+                v.camera.eye = (turned + Vec3::new(0.0, 0.3 * k as f32, 0.0)).into();
+                v
+            })
+            .collect();
+        let mut inside = view.clone();
+        inside.camera.eye = inside_eye;
+        inside.camera.target = inside_target;
+        let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
+        let mut run = |draw: InnerLayerDraw, v: &FrameView| {
+            let mut options = RenderOptions::for_device(&t.device).with_method(MethodId::Traverse);
+            options.inner_layer = draw;
+            let mut r = ShellRenderer::for_scene(&t.device, &fl, &sc, options, false)
+                .unwrap()
+                .unwrap();
+            let out = fl.render_one(&mut r, v).unwrap();
+            r.set_instrument(Some(Instrument::Heatmap), 128, 128)
+                .unwrap();
+            fl.render_one(&mut r, v).unwrap();
+            let (fragments, _) = r.instrument().unwrap().heatmap().unwrap();
+            (out, fragments.iter().map(|&f| f as u64).sum::<u64>())
+        };
+        let differing = |a: &RenderOutput, b: &RenderOutput| {
+            a.depth
+                .iter()
+                .zip(&b.depth)
+                .filter(|(x, y)| x.to_bits() != y.to_bits())
+                .count()
+        };
+        for (k, v) in outside.iter().enumerate() {
+            let (skipped, skipped_fragments) = run(InnerLayerDraw::Skip, v);
+            let (drawn, drawn_fragments) = run(InnerLayerDraw::Draw, v);
+            eprintln!("{preset} view {k}: fragments {drawn_fragments} drawn → {skipped_fragments} skipped");
+            assert_eq!(
+                differing(&skipped, &drawn),
+                0,
+                "{preset} view {k}: depth changed"
+            );
+            assert!(
+                skipped.color == drawn.color,
+                "{preset} view {k}: colour changed"
+            );
+            assert!(
+                skipped_fragments < drawn_fragments,
+                "{preset} view {k}: nothing skipped ({skipped_fragments} fragments)"
+            );
+        }
+        let (skipped, _) = run(InnerLayerDraw::Skip, &inside);
+        let (drawn, _) = run(InnerLayerDraw::Draw, &inside);
+        let (never, _) = run(InnerLayerDraw::Never, &inside);
+        let lost = differing(&never, &drawn);
+        eprintln!("{preset} from inside: never drawing the inner layer changes {lost} pixels");
+        assert_eq!(
+            differing(&skipped, &drawn),
+            0,
+            "{preset} from inside: depth changed"
+        );
+        assert!(
+            lost > 0,
+            "{preset} from inside: the comparison saw no inner layer"
+        );
+    }
+    t.finish();
+}

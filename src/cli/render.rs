@@ -8,6 +8,7 @@ use crate::cli::{check_validation, load_scene, values, Cli, SceneArgs};
 use crate::gpu::Device;
 use crate::image_io;
 use crate::render::core::instrument::Instrument;
+use crate::render::core::InnerLayerDraw;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
 use crate::render::method::{
@@ -98,6 +99,11 @@ pub struct MethodArgs {
     /// neighbour prism (on|off, default on). Off misses parts of the relief on coarse meshes.
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
     pub handover: Option<bool>,
+    /// traverse: when a closed shell's inner layer is drawn: skip (where none of its walks
+    /// can win: the eye outside the volume it encloses; the default), draw (every frame),
+    /// never (diagnostic: not even with the eye inside).
+    #[arg(long, value_enum, value_name = "skip|draw|never")]
+    pub inner_layer: Option<InnerLayerDraw>,
     #[command(flatten)]
     pub baseline: BaselineArgs,
 }
@@ -115,6 +121,7 @@ impl MethodArgs {
             (self.no_frustum_cull, Opt::FrustumCull),
             (self.no_height_clip, Opt::HeightClip),
             (self.handover.is_some(), Opt::Handover),
+            (self.inner_layer.is_some(), Opt::InnerLayer),
             (b.px_per_edge.is_some(), Opt::PxPerEdge),
             (b.pom_min.is_some() || b.pom_max.is_some(), Opt::PomSteps),
             (b.pom_refine.is_some(), Opt::PomRefine),
@@ -159,6 +166,7 @@ impl MethodArgs {
         if let Some(h) = self.handover {
             o.handover = h;
         }
+        o.inner_layer = self.inner_layer.unwrap_or(base.inner_layer);
         if let Some(order) = self.order {
             o.front_to_back = order == Order::FrontToBack;
         }

@@ -42,7 +42,7 @@ use pipelines::{DriverSwitches, InstrumentKey, RaycastPipelines, RaycastVariant,
 use resources::CoreResources;
 use wireframe::Wireframe;
 
-pub use options::RenderOptions;
+pub use options::{InnerLayerDraw, RenderOptions};
 
 /// What the core was built with and what it derived from the shell and the device.
 struct Config {

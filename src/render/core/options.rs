@@ -41,6 +41,22 @@ pub struct RenderOptions {
     /// glsl/include/smooth.glsl `handed_over`). Built into the ray cast only where some edge
     /// of the shell needs it (`Shell::handover`). Default on.
     pub handover: bool,
+    /// traverse: when a closed shell's inner layer is drawn (`InnerLayerDraw`).
+    pub inner_layer: InnerLayerDraw,
+}
+
+/// traverse: whether the walks that start on a closed shell's inner layer are drawn
+/// (src/render/method/traverse.rs, `InnerLayer`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum InnerLayerDraw {
+    /// Left undrawn where none of its walks can win: the eye outside the volume it encloses
+    /// and in no tetrahedron (the default; same image, fewer fragments).
+    Skip,
+    /// Drawn every frame.
+    Draw,
+    /// Diagnostic: never drawn, even with the eye inside the volume, where the image then
+    /// lacks what the inner layer's walks see.
+    Never,
 }
 
 impl RenderOptions {
@@ -69,6 +85,7 @@ impl RenderOptions {
             height_clip: true,
             height_range_inflate: 0.0,
             handover: true,
+            inner_layer: InnerLayerDraw::Skip,
         }
     }
 

@@ -17,6 +17,7 @@ use crate::gpu::texel_buffer::TexelBuffer;
 use crate::gpu::{Device, GpuError};
 use crate::layout::NearVertex;
 use crate::pt::DecomposeCounts;
+use crate::render::core::InnerLayerDraw;
 use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
     BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodBindings, MethodId, PrepareContext,
@@ -151,6 +152,8 @@ fn side_walls_on_seams(shell: &Shell, faces: &[(u32, u32)], positions: Option<&[
 struct InnerLayer {
     triangles: Vec<[Vec3; 3]>,
     last: Option<(Vec3, bool)>,
+    /// `InnerLayerDraw::Never`: undrawn whatever the eye's side (a diagnostic).
+    never: bool,
 }
 
 impl InnerLayer {
@@ -163,6 +166,7 @@ impl InnerLayer {
         (!triangles.is_empty() && side_walls_on_seams(shell, faces, positions)).then_some(Self {
             triangles,
             last: None,
+            never: false,
         })
     }
 
@@ -228,6 +232,7 @@ impl Traversal {
         device: &Arc<Device>,
         shell: &Shell,
         positions: Option<&[Vec3]>,
+        inner_layer: InnerLayerDraw,
     ) -> Result<Self, GpuError> {
         let neighbours = adjacency::neighbours(shell);
         let mut faces = adjacency::boundary_faces(&neighbours);
@@ -241,7 +246,16 @@ impl Traversal {
             .iter()
             .filter(|&&f| layer(shell, f) != Layer::Inner)
             .count();
-        let inner_layer = InnerLayer::of(shell, &faces, positions);
+        let inner_layer = match inner_layer {
+            InnerLayerDraw::Draw => None,
+            InnerLayerDraw::Skip => InnerLayer::of(shell, &faces, positions),
+            InnerLayerDraw::Never => {
+                InnerLayer::of(shell, &faces, positions).map(|layer| InnerLayer {
+                    never: true,
+                    ..layer
+                })
+            }
+        };
         let mut verts = Vec::with_capacity(faces.len() * 3);
         for &(ti, m) in &faces {
             verts.extend(face(shell, ti, m as usize));
@@ -290,14 +304,13 @@ impl Traversal {
     /// How many of the boundary faces' vertices a frame with its eye at `eye` and `cut`
     /// tetrahedra at the near plane draws: all but the inner layer's where the shell is closed,
     /// the near plane cuts nothing (so the eye is in no tetrahedron) and the eye lies outside
-    /// the inner layer; all of them otherwise.
+    /// the inner layer (or always, with `InnerLayerDraw::Never`); all of them otherwise.
     pub fn boundary_vertices_for(&mut self, eye: Vec3, cut: usize) -> u32 {
-        let outside = cut == 0
-            && self
-                .inner_layer
-                .as_mut()
-                .is_some_and(|inner| !inner.encloses(eye));
-        if outside {
+        let skip = self
+            .inner_layer
+            .as_mut()
+            .is_some_and(|inner| inner.never || (cut == 0 && !inner.encloses(eye)));
+        if skip {
             self.not_inner_vertices
         } else {
             self.boundary_vertices
@@ -376,6 +389,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             ctx.device,
             ctx.shell,
             ctx.mesh.map(|m| m.positions.as_slice()),
+            ctx.options.inner_layer,
         )?,
         table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
