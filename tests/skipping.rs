@@ -456,14 +456,14 @@ fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
         let view = FrameView::from_scene(&sc);
         let outside: Vec<FrameView> = (0..4)
             .map(|k| {
-                let mut v = view.clone();
+                let mut v = view;
                 let eye = Vec3::from(v.camera.eye);
                 let turned = glam::Quat::from_rotation_y(k as f32 * 1.3) * eye;
                 v.camera.eye = (turned + Vec3::new(0.0, 0.3 * k as f32, 0.0)).into();
                 v
             })
             .collect();
-        let mut inside = view.clone();
+        let mut inside = view;
         inside.camera.eye = inside_eye;
         inside.camera.target = inside_target;
         let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
