@@ -433,8 +433,8 @@ fn the_height_clip_skips_samples_not_hits() {
     t.finish();
 }
 
-/// The traversal leaves a closed shell's inner layer undrawn where none of its walks can win
-/// (the eye outside the volume it encloses): torus and earth at 128² from the preset's view
+/// The traversal leaves a shell's inner layer undrawn where none of its walks can win (the
+/// eye outside the volume it closes off): torus, earth and head at 128² from the preset's view
 /// and three more around it draw the same image as with the layer drawn, depth bit for bit,
 /// with fewer fragments (heat map). From an eye inside that volume the layer is drawn again
 /// (the same image as drawn). Negative control: from that eye, never drawing it
@@ -445,10 +445,12 @@ fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
     use tetradisp::render::core::InnerLayerDraw;
     use tetradisp::render::MethodId;
     let t = common::gpu();
-    // An eye inside the torus' tube and one inside the sphere, each looking along the inside.
+    // An eye inside the torus' tube, one inside the sphere and one inside the head's
+    // cylinder (open at both ends, closed off by their planes), each looking along the inside.
     for (preset, inside_eye, inside_target) in [
         ("torus", [1.0, 0.0, 0.05], [0.0, 0.0, 0.0]),
         ("earth", [0.0, 0.1, 0.3], [0.0, 0.0, 1.0]),
+        ("head", [0.0, -0.02, 0.0], [0.0, -0.02, 1.0]),
     ] {
         let mut sc = tetradisp::scene::presets::scene(preset).unwrap();
         sc.desc.render.width = 128;
@@ -459,7 +461,10 @@ fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
                 let mut v = view;
                 let eye = Vec3::from(v.camera.eye);
                 let turned = glam::Quat::from_rotation_y(k as f32 * 1.3) * eye;
-                v.camera.eye = (turned + Vec3::new(0.0, 0.3 * k as f32, 0.0)).into();
+                // Raised a little (by 2 % of the distance a view): above its top, the head's
+                // cylinder is open to the eye, and the layer is drawn.
+                let raise = 0.02 * eye.length() * k as f32;
+                v.camera.eye = (turned + Vec3::new(0.0, raise, 0.0)).into();
                 v
             })
             .collect();

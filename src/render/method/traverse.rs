@@ -84,25 +84,28 @@ fn layer(shell: &Shell, (ti, m): (u32, u32)) -> Layer {
     }
 }
 
-/// Whether every side wall among the boundary `faces` stands on a texture seam: there the
-/// mesh's vertices are duplicated for their uvs, so the shell's faces across the seam are
-/// boundary faces of the adjacency although the surface goes on, whereas an open mesh's rim
+/// The rim of the shell's inner layer, as loops of the base vertices of the side walls among
+/// the boundary `faces` that do not stand on a texture seam (none for a closed shell; None
+/// where a wall is not half of a base edge's quad, or without the mesh's `positions`).
+/// At a seam the mesh's vertices are duplicated for their uvs, so the shell's faces across
+/// it are boundary faces of the adjacency although the surface goes on; an open mesh's rim
 /// has walls on one side only. A wall is half of its base edge's quad (either diagonal,
 /// chosen per prism by vertex index); the edge stands on a seam when walls also rise from
 /// another edge of the mesh with the same ends. Seam duplicates need not be bit-equal (a
 /// generated torus evaluates its seam at 0 and 2π), so the ends are compared within
-/// `SEAM_TOLERANCE` of the mesh's extent. `positions` are the base mesh's (None: a shell
-/// without its mesh, taken as open).
-fn side_walls_on_seams(shell: &Shell, faces: &[(u32, u32)], positions: Option<&[Vec3]>) -> bool {
+/// `SEAM_TOLERANCE` of the mesh's extent.
+fn inner_rim(
+    shell: &Shell,
+    faces: &[(u32, u32)],
+    positions: Option<&[Vec3]>,
+) -> Option<Vec<Vec<u32>>> {
     // f32 rounding of a closed-form seam (~1e-7 relative), with room to spare, and far below
     // any real mesh's edge length.
     const SEAM_TOLERANCE: f32 = 1e-5;
-    let Some(positions) = positions else {
-        return false;
-    };
+    let positions = positions?;
     let n = shell.base_vertex_count();
     if positions.len() != n {
-        return false;
+        return None;
     }
     let mut edges: Vec<[u32; 2]> = Vec::new();
     for &(ti, m) in faces {
@@ -112,75 +115,224 @@ fn side_walls_on_seams(shell: &Shell, faces: &[(u32, u32)], positions: Option<&[
         let t = &shell.tetrahedra[ti as usize];
         let mut base = FACES[m as usize].map(|k| t[k] % n as u32);
         base.sort_unstable();
-        let Some(edge) = (base[0] == base[1])
+        let edge = (base[0] == base[1])
             .then_some([base[1], base[2]])
-            .or((base[1] == base[2]).then_some([base[0], base[1]]))
-        else {
-            return false;
-        };
+            .or((base[1] == base[2]).then_some([base[0], base[1]]))?;
         if !edges.contains(&edge) {
             edges.push(edge);
         }
     }
-    let (lo, hi) = positions
-        .iter()
-        .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| {
-            (lo.min(p), hi.max(p))
-        });
-    let tolerance = SEAM_TOLERANCE * (hi - lo).length();
+    let tolerance = SEAM_TOLERANCE * extent(positions);
     let same = |a: u32, b: u32| positions[a as usize].distance(positions[b as usize]) <= tolerance;
-    edges.iter().all(|&[a, b]| {
-        edges.iter().any(|&[c, d]| {
-            [a, b] != [c, d] && ((same(a, c) && same(b, d)) || (same(a, d) && same(b, c)))
+    let rim: Vec<[u32; 2]> = edges
+        .iter()
+        .copied()
+        .filter(|&[a, b]| {
+            !edges.iter().any(|&[c, d]| {
+                [a, b] != [c, d] && ((same(a, c) && same(b, d)) || (same(a, d) && same(b, c)))
+            })
         })
-    })
+        .collect();
+    // Its loops: rim vertices joined by rim edges and by position (a seam's duplicates).
+    let mut vertices: Vec<u32> = rim.iter().flatten().copied().collect();
+    vertices.sort_unstable();
+    vertices.dedup();
+    let index = |v: u32| vertices.binary_search(&v).unwrap();
+    let mut parent: Vec<usize> = (0..vertices.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut join = |i: usize, j: usize| {
+        let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+        parent[ri] = rj;
+    };
+    for &[a, b] in &rim {
+        join(index(a), index(b));
+    }
+    for i in 0..vertices.len() {
+        for j in i + 1..vertices.len() {
+            if same(vertices[i], vertices[j]) {
+                join(i, j);
+            }
+        }
+    }
+    let mut loops: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+    for (i, &v) in vertices.iter().enumerate() {
+        loops.entry(root(&mut parent, i)).or_default().push(v);
+    }
+    Some(loops.into_values().collect())
 }
 
-/// The inner layer of a closed shell (one whose side walls all stand on texture seams) as
-/// a closed surface, and whether the eye lies inside the volume it encloses (cached for the
-/// last eye).
+/// The diagonal of the points' bounding box.
+fn extent(points: &[Vec3]) -> f32 {
+    let (lo, hi) = points.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &p| {
+        (lo.min(p), hi.max(p))
+    });
+    (hi - lo).length()
+}
+
+/// The plane (unit normal, offset) through the `rim` points, turned away from the `inner`
+/// points, where every rim point lies on it and every inner point on its near side, both
+/// within `tolerance` (None otherwise: then no plane closes the inner layer off).
+fn rim_plane(rim: &[Vec3], inner: &[Vec3], tolerance: f32) -> Option<(Vec3, f32)> {
+    let p0 = *rim.first()?;
+    let farthest = |from: &dyn Fn(Vec3) -> f32| {
+        rim.iter()
+            .copied()
+            .max_by(|a, b| from(*a).total_cmp(&from(*b)))
+    };
+    let p1 = farthest(&|p| p.distance(p0))?;
+    let axis = (p1 - p0).normalize_or_zero();
+    let p2 = farthest(&|p| (p - p0).reject_from_normalized(axis).length())?;
+    let mut normal = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+    if normal == Vec3::ZERO {
+        return None;
+    }
+    let offset = |p: Vec3| normal.dot(p - p0);
+    if rim.iter().any(|&p| offset(p).abs() > tolerance) {
+        return None;
+    }
+    let (below, above) = inner.iter().fold((false, false), |(b, a), &p| {
+        (b || offset(p) < -tolerance, a || offset(p) > tolerance)
+    });
+    if below && above {
+        return None;
+    }
+    if above {
+        normal = -normal;
+    }
+    Some((normal, normal.dot(p0)))
+}
+
+/// The inner layer of a shell that is closed, or open only where parallel planes close it
+/// off (a cylinder's open ends, a half torus' cut), as a surface, and whether the eye lies inside the volume it
+/// encloses (cached for the last eye).
 ///
 /// Why the inner layer can be left undrawn: a walk that starts on it (turned towards the eye
-/// on a closed shell's far side) enters the shell from that volume. With the eye outside
-/// the volume, the ray got there through the inner layer from the shell's side; it entered
-/// the shell through the outer layer (a seam's walls lie inside the shell), where the
-/// surface lies below it (h = top ≥ D), and left through the inner one, where the surface
-/// lies above it (h = base ≤ D), so it crossed the surface in between, nearer than any walk
-/// from the inner layer can hit. Drawn, those walks cost what the visible ones do: on
-/// llvmpipe a fragment's walk runs, masked, until every lane of its group is done, so the
-/// nearest-hit early-out saves little (docs/performance.md).
+/// on the shell's far side) enters the shell from that volume. With the eye outside the
+/// volume, the ray got there either through the inner layer from the shell's side or
+/// through the open end. The first: it entered the shell through the outer layer (a
+/// seam's walls lie inside the shell), where the surface lies below it (h = top ≥ D), or
+/// through a rim wall, where above the surface it is the same and below it the walk hits at
+/// once, and it left through the inner layer, where the surface lies above it (h = base ≤
+/// D); so it crossed the surface in between, nearer than any walk from the inner layer can
+/// hit. The second is ruled out by the rim planes: the inner layer lies on one side of each,
+/// the eye must lie on that side too, and a ray crosses a plane once, away from the eye.
+/// (Assumed: the inner layer does not intersect itself, as an offset of the base mesh by
+/// less than its curvature radii does not.) Drawn, those walks cost what the visible ones
+/// do: on llvmpipe a fragment's walk runs, masked, until every lane of its group is done,
+/// so the nearest-hit early-out saves little (docs/performance.md).
 struct InnerLayer {
     triangles: Vec<[Vec3; 3]>,
+    /// Where the shell is open: per rim loop the plane through it (unit normal away from the
+    /// inner layer, offset); all parallel.
+    rim_planes: Vec<(Vec3, f32)>,
+    /// The parity ray's direction: parallel to the rim planes, so that it never meets an open
+    /// end, and aligned with no mesh axis or diagonal.
+    ray: Vec3,
     last: Option<(Vec3, bool)>,
     /// `InnerLayerDraw::Never`: undrawn whatever the eye's side (a diagnostic).
     never: bool,
 }
 
 impl InnerLayer {
-    /// The inner layer among the boundary `faces`, where the shell is closed.
+    /// The inner layer among the boundary `faces`, where the shell is closed or each loop of
+    /// its rim lies in a plane that the inner layer does not cross, all planes parallel.
     fn of(shell: &Shell, faces: &[(u32, u32)], positions: Option<&[Vec3]>) -> Option<Self> {
-        let inner = faces.iter().filter(|&&f| layer(shell, f) == Layer::Inner);
-        let triangles: Vec<[Vec3; 3]> = inner
-            .map(|&(ti, m)| face(shell, ti, m as usize).map(|v| Vec3::from(v.position)))
+        // Each face wound towards its tetrahedron's fourth vertex: outward from the volume.
+        let triangles: Vec<[Vec3; 3]> = faces
+            .iter()
+            .filter(|&&f| layer(shell, f) == Layer::Inner)
+            .map(|&(ti, m)| {
+                let [a, b, c] = face(shell, ti, m as usize).map(|v| Vec3::from(v.position));
+                let t = &shell.tetrahedra[ti as usize];
+                let fourth = 6 - FACES[m as usize].iter().sum::<usize>();
+                let o = Vec3::from(shell.vertices[t[fourth] as usize].position);
+                if (b - a).cross(c - a).dot(o - a) >= 0.0 {
+                    [a, b, c]
+                } else {
+                    [a, c, b]
+                }
+            })
             .collect();
-        (!triangles.is_empty() && side_walls_on_seams(shell, faces, positions)).then_some(Self {
+        if triangles.is_empty() {
+            return None;
+        }
+        let points: Vec<Vec3> = triangles.iter().flatten().copied().collect();
+        let size = extent(&points);
+        // The seam tolerance's argument: f32 rounding of a closed-form rim.
+        let tolerance = 1e-5 * size;
+        // Base vertex i's copy on the inner layer.
+        let n = shell.base_vertex_count();
+        let on_inner = |i: u32| {
+            let k = i as usize + if shell.geometric_scale >= 0.0 { 0 } else { n };
+            Vec3::from(shell.vertices[k].position)
+        };
+        let rim_planes = inner_rim(shell, faces, positions)?
+            .iter()
+            .map(|rim| {
+                let rim: Vec<Vec3> = rim.iter().map(|&i| on_inner(i)).collect();
+                rim_plane(&rim, &points, tolerance)
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let generic = Vec3::new(0.5773, 0.6149, 0.5371).normalize();
+        let ray = match rim_planes.first() {
+            None => generic,
+            Some(&(normal, _)) => {
+                if rim_planes
+                    .iter()
+                    .any(|&(m, _)| m.cross(normal).length() > 1e-4)
+                {
+                    return None;
+                }
+                generic.reject_from_normalized(normal).normalize()
+            }
+        };
+        // The volume by the divergence theorem on the field (x·e) e, e = the ray, whose flux
+        // through the planar open ends (normals ⟂ e) vanishes, so the inner layer's faces
+        // alone give it. It must be positive and not flat: a layer wound the other way (the
+        // volume outside it) or a flat open grid closes nothing off.
+        let volume: f32 = triangles
+            .iter()
+            .map(|&[a, b, c]| ((a + b + c) / 3.0).dot(ray) * ray.dot((b - a).cross(c - a)) / 2.0)
+            .sum();
+        if !(volume > 1e-6 * size.powi(3)) {
+            return None;
+        }
+        Some(Self {
             triangles,
+            rim_planes,
+            ray,
             last: None,
             never: false,
         })
     }
 
-    /// Whether a ray from `eye` crosses the inner layer an odd number of times. A crossing
-    /// too near an edge or the ray's origin for the parity to be certain counts as inside
-    /// (the safe answer: then the inner layer is drawn).
+    /// Whether the eye lies inside the inner layer's volume, or where it may see the inner
+    /// layer through the shell's open end (beyond the rim plane): the parity of a ray's
+    /// crossings with the inner layer. A crossing too near an edge or the ray's origin for
+    /// the parity to be certain counts as inside (the safe answer: then the inner layer is
+    /// drawn).
     fn encloses(&mut self, eye: Vec3) -> bool {
         if let Some((at, inside)) = self.last {
             if at == eye {
                 return inside;
             }
         }
-        // A direction no mesh axis or diagonal is likely to align with.
-        let dir = Vec3::new(0.5773, 0.6149, 0.5371).normalize();
+        // Beyond a rim plane, or on it, the eye may look in through that open end.
+        if self
+            .rim_planes
+            .iter()
+            .any(|&(normal, offset)| normal.dot(eye) - offset >= -1e-6 * (1.0 + eye.length()))
+        {
+            self.last = Some((eye, true));
+            return true;
+        }
+        let dir = self.ray;
         let mut crossings = 0u32;
         let mut uncertain = false;
         for &[a, b, c] in &self.triangles {
@@ -493,11 +645,13 @@ mod tests {
     }
 
     #[test]
-    fn a_closed_shells_inner_layer_separates_its_volume_from_the_eye() {
-        for name in ["torus", "earth"] {
+    fn the_inner_layer_separates_its_volume_from_the_eye() {
+        // Closed (torus, earth), a cylinder open at both ends (head), a half torus cut by
+        // one plane (half-donut).
+        for name in ["torus", "earth", "head", "half-donut"] {
             let (scene, shell, faces) = preset_shell(name);
             let mut inner = InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions))
-                .unwrap_or_else(|| panic!("{name}: the closed shell has no inner layer"));
+                .unwrap_or_else(|| panic!("{name}: no inner layer"));
             assert!(
                 !inner.encloses(scene.camera().eye()),
                 "{name}: the preset's eye"
@@ -516,20 +670,24 @@ mod tests {
         let (scene, shell, faces) = preset_shell("earth");
         let mut inner = InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).unwrap();
         assert!(inner.encloses(Vec3::ZERO));
+        // Below the head's open bottom (y = -0.1028) and above its open top (y = 0.0588) the
+        // eye may look in: drawn, wherever it is outside the cylinder.
+        let (scene, shell, faces) = preset_shell("head");
+        let mut inner = InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).unwrap();
+        assert_eq!(inner.rim_planes.len(), 2);
+        assert!(inner.encloses(Vec3::new(0.05, -0.3, 0.1)));
+        assert!(inner.encloses(Vec3::new(0.05, 0.3, 0.1)));
+        assert!(!inner.encloses(Vec3::new(0.3, 0.0, 0.3)));
     }
 
     #[test]
-    fn open_shells_have_no_inner_layer_to_leave_out() {
-        // crater and half-donut are height fields over open grids, head has its neck open.
-        for name in ["crater", "half-donut", "head"] {
-            let (scene, shell, faces) = preset_shell(name);
-            assert!(
-                InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_none(),
-                "{name}"
-            );
-        }
+    fn shells_that_close_nothing_off_have_no_inner_layer_to_leave_out() {
+        // crater is a height field over a flat open grid: no volume.
+        let (scene, shell, faces) = preset_shell("crater");
+        assert!(InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_none());
         // Negative control: the torus opened at one seam vertex (moved by 1e-3 of the
-        // mesh's extent, a hundred times the seam tolerance) is open.
+        // mesh's extent, a hundred times the seam tolerance) is open, with no plane to
+        // close it.
         let (scene, shell, faces) = preset_shell("torus");
         let seam_vertex = faces
             .iter()
@@ -543,5 +701,20 @@ mod tests {
         positions[seam_vertex] += Vec3::splat(1e-3 * crate::shell::mesh_extent(&scene.mesh));
         assert!(InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_some());
         assert!(InnerLayer::of(&shell, &faces, Some(&positions)).is_none());
+        // Negative control: the head with one vertex of its bottom rim off the rim's plane
+        // (by 1e-3 of the extent) has no plane there.
+        let (scene, mut shell, faces) = preset_shell("head");
+        let n = shell.base_vertex_count();
+        let bottom = (0..n)
+            .min_by(|&a, &b| {
+                shell.vertices[a]
+                    .position
+                    .y
+                    .total_cmp(&shell.vertices[b].position.y)
+            })
+            .unwrap();
+        assert!(InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_some());
+        shell.vertices[bottom].position.y -= 1e-3 * crate::shell::mesh_extent(&scene.mesh);
+        assert!(InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_none());
     }
 }
