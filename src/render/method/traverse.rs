@@ -251,7 +251,7 @@ impl InnerLayer {
                 let [a, b, c] = face(shell, ti, m as usize).map(|v| Vec3::from(v.position));
                 let t = &shell.tetrahedra[ti as usize];
                 let fourth = 6 - FACES[m as usize].iter().sum::<usize>();
-                let o = Vec3::from(shell.vertices[t[fourth] as usize].position);
+                let o = shell.vertices[t[fourth] as usize].position;
                 if (b - a).cross(c - a).dot(o - a) >= 0.0 {
                     [a, b, c]
                 } else {
@@ -270,7 +270,7 @@ impl InnerLayer {
         let n = shell.base_vertex_count();
         let on_inner = |i: u32| {
             let k = i as usize + if shell.geometric_scale >= 0.0 { 0 } else { n };
-            Vec3::from(shell.vertices[k].position)
+            shell.vertices[k].position
         };
         let rim_planes = inner_rim(shell, faces, positions)?
             .iter()
@@ -300,6 +300,8 @@ impl InnerLayer {
             .iter()
             .map(|&[a, b, c]| ((a + b + c) / 3.0).dot(ray) * ray.dot((b - a).cross(c - a)) / 2.0)
             .sum();
+        // Negated on purpose: a NaN volume (degenerate faces) closes nothing off either.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(volume > 1e-6 * size.powi(3)) {
             return None;
         }
