@@ -108,6 +108,7 @@ fn inner_rim(
         return None;
     }
     let mut edges: Vec<[u32; 2]> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for &(ti, m) in faces {
         if layer(shell, (ti, m)) != Layer::Side {
             continue;
@@ -118,20 +119,27 @@ fn inner_rim(
         let edge = (base[0] == base[1])
             .then_some([base[1], base[2]])
             .or((base[1] == base[2]).then_some([base[0], base[1]]))?;
-        if !edges.contains(&edge) {
+        if seen.insert(edge) {
             edges.push(edge);
         }
     }
     let tolerance = SEAM_TOLERANCE * extent(positions);
     let same = |a: u32, b: u32| positions[a as usize].distance(positions[b as usize]) <= tolerance;
+    let x = |v: u32| positions[v as usize].x;
+    let mut paired = vec![false; edges.len()];
+    let keys: Vec<f32> = edges.iter().map(|&[a, b]| x(a).min(x(b))).collect();
+    for (i, j) in near_pairs(&keys, tolerance, |i, j| {
+        let ([a, b], [c, d]) = (edges[i], edges[j]);
+        (same(a, c) && same(b, d)) || (same(a, d) && same(b, c))
+    }) {
+        paired[i] = true;
+        paired[j] = true;
+    }
     let rim: Vec<[u32; 2]> = edges
         .iter()
-        .copied()
-        .filter(|&[a, b]| {
-            !edges.iter().any(|&[c, d]| {
-                [a, b] != [c, d] && ((same(a, c) && same(b, d)) || (same(a, d) && same(b, c)))
-            })
-        })
+        .zip(&paired)
+        .filter(|(_, &p)| !p)
+        .map(|(&e, _)| e)
         .collect();
     // Its loops: rim vertices joined by rim edges and by position (a seam's duplicates).
     let mut vertices: Vec<u32> = rim.iter().flatten().copied().collect();
@@ -153,18 +161,40 @@ fn inner_rim(
     for &[a, b] in &rim {
         join(index(a), index(b));
     }
-    for i in 0..vertices.len() {
-        for j in i + 1..vertices.len() {
-            if same(vertices[i], vertices[j]) {
-                join(i, j);
-            }
-        }
+    let keys: Vec<f32> = vertices.iter().map(|&v| x(v)).collect();
+    for (i, j) in near_pairs(&keys, tolerance, |i, j| same(vertices[i], vertices[j])) {
+        join(i, j);
     }
     let mut loops: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
     for (i, &v) in vertices.iter().enumerate() {
         loops.entry(root(&mut parent, i)).or_default().push(v);
     }
     Some(loops.into_values().collect())
+}
+
+/// The pairs (i, j) of items whose sort keys lie within `tolerance` of each other and that
+/// `matches`: a sweep over the sorted keys, so that a mesh's many walls are not compared
+/// all with all (items that match lie within the tolerance in every coordinate, so in the
+/// key's).
+fn near_pairs(
+    keys: &[f32],
+    tolerance: f32,
+    mut matches: impl FnMut(usize, usize) -> bool,
+) -> Vec<(usize, usize)> {
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_by(|&a, &b| keys[a].total_cmp(&keys[b]));
+    let mut pairs = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if keys[j] - keys[i] > tolerance {
+                break;
+            }
+            if matches(i, j) {
+                pairs.push((i, j));
+            }
+        }
+    }
+    pairs
 }
 
 /// The diagonal of the points' bounding box.
