@@ -239,19 +239,19 @@ fn rim_plane(rim: &[Vec3], inner: &[Vec3], tolerance: f32) -> Option<(Vec3, f32)
 }
 
 /// The inner layer of a shell that is closed, or open only where parallel planes close it
-/// off (a cylinder's open ends, a half torus' cut), as a surface, and whether the eye lies inside the volume it
+/// off (a cylinder's open ends), as a surface, and whether the eye lies inside the volume it
 /// encloses (cached for the last eye).
 ///
 /// Why the inner layer can be left undrawn: a walk that starts on it (turned towards the eye
 /// on the shell's far side) enters the shell from that volume. With the eye outside the
 /// volume, the ray got there either through the inner layer from the shell's side or
-/// through the open end. The first: it entered the shell through the outer layer (a
-/// seam's walls lie inside the shell), where the surface lies below it (h = top ≥ D), or
-/// through a rim wall, where above the surface it is the same and below it the walk hits at
-/// once, and it left through the inner layer, where the surface lies above it (h = base ≤
-/// D); so it crossed the surface in between, nearer than any walk from the inner layer can
-/// hit. The second is ruled out by the rim planes: the inner layer lies on one side of each,
-/// the eye must lie on that side too, and a ray crosses a plane once, away from the eye.
+/// through an open end. The first: it entered the shell through the outer layer (a seam's
+/// walls lie inside the shell, and an open end's walls in its rim plane, see below), where
+/// the surface lies below it (h = top ≥ D), and left through the inner layer, where the
+/// surface lies above it (h = base ≤ D); so it crossed the surface in between, nearer than
+/// any walk from the inner layer can hit. The second is ruled out by the rim planes: the
+/// inner layer lies on one side of each and the rim's walls in it, the eye must lie on that
+/// side too, and a ray crosses a plane once, away from the eye.
 /// (Assumed: the inner layer does not intersect itself, as an offset of the base mesh by
 /// less than its curvature radii does not.) Drawn, those walks cost what the visible ones
 /// do: on llvmpipe a fragment's walk runs, masked, until every lane of its group is done,
@@ -271,7 +271,8 @@ struct InnerLayer {
 
 impl InnerLayer {
     /// The inner layer among the boundary `faces`, where the shell is closed or each loop of
-    /// its rim lies in a plane that the inner layer does not cross, all planes parallel.
+    /// its rim lies, with its walls, in a plane that the inner layer does not cross, all
+    /// planes parallel.
     fn of(shell: &Shell, faces: &[(u32, u32)], positions: Option<&[Vec3]>) -> Option<Self> {
         // Each face wound towards its tetrahedron's fourth vertex: outward from the volume.
         let triangles: Vec<[Vec3; 3]> = faces
@@ -296,17 +297,19 @@ impl InnerLayer {
         let size = extent(&points);
         // The seam tolerance's argument: f32 rounding of a closed-form rim.
         let tolerance = 1e-5 * size;
-        // Base vertex i's copy on the inner layer.
+        // A rim loop's plane must hold its walls too (both layers' copies of its vertices):
+        // then no ray from the eye's side can enter the shell through a wall, where it could
+        // run below the surface without crossing it.
         let n = shell.base_vertex_count();
-        let on_inner = |i: u32| {
-            let k = i as usize + if shell.geometric_scale >= 0.0 { 0 } else { n };
-            shell.vertices[k].position
-        };
         let rim_planes = inner_rim(shell, faces, positions)?
             .iter()
             .map(|rim| {
-                let rim: Vec<Vec3> = rim.iter().map(|&i| on_inner(i)).collect();
-                rim_plane(&rim, &points, tolerance)
+                let walls: Vec<Vec3> = rim
+                    .iter()
+                    .flat_map(|&i| [i as usize, i as usize + n])
+                    .map(|k| shell.vertices[k].position)
+                    .collect();
+                rim_plane(&walls, &points, tolerance)
             })
             .collect::<Option<Vec<_>>>()?;
         let generic = Vec3::new(0.5773, 0.6149, 0.5371).normalize();
@@ -678,9 +681,8 @@ mod tests {
 
     #[test]
     fn the_inner_layer_separates_its_volume_from_the_eye() {
-        // Closed (torus, earth), a cylinder open at both ends (head), a half torus cut by
-        // one plane (half-donut).
-        for name in ["torus", "earth", "head", "half-donut"] {
+        // Closed (torus, earth) and a cylinder open at both ends (head).
+        for name in ["torus", "earth", "head"] {
             let (scene, shell, faces) = preset_shell(name);
             let mut inner = InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions))
                 .unwrap_or_else(|| panic!("{name}: no inner layer"));
@@ -714,9 +716,16 @@ mod tests {
 
     #[test]
     fn shells_that_close_nothing_off_have_no_inner_layer_to_leave_out() {
-        // crater is a height field over a flat open grid: no volume.
-        let (scene, shell, faces) = preset_shell("crater");
-        assert!(InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_none());
+        // crater is a height field over a flat open grid: no volume. half-donut's cut lies in
+        // a plane, but the walls at its rim lean out of it (its normals there are not in the
+        // plane), so a ray could enter the shell through them below the surface.
+        for name in ["crater", "half-donut"] {
+            let (scene, shell, faces) = preset_shell(name);
+            assert!(
+                InnerLayer::of(&shell, &faces, Some(&scene.mesh.positions)).is_none(),
+                "{name}"
+            );
+        }
         // Negative control: the torus opened at one seam vertex (moved by 1e-3 of the
         // mesh's extent, a hundred times the seam tolerance) is open, with no plane to
         // close it.
