@@ -36,6 +36,15 @@ fn render_all(
     (outs, culled)
 }
 
+/// The pixels whose depths differ in their bits.
+fn differing_depths(a: &RenderOutput, b: &RenderOutput) -> usize {
+    a.depth
+        .iter()
+        .zip(&b.depth)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count()
+}
+
 fn rng(seed: u64) -> impl FnMut() -> f32 {
     let mut s = seed | 1;
     move || {
@@ -386,23 +395,16 @@ fn the_height_clip_skips_samples_not_hits() {
                 height_range_inflate: -0.05,
                 ..base
             });
-            let same = |a: &RenderOutput, b: &RenderOutput| {
-                a.depth
-                    .iter()
-                    .zip(&b.depth)
-                    .filter(|(x, y)| x.to_bits() != y.to_bits())
-                    .count()
-            };
             let what = format!(
                 "{preset} {method:?} auto/{}+{}s",
                 view.max_step, view.secant_steps
             );
             eprintln!(
                 "{what}: samples {whole_samples} → {clipped_samples} with the clip; narrowed ranges change {} pixels",
-                same(&narrowed, &whole)
+                differing_depths(&narrowed, &whole)
             );
             assert_eq!(
-                same(&clipped, &whole),
+                differing_depths(&clipped, &whole),
                 0,
                 "{what}: the clip changed the depth{}",
                 common::save_depth_failure(
@@ -425,7 +427,7 @@ fn the_height_clip_skips_samples_not_hits() {
                 "{what}: {clipped_samples} samples with the clip, {whole_samples} without"
             );
             assert!(
-                same(&narrowed, &whole) > 0,
+                differing_depths(&narrowed, &whole) > 0,
                 "{what}: narrowed ranges went unnoticed"
             );
         }
@@ -485,19 +487,12 @@ fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
             let (fragments, _) = r.instrument().unwrap().heatmap().unwrap();
             (out, fragments.iter().map(|&f| f as u64).sum::<u64>())
         };
-        let differing = |a: &RenderOutput, b: &RenderOutput| {
-            a.depth
-                .iter()
-                .zip(&b.depth)
-                .filter(|(x, y)| x.to_bits() != y.to_bits())
-                .count()
-        };
         for (k, v) in outside.iter().enumerate() {
             let (skipped, skipped_fragments) = run(InnerLayerDraw::Skip, v);
             let (drawn, drawn_fragments) = run(InnerLayerDraw::Draw, v);
             eprintln!("{preset} view {k}: fragments {drawn_fragments} drawn → {skipped_fragments} skipped");
             assert_eq!(
-                differing(&skipped, &drawn),
+                differing_depths(&skipped, &drawn),
                 0,
                 "{preset} view {k}: depth changed"
             );
@@ -513,10 +508,10 @@ fn the_inner_layer_is_skipped_only_where_it_cannot_win() {
         let (skipped, _) = run(InnerLayerDraw::Skip, &inside);
         let (drawn, _) = run(InnerLayerDraw::Draw, &inside);
         let (never, _) = run(InnerLayerDraw::Never, &inside);
-        let lost = differing(&never, &drawn);
+        let lost = differing_depths(&never, &drawn);
         eprintln!("{preset} from inside: never drawing the inner layer changes {lost} pixels");
         assert_eq!(
-            differing(&skipped, &drawn),
+            differing_depths(&skipped, &drawn),
             0,
             "{preset} from inside: depth changed"
         );

@@ -6,6 +6,7 @@ pub mod bounds;
 pub mod frame;
 pub mod handover;
 pub mod handover_fit;
+pub mod inner_layer;
 pub mod mapping;
 pub mod refine;
 pub mod tetra;
@@ -186,13 +187,18 @@ fn flat_heights(
         .collect()
 }
 
-/// Diagonal of the mesh's bounding box.
-pub fn mesh_extent(mesh: &Mesh) -> f32 {
-    let (lo, hi) = mesh.positions.iter().fold(
+/// Diagonal of the points' bounding box.
+pub fn extent(points: &[Vec3]) -> f32 {
+    let (lo, hi) = points.iter().fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
-    (hi - lo).length().max(f32::MIN_POSITIVE)
+    (hi - lo).length()
+}
+
+/// Diagonal of the mesh's bounding box.
+pub fn mesh_extent(mesh: &Mesh) -> f32 {
+    extent(&mesh.positions).max(f32::MIN_POSITIVE)
 }
 
 /// The scale the shell's geometry uses for a requested scale (see [`MIN_SCALE_FRACTION`]).

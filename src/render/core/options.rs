@@ -41,12 +41,12 @@ pub struct RenderOptions {
     /// glsl/include/smooth.glsl `handed_over`). Built into the ray cast only where some edge
     /// of the shell needs it (`Shell::handover`). Default on.
     pub handover: bool,
-    /// traverse: when a closed shell's inner layer is drawn (`InnerLayerDraw`).
+    /// traverse: when the shell's inner layer is drawn (`InnerLayerDraw`).
     pub inner_layer: InnerLayerDraw,
 }
 
-/// traverse: whether the walks that start on a closed shell's inner layer are drawn
-/// (src/render/method/traverse.rs, `InnerLayer`).
+/// traverse: whether the walks that start on the shell's inner layer are drawn
+/// (`shell::inner_layer::InnerLayer`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum InnerLayerDraw {
     /// Left undrawn where none of its walks can win: the eye outside the volume it encloses
