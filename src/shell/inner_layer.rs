@@ -210,6 +210,10 @@ pub struct InnerLayer {
     /// The parity ray's direction: parallel to the rim planes, so that it never meets an open
     /// end, and aligned with no mesh axis or diagonal.
     ray: Vec3,
+    /// A sphere around the inner layer (the mean of its points and its box's diagonal, which
+    /// reaches every point), holding the open ends too (their rims are inner-layer points).
+    centre: Vec3,
+    radius: f32,
     last: Option<(Vec3, bool)>,
 }
 
@@ -260,6 +264,8 @@ impl InnerLayer {
         let ray = match rim_planes.first() {
             None => generic,
             Some(&(normal, _)) => {
+                // The ends of one closed-form mesh are parallel to f32 rounding (~1e-6 in the
+                // normal); a tilt left within this bound is made safe in `encloses`.
                 if rim_planes
                     .iter()
                     .any(|&(m, _)| m.cross(normal).length() > 1e-4)
@@ -286,6 +292,8 @@ impl InnerLayer {
             triangles,
             rim_planes,
             ray,
+            centre: points.iter().fold(Vec3::ZERO, |c, &p| c + p) / points.len() as f32,
+            radius: size,
             last: None,
         })
     }
@@ -301,12 +309,17 @@ impl InnerLayer {
                 return inside;
             }
         }
-        // Beyond a rim plane, or on it, the eye may look in through that open end.
-        if self
-            .rim_planes
-            .iter()
-            .any(|&(normal, offset)| normal.dot(eye) - offset >= -1e-6 * (1.0 + eye.length()))
-        {
+        // Beyond a rim plane, or on it, the eye may look in through that open end (the margin:
+        // ten times the f32 rounding of n·eye − offset, ~1e-7 of |eye| and of the offset,
+        // which is at most the mesh's size). And where the parity ray, nearly parallel to the
+        // planes, reaches one before it has left the sphere around the inner layer, it may
+        // pass through that end: uncertain.
+        let reach = (eye - self.centre).length() + self.radius;
+        if self.rim_planes.iter().any(|&(normal, offset)| {
+            let gap = offset - normal.dot(eye);
+            let closing = normal.dot(self.ray);
+            gap <= 1e-6 * (1.0 + eye.length()) || (closing > 0.0 && gap < closing * reach)
+        }) {
             self.last = Some((eye, true));
             return true;
         }
