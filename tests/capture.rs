@@ -134,8 +134,12 @@ fn render_depth(path: &Path) -> Vec<f32> {
 #[test]
 fn a_captured_frame_replays_as_render_drew_it() {
     let dir = fresh_dir("capture-tetra");
-    // --reuse off: frame 3 decomposes and uploads, so every pass of the method is in it.
-    let report = capture(&dir, &["--preset", "crater", "--reuse", "off"]);
+    // tetra, --reuse off: frame 3 decomposes and uploads, so every pass a method can have is
+    // in it.
+    let report = capture(
+        &dir,
+        &["--preset", "crater", "--mode", "tetra", "--reuse", "off"],
+    );
     let r = replay(&dir.join("f.rdc"));
     matches_report(&r, &report).unwrap();
     let passes: Vec<&str> = actions(&r)

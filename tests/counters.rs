@@ -90,7 +90,7 @@ fn heat_map_counts_one_fragment_per_covering_tetrahedron_and_bounds_the_statisti
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
-        let mut r = common::default_renderer(&t, &fl, &scene);
+        let mut r = common::tetra_renderer(&t, &fl, &scene);
         let plain = fl.render_one(&mut r, &view).unwrap();
         r.set_instrument(Some(Instrument::Heatmap), 128, 128)
             .unwrap();

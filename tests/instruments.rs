@@ -40,7 +40,7 @@ fn trace_puts_every_gpu_scope_inside_its_frames_submit_to_fence_window() {
     let views = orbit(&FrameView::from_scene(&scene), 6);
     {
         let mut fl = FrameLoop::new(&t.device, 160, 160).unwrap();
-        let mut r = common::default_renderer(&t, &fl, &scene);
+        let mut r = common::tetra_renderer(&t, &fl, &scene);
         fl.render_many(&mut r, &views).unwrap();
     }
     let (events, threads) = tetradisp::trace::take();
@@ -114,7 +114,7 @@ fn every_timing_scope_is_a_balanced_debug_label_of_the_same_name() {
     let view = FrameView::from_scene(&scene);
     let report = {
         let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
-        let mut r = common::default_renderer(&t, &fl, &scene);
+        let mut r = common::tetra_renderer(&t, &fl, &scene);
         // Labels from construction (uploads) are not part of the frame.
         t.device.log_labels(true);
         let out = fl.render_one(&mut r, &view).unwrap();
@@ -169,7 +169,7 @@ fn a_lost_device_reports_the_last_pass_that_began() {
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 64, 64).unwrap();
-        let mut r = common::default_renderer(&t, &fl, &scene);
+        let mut r = common::tetra_renderer(&t, &fl, &scene);
         t.device.inject_device_lost();
         let msg = fl
             .render_one(&mut r, &view)
@@ -205,7 +205,7 @@ fn driver_switches_keep_the_image_except_the_diagnostic_one() {
     let view = FrameView::from_scene(&scene);
     {
         let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
-        let mut r = common::default_renderer(&t, &fl, &scene);
+        let mut r = common::tetra_renderer(&t, &fl, &scene);
         let mut depth_with = |s: DriverSwitches| {
             r.set_switches(s);
             let before = r.pipeline_variants();

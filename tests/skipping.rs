@@ -119,7 +119,8 @@ fn frustum_culling_never_removes_a_visible_prism() {
     let t = common::gpu();
     let sc = sphere();
     let views = sphere_views(&sc);
-    let on = RenderOptions::for_device(&t.device);
+    // The projected tetrahedra: the method that culls prisms against the frustum.
+    let on = RenderOptions::for_device(&t.device).with_method(tetradisp::render::MethodId::Tetra);
     let off = RenderOptions {
         frustum_cull: false,
         ..on
@@ -194,11 +195,12 @@ fn an_unchanged_view_reuses_the_decomposition() {
     let mut moved = view;
     moved.camera.eye = [1.2, 1.4, 1.7];
     let mut fl = FrameLoop::new(&t.device, 64, 64).unwrap();
+    // The projected tetrahedra: the method that decomposes, and so can reuse.
     let mut r = ShellRenderer::for_scene(
         &t.device,
         &fl,
         &sc,
-        RenderOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device).with_method(tetradisp::render::MethodId::Tetra),
         false,
     )
     .unwrap()

@@ -31,7 +31,8 @@ fn render_views_with(
 ) -> Vec<RenderOutput> {
     let (w, h) = (views[0].width, views[0].height);
     let mut frames = FrameLoop::new(&t.device, w, h).unwrap();
-    let mut options = RenderOptions::for_device(&t.device);
+    let mut options =
+        RenderOptions::for_device(&t.device).with_method(tetradisp::render::MethodId::Tetra);
     options.upload = upload;
     if traverse {
         options.method = tetradisp::render::MethodId::Traverse;

@@ -35,7 +35,7 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
         assert!(out.status.success(), "{stderr}");
         assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
         assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
-        assert!(stdout.contains("| crater | tetra | 48×40 |"), "{stdout}");
+        assert!(stdout.contains("| crater | traverse | 48×40 |"), "{stdout}");
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         let rows = &v["rows"];
@@ -144,7 +144,7 @@ fn diff_calls_more_samples_slower_and_a_run_against_itself_no_change() {
         .unwrap();
     let table = String::from_utf8_lossy(&table.stdout);
     assert!(
-        table.contains("| crater tetra 160×120 |") && table.contains("| slower |"),
+        table.contains("| crater traverse 160×120 |") && table.contains("| slower |"),
         "{table}"
     );
     std::fs::write(dir.join("other.json"), "[]").unwrap();

@@ -53,7 +53,7 @@ pub struct BenchArgs {
     /// Methods compared at equal error (names as `render --mode`, or all), each sweeping its
     /// own quality knob: the ray-casting methods and prism --samples, tess --px-per-edge,
     /// pom --pom-steps.
-    #[arg(long, default_value = "tetra", value_delimiter = ',',
+    #[arg(long, default_value = "traverse", value_delimiter = ',',
           value_parser = values::method_or_all())]
     pub modes: Vec<Option<MethodId>>,
     /// tess: target projected lengths of a generated edge (pixels) to sweep.

@@ -78,7 +78,7 @@ pub struct FramesArgs {
     /// Methods, one row each per preset (names as `render --mode`, or all): each is timed
     /// interleaved with the plain mesh and, for the ray-casting ones, the ceiling.
     #[arg(long, value_parser = crate::cli::values::method_or_all(), value_delimiter = ',',
-          default_value = "tetra")]
+          default_value = "traverse")]
     modes: Vec<Option<MethodId>>,
     /// The options of the methods (as `render`'s; each refused for a method that ignores
     /// it). Upload default: direct on unified memory, else staged; reuse default off.
@@ -231,7 +231,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.frames
         );
     }
-    crate::say!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | tetra / mesh [95 % CI] | ceiling frame ms (draw, resolve) | tetra / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
+    crate::say!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | method / mesh [95 % CI] | ceiling frame ms (draw, resolve) | method / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
     crate::say!(
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );

@@ -25,9 +25,10 @@ pub struct RenderArgs {
     /// Colour output (PNG); default `<scene>.png`.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// The draw method (one of the table in README's "Methods").
-    #[arg(long, value_parser = values::method(), default_value = "tetra")]
-    pub mode: MethodId,
+    /// The draw method (one of the table in README's "Methods"; default traverse, or tetra
+    /// for a mesh the traversal cannot walk).
+    #[arg(long, value_parser = values::method())]
+    pub mode: Option<MethodId>,
     #[command(flatten)]
     pub method: MethodArgs,
     /// Depth output: view-axis distance per pixel, PFM.
@@ -233,8 +234,9 @@ pub fn make_shell_renderer(
     frames: &FrameLoop,
     scene: &Scene,
     args: &RenderArgs,
+    mode: MethodId,
 ) -> Result<Option<ShellRenderer>> {
-    args.method.check(args.mode)?;
+    args.method.check(mode)?;
     // render's defaults: the staged upload on every device (what `--upload` has always
     // defaulted to here, unlike perf frames' device default), reuse on.
     let defaults = RenderOptions {
@@ -242,8 +244,8 @@ pub fn make_shell_renderer(
         reuse: true,
         ..RenderOptions::for_device(device)
     };
-    let options = args.method.apply(args.mode, defaults)?;
-    if args.mode.info().build.is_none() {
+    let options = args.method.apply(mode, defaults)?;
+    if mode.info().build.is_none() {
         return Ok(None);
     }
     if let Some(r) =
@@ -290,8 +292,45 @@ pub(crate) fn default_heatmap_path(
     output.with_file_name(format!("{stem}-{name}.png"))
 }
 
+/// The method a command draws `scene` with: `--mode`, else the default for its mesh
+/// ([`MethodId::default_for`], said on stderr where it is not the traversal).
+pub fn resolve_mode(mode: Option<MethodId>, scene: &Scene) -> MethodId {
+    if let Some(m) = mode {
+        return m;
+    }
+    let (m, why) = MethodId::default_for(&scene.mesh);
+    if let Some(why) = why {
+        eprintln!(
+            "note: drawing {} with --mode {}: the default --mode {} cannot walk this mesh \
+             ({why})",
+            scene.name,
+            m.info().name,
+            MethodId::DEFAULT.info().name
+        );
+    }
+    m
+}
+
+/// `MethodArgs::check` for the method `resolve_mode` gave: where the command chose it (no
+/// `--mode`), a refused option's error also says so.
+pub fn check_chosen(method: &MethodArgs, mode: MethodId, named: bool) -> Result<()> {
+    mode.info().check(&method.given()).map_err(|e| {
+        if named {
+            Error::input(e)
+        } else {
+            Error::input(format!(
+                "{e} (no --mode was given, so the default --mode {} was chosen: name the \
+                 method the option is for)",
+                mode.info().name
+            ))
+        }
+    })?;
+    method.check(mode)
+}
+
 pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     let mut scene = load_scene(&args.scene, "crater")?;
+    let mode = resolve_mode(args.mode, &scene);
     if let (Some(p), Some(t)) = (&args.camera_path, args.path_time) {
         if !t.is_finite() {
             return Err(Error::input(format!(
@@ -330,13 +369,10 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     });
     if let Some(p) = &heatmap_path {
         output::check(p, Kind::Png, "--heatmap-out")?;
-        args.mode
-            .info()
-            .check(&[Opt::Heatmap])
-            .map_err(Error::input)?;
+        mode.info().check(&[Opt::Heatmap]).map_err(Error::input)?;
     }
     // Checked before any work, also where the scene turns out to have no displacement.
-    args.method.check(args.mode)?;
+    check_chosen(&args.method, mode, args.mode.is_some())?;
     let mut outputs: Vec<(&str, &std::path::Path)> = vec![("-o", output.as_path())];
     for (flag, p) in [
         ("--depth-out", args.depth_out.as_deref()),
@@ -355,14 +391,14 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     crate::gpu::capture::comment(&format!(
         "scene: {}; method: {}; samples: {}; size: {}x{}; switches: {:?}",
         scene.name,
-        args.mode.info().name,
+        mode.info().name,
         scene.desc.render.samples,
         view.width,
         view.height,
         device.switches
     ));
     let mut frames = FrameLoop::new(&device, view.width, view.height)?;
-    let mut drawn = match make_shell_renderer(&device, &frames, &scene, args)? {
+    let mut drawn = match make_shell_renderer(&device, &frames, &scene, args, mode)? {
         Some(r) => Drawn::Shell(Box::new(r)),
         None if args.heatmap.is_some() => {
             return Err(Error::input(format!(
@@ -420,8 +456,19 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     if let Some(p) = &args.depth_out {
         image_io::write_pfm(&files.temp(p), view.width, view.height, &out.depth)?;
     }
+    // The method drawn, which the command may have chosen itself (`resolve_mode`), or the
+    // plain mesh of a scene without displacement.
+    let drawn_name = match &drawn {
+        Drawn::Shell(_) => mode.info().name,
+        Drawn::Mesh(_) => MethodId::Mesh.info().name,
+    };
     if let Some(p) = &args.report {
-        let json = serde_json::to_string_pretty(&out.report)
+        let mut value = serde_json::to_value(&out.report)
+            .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
+        if let Some(fields) = value.as_object_mut() {
+            fields.insert("method".into(), drawn_name.into());
+        }
+        let json = serde_json::to_string_pretty(&value)
             .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
         let tmp = files.temp(p);
         std::fs::write(&tmp, json).map_err(|e| Error::file(p, format!("writing: {e}")))?;
@@ -430,6 +477,12 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     drop(frames);
     check_validation(&device)?;
     let written = files.commit()?;
+    let chosen = if args.mode.is_none() {
+        " (no --mode given)"
+    } else {
+        ""
+    };
+    crate::say!("method: {drawn_name}{chosen}");
     crate::say!("{}", out.report);
     if let Some(l) = heat_line {
         crate::say!("{l}");

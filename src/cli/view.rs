@@ -20,9 +20,10 @@ pub enum PresentArg {
 pub struct ViewArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// The draw method to start with (`m` and `n` switch through the table).
-    #[arg(long, value_parser = values::method(), default_value = "tetra")]
-    pub mode: MethodId,
+    /// The draw method to start with (`m` and `n` switch through the table; default
+    /// traverse, or tetra for a mesh the traversal cannot walk).
+    #[arg(long, value_parser = values::method())]
+    pub mode: Option<MethodId>,
     /// Swapchain present mode (default: mailbox where the surface offers it, else fifo).
     #[arg(long, value_enum)]
     pub present: Option<PresentArg>,
@@ -48,10 +49,11 @@ pub struct ViewArgs {
 
 pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
     let scene = load_scene(&args.scene, "crater")?;
-    if args.mode.info().build.is_none() {
+    let mode = crate::cli::render::resolve_mode(args.mode, &scene);
+    if mode.info().build.is_none() {
         return Err(Error::input(format!(
             "--mode {}: the viewer draws the shell renderer's methods",
-            args.mode.info().name
+            mode.info().name
         )));
     }
     if let Some(p) = &args.screenshot {
@@ -84,7 +86,7 @@ pub fn run(cli: &Cli, args: &ViewArgs) -> Result<()> {
         reload,
         scene,
         scene_path: args.scene.scene.clone(),
-        method: args.mode,
+        method: mode,
         present,
         script,
         frames: args.frames,

@@ -61,11 +61,13 @@ pub fn probe(device: &Arc<Device>, scene: &Scene, px: u32, py: u32) -> Result<Pr
         )));
     }
     let mut frames = FrameLoop::new(device, view.width, view.height)?;
+    // The projected tetrahedra, whatever the default method: the probe lists every
+    // tetrahedron's fragment on the ray, which the traversal's one walk would hide.
     let mut renderer = ShellRenderer::for_scene(
         device,
         &frames,
         scene,
-        RenderOptions::for_device(device),
+        RenderOptions::for_device(device).with_method(crate::render::MethodId::Tetra),
         false,
     )?
     .ok_or_else(|| Error::input(format!("scene {} has no displacement", scene.name)))?;

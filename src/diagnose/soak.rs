@@ -61,9 +61,10 @@ pub fn run(
 ) -> Result<SoakReport> {
     let base = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, base.width, base.height)?;
-    let mut r =
-        ShellRenderer::for_scene(device, &fl, scene, RenderOptions::for_device(device), false)?
-            .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
+    let method = crate::render::MethodId::default_for(&scene.mesh).0;
+    let options = RenderOptions::for_device(device).with_method(method);
+    let mut r = ShellRenderer::for_scene(device, &fl, scene, options, false)?
+        .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;
     let target = Vec3::from(base.camera.target);
     let eye = Vec3::from(base.camera.eye) - target;
     let view_at = |k: usize| {

@@ -97,7 +97,7 @@ impl GpuTest {
     }
 }
 
-/// One frame of the tetrahedral renderer (the device's default options) from `view`: its
+/// One frame of the default method (the device's default options) from `view`: its
 /// depth, view-axis distance per pixel, +inf where nothing was hit.
 pub fn render_depth(t: &GpuTest, scene: &Scene, view: &FrameView) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
@@ -361,13 +361,15 @@ pub fn fixed_n_preset(name: &str, size: u32) -> Scene {
     sc
 }
 
-/// The tetrahedral renderer with the device's default options.
-pub fn default_renderer(t: &GpuTest, fl: &FrameLoop, scene: &Scene) -> ShellRenderer {
+/// The projected tetrahedra (the paper's method, `tetra`) with the device's default options:
+/// the method whose frame has every pass (upload and draw per tetrahedron), which the tests of
+/// passes, labels and per-tetrahedron counts need.
+pub fn tetra_renderer(t: &GpuTest, fl: &FrameLoop, scene: &Scene) -> ShellRenderer {
     ShellRenderer::for_scene(
         &t.device,
         fl,
         scene,
-        RenderOptions::for_device(&t.device),
+        RenderOptions::for_device(&t.device).with_method(tetradisp::render::MethodId::Tetra),
         false,
     )
     .unwrap()

@@ -69,7 +69,7 @@ impl RenderOptions {
     /// preset).
     pub fn for_device(device: &Device) -> Self {
         Self {
-            method: MethodId::Tetra,
+            method: MethodId::DEFAULT,
             upload: if device.info.unified_memory {
                 UploadMode::Direct
             } else {

@@ -19,6 +19,25 @@ pub enum MethodId {
     Mesh,
 }
 
+impl MethodId {
+    /// What every command draws when it names no method: the single-pass traversal. At the
+    /// default rule it takes 0.38–0.65× the projected tetrahedra's frame on every preset,
+    /// with one fragment a covered pixel instead of 3.8–9.8 and the same zero leaks over the
+    /// pinhole test's views (docs/performance.md, 2026-12-24). It needs a mesh it can walk
+    /// (`scene::walkable`); [`MethodId::default_for`] falls back to the paper's projected
+    /// tetrahedra, which draw any mesh.
+    pub const DEFAULT: MethodId = MethodId::Traverse;
+
+    /// The method for a command that named none, drawing `mesh`: [`MethodId::DEFAULT`], or
+    /// `tetra` where the traversal cannot walk the mesh, with the reason why.
+    pub fn default_for(mesh: &crate::scene::Mesh) -> (MethodId, Option<String>) {
+        match crate::scene::walkable::defect(mesh) {
+            None => (MethodId::DEFAULT, None),
+            Some(why) => (MethodId::Tetra, Some(why)),
+        }
+    }
+}
+
 /// A method's own quality knob: what the bench sweeps for it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KnobKind {
