@@ -13,12 +13,11 @@ layout(location = 16) flat in vec4 v_handover[12];
 #define HANDOVER_INPUTS v_handover
 #endif
 #include "raycast.glsl"
+#include "tet.glsl"
+#include "tet.glsl"
 
 layout(location = 0) in vec4 v_front;
 layout(location = 1) in vec4 v_back;
-layout(location = 2) in vec3 v_grad_u;
-layout(location = 3) in vec3 v_grad_v;
-layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
 layout(location = 6) flat in uint v_tetrahedron;
 layout(location = 28) flat in vec2 v_range;  // prism_height_range, read per vertex
@@ -47,5 +46,8 @@ void main() {
     }
     float z = mix(zf, zb, t);
     instrument_end(PROBE_HIT, t, depth_from_view_z(z));
-    write_hit(tex, z, v_grad_u, v_grad_v, v_sign);
+    vec3 gu, gv;
+    float sgn;
+    tet_frame(load_tet(v_tetrahedron), frame.eye.xyz + z * ray_direction_world(gl_FragCoord.xy), gu, gv, sgn);
+    write_hit(tex, z, gu, gv, sgn);
 }

@@ -163,7 +163,9 @@ pub struct PtVertex {
     pub back_tex: [f32; 3],
     /// Orientation of N relative to ∇u × ∇v (±1).
     pub sign: f32,
-    /// Surface gradients of u and v at the front point (the shading frame).
+    /// Surface gradients of u and v at the front point. Not read by the ray cast any more (it
+    /// shades with the frame at the hit); still written by both decompositions: dropping them
+    /// (80 → 56 bytes a vertex) is left to a change of the GPU decomposition's writer too.
     pub grad_u: [f32; 3],
     pub grad_v: [f32; 3],
     /// The tetrahedron's constant height D where the map is flat over its footprint (the
@@ -194,16 +196,8 @@ impl VertexLayout for PtVertex {
             vk::Format::R32G32B32A32_SFLOAT,
             offset_of!(PtVertex, back_tex),
         ),
-        attr(
-            3,
-            vk::Format::R32G32B32_SFLOAT,
-            offset_of!(PtVertex, grad_u),
-        ),
-        attr(
-            4,
-            vk::Format::R32G32B32_SFLOAT,
-            offset_of!(PtVertex, grad_v),
-        ),
+        // grad_u and grad_v (the front point's frame) feed no input: the ray cast shades its
+        // hit with the frame at the hit, from the tetrahedron table (glsl/include/tetra_frag.glsl).
         attr(5, vk::Format::R32_SFLOAT, offset_of!(PtVertex, flat)),
         attr(6, vk::Format::R32_UINT, offset_of!(PtVertex, tetrahedron)),
     ];
