@@ -43,7 +43,7 @@ layout(push_constant) uniform Push {
 } pc;
 
 const uvec3 FACES[4] = uvec3[4](uvec3(1, 2, 3), uvec3(0, 3, 2), uvec3(0, 1, 3), uvec3(0, 2, 1));
-const uint PT_WORDS = 20u;
+const uint PT_WORDS = 26u;
 
 double orient(vec2 a, vec2 b, vec2 c) {
     precise double bx = double(b.x) - double(a.x);
@@ -134,6 +134,12 @@ void write_vertex(uint slot, Point front, Point back, float flat_d, uint id) {
     out_v[o + 17u] = front.grad_v.z;
     out_v[o + 18u] = flat_d;
     out_v[o + 19u] = uintBitsToFloat(id);
+    out_v[o + 20u] = back.grad_u.x;
+    out_v[o + 21u] = back.grad_u.y;
+    out_v[o + 22u] = back.grad_u.z;
+    out_v[o + 23u] = back.grad_v.x;
+    out_v[o + 24u] = back.grad_v.y;
+    out_v[o + 25u] = back.grad_v.z;
 }
 
 float to_3d(double s, float wa, float wb) {

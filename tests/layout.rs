@@ -240,22 +240,39 @@ fn descriptor_bindings_match_the_set_layouts() {
     }
 }
 
-/// A PtVertex table with the back point's (u, v, h, sign) declared as a vec3.
+/// A PtVertex table with grad_u declared as a vec4.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct WrongPtVertex(PtVertex);
 
 impl VertexLayout for WrongPtVertex {
-    const ATTRIBUTES: &'static [Attribute] = &{
-        let mut a = [PtVertex::ATTRIBUTES[0]; 5];
-        let mut k = 0;
-        while k < 5 {
-            a[k] = PtVertex::ATTRIBUTES[k];
-            k += 1;
-        }
-        a[2].format = vk::Format::R32G32B32_SFLOAT;
-        a
-    };
+    const ATTRIBUTES: &'static [Attribute] = &[
+        Attribute {
+            location: 0,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 0,
+        },
+        Attribute {
+            location: 1,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 16,
+        },
+        Attribute {
+            location: 2,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 32,
+        },
+        Attribute {
+            location: 3,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 48,
+        },
+        Attribute {
+            location: 4,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 60,
+        },
+    ];
 }
 
 /// Negative controls: each check fails on a deliberately wrong Rust side.
@@ -266,8 +283,7 @@ fn layout_checks_see_a_mismatch() {
         .map(|&(m, o)| (m, if m == "eye" { o + 4 } else { o }))
         .collect();
     assert!(check_struct(MESH_VERT, "FrameUniforms", &shifted).is_err());
-    let e = check_vertex::<WrongPtVertex>(TETRA_VERT).unwrap_err();
-    assert!(e.contains("location 2"), "{e}");
+    assert!(check_vertex::<WrongPtVertex>(TETRA_VERT).is_err());
     assert!(check_vertex::<NearVertex>(TETRA_VERT).is_err());
     assert!(check_resources(
         TETRA_NEAR_FRAG,

@@ -13,14 +13,17 @@ layout(location = 16) flat in vec4 v_handover[12];
 #define HANDOVER_INPUTS v_handover
 #endif
 #include "raycast.glsl"
-#include "tet.glsl"
-#include "tet.glsl"
 
 layout(location = 0) in vec4 v_front;
 layout(location = 1) in vec4 v_back;
+layout(location = 2) in vec3 v_grad_u;
+layout(location = 3) in vec3 v_grad_v;
+layout(location = 4) in float v_sign;
 layout(location = 5) flat in float v_flat;
 layout(location = 6) flat in uint v_tetrahedron;
 layout(location = 28) flat in vec2 v_range;  // prism_height_range, read per vertex
+layout(location = 29) in vec3 v_grad_u_back;  // · v_back.w, as v_back
+layout(location = 30) in vec3 v_grad_v_back;
 
 void main() {
     // gl_FragCoord.w = 1 / w_front; v_back.w = w_front / w_back (see tetra.vert).
@@ -46,8 +49,14 @@ void main() {
     }
     float z = mix(zf, zb, t);
     instrument_end(PROBE_HIT, t, depth_from_view_z(z));
-    vec3 gu, gv;
-    float sgn;
-    tet_frame(load_tet(v_tetrahedron), frame.eye.xyz + z * ray_direction_world(gl_FragCoord.xy), gu, gv, sgn);
-    write_hit(tex, z, gu, gv, sgn);
+    // The shading frame at the hit, as the exact reference and the traversal take it: the
+    // frame is affine in the tetrahedron, and so is the point along the segment, so it is the
+    // front and back points' mixed at t. The front point's alone differs from it along the
+    // ray wherever the frame varies through the shell, enough on the torus to flip the
+    // two-sided lighting of near-grazing pixels (ꟻLIP 0.046 against the reference, 0.004 at
+    // the hit; docs/defaults.md).
+    float back_w = v_back.w;
+    vec3 gu = mix(v_grad_u, v_grad_u_back / back_w, t);
+    vec3 gv = mix(v_grad_v, v_grad_v_back / back_w, t);
+    write_hit(tex, z, gu, gv, v_sign);
 }

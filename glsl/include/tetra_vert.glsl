@@ -18,13 +18,18 @@
 layout(location = 0) in vec4 in_clip;
 layout(location = 1) in vec4 in_front_tex_back_w;
 layout(location = 2) in vec4 in_back_tex_sign;
+layout(location = 3) in vec3 in_grad_u;
+layout(location = 4) in vec3 in_grad_v;
 layout(location = 5) in float in_flat;
 layout(location = 6) in uint in_tetrahedron;
+layout(location = 7) in vec3 in_grad_u_back;
+layout(location = 8) in vec3 in_grad_v_back;
 
 layout(location = 0) out vec4 v_front;  // (u, v, h) of the front point, 1
 layout(location = 1) out vec4 v_back;   // (u, v, h, 1) of the back point · w_front / w_back
-// No shading frame: the fragment takes its hit's from the tetrahedron table (tetra_frag.glsl);
-// the frame the vertex carries (PtVertex::grad_u, grad_v, sign) is the front point's.
+layout(location = 2) out vec3 v_grad_u;
+layout(location = 3) out vec3 v_grad_v;
+layout(location = 4) out float v_sign;
 layout(location = 5) flat out float v_flat;  // the tetrahedron's constant D, or −1
 layout(location = 6) flat out uint v_tetrahedron;  // its index in the shell (prism = index / 3)
 // SMOOTH_VARYINGS (glsl/tetra_smooth.vert): the smooth mapping's prism record, read once per vertex instead of once per fragment: the
@@ -39,11 +44,21 @@ layout(location = 16) flat out vec4 v_handover[12];
 #endif
 // The prism's height range for the clip of the segment (prism.glsl), per vertex likewise.
 layout(location = 28) flat out vec2 v_range;
+// The back point's frame · w_front / w_back, interpolated as v_back is (the fragment divides
+// by v_back.w): with the front point's, the frame at the hit (tetra_frag.glsl).
+layout(location = 29) out vec3 v_grad_u_back;
+layout(location = 30) out vec3 v_grad_v_back;
 
 void main() {
     gl_Position = in_clip;
     v_front = vec4(in_front_tex_back_w.xyz, 1.0);
-    v_back = vec4(in_back_tex_sign.xyz, 1.0) * (in_clip.w / in_front_tex_back_w.w);
+    float back_scale = in_clip.w / in_front_tex_back_w.w;
+    v_back = vec4(in_back_tex_sign.xyz, 1.0) * back_scale;
+    v_grad_u_back = in_grad_u_back * back_scale;
+    v_grad_v_back = in_grad_v_back * back_scale;
+    v_grad_u = in_grad_u;
+    v_grad_v = in_grad_v;
+    v_sign = in_back_tex_sign.w;
     v_flat = in_flat;
     v_tetrahedron = in_tetrahedron;
     // flat −2 marks the ceiling's synthetic layer (src/render/method/ceiling.rs): no prism.

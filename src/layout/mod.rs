@@ -163,9 +163,9 @@ pub struct PtVertex {
     pub back_tex: [f32; 3],
     /// Orientation of N relative to ∇u × ∇v (±1).
     pub sign: f32,
-    /// Surface gradients of u and v at the front point. Not read by the ray cast any more (it
-    /// shades with the frame at the hit); still written by both decompositions: dropping them
-    /// (80 → 56 bytes a vertex) is left to a change of the GPU decomposition's writer too.
+    /// Surface gradients of u and v at the front point. The frame is affine in the
+    /// tetrahedron, so with the back point's ([`PtVertex::grad_u_back`]) the ray cast has it
+    /// at the hit: mix(front, back, t), as the exact reference and the traversal shade.
     pub grad_u: [f32; 3],
     pub grad_v: [f32; 3],
     /// The tetrahedron's constant height D where the map is flat over its footprint (the
@@ -174,9 +174,12 @@ pub struct PtVertex {
     /// The tetrahedron's id (`Shell::tet_id`: 3 × prism + its place in the split), for the
     /// smooth mapping ([`PrismData`] of prism id / 3) and the probe.
     pub tetrahedron: u32,
+    /// Surface gradients of u and v at the back point (the front point's where they are one).
+    pub grad_u_back: [f32; 3],
+    pub grad_v_back: [f32; 3],
 }
 
-const _: () = assert!(size_of::<PtVertex>() == 80);
+const _: () = assert!(size_of::<PtVertex>() == 104);
 
 impl VertexLayout for PtVertex {
     // front_tex + back_w and back_tex + sign each travel as one vec4.
@@ -196,10 +199,28 @@ impl VertexLayout for PtVertex {
             vk::Format::R32G32B32A32_SFLOAT,
             offset_of!(PtVertex, back_tex),
         ),
-        // grad_u and grad_v (the front point's frame) feed no input: the ray cast shades its
-        // hit with the frame at the hit, from the tetrahedron table (glsl/include/tetra_frag.glsl).
+        attr(
+            3,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_u),
+        ),
+        attr(
+            4,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_v),
+        ),
         attr(5, vk::Format::R32_SFLOAT, offset_of!(PtVertex, flat)),
         attr(6, vk::Format::R32_UINT, offset_of!(PtVertex, tetrahedron)),
+        attr(
+            7,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_u_back),
+        ),
+        attr(
+            8,
+            vk::Format::R32G32B32_SFLOAT,
+            offset_of!(PtVertex, grad_v_back),
+        ),
     ];
 }
 

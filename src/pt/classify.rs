@@ -191,6 +191,8 @@ fn thin(p: &Point) -> PtVertex {
         grad_v: p.grad_v.into(),
         flat: -1.0,
         tetrahedron: 0,
+        grad_u_back: p.grad_u.into(),
+        grad_v_back: p.grad_v.into(),
     }
 }
 
@@ -198,6 +200,8 @@ fn thick(front: &Point, back: &Point) -> PtVertex {
     PtVertex {
         back_w: back.clip.w,
         back_tex: back.tex.into(),
+        grad_u_back: back.grad_u.into(),
+        grad_v_back: back.grad_v.into(),
         ..thin(front)
     }
 }

@@ -227,9 +227,7 @@ impl Decomposer {
                     match *class {
                         TetClass::Culled => {}
                         TetClass::Near => {
-                            // The projected tetrahedra's table is numbered by id.
-                            let id = shell.tet_id.get(ti as usize).copied().unwrap_or(ti);
-                            emit_near(shell, t, id, &mut near_out[no..no + 12]);
+                            emit_near(shell, t, ti, &mut near_out[no..no + 12]);
                             no += 12;
                         }
                         _ => {

@@ -8,38 +8,24 @@
 use crate::gpu::frames::Frame;
 use crate::layout::PtVertex;
 use crate::pt::DecomposeCounts;
-use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
-    tetra, BuildContext, Draw, DrawCount, DrawMethod, MethodBindings, MethodId, PrepareContext,
-    Prepared,
+    tetra, BuildContext, Draw, DrawCount, DrawMethod, MethodId, PrepareContext, Prepared,
 };
 use crate::render::FrameView;
 
 pub struct CeilingProbe {
     map_width: u32,
-    /// The layer's one row of the tetrahedron table: the ray cast shades its hit with the
-    /// frame there, as it does a tetrahedron's.
-    table: TetTable,
 }
-
-/// The layer's shading frame: u along x, v along z (the plane y = 0 seen from above).
-const GRAD_U: [f32; 3] = [1.0, 0.0, 0.0];
-const GRAD_V: [f32; 3] = [0.0, 0.0, 1.0];
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     Ok(Box::new(CeilingProbe {
         map_width: ctx.map_width,
-        table: TetTable::constant_frame(ctx.device, GRAD_U, GRAD_V)?,
     }))
 }
 
 impl DrawMethod for CeilingProbe {
     fn id(&self) -> MethodId {
         MethodId::Ceiling
-    }
-
-    fn bindings(&self) -> MethodBindings {
-        MethodBindings::tetrahedra(&self.table)
     }
 
     fn prepare(
@@ -59,8 +45,10 @@ impl DrawMethod for CeilingProbe {
                 back_w: 1.0,
                 back_tex: [u + du, vv, 0.0],
                 sign: 1.0,
-                grad_u: GRAD_U,
-                grad_v: GRAD_V,
+                grad_u: [1.0, 0.0, 0.0],
+                grad_v: [0.0, 0.0, 1.0],
+                grad_u_back: [1.0, 0.0, 0.0],
+                grad_v_back: [0.0, 0.0, 1.0],
                 // −2: not flat, and no prism's height range clips the layer's segment
                 // (tetra.vert): it keeps its whole height 1 → 0.
                 flat: -2.0,

@@ -12,7 +12,7 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::staging::Region;
 use crate::layout::NearVertex;
 use crate::pt::DecomposeCounts;
-use crate::render::method::tet_table::{TableRows, TetTable};
+use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
     BuildContext, Draw, DrawCount, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
 };
@@ -53,12 +53,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             "tetrahedron faces",
         )?,
         vertex_count: vertices.len() as u32,
-        table: TetTable::new(
-            ctx.device,
-            shell,
-            ctx.options.height_clip_inflate(),
-            TableRows::Place,
-        )?,
+        table: TetTable::new(ctx.device, shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

@@ -62,18 +62,6 @@ pub fn tet_data(
     d
 }
 
-/// How the table's rows are numbered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TableRows {
-    /// By the tetrahedron's place in the shell: the traversal's, whose adjacency is by place.
-    Place,
-    /// By `Shell::tet_id` (3 × prism + its place in the split), the number the projected
-    /// tetrahedra's vertices carry (they name the prism by it): the ray cast reads its hit's
-    /// shading frame there. Where empty tetrahedra were dropped the rows of their ids stay
-    /// zero (never read: nothing draws them).
-    Id,
-}
-
 /// The table on the device.
 pub struct TetTable {
     table: TexelBuffer,
@@ -85,10 +73,9 @@ impl TetTable {
         device: &Arc<Device>,
         shell: &Shell,
         height_clip: Option<f32>,
-        rows: TableRows,
     ) -> Result<Self, GpuError> {
         let _span = crate::trace::span("build: tetrahedron table");
-        let by_place: Vec<TetData> = shell
+        let table: Vec<TetData> = shell
             .tetrahedra
             .iter()
             .zip(shell.prism_of.iter().zip(&shell.tet_id))
@@ -105,43 +92,10 @@ impl TetTable {
                 )
             })
             .collect();
-        let table = match rows {
-            TableRows::Place => by_place,
-            TableRows::Id => {
-                let mut by_id = vec![TetData::default(); Self::rows(shell, rows)];
-                for (d, &id) in by_place.into_iter().zip(&shell.tet_id) {
-                    by_id[id as usize] = d;
-                }
-                by_id
-            }
-        };
-        Self::upload(device, &table)
-    }
-
-    /// A one-row table whose shading frame is the constant (∇u, ∇v) = (`grad_u`, `grad_v`),
-    /// sign +1: the ceiling's full-screen layer, which is no tetrahedron of the shell but is
-    /// shaded by the same ray cast.
-    pub fn constant_frame(
-        device: &Arc<Device>,
-        grad_u: [f32; 3],
-        grad_v: [f32; 3],
-    ) -> Result<Self, GpuError> {
-        let mut d = TetData {
-            sign_id: [1.0f32.to_bits(), 0, 0, 0],
-            ..Default::default()
-        };
-        for r in 0..3 {
-            d.grad_u_rows[r][3] = grad_u[r];
-            d.grad_v_rows[r][3] = grad_v[r];
-        }
-        Self::upload(device, &[d])
-    }
-
-    fn upload(device: &Arc<Device>, table: &[TetData]) -> Result<Self, GpuError> {
         Ok(Self {
             table: TexelBuffer::with_data(
                 device,
-                bytemuck::cast_slice(table),
+                bytemuck::cast_slice(&table),
                 "tetrahedron table",
             )?,
         })
@@ -151,18 +105,9 @@ impl TetTable {
         self.table.view()
     }
 
-    /// Bytes of a table of `rows` rows (`TetTable::rows`), for the budget check before it is
+    /// Bytes of the table for a shell of `tetrahedra`, for the budget check before it is
     /// built.
-    pub fn bytes(rows: usize) -> u64 {
-        rows as u64 * std::mem::size_of::<TetData>() as u64
-    }
-
-    /// The rows of `shell`'s table numbered by `rows` (at least one: a buffer is not empty).
-    pub fn rows(shell: &Shell, rows: TableRows) -> usize {
-        let n = match rows {
-            TableRows::Place => shell.tetrahedra.len(),
-            TableRows::Id => shell.tet_id.iter().max().map_or(0, |&m| m as usize + 1),
-        };
-        n.max(1)
+    pub fn bytes(tetrahedra: usize) -> u64 {
+        tetrahedra as u64 * std::mem::size_of::<TetData>() as u64
     }
 }

@@ -19,7 +19,7 @@ use crate::layout::{NearVertex, PtVertex};
 use crate::render::core::pipelines::{PipelineRef, RaycastPipelines, RaycastVariant};
 use crate::render::method::emission::{Emission, Emitted, UploadMode};
 use crate::render::method::retained::{Retained, ViewKey};
-use crate::render::method::tet_table::{TableRows, TetTable};
+use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
     BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodBindings, MethodId, PrepareContext,
     Prepared,
@@ -39,8 +39,11 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     // staged and copied (twice); and the tetrahedron table.
     let tets = ctx.shell.tetrahedra.len() as u64;
     ctx.device.check_budget(
-        TetTable::bytes(TetTable::rows(ctx.shell, TableRows::Id))
-            + ctx.frames_in_flight as u64 * 2 * tets * (5 * 80 + 12 * 4),
+        TetTable::bytes(ctx.shell.tetrahedra.len())
+            + ctx.frames_in_flight as u64
+                * 2
+                * tets
+                * (5 * std::mem::size_of::<PtVertex>() as u64 + 12 * 4),
         &format!("the projected tetrahedra of a shell of {tets} tetrahedra"),
     )?;
     Ok(Box::new(ProjectedTetrahedra {
@@ -53,12 +56,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             }),
         ),
         retained: o.reuse.then(|| Retained::new(ctx.device)),
-        table: TetTable::new(
-            ctx.device,
-            ctx.shell,
-            ctx.options.height_clip_inflate(),
-            TableRows::Id,
-        )?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

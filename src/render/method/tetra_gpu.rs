@@ -26,7 +26,7 @@ use crate::layout::{
 };
 use crate::pt::DecomposeCounts;
 use crate::render::method::emission::Emitted;
-use crate::render::method::tet_table::{TableRows, TetTable};
+use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
     tetra, BuildContext, DrawMethod, MethodBindings, MethodId, PrepareContext, Prepared,
 };
@@ -110,8 +110,7 @@ impl GpuDecomposer {
                 meta: [
                     shell.flat.get(ti).copied().unwrap_or(-1.0).to_bits(),
                     shell.tet_id.get(ti).copied().unwrap_or(ti as u32),
-                    // The near path's row of the table, which is numbered by id.
-                    shell.tet_id.get(ti).copied().unwrap_or(ti as u32),
+                    ti as u32,
                     0,
                 ],
             })
@@ -339,17 +338,13 @@ pub struct TetraGpu {
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     let n = ctx.shell.tetrahedra.len().max(1) as u64;
     ctx.device.check_budget(
-        TetTable::bytes(TetTable::rows(ctx.shell, TableRows::Id)) + n * (5 * 80 + 12 * 4 + 12 * 16),
+        TetTable::bytes(ctx.shell.tetrahedra.len())
+            + n * (5 * std::mem::size_of::<PtVertex>() as u64 + 12 * 4 + 12 * 16),
         &format!("the GPU decomposition of a shell of {n} tetrahedra"),
     )?;
     Ok(Box::new(TetraGpu {
         decomposer: GpuDecomposer::new(ctx.device, ctx.shell)?,
-        table: TetTable::new(
-            ctx.device,
-            ctx.shell,
-            ctx.options.height_clip_inflate(),
-            TableRows::Id,
-        )?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 

@@ -18,7 +18,7 @@ use crate::gpu::{Device, GpuError};
 use crate::layout::NearVertex;
 use crate::pt::DecomposeCounts;
 use crate::render::core::InnerLayerDraw;
-use crate::render::method::tet_table::{TableRows, TetTable};
+use crate::render::method::tet_table::TetTable;
 use crate::render::method::{
     BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodBindings, MethodId, PrepareContext,
     Prepared,
@@ -217,12 +217,7 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             ctx.mesh.map(|m| m.positions.as_slice()),
             ctx.options.inner_layer,
         )?,
-        table: TetTable::new(
-            ctx.device,
-            ctx.shell,
-            ctx.options.height_clip_inflate(),
-            TableRows::Place,
-        )?,
+        table: TetTable::new(ctx.device, ctx.shell, ctx.options.height_clip_inflate())?,
     }))
 }
 
