@@ -1,0 +1,94 @@
+//! The default method: what `render` draws when no `--mode` is given.
+
+mod common;
+
+use std::process::Command;
+
+fn tetradisp() -> Command {
+    Command::new(common::bin())
+}
+
+/// With no `--mode`, `render` draws the traversal and says so (stdout and the report); a
+/// mesh the traversal cannot walk (an edge of three triangles) is drawn by the projected
+/// tetrahedra, with the reason on stderr; an option only tetra reads, given without
+/// `--mode`, exits 2 saying that the default was chosen. Control: `--mode tetra` on the
+/// walkable preset draws tetra with no note.
+#[test]
+fn the_default_method_is_the_traversal_where_it_can_walk_the_mesh() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-default-mode-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("mesh.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 0 0 1\nv 0 1 0\nv 0 -1 0\nvt 0 0\nvt 1 0\nvt 0.5 1\n\
+         vt 0.5 0.5\nvt 0.2 0.8\nf 1/1 2/2 3/3\nf 1/1 2/2 4/4\nf 2/2 1/1 5/5\n",
+    )
+    .unwrap();
+    let fan = dir.join("fan.toml");
+    std::fs::write(
+        &fan,
+        "[mesh]\nkind = \"obj\"\npath = \"mesh.obj\"\n\
+         [displacement]\nprocedural = \"sine\"\nparam = 2.0\nresolution = 16\nscale = 0.1\n\
+         [camera]\neye = [0.5, 1.5, 2.5]\ntarget = [0.0, 0.0, 0.0]\n\
+         [render]\nwidth = 32\nheight = 32\n",
+    )
+    .unwrap();
+    let render = |scene: &[&str], extra: &[&str]| {
+        let report = dir.join("r.json");
+        let _ = std::fs::remove_file(&report);
+        let out = tetradisp()
+            .args(["--validate", "render", "--size", "32x32", "--warmup", "0"])
+            .args(scene)
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join("r.png"))
+            .arg("--report")
+            .arg(&report)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let method = std::fs::read_to_string(&report).ok().map(|t| {
+            let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+            v["method"].as_str().unwrap().to_owned()
+        });
+        (out.status.code(), stdout, stderr, method)
+    };
+    let fan = fan.to_str().unwrap();
+    let (code, stdout, stderr, method) = render(&["--preset", "crater"], &[]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(method.as_deref(), Some("traverse"), "{stdout}");
+    assert!(
+        stdout.contains("method: traverse (no --mode given)"),
+        "{stdout}"
+    );
+    assert!(!stderr.contains("note: drawing"), "{stderr}");
+
+    let (code, stdout, stderr, method) = render(&["--scene", fan], &[]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(method.as_deref(), Some("tetra"), "{stdout}");
+    assert!(
+        stderr.contains("with --mode tetra") && stderr.contains("not a manifold"),
+        "{stderr}"
+    );
+    // Control: the traversal, named, refuses that mesh.
+    let (code, _, stderr, _) = render(&["--scene", fan], &["--mode", "traverse"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("oriented manifold"), "{stderr}");
+
+    let (code, _, stderr, method) = render(&["--preset", "crater"], &["--order", "mesh"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(method.is_none());
+    assert!(
+        stderr.contains("--order") && stderr.contains("no --mode was given"),
+        "{stderr}"
+    );
+    let (code, stdout, stderr, method) = render(
+        &["--preset", "crater"],
+        &["--mode", "tetra", "--order", "mesh"],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(method.as_deref(), Some("tetra"));
+    assert!(stdout.contains("method: tetra\n"), "{stdout}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
