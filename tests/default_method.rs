@@ -90,5 +90,11 @@ fn the_default_method_is_the_traversal_where_it_can_walk_the_mesh() {
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(method.as_deref(), Some("tetra"));
     assert!(stdout.contains("method: tetra\n"), "{stdout}");
+    // The commands it suggests next draw the same method.
+    assert!(
+        stdout.contains("`tetradisp view --preset crater --size 32x32 --mode tetra`")
+            && stdout.contains("`tetradisp render --preset crater --size 32x32 --mode tetra -o"),
+        "{stdout}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -506,6 +506,14 @@ fn next_commands(args: &RenderArgs, name: &str, output: &std::path::Path) -> Str
     if let Some((w, h)) = args.scene.size {
         pick += &format!(" --size {w}x{h}");
     }
+    // The method, where one was named: without it the commands draw the default one.
+    let mode = |m: MethodId| format!(" --mode {}", m.info().name);
+    let again_mode = args.mode.map(mode).unwrap_or_default();
+    let view_mode = args
+        .mode
+        .filter(|m| m.info().build.is_some())
+        .map(mode)
+        .unwrap_or_default();
     let bench = if args.scene.scene.is_none() {
         format!("`tetradisp bench --presets {name}` (time against error) · ")
     } else {
@@ -516,14 +524,14 @@ fn next_commands(args: &RenderArgs, name: &str, output: &std::path::Path) -> Str
         None => {
             let d = output.with_extension("pfm").display().to_string();
             let again = format!(
-                "`tetradisp render {pick} -o {} --depth-out {d}`, ",
+                "`tetradisp render {pick}{again_mode} -o {} --depth-out {d}`, ",
                 output.display()
             );
             (d, again)
         }
     };
     format!(
-        "next: `tetradisp view {pick}` (interactive; X11 or xvfb-run) · {bench}`tetradisp reference {pick} -o ref.png --depth-out ref.pfm`, {again}`tetradisp compare ref.pfm {depth} --images ref.png {}` (how far this image is from the exact surface)",
+        "next: `tetradisp view {pick}{view_mode}` (interactive; X11 or xvfb-run) · {bench}`tetradisp reference {pick} -o ref.png --depth-out ref.pfm`, {again}`tetradisp compare ref.pfm {depth} --images ref.png {}` (how far this image is from the exact surface)",
         output.display()
     )
 }
