@@ -107,10 +107,12 @@ pub struct FrameBreakdown {
     pub fragments_per_covered_pixel: f64,
     pub mesh_gpu_frame_ms: f64,
     pub mesh_wall_fps: f64,
-    /// Tetra GPU frame time over the plain mesh's, measured interleaved.
+    /// The method's GPU frame time over the plain mesh's, measured interleaved: the median of
+    /// the rounds' paired ratios (each round's median frame over the same round's mesh).
     pub ratio_to_mesh: f64,
     /// The ceiling (the same ray cast over one full-screen layer, then the same
-    /// resolve): its frame, draw and resolve, and tetra's frame over its frame.
+    /// resolve): its frame, draw and resolve, and the method's frame over its frame (the
+    /// median of the rounds' paired ratios, as `ratio_to_mesh`).
     pub ceiling_gpu_frame_ms: f64,
     pub ceiling_gpu_draw_ms: f64,
     pub ceiling_gpu_resolve_ms: f64,
@@ -407,11 +409,13 @@ fn breakdown(
         fragments_per_covered_pixel: fs as f64 / covered.max(1) as f64,
         mesh_gpu_frame_ms: mesh_frame,
         mesh_wall_fps: n / m_wall,
-        ratio_to_mesh: frame / mesh_frame,
+        // The ratios are the median of the rounds' paired ratios, the statistic their
+        // intervals are for (the ratio of the medians over all frames need not lie inside).
+        ratio_to_mesh: crate::bench::interval::median(&paired(&t_rounds, &m_rounds)),
         ceiling_gpu_frame_ms: ceiling_frame,
         ceiling_gpu_draw_ms: medians(&cr, |r| r.gpu_ms("draw")).0,
         ceiling_gpu_resolve_ms: ceiling_resolve,
-        ratio_to_ceiling: frame / ceiling_frame,
+        ratio_to_ceiling: crate::bench::interval::median(&paired(&t_rounds, &c_rounds)),
         plain_pass_ms: plain,
         resolve_over_plain: ceiling_resolve / plain,
         rounds,
