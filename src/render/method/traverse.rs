@@ -73,10 +73,7 @@ impl Traversal {
         // it start (the rasteriser keeps primitive order per pixel), for the nearest-hit
         // early-out where it is on.
         faces.sort_by_key(|&f| layer(shell, f));
-        let not_inner = faces
-            .iter()
-            .filter(|&&f| layer(shell, f) != Layer::Inner)
-            .count();
+        let not_inner = faces.partition_point(|&f| layer(shell, f) != Layer::Inner);
         let inner_never = inner_layer == InnerLayerDraw::Never;
         let inner_layer = (inner_layer != InnerLayerDraw::Draw)
             .then(|| InnerLayer::of(shell, &faces, positions))
