@@ -8,13 +8,15 @@ fn tetradisp() -> Command {
     Command::new(common::bin())
 }
 
-/// With no `--mode`, `render` draws the traversal and says so (stdout and the report); a
-/// mesh the traversal cannot walk (an edge of three triangles) is drawn by the projected
-/// tetrahedra, with the reason on stderr; an option only tetra reads, given without
-/// `--mode`, exits 2 saying that the default was chosen. Control: `--mode tetra` on the
-/// walkable preset draws tetra with no note.
+/// With no `--mode`, `render` draws a flat base with the slab and a curved one with the
+/// traversal, and says which (stdout and the report); under the smooth mapping (which the
+/// slab refuses) or the paper's fixed N the flat base goes to the traversal; a mesh the traversal cannot walk (an
+/// edge of three triangles) is drawn by the projected tetrahedra, with the reason on
+/// stderr; an option only tetra reads, given without `--mode`, exits 2 saying that the
+/// default was chosen. Control: `--mode tetra` on the walkable preset draws tetra with no
+/// note.
 #[test]
-fn the_default_method_is_the_traversal_where_it_can_walk_the_mesh() {
+fn the_default_method_is_the_slab_or_the_traversal_where_they_can_draw_the_mesh() {
     let dir = std::env::temp_dir().join(format!("tetradisp-default-mode-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -55,14 +57,27 @@ fn the_default_method_is_the_traversal_where_it_can_walk_the_mesh() {
         (out.status.code(), stdout, stderr, method)
     };
     let fan = fan.to_str().unwrap();
-    let (code, stdout, stderr, method) = render(&["--preset", "crater"], &[]);
-    assert_eq!(code, Some(0), "{stderr}");
-    assert_eq!(method.as_deref(), Some("traverse"), "{stdout}");
-    assert!(
-        stdout.contains("method: traverse (no --mode given)"),
-        "{stdout}"
-    );
-    assert!(!stderr.contains("note: drawing"), "{stderr}");
+    for (scene, extra, chosen) in [
+        ("crater", &[][..], "slab"),
+        ("crater", &["--mapping", "smooth"][..], "traverse"),
+        // The paper's N counts samples per tetrahedron, which the slab has none of.
+        ("crater", &["--samples", "4"][..], "traverse"),
+        ("crater", &["--samples", "exact"][..], "slab"),
+        ("head", &[][..], "traverse"),
+    ] {
+        let (code, stdout, stderr, method) = render(&["--preset", scene], extra);
+        assert_eq!(code, Some(0), "{scene} {extra:?}: {stderr}");
+        assert_eq!(
+            method.as_deref(),
+            Some(chosen),
+            "{scene} {extra:?}: {stdout}"
+        );
+        assert!(
+            stdout.contains(&format!("method: {chosen} (no --mode given)")),
+            "{stdout}"
+        );
+        assert!(!stderr.contains("note: drawing"), "{stderr}");
+    }
 
     let (code, stdout, stderr, method) = render(&["--scene", fan], &[]);
     assert_eq!(code, Some(0), "{stderr}");

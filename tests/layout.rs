@@ -121,6 +121,15 @@ fn baseline_push_constants_match_the_rust_mirror() {
     }
 }
 
+/// The slab's push constants (its one cell) agree with the Rust mirror, member by member,
+/// and the block fits the 128 bytes every device offers.
+#[test]
+fn slab_push_constants_match_the_rust_mirror() {
+    let n = check_struct(SLAB_FRAG, "SlabPush", SLAB_PUSH_MEMBERS).unwrap();
+    assert_eq!(n, SLAB_PUSH_MEMBERS.len(), "every member");
+    assert!(std::mem::size_of::<SlabPush>() <= 128);
+}
+
 /// Every descriptor a shader declares is in the Rust set layout the pipeline is built with,
 /// with the same descriptor type and a stage mask that includes the shader's stage.
 fn check_resources(
@@ -162,7 +171,7 @@ fn descriptor_bindings_match_the_set_layouts() {
     let tc = vk::ShaderStageFlags::TESSELLATION_CONTROL;
     let te = vk::ShaderStageFlags::TESSELLATION_EVALUATION;
     let raycast_sets: &[&[SetBinding]] = &[FRAME_SET, TEXTURE_SET, RAYCAST_SET];
-    let cases: [Case; 20] = [
+    let cases: [Case; 21] = [
         ("tess.vert", TESS_VERT, v, raycast_sets),
         ("tess.tesc", TESS_TESC, tc, raycast_sets),
         ("tess.tese", TESS_TESE, te, raycast_sets),
@@ -177,6 +186,7 @@ fn descriptor_bindings_match_the_set_layouts() {
             f,
             &[FRAME_SET, TEXTURE_SET, RAYCAST_SET],
         ),
+        ("slab.frag", SLAB_FRAG, f, raycast_sets),
         (
             "decompose.comp",
             DECOMPOSE_COMP,

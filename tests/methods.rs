@@ -16,10 +16,11 @@ fn crater(size: u32) -> Scene {
 
 /// Every method the core draws (prism too: no preset's tight shell has a tetrahedron that
 /// cannot hold a hit, so its shell is whole).
-const SWITCHED: [MethodId; 8] = [
+const SWITCHED: [MethodId; 9] = [
     MethodId::TetraGpu,
     MethodId::TetFaces,
     MethodId::Traverse,
+    MethodId::Slab,
     MethodId::Tess,
     MethodId::Pom,
     MethodId::Prism,

@@ -398,6 +398,7 @@ const MAY_MISS: &[&str] = &[
     "tetra_smooth.frag",
     "tetra_near.frag",
     "traverse.frag",
+    "slab.frag",
 ];
 
 /// The stages that write every fragment they run, and why; they must not terminate or demote

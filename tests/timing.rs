@@ -46,8 +46,9 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
             Some(1)
         );
         assert!(v["environment"]["device"]["name"].is_string());
-        // The work counts are the heat map's totals of the same view: what `render
-        // --heatmap` counts.
+        // The work counts are the heat map's totals of the same view and method (perf
+        // frames' default list, the traversal; `render` would draw this flat base with the
+        // slab): what `render --heatmap` counts.
         if flight.is_none() {
             for (kind, field) in [
                 ("fragments", "fragments_total"),
@@ -63,7 +64,7 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
                         "--size",
                         "48x40",
                     ])
-                    .args(["--heatmap", kind, "-o", "heat.png"])
+                    .args(["--mode", "traverse", "--heatmap", kind, "-o", "heat.png"])
                     .output()
                     .unwrap();
                 let stdout = String::from_utf8_lossy(&out.stdout).into_owned()

@@ -303,8 +303,14 @@ bool behind_nearest_hit(float front_depth) {
 }
 
 // The hit is never nearer than the front face. With reverse-Z (near = 1) "farther" is
-// "less", so this is DESIGN's depth_greater in this project's depth convention.
+// "less", so this is DESIGN's depth_greater in this project's depth convention. A shader
+// drawn on back faces as well (slab.frag: its hit is nearer than a back face) defines
+// RAYCAST_DEPTH_ANY and promises nothing.
+#ifdef RAYCAST_DEPTH_ANY
+layout(depth_any) out float gl_FragDepth;
+#else
 layout(depth_less) out float gl_FragDepth;
+#endif
 
 void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn) {
     float depth = depth_from_view_z(z);

@@ -389,6 +389,10 @@ pub fn run(
                         let mut renderers = Vec::new();
                         let mut pending = Vec::new();
                         for &method in &spec.modes {
+                            if let Err(why) = (method.info().applies)(&scene) {
+                                eprintln!("note: bench: --mode {method} skips {name}: {why}");
+                                continue;
+                            }
                             // The bench times the whole frame, decomposition included, also
                             // where a view repeats over its frames.
                             let mut options = RenderOptions {

@@ -247,6 +247,21 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     }
     let mut breakdowns = Vec::new();
     for scene in &scenes {
+        // The methods that cannot draw this scene are left out of its rows, with the reason.
+        let rows: Vec<_> = rows
+            .iter()
+            .copied()
+            .filter(|(o, _)| match (o.method.info().applies)(scene) {
+                Ok(()) => true,
+                Err(why) => {
+                    eprintln!(
+                        "note: perf frames: --mode {} skips {}: {why}",
+                        o.method, scene.name
+                    );
+                    false
+                }
+            })
+            .collect();
         breakdowns.extend(perf::frames(
             &device,
             scene,

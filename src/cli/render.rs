@@ -293,12 +293,13 @@ pub(crate) fn default_heatmap_path(
 }
 
 /// The method a command draws `scene` with: `--mode`, else the default for its mesh
-/// ([`MethodId::default_for`], said on stderr where it is not the traversal).
+/// ([`MethodId::default_for`], said on stderr where it falls back to the projected
+/// tetrahedra).
 pub fn resolve_mode(mode: Option<MethodId>, scene: &Scene) -> MethodId {
     if let Some(m) = mode {
         return m;
     }
-    let (m, why) = MethodId::default_for(&scene.mesh);
+    let (m, why) = MethodId::default_for(scene);
     if let Some(why) = why {
         eprintln!(
             "note: drawing {} with --mode {}: the default --mode {} cannot walk this mesh \

@@ -61,7 +61,7 @@ pub fn run(
 ) -> Result<SoakReport> {
     let base = FrameView::from_scene(scene);
     let mut fl = FrameLoop::new(device, base.width, base.height)?;
-    let method = crate::render::MethodId::default_for(&scene.mesh).0;
+    let method = crate::render::MethodId::default_for(scene).0;
     let options = RenderOptions::for_device(device).with_method(method);
     let mut r = ShellRenderer::for_scene(device, &fl, scene, options, false)?
         .ok_or_else(|| Error::input(format!("{} has no displacement", scene.name)))?;

@@ -283,7 +283,7 @@ fn render_checked(device: &Arc<Device>, scene: &Scene, res: &mut CaseResult) -> 
     let mut fl = FrameLoop::new(device, view.width, view.height)?;
     // The method `render` would draw the case with (a mesh the traversal cannot walk falls
     // back to the projected tetrahedra there too).
-    let method = crate::render::MethodId::default_for(&scene.mesh).0;
+    let method = crate::render::MethodId::default_for(scene).0;
     let options = RenderOptions::for_device(device).with_method(method);
     let mut r = ShellRenderer::for_scene(device, &fl, scene, options, false)?
         .ok_or_else(|| Error::input("the case has no displacement"))?;

@@ -165,3 +165,29 @@ pub const BASELINE_PUSH_MEMBERS: &[(&str, usize)] = &[
     ("pom_max", offset_of!(BaselinePush, pom_max)),
     ("pom_refine", offset_of!(BaselinePush, pom_refine)),
 ];
+
+/// The slab's push constants (`SlabPush` in `glsl/slab.frag`): its one cell, constant over
+/// the draw, so that llvmpipe reads it as uniform data once instead of gathering it from a
+/// texel buffer in every fragment.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct SlabPush {
+    /// World → (u, v, h), rows of a 3×4 affine map.
+    pub tex_rows: [[f32; 4]; 3],
+    /// (u0, v0, u1, v1).
+    pub uv_rect: [f32; 4],
+    /// xyz: ∇u, w: the frame's sign.
+    pub grad_u_sign: [f32; 4],
+    /// xyz: ∇v.
+    pub grad_v: [f32; 4],
+    /// The heights a hit can have (before the shader widens them by the entry tolerance).
+    pub h_range: [f32; 2],
+}
+
+pub const SLAB_PUSH_MEMBERS: &[(&str, usize)] = &[
+    ("tex_rows", offset_of!(SlabPush, tex_rows)),
+    ("uv_rect", offset_of!(SlabPush, uv_rect)),
+    ("grad_u_sign", offset_of!(SlabPush, grad_u_sign)),
+    ("grad_v", offset_of!(SlabPush, grad_v)),
+    ("h_range", offset_of!(SlabPush, h_range)),
+];

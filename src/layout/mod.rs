@@ -12,7 +12,9 @@ use bytemuck::{Pod, Zeroable};
 
 mod baseline;
 pub mod spec;
-pub use baseline::{BaseVertex, BaselinePush, PrismVertex, BASELINE_PUSH_MEMBERS};
+pub use baseline::{
+    BaseVertex, BaselinePush, PrismVertex, SlabPush, BASELINE_PUSH_MEMBERS, SLAB_PUSH_MEMBERS,
+};
 
 /// Mirror of `FrameUniforms` in `glsl/include/frame.glsl` (std140: every member is a vec4 or
 /// mat4, so the `repr(C)` layout equals std140 without padding fields).

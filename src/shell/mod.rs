@@ -9,6 +9,7 @@ pub mod handover_fit;
 pub mod inner_layer;
 pub mod mapping;
 pub mod refine;
+pub mod slab;
 pub mod tetra;
 
 pub use mapping::{Mapping, Prism};

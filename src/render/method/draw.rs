@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::gpu::staging::Region;
 use crate::gpu::Device;
-use crate::layout::BaselinePush;
+use crate::layout::{BaselinePush, SlabPush};
 use crate::pt::DecomposeCounts;
 use crate::render::core::pipelines::PipelineRef;
 
@@ -39,8 +39,24 @@ pub struct Draw {
     pub vertices: Region,
     pub indices: Option<Region>,
     pub count: DrawCount,
-    /// The baselines' knobs (`layout::BaselinePush`), pushed to every graphics stage.
-    pub push: Option<BaselinePush>,
+    /// Push constants, pushed to every graphics stage.
+    pub push: Option<Push>,
+}
+
+/// A draw's push constants: the baselines' knobs or the slab's cell.
+#[derive(Clone, Copy, Debug)]
+pub enum Push {
+    Baseline(BaselinePush),
+    Slab(SlabPush),
+}
+
+impl Push {
+    pub fn bytes(&self) -> &[u8] {
+        match self {
+            Push::Baseline(p) => bytemuck::bytes_of(p),
+            Push::Slab(p) => bytemuck::bytes_of(p),
+        }
+    }
 }
 
 impl Draw {
@@ -61,7 +77,7 @@ impl Draw {
                     layout,
                     vk::ShaderStageFlags::ALL_GRAPHICS,
                     0,
-                    bytemuck::bytes_of(push),
+                    push.bytes(),
                 );
             }
             d.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices.buffer], &[self.vertices.offset]);

@@ -21,6 +21,7 @@ pub mod geometry;
 pub mod pom;
 pub mod prism;
 pub mod retained;
+pub mod slab;
 pub mod static_geometry;
 mod table;
 pub mod tess;
@@ -42,7 +43,7 @@ use crate::render::FrameView;
 use crate::scene::Mesh;
 use crate::shell::Shell;
 
-pub use draw::{Draw, DrawCount, Draws, Prepared, MAX_DRAWS};
+pub use draw::{Draw, DrawCount, Draws, Prepared, Push, MAX_DRAWS};
 pub use emission::UploadMode;
 pub use static_geometry::{BaselineSettings, PomRefine, POM_BISECTIONS, POM_MAX_STEPS};
 pub use table::{Build, KnobKind, Marker, MethodId, MethodInfo, Opt, PlotStyle, METHODS};

@@ -17,7 +17,7 @@ use crate::pt::DecomposeCounts;
 use crate::render::core::pipelines::{InstrumentKey, PipelineRef, RaycastVariant};
 use crate::render::method::geometry;
 use crate::render::method::{
-    BuildContext, Draw, DrawCount, DrawMethod, KnobKind, MethodId, PrepareContext, Prepared,
+    BuildContext, Draw, DrawCount, DrawMethod, KnobKind, MethodId, PrepareContext, Prepared, Push,
 };
 use crate::render::FrameView;
 use crate::scene::Mesh;
@@ -267,7 +267,7 @@ impl StaticGeometry {
                     count: self.index_count,
                     chunk: 3 * self.patches_per_draw,
                 },
-                push: Some(self.push()),
+                push: Some(Push::Baseline(self.push())),
             })
             .into_iter()
             .collect();

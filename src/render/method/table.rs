@@ -2,7 +2,7 @@
 //! options it reads, how it is built and its plot style. The CLI, the bench, the perf tables
 //! and the plots read it; a new method is a file beside this one and a row here.
 
-use super::{ceiling, pom, prism, tess, tet_faces, tetra, tetra_gpu, traverse};
+use super::{ceiling, pom, prism, slab, tess, tet_faces, tetra, tetra_gpu, traverse};
 use super::{BuildContext, DrawMethod};
 
 /// Every draw method, by the name it has on every command.
@@ -11,6 +11,7 @@ pub enum MethodId {
     Tetra,
     TetraGpu,
     Traverse,
+    Slab,
     Tess,
     Pom,
     Prism,
@@ -24,14 +25,21 @@ impl MethodId {
     /// default rule it takes 0.38–0.65× the projected tetrahedra's frame on every preset,
     /// with one fragment a covered pixel instead of 3.8–9.8 and the same zero leaks over the
     /// pinhole test's views (docs/performance.md, 2026-12-24). It needs a mesh it can walk
-    /// (`scene::walkable`); [`MethodId::default_for`] falls back to the paper's projected
-    /// tetrahedra, which draw any mesh.
+    /// (`scene::walkable`); [`MethodId::default_for`] picks per scene.
     pub const DEFAULT: MethodId = MethodId::Traverse;
 
-    /// The method for a command that named none, drawing `mesh`: [`MethodId::DEFAULT`], or
-    /// `tetra` where the traversal cannot walk the mesh, with the reason why.
-    pub fn default_for(mesh: &crate::scene::Mesh) -> (MethodId, Option<String>) {
-        match crate::scene::walkable::defect(mesh) {
+    /// The method for a command that named none, drawing `scene`: the slab where the base is
+    /// flat (one cell, no walk: 0.6× the traversal's frame on crater and half-donut at the
+    /// default rule, docs/performance.md, 2026-12-24) and the rule is not the paper's fixed
+    /// N (which counts samples per tetrahedron: on the slab's one long segment N samples are
+    /// far sparser), else [`MethodId::DEFAULT`], or `tetra` where the traversal cannot walk
+    /// the mesh, with the reason why.
+    pub fn default_for(scene: &crate::scene::Scene) -> (MethodId, Option<String>) {
+        let per_tetrahedron = matches!(scene.desc.render.samples, crate::scene::Samples::Fixed(_));
+        if !per_tetrahedron && (MethodId::Slab.info().applies)(scene).is_ok() {
+            return (MethodId::Slab, None);
+        }
+        match crate::scene::walkable::defect(&scene.mesh) {
             None => (MethodId::DEFAULT, None),
             Some(why) => (MethodId::Tetra, Some(why)),
         }
@@ -133,7 +141,15 @@ pub struct MethodInfo {
     pub renders_scene: bool,
     /// None: not drawn by the renderer core (the plain mesh has a renderer of its own).
     pub build: Option<Build>,
+    /// Whether it can draw a scene, and why not (what its build would refuse): the bench
+    /// and `perf frames` skip such a pair with that note instead of failing the sweep.
+    pub applies: fn(&crate::scene::Scene) -> Result<(), String>,
     pub plot: PlotStyle,
+}
+
+/// Every scene (with displacement).
+fn any_scene(_: &crate::scene::Scene) -> Result<(), String> {
+    Ok(())
 }
 
 const RAY_CAST_OPTS: &[Opt] = &[Opt::Samples, Opt::Handover, Opt::Wireframe, Opt::KeepEmpty];
@@ -161,6 +177,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(tetra::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 0,
             marker: Marker::Circle,
@@ -183,6 +200,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(tetra_gpu::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 4,
             marker: Marker::Circle,
@@ -206,9 +224,26 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(traverse::build),
+        applies: traverse::applies,
         plot: PlotStyle {
             palette: 5,
             marker: Marker::Diamond,
+        },
+    },
+    MethodInfo {
+        id: MethodId::Slab,
+        name: "slab",
+        summary: "a flat base's shell as one affine cell: one segment per pixel, no walk",
+        knob: KnobKind::Samples,
+        accepts: &[Opt::Samples, Opt::Wireframe, Opt::HeightClip, Opt::Heatmap],
+        ray_cast: true,
+        keeps_empty: false,
+        renders_scene: true,
+        build: Some(slab::build),
+        applies: slab::applies,
+        plot: PlotStyle {
+            palette: 9,
+            marker: Marker::Circle,
         },
     },
     MethodInfo {
@@ -221,6 +256,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(tess::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 1,
             marker: Marker::Triangle,
@@ -236,6 +272,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(pom::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 2,
             marker: Marker::Square,
@@ -251,6 +288,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: true,
         renders_scene: true,
         build: Some(prism::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 3,
             marker: Marker::Cross,
@@ -266,6 +304,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: false,
         build: Some(ceiling::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 6,
             marker: Marker::Diamond,
@@ -287,6 +326,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: Some(tet_faces::build),
+        applies: any_scene,
         plot: PlotStyle {
             palette: 8,
             marker: Marker::Triangle,
@@ -302,6 +342,7 @@ pub const METHODS: &[MethodInfo] = &[
         keeps_empty: false,
         renders_scene: true,
         build: None,
+        applies: any_scene,
         plot: PlotStyle {
             palette: 7,
             marker: Marker::Square,

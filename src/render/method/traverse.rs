@@ -190,6 +190,11 @@ pub struct Traverse {
     table: TetTable,
 }
 
+/// The traversal walks an oriented manifold mesh (`scene::walkable`).
+pub fn applies(scene: &crate::scene::Scene) -> Result<(), String> {
+    crate::scene::walkable::defect(&scene.mesh).map_or(Ok(()), Err)
+}
+
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     // A renderer built from a bare shell (tests) has no mesh to check; its shell is the
     // generators' own, which are walkable.

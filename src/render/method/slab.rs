@@ -1,0 +1,154 @@
+//! `slab`: the shell of a flat base as one affine cell (`shell::slab`, glsl/slab.frag).
+//! Built once: the shell's boundary faces, the cell's box as twelve triangles, and the
+//! cell's map, uv rectangle, height range and frame as push constants. Per frame
+//! one draw and no CPU work but a test of the eye against the box: from outside, the
+//! shell's boundary faces that face the eye (each fragment's ray enters the shell there, at
+//! the tight top of relief, as pom's does, but with silhouettes); with the near plane in
+//! the box, the box's back faces (one per pixel, the entry at the near plane).
+
+use ash::vk;
+
+use crate::gpu::frames::Frame;
+use crate::gpu::memory::Buffer;
+use crate::gpu::pipeline::PipelineDesc;
+use crate::gpu::shaders;
+use crate::gpu::staging::Region;
+use crate::layout::{NearVertex, SlabPush};
+use crate::pt::DecomposeCounts;
+use crate::render::method::{
+    BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodId, PrepareContext, Prepared, Push,
+};
+use crate::render::FrameView;
+use crate::shell::adjacency;
+use crate::shell::slab::{SlabCell, SMOOTH_REFUSED};
+use crate::shell::tetra::FACES;
+
+pub struct Slab {
+    cell_box: SlabCell,
+    box_faces: Buffer,
+    box_vertices: u32,
+    shell_faces: Buffer,
+    shell_vertices: u32,
+    push: SlabPush,
+}
+
+/// The slab draws a flat base under the affine mapping (`shell::slab::flat_base`).
+pub fn applies(scene: &crate::scene::Scene) -> Result<(), String> {
+    if scene.desc.shell.mapping != crate::shell::Mapping::Affine {
+        return Err(SMOOTH_REFUSED.into());
+    }
+    let prisms = crate::shell::mapping::prisms_of(&scene.mesh);
+    let scale = crate::shell::geometric_scale(scene.scale(), &scene.mesh);
+    crate::shell::slab::flat_base(&prisms, scale).map(|_| ())
+}
+
+pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
+    let shell = ctx.shell;
+    let inflate = ctx.options.height_clip_inflate();
+    let cell = SlabCell::of(shell, |p| shell.clip_range(p, inflate)).map_err(|why| {
+        crate::Error::input(format!(
+            "--mode slab draws the shell of a flat base as one cell, and this one is not: \
+             {why}. The traversal (--mode traverse) or the projected tetrahedra (--mode \
+             tetra) draw it"
+        ))
+    })?;
+    // The frame is the same at every vertex (`SlabCell::of`).
+    let frame = shell.frames[0];
+    let push = SlabPush {
+        tex_rows: [0, 1, 2].map(|r| cell.world_to_tex.row(r).as_vec4().to_array()),
+        uv_rect: cell.uv_rect,
+        grad_u_sign: frame.grad_u.extend(frame.sign).to_array(),
+        grad_v: frame.grad_v.extend(0.0).to_array(),
+        h_range: [cell.h_range.0, cell.h_range.1],
+    };
+    let box_verts: Vec<NearVertex> = cell
+        .triangles()
+        .iter()
+        .flatten()
+        .map(|p| NearVertex {
+            position: (*p).into(),
+            tet: 0,
+        })
+        .collect();
+    let mut shell_verts = Vec::new();
+    for (ti, m) in adjacency::boundary_faces(&adjacency::neighbours(shell)) {
+        let t = &shell.tetrahedra[ti as usize];
+        shell_verts.extend(FACES[m as usize].map(|k| NearVertex {
+            position: shell.vertices[t[k] as usize].position.into(),
+            tet: ti,
+        }));
+    }
+    let vertex_buffer = |verts: &[NearVertex], name: &str| {
+        Buffer::with_data(
+            ctx.device,
+            bytemuck::cast_slice(verts),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            name,
+        )
+    };
+    Ok(Box::new(Slab {
+        box_faces: vertex_buffer(&box_verts, "slab box faces")?,
+        box_vertices: box_verts.len() as u32,
+        shell_faces: vertex_buffer(&shell_verts, "slab shell boundary faces")?,
+        shell_vertices: shell_verts.len() as u32,
+        push,
+        cell_box: cell,
+    }))
+}
+
+impl DrawMethod for Slab {
+    fn id(&self) -> MethodId {
+        MethodId::Slab
+    }
+
+    fn prepare(
+        &mut self,
+        ctx: PrepareContext<'_>,
+        _frame: &mut Frame,
+        view: &FrameView,
+    ) -> crate::Result<Prepared> {
+        // The near plane's corners (reverse-Z: depth 1) and the eye: where one of the box's
+        // planes has them all outside, no ray starts inside the box, so every ray that meets
+        // the shell enters it through a boundary face turned towards the eye.
+        let clip_to_world = view.view_proj().inverse();
+        let mut near = [view.camera.eye(); 5];
+        for (k, c) in near.iter_mut().skip(1).enumerate() {
+            let (x, y) = ((k & 1) as f32 * 2.0 - 1.0, (k >> 1) as f32 * 2.0 - 1.0);
+            *c = clip_to_world.project_point3(glam::Vec3::new(x, y, 1.0));
+        }
+        let from_outside = self.cell_box.separated_from(&near);
+        let (stage, buffer, count) = if from_outside {
+            ("slab shell faces", &self.shell_faces, self.shell_vertices)
+        } else {
+            ("slab box back faces", &self.box_faces, self.box_vertices)
+        };
+        let pipeline = ctx.pipelines.get(stage, ctx.variant, |name| {
+            let mut desc = PipelineDesc::new(name, shaders::TETRA_NEAR_VERT, shaders::SLAB_FRAG)
+                .vertices::<NearVertex>();
+            desc.push_constant_bytes = std::mem::size_of::<SlabPush>() as u32;
+            desc.cull_mode = if from_outside {
+                vk::CullModeFlags::BACK
+            } else {
+                vk::CullModeFlags::FRONT
+            };
+            desc
+        })?;
+        let mut draws = Draws::default();
+        draws.push(Draw {
+            pipeline,
+            vertices: Region::whole(buffer),
+            indices: None,
+            count: DrawCount::Vertices(count),
+            push: Some(Push::Slab(self.push)),
+        });
+        Ok(Prepared {
+            counts: DecomposeCounts {
+                tetrahedra: ctx.shell.tetrahedra.len(),
+                near: usize::from(!from_outside),
+                ..Default::default()
+            },
+            reused: false,
+            draws,
+        })
+    }
+}
