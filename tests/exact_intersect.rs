@@ -23,42 +23,13 @@ use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::depth_error;
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
-use tetradisp::scene::{presets, Samples, Scene, SceneDesc};
+use tetradisp::scene::{presets, Samples, Scene};
 use tetradisp::shell::Shell;
 
 const SIZE: u32 = 128;
 const STEEP: &str = "[camera]\neye = [0.3, 2.5, 0.4]\ntarget = [0.0, 0.0, 0.0]\n";
 const OBLIQUE: &str = "[camera]\neye = [1.4, 1.5, 1.9]\ntarget = [0.0, 0.0, 0.0]\n";
 const GRAZING: &str = "[camera]\neye = [2.6, 0.35, 0.9]\ntarget = [0.0, 0.1, 0.0]\n";
-
-fn plane(map: HeightMap, s: f32, camera: &str) -> Scene {
-    let mut sc = SceneDesc::from_toml(
-        &format!(
-            "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 4\n[displacement]\n\
-             procedural = \"constant\"\nscale = {s}\n{camera}[render]\nwidth = {SIZE}\nheight = {SIZE}\n"
-        ),
-        "test",
-    )
-    .unwrap()
-    .build("test", std::path::Path::new("."))
-    .unwrap();
-    sc.heights = Some(map);
-    sc
-}
-
-/// A deterministic bumpy map: hashed texel values smoothed once, so neighbouring texels
-/// differ by up to ~0.1 (relief in every cell, no flat tetrahedra).
-fn bumpy(w: u32, h: u32, wrap: Wrap) -> HeightMap {
-    let hash = |i: u32, j: u32| {
-        let x =
-            (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).wrapping_mul(2_654_435_761);
-        (x >> 8) as f32 / (1u32 << 24) as f32
-    };
-    HeightMap::from_fn(w, h, wrap, |u, v| {
-        let (i, j) = ((u * w as f32) as u32, (v * h as f32) as u32);
-        0.2 + 0.3 * (u * 5.0).sin().abs() + 0.1 * hash(i, j)
-    })
-}
 
 struct Outcome {
     p99_over_s: f64,
@@ -145,7 +116,7 @@ fn exact_mode_equals_the_exact_reference_on_planes() {
     for (name, map) in [("ramp", ramp), ("constant", constant)] {
         for (cam_name, cam) in [("steep", STEEP), ("oblique", OBLIQUE), ("grazing", GRAZING)] {
             for s in [0.2, -0.2] {
-                let sc = plane(map.clone(), s, cam);
+                let sc = common::plane(map.clone(), s, cam, SIZE);
                 let o = compare(&t, &sc, Samples::Exact);
                 assert_exact(&format!("{name} s={s} {cam_name}"), &o);
             }
@@ -160,12 +131,12 @@ fn exact_mode_equals_the_exact_reference_on_bumpy_maps() {
     // 37 × 29 clamped: padded cells; 64 × 32 repeating: wrapped pyramid levels; 48 × 20
     // repeating in u only (three levels of 2^k dividing 48 and 20: 1, 2, 4).
     for (map_name, map) in [
-        ("clamp 37x29", bumpy(37, 29, Wrap::Clamp)),
-        ("repeat 64x32", bumpy(64, 32, Wrap::Repeat)),
-        ("repeat-u 48x20", bumpy(48, 20, Wrap::RepeatU)),
+        ("clamp 37x29", common::bumpy(37, 29, Wrap::Clamp)),
+        ("repeat 64x32", common::bumpy(64, 32, Wrap::Repeat)),
+        ("repeat-u 48x20", common::bumpy(48, 20, Wrap::RepeatU)),
     ] {
         for (cam_name, cam) in [("steep", STEEP), ("oblique", OBLIQUE), ("grazing", GRAZING)] {
-            let sc = plane(map.clone(), 0.25, cam);
+            let sc = common::plane(map.clone(), 0.25, cam, SIZE);
             let name = format!("{map_name} {cam_name}");
             assert_exact(&name, &compare(&t, &sc, Samples::Exact));
             if cam_name == "oblique" {

@@ -15,7 +15,6 @@
 
 mod common;
 
-use glam::{Quat, Vec3};
 use tetradisp::reference::exact::{ExactReference, SampledRule};
 use tetradisp::reference::metrics::{depth_error, interior_holes};
 use tetradisp::render::frame_loop::FrameLoop;
@@ -33,24 +32,7 @@ const METHODS: [MethodId; 2] = [MethodId::Tetra, MethodId::Traverse];
 /// 50 views: 10 azimuths × 5 elevations above the plane through the target (2° and 6° are
 /// grazing), at the preset's own eye distance.
 fn orbit(view: &FrameView) -> Vec<FrameView> {
-    let target = Vec3::from(view.camera.target);
-    let dist = (Vec3::from(view.camera.eye) - target).length();
-    let mut out = Vec::new();
-    for elevation in [2.0f32, 6.0, 20.0, 40.0, 65.0] {
-        for k in 0..10 {
-            let az = std::f32::consts::TAU * k as f32 / 10.0 + 0.3;
-            let dir = Quat::from_rotation_y(az)
-                * Vec3::new(
-                    0.0,
-                    elevation.to_radians().sin(),
-                    elevation.to_radians().cos(),
-                );
-            let mut v = *view;
-            v.camera.eye = (target + dir * dist).into();
-            out.push(v);
-        }
-    }
-    out
+    common::orbit(view, &[2.0, 6.0, 20.0, 40.0, 65.0], 10, 0.3)
 }
 
 struct Counts {

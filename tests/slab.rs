@@ -19,45 +19,15 @@
 
 mod common;
 
-use glam::{Quat, Vec3};
 use tetradisp::reference::exact::ExactReference;
 use tetradisp::reference::metrics::{depth_error, interior_holes};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::{FrameView, MethodId, RenderOptions, ShellRenderer};
-use tetradisp::scene::heightmap::{HeightMap, Wrap};
+use tetradisp::scene::heightmap::Wrap;
 use tetradisp::scene::{presets, Samples, Scene, SceneDesc};
 use tetradisp::shell::Shell;
 
 const SIZE: u32 = 128;
-
-fn plane(map: HeightMap, s: f32, eye: [f32; 3], target: [f32; 3]) -> Scene {
-    let mut sc = SceneDesc::from_toml(
-        &format!(
-            "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 4\n[displacement]\n\
-             procedural = \"constant\"\nscale = {s}\n[camera]\neye = {eye:?}\ntarget = \
-             {target:?}\n[render]\nwidth = {SIZE}\nheight = {SIZE}\n"
-        ),
-        "test",
-    )
-    .unwrap()
-    .build("test", std::path::Path::new("."))
-    .unwrap();
-    sc.heights = Some(map);
-    sc
-}
-
-/// Relief in every cell, as tests/exact_intersect.rs's bumpy map.
-fn bumpy(w: u32, h: u32, wrap: Wrap) -> HeightMap {
-    let hash = |i: u32, j: u32| {
-        let x =
-            (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).wrapping_mul(2_654_435_761);
-        (x >> 8) as f32 / (1u32 << 24) as f32
-    };
-    HeightMap::from_fn(w, h, wrap, |u, v| {
-        let (i, j) = ((u * w as f32) as u32, (v * h as f32) as u32);
-        0.2 + 0.3 * (u * 5.0).sin().abs() + 0.1 * hash(i, j)
-    })
-}
 
 fn slab_depth(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
@@ -141,14 +111,19 @@ fn the_exact_slab_is_the_exact_reference() {
         ("below", [0.5, -1.5, 1.2], [0.0, 0.0, 0.0]),
     ];
     for (map_name, map) in [
-        ("clamp 37x29", bumpy(37, 29, Wrap::Clamp)),
-        ("repeat 64x32", bumpy(64, 32, Wrap::Repeat)),
+        ("clamp 37x29", common::bumpy(37, 29, Wrap::Clamp)),
+        ("repeat 64x32", common::bumpy(64, 32, Wrap::Repeat)),
     ] {
         for (eye_name, eye, target) in eyes {
             for s in [0.25f32, -0.25] {
                 // A negative scale puts the relief below the plane: mirror the eye's height.
                 let flip = |p: [f32; 3]| [p[0], p[1] * s.signum(), p[2]];
-                let sc = plane(map.clone(), s, flip(eye), flip(target));
+                let camera = format!(
+                    "[camera]\neye = {:?}\ntarget = {:?}\n",
+                    flip(eye),
+                    flip(target)
+                );
+                let sc = common::plane(map.clone(), s, &camera, SIZE);
                 let mut view = FrameView::from_scene(&sc);
                 view.samples = Samples::Exact;
                 if eye_name == "inside" || eye_name == "beside" {
@@ -191,24 +166,7 @@ fn the_exact_slab_is_the_exact_reference() {
 
 /// 20 views: 5 azimuths × 4 elevations (3° is grazing) at the preset's eye distance.
 fn orbit(view: &FrameView) -> Vec<FrameView> {
-    let target = Vec3::from(view.camera.target);
-    let dist = (Vec3::from(view.camera.eye) - target).length();
-    let mut out = Vec::new();
-    for elevation in [3.0f32, 12.0, 35.0, 70.0] {
-        for k in 0..5 {
-            let az = std::f32::consts::TAU * k as f32 / 5.0 + 0.4;
-            let dir = Quat::from_rotation_y(az)
-                * Vec3::new(
-                    0.0,
-                    elevation.to_radians().sin(),
-                    elevation.to_radians().cos(),
-                );
-            let mut v = *view;
-            v.camera.eye = (target + dir * dist).into();
-            out.push(v);
-        }
-    }
-    out
+    common::orbit(view, &[3.0, 12.0, 35.0, 70.0], 5, 0.4)
 }
 
 #[test]

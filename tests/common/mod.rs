@@ -9,6 +9,7 @@ use tetradisp::gpu::{Device, DeviceOptions, InstanceOptions, MessageLog};
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::FrameView;
 use tetradisp::render::{RenderOptions, ShellRenderer};
+use tetradisp::scene::heightmap::HeightMap;
 use tetradisp::scene::{Scene, SceneDesc};
 
 pub mod sphere;
@@ -374,4 +375,48 @@ pub fn tetra_renderer(t: &GpuTest, fl: &FrameLoop, scene: &Scene) -> ShellRender
     )
     .unwrap()
     .expect("the scene has displacement")
+}
+
+/// A deterministic bumpy map: hashed texel values over a sine ridge, so neighbouring texels
+/// differ by up to ~0.1 (relief in every cell, no flat tetrahedra).
+pub fn bumpy(w: u32, h: u32, wrap: tetradisp::scene::heightmap::Wrap) -> HeightMap {
+    let hash = |i: u32, j: u32| {
+        let x =
+            (i.wrapping_mul(73_856_093) ^ j.wrapping_mul(19_349_663)).wrapping_mul(2_654_435_761);
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    };
+    HeightMap::from_fn(w, h, wrap, |u, v| {
+        let (i, j) = ((u * w as f32) as u32, (v * h as f32) as u32);
+        0.2 + 0.3 * (u * 5.0).sin().abs() + 0.1 * hash(i, j)
+    })
+}
+
+/// Views around `view`'s target at its eye distance: `azimuths` evenly spaced from `phase`
+/// radians, at each of `elevations` (degrees above the plane through the target).
+pub fn orbit(view: &FrameView, elevations: &[f32], azimuths: usize, phase: f32) -> Vec<FrameView> {
+    let target = glam::Vec3::from(view.camera.target);
+    let dist = (glam::Vec3::from(view.camera.eye) - target).length();
+    let mut out = Vec::new();
+    for &elevation in elevations {
+        for k in 0..azimuths {
+            let az = std::f32::consts::TAU * k as f32 / azimuths as f32 + phase;
+            let (sin, cos) = elevation.to_radians().sin_cos();
+            let dir = glam::Quat::from_rotation_y(az) * glam::Vec3::new(0.0, sin, cos);
+            let mut v = *view;
+            v.camera.eye = (target + dir * dist).into();
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// A 2×2 plane of 4×4 quads displaced by `map` at scale `s`, seen from `camera` (a TOML
+/// `[camera]` table) at `size`².
+pub fn plane(map: HeightMap, s: f32, camera: &str, size: u32) -> Scene {
+    let mut sc = scene(&format!(
+        "[mesh]\nkind = \"plane\"\nsize = [2.0, 2.0]\nsubdivisions = 4\n[displacement]\n\
+         procedural = \"constant\"\nscale = {s}\n{camera}[render]\nwidth = {size}\nheight = {size}\n"
+    ));
+    sc.heights = Some(map);
+    sc
 }
