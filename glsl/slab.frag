@@ -18,8 +18,9 @@
 
 layout(location = 0) flat in uint v_tet;
 
-// The cell, constant over the draw (`layout::SlabPush`): push constants, which llvmpipe
-// reads once as uniform data where a texel fetch would gather per fragment.
+// The cell, constant over the draw (`layout::SlabPush`): push constants, uniform data rather
+// than a per-fragment texel fetch (a little cheaper on llvmpipe: 417.1 against 421.4 JIT
+// instructions per invocation with the cell in a texel table, docs/performance.md).
 layout(push_constant, std430) uniform SlabPush {
     vec4 tex_rows[3];    // world → (u, v, h), rows of a 3×4 affine map
     vec4 uv_rect;        // (u0, v0, u1, v1)

@@ -167,8 +167,7 @@ pub const BASELINE_PUSH_MEMBERS: &[(&str, usize)] = &[
 ];
 
 /// The slab's push constants (`SlabPush` in `glsl/slab.frag`): its one cell, constant over
-/// the draw, so that llvmpipe reads it as uniform data once instead of gathering it from a
-/// texel buffer in every fragment.
+/// the draw, as uniform data rather than a texel table fetched in every fragment.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct SlabPush {
