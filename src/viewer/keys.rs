@@ -49,7 +49,7 @@ impl App {
     }
 
     pub(super) fn key(&mut self, event_loop: &ActiveEventLoop, k: Key) -> Result<()> {
-        let all = methods();
+        let all = methods(&self.config.scene);
         let at = all.iter().position(|&m| m == self.method).unwrap_or(0);
         match k {
             Key::NextMethod => self.switch_method(all[(at + 1) % all.len()])?,

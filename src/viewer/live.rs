@@ -197,11 +197,12 @@ impl Live {
     }
 }
 
-/// The methods the viewer cycles through: every row the renderer core draws.
-pub(super) fn methods() -> Vec<MethodId> {
+/// The methods the viewer cycles through: every row the renderer core draws that can draw
+/// `scene` (the slab only a flat base, the traversal only a mesh it can walk).
+pub(super) fn methods(scene: &Scene) -> Vec<MethodId> {
     METHODS
         .iter()
-        .filter(|m| m.build.is_some())
+        .filter(|m| m.build.is_some() && (m.applies)(scene).is_ok())
         .map(|m| m.id)
         .collect()
 }
@@ -254,4 +255,21 @@ pub(super) fn build_and_warm(
     }
     frames.warm(&mut r, view)?;
     Ok((r, counts))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cycle skips what a scene's method would refuse: the slab on a curved base.
+    #[test]
+    fn the_method_cycle_holds_what_can_draw_the_scene() {
+        let crater = crate::scene::presets::scene("crater").unwrap();
+        let head = crate::scene::presets::scene("head").unwrap();
+        assert!(methods(&crater).contains(&MethodId::Slab));
+        assert!(methods(&crater).contains(&MethodId::Traverse));
+        assert!(!methods(&head).contains(&MethodId::Slab));
+        assert!(methods(&head).contains(&MethodId::Traverse));
+        assert!(!methods(&head).contains(&MethodId::Mesh));
+    }
 }
