@@ -48,8 +48,6 @@ pub struct SlabCell {
     pub drawn_h: (f32, f32),
     /// The corners of the drawn box, world, index bits (u, v, h) = (1, 2, 4).
     pub corners: [Vec3; 8],
-    /// Whether the map turns the box inside out (det < 0): the faces' winding flips.
-    pub mirrored: bool,
 }
 
 /// The box's six faces as corner quads (bit k of a corner index: the k-th texture axis at
@@ -131,7 +129,6 @@ impl SlabCell {
             h_range,
             drawn_h: (h0, h1),
             corners,
-            mirrored: world_to_tex.determinant() < 0.0,
         })
     }
 
@@ -141,7 +138,8 @@ impl SlabCell {
         let mut out = Vec::with_capacity(12);
         for q in QUADS {
             let mut tris = [[q[0], q[1], q[2]], [q[0], q[2], q[3]]];
-            if self.mirrored {
+            // A map that turns the box inside out (det < 0) flips the faces' winding.
+            if self.world_to_tex.determinant() < 0.0 {
                 for t in &mut tris {
                     t.swap(1, 2);
                 }

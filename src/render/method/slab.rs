@@ -16,12 +16,12 @@ use crate::gpu::staging::Region;
 use crate::layout::{NearVertex, SlabPush};
 use crate::pt::DecomposeCounts;
 use crate::render::method::{
-    BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodId, PrepareContext, Prepared, Push,
+    traverse, BuildContext, Draw, DrawCount, DrawMethod, Draws, MethodId, PrepareContext, Prepared,
+    Push,
 };
 use crate::render::FrameView;
 use crate::shell::adjacency;
 use crate::shell::slab::{SlabCell, SMOOTH_REFUSED};
-use crate::shell::tetra::FACES;
 
 pub struct Slab {
     cell_box: SlabCell,
@@ -70,14 +70,10 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
             tet: 0,
         })
         .collect();
-    let mut shell_verts = Vec::new();
-    for (ti, m) in adjacency::boundary_faces(&adjacency::neighbours(shell)) {
-        let t = &shell.tetrahedra[ti as usize];
-        shell_verts.extend(FACES[m as usize].map(|k| NearVertex {
-            position: shell.vertices[t[k] as usize].position.into(),
-            tet: ti,
-        }));
-    }
+    let shell_verts: Vec<NearVertex> = adjacency::boundary_faces(&adjacency::neighbours(shell))
+        .into_iter()
+        .flat_map(|(ti, m)| traverse::face(shell, ti, m as usize))
+        .collect();
     let vertex_buffer = |verts: &[NearVertex], name: &str| {
         Buffer::with_data(
             ctx.device,

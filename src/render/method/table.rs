@@ -39,9 +39,9 @@ impl MethodId {
         if !per_tetrahedron && (MethodId::Slab.info().applies)(scene).is_ok() {
             return (MethodId::Slab, None);
         }
-        match crate::scene::walkable::defect(&scene.mesh) {
-            None => (MethodId::DEFAULT, None),
-            Some(why) => (MethodId::Tetra, Some(why)),
+        match (MethodId::DEFAULT.info().applies)(scene) {
+            Ok(()) => (MethodId::DEFAULT, None),
+            Err(why) => (MethodId::Tetra, Some(why)),
         }
     }
 }

@@ -50,7 +50,7 @@ pub struct Traversal {
 }
 
 /// The three vertices of tetrahedron `ti`'s outward face `m`.
-fn face(shell: &Shell, ti: u32, m: usize) -> [NearVertex; 3] {
+pub(crate) fn face(shell: &Shell, ti: u32, m: usize) -> [NearVertex; 3] {
     let t = &shell.tetrahedra[ti as usize];
     FACES[m].map(|k| NearVertex {
         position: shell.vertices[t[k] as usize].position.into(),
