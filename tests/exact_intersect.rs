@@ -19,93 +19,28 @@
 
 mod common;
 
-use tetradisp::reference::exact::ExactReference;
-use tetradisp::reference::metrics::depth_error;
+use common::ExactComparison;
 use tetradisp::render::FrameView;
 use tetradisp::scene::heightmap::{HeightMap, Wrap};
 use tetradisp::scene::{presets, Samples, Scene};
-use tetradisp::shell::Shell;
 
 const SIZE: u32 = 128;
 const STEEP: &str = "[camera]\neye = [0.3, 2.5, 0.4]\ntarget = [0.0, 0.0, 0.0]\n";
 const OBLIQUE: &str = "[camera]\neye = [1.4, 1.5, 1.9]\ntarget = [0.0, 0.0, 0.0]\n";
 const GRAZING: &str = "[camera]\neye = [2.6, 0.35, 0.9]\ntarget = [0.0, 0.1, 0.0]\n";
 
-struct Outcome {
-    p99_over_s: f64,
-    mean_over_s: f64,
-    /// Pixels covered in one image only, away from the reference's silhouettes.
-    interior_mismatch: usize,
-    hit_both: usize,
-    /// The GPU's and the reference's depth, for the failure images.
-    size: (u32, u32),
-    gpu: Vec<f32>,
-    exact: Vec<f32>,
-}
-
-impl Outcome {
-    fn save(&self, name: &str) -> String {
-        common::save_depth_failure(name, self.size.0, self.size.1, &self.gpu, &self.exact)
-    }
-}
-
-fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> Outcome {
-    let heights = sc.heights.as_ref().unwrap();
+fn compare(t: &common::GpuTest, sc: &Scene, samples: Samples) -> ExactComparison {
     let mut view = FrameView::from_scene(sc);
     view.samples = samples;
     // A fixed N is the paper's rule here, with its one secant step (the negative control).
     view.secant_steps = 0;
-    // The renderer's own shell (empty tetrahedra dropped with its entry tolerance).
-    let shell = Shell::for_scene(sc, Some(view.entry_tolerance)).unwrap();
-    let exact = ExactReference::new(&shell, heights, None).render(&view);
-    let gpu = common::render_depth(t, sc, &view);
-    let e = depth_error(&exact.depth, &gpu, view.width);
-    let (w, h) = (view.width as i64, view.height as i64);
-    let covered = |x: i64, y: i64| exact.depth[(y * w + x) as usize].is_finite();
-    let mut interior_mismatch = 0;
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let c = covered(x, y);
-            let edge = (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c));
-            if !edge && c != gpu[(y * w + x) as usize].is_finite() {
-                interior_mismatch += 1;
-            }
-        }
-    }
-    let s = sc.scale().abs() as f64;
-    Outcome {
-        p99_over_s: e.p99 / s,
-        mean_over_s: e.mean / s,
-        interior_mismatch,
-        hit_both: e.hit_both,
-        size: (view.width, view.height),
-        gpu,
-        exact: exact.depth,
-    }
+    ExactComparison::new(sc, &view, common::render_depth(t, sc, &view))
 }
 
 const BOUND: f64 = 1e-4;
 
-fn assert_exact(name: &str, o: &Outcome) {
-    eprintln!(
-        "{name}: p99 {:.2e}·s mean {:.2e}·s, {} interior coverage mismatches over {} hits",
-        o.p99_over_s, o.mean_over_s, o.interior_mismatch, o.hit_both
-    );
-    // Grazing views of the planes cover a few hundred pixels; fewer would check little.
-    assert!(o.hit_both > 200, "{name}: only {} pixels hit", o.hit_both);
-    let saved = || o.save(&format!("exact_intersect/{name}"));
-    assert!(
-        o.p99_over_s <= BOUND,
-        "{name}: p99 {:.3e}·s above {BOUND}·s{}",
-        o.p99_over_s,
-        saved()
-    );
-    assert_eq!(
-        o.interior_mismatch,
-        0,
-        "{name}: coverage differs away from silhouettes{}",
-        saved()
-    );
+fn assert_exact(name: &str, o: &ExactComparison) {
+    o.assert_within(&format!("exact_intersect/{name}"), BOUND);
 }
 
 #[test]

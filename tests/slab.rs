@@ -19,8 +19,9 @@
 
 mod common;
 
+use common::ExactComparison;
 use tetradisp::reference::exact::ExactReference;
-use tetradisp::reference::metrics::{depth_error, interior_holes};
+use tetradisp::reference::metrics::interior_holes;
 use tetradisp::render::frame_loop::FrameLoop;
 use tetradisp::render::{FrameView, MethodId, RenderOptions, ShellRenderer};
 use tetradisp::scene::heightmap::Wrap;
@@ -38,63 +39,15 @@ fn slab_depth(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> Vec<f32> {
     fl.render_one(&mut r, view).unwrap().depth
 }
 
-struct Outcome {
-    p99_over_s: f64,
-    interior_mismatch: usize,
-    hit_both: usize,
-    gpu: Vec<f32>,
-    exact: Vec<f32>,
-}
-
-fn compare(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> Outcome {
-    let shell = Shell::for_scene(sc, Some(view.entry_tolerance)).unwrap();
-    let exact = ExactReference::new(&shell, sc.heights.as_ref().unwrap(), None).render(view);
-    let gpu = slab_depth(t, sc, view);
-    let e = depth_error(&exact.depth, &gpu, view.width);
-    let (w, h) = (view.width as i64, view.height as i64);
-    let covered = |x: i64, y: i64| exact.depth[(y * w + x) as usize].is_finite();
-    let mut interior_mismatch = 0;
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let c = covered(x, y);
-            let edge = (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c));
-            if !edge && c != gpu[(y * w + x) as usize].is_finite() {
-                interior_mismatch += 1;
-            }
-        }
-    }
-    Outcome {
-        p99_over_s: e.p99 / sc.scale().abs() as f64,
-        interior_mismatch,
-        hit_both: e.hit_both,
-        gpu,
-        exact: exact.depth,
-    }
+fn compare(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> ExactComparison {
+    ExactComparison::new(sc, view, slab_depth(t, sc, view))
 }
 
 /// tests/exact_intersect.rs's bound for the exact intersection.
 const BOUND: f64 = 1e-4;
 
-fn assert_exact(name: &str, o: &Outcome) {
-    eprintln!(
-        "{name}: p99 {:.2e}·s, {} interior coverage mismatches over {} hits",
-        o.p99_over_s, o.interior_mismatch, o.hit_both
-    );
-    assert!(o.hit_both > 200, "{name}: only {} pixels hit", o.hit_both);
-    let saved =
-        || common::save_depth_failure(&format!("slab/{name}"), SIZE, SIZE, &o.gpu, &o.exact);
-    assert!(
-        o.p99_over_s <= BOUND,
-        "{name}: p99 {:.3e}·s above {BOUND}·s{}",
-        o.p99_over_s,
-        saved()
-    );
-    assert_eq!(
-        o.interior_mismatch,
-        0,
-        "{name}: coverage differs away from silhouettes{}",
-        saved()
-    );
+fn assert_exact(name: &str, o: &ExactComparison) {
+    o.assert_within(&format!("slab/{name}"), BOUND);
 }
 
 #[test]

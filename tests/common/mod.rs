@@ -420,3 +420,84 @@ pub fn plane(map: HeightMap, s: f32, camera: &str, size: u32) -> Scene {
     sc.heights = Some(map);
     sc
 }
+
+/// A GPU depth image against the exact reference of `scene` from `view` (the renderer's own
+/// shell: empty tetrahedra dropped with its entry tolerance): p99 and mean |Δdepth| over s
+/// where both hit, and the pixels covered in one image only away from the reference's
+/// silhouettes (a pixel whose eight neighbours the reference covers alike).
+pub struct ExactComparison {
+    pub p99_over_s: f64,
+    pub mean_over_s: f64,
+    pub interior_mismatch: usize,
+    pub hit_both: usize,
+    pub size: (u32, u32),
+    pub gpu: Vec<f32>,
+    pub exact: Vec<f32>,
+}
+
+impl ExactComparison {
+    pub fn new(scene: &Scene, view: &FrameView, gpu: Vec<f32>) -> Self {
+        let shell = tetradisp::shell::Shell::for_scene(scene, Some(view.entry_tolerance)).unwrap();
+        let exact = tetradisp::reference::exact::ExactReference::new(
+            &shell,
+            scene.heights.as_ref().unwrap(),
+            None,
+        )
+        .render(view)
+        .depth;
+        let e = tetradisp::reference::metrics::depth_error(&exact, &gpu, view.width);
+        let (w, h) = (view.width as i64, view.height as i64);
+        let covered = |x: i64, y: i64| exact[(y * w + x) as usize].is_finite();
+        let mut interior_mismatch = 0;
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let c = covered(x, y);
+                let edge = (-1..=1).any(|dy| (-1..=1).any(|dx| covered(x + dx, y + dy) != c));
+                if !edge && c != gpu[(y * w + x) as usize].is_finite() {
+                    interior_mismatch += 1;
+                }
+            }
+        }
+        let s = scene.scale().abs() as f64;
+        Self {
+            p99_over_s: e.p99 / s,
+            mean_over_s: e.mean / s,
+            interior_mismatch,
+            hit_both: e.hit_both,
+            size: (view.width, view.height),
+            gpu,
+            exact,
+        }
+    }
+
+    /// Leaves the failure images under `name` and says where.
+    pub fn save(&self, name: &str) -> String {
+        save_depth_failure(name, self.size.0, self.size.1, &self.gpu, &self.exact)
+    }
+
+    /// Within `bound`·s at p99 with the same interior coverage, over more than 200 pixels
+    /// (grazing views of the test planes cover a few hundred; fewer would check little).
+    pub fn assert_within(&self, name: &str, bound: f64) {
+        eprintln!(
+            "{name}: p99 {:.2e}·s mean {:.2e}·s, {} interior coverage mismatches over {} hits",
+            self.p99_over_s, self.mean_over_s, self.interior_mismatch, self.hit_both
+        );
+        assert!(
+            self.hit_both > 200,
+            "{name}: only {} pixels hit",
+            self.hit_both
+        );
+        assert!(
+            self.p99_over_s <= bound,
+            "{name}: p99 {:.3e}·s above {bound}·s{}",
+            self.p99_over_s,
+            self.save(name)
+        );
+        assert_eq!(
+            self.interior_mismatch,
+            0,
+            "{name}: coverage differs away from silhouettes{}",
+            self.save(name)
+        );
+    }
+}
