@@ -351,11 +351,13 @@ fn adaptive_sampling_hits_every_spike_a_ray_crosses() {
     t.finish();
 }
 
-/// The height clip skips samples, not hits: tetra and traverse on crater and half-donut at
-/// 128² draw the same image with the clip as without, depth bit for bit (the samples taken
-/// are the whole march's from the last one before the clipped part on: march_range), and the
-/// heat map counts fewer samples with it. Negative control: ranges narrowed by 0.05 of the
-/// height (real crossings then lie outside them) change the depth, and the comparison sees it.
+/// The height clip skips samples, not hits: tetra, traverse and slab on crater and
+/// half-donut at 128² draw the same image with the clip as without, depth bit for bit (the
+/// samples taken are the whole march's from the last one before the clipped part on:
+/// march_range; the slab's clip is its air skip through the cell pyramid, glsl/slab.frag),
+/// and the heat map counts fewer samples with it. Negative control: ranges narrowed by 0.05
+/// of the height (the prisms', and the slab's nodes'; real crossings then lie outside them)
+/// change the depth, and the comparison sees it.
 #[test]
 fn the_height_clip_skips_samples_not_hits() {
     use tetradisp::render::core::instrument::Instrument;
@@ -374,7 +376,7 @@ fn the_height_clip_skips_samples_not_hits() {
         let mut view = FrameView::from_scene(&sc);
         view.max_step = max_step.unwrap_or(view.max_step);
         view.secant_steps = secant_steps.unwrap_or(view.secant_steps);
-        for method in [MethodId::Tetra, MethodId::Traverse] {
+        for method in [MethodId::Tetra, MethodId::Traverse, MethodId::Slab] {
             let mut fl = FrameLoop::new(&t.device, 128, 128).unwrap();
             let base = RenderOptions::for_device(&t.device).with_method(method);
             let mut run = |options: RenderOptions| {

@@ -31,8 +31,16 @@ use tetradisp::shell::Shell;
 const SIZE: u32 = 128;
 
 fn slab_depth(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> Vec<f32> {
+    slab_depth_with(t, sc, view, true)
+}
+
+/// `air_skip` false: the march from each entry, without the skip through the cell pyramid.
+fn slab_depth_with(t: &common::GpuTest, sc: &Scene, view: &FrameView, air_skip: bool) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
-    let options = RenderOptions::for_device(&t.device).with_method(MethodId::Slab);
+    let options = RenderOptions {
+        height_clip: air_skip,
+        ..RenderOptions::for_device(&t.device).with_method(MethodId::Slab)
+    };
     let mut r = ShellRenderer::for_scene(&t.device, &fl, sc, options, false)
         .unwrap()
         .unwrap();
@@ -117,6 +125,61 @@ fn the_exact_slab_is_the_exact_reference() {
     t.finish();
 }
 
+/// The air skip (glsl/slab.frag: the stretch above the relief walked through the cell
+/// pyramid's nodes instead of sampled) skips samples, not hits: on a clamped and a repeating
+/// bumpy map, both signs of s and the six eyes of the exact test (outside, grazing, beside,
+/// inside and below the box), the default `auto` and `auto` at 4-texel steps (nodes 32 cells
+/// across) give the same depth bit for bit with the skip as without. tests/skipping.rs counts the samples it saves
+/// and narrows the ranges as its negative control.
+#[test]
+fn the_air_skip_skips_samples_not_hits() {
+    let t = common::gpu();
+    let eyes: [[f32; 3]; 6] = [
+        [0.3, 2.5, 0.4],
+        [1.4, 1.5, 1.9],
+        [2.6, 0.35, 0.9],
+        [0.2, 0.1, 2.4],
+        [0.85, 0.07, 0.9],
+        [0.5, -1.5, 1.2],
+    ];
+    for (map_name, map) in [
+        ("clamp 37x29", common::bumpy(37, 29, Wrap::Clamp)),
+        ("repeat 64x32", common::bumpy(64, 32, Wrap::Repeat)),
+    ] {
+        for eye in eyes {
+            for s in [0.25f32, -0.25] {
+                let flip = |p: [f32; 3]| [p[0], p[1] * s.signum(), p[2]];
+                let camera = format!(
+                    "[camera]\neye = {:?}\ntarget = {:?}\n",
+                    flip(eye),
+                    flip([0.0, 0.05, 0.0])
+                );
+                let sc = common::plane(map.clone(), s, &camera, SIZE);
+                for max_step in [1.0, 4.0] {
+                    let view = FrameView {
+                        samples: Samples::Auto,
+                        max_step,
+                        ..FrameView::from_scene(&sc)
+                    };
+                    let skipped = slab_depth_with(&t, &sc, &view, true);
+                    let marched = slab_depth_with(&t, &sc, &view, false);
+                    let differing = skipped
+                        .iter()
+                        .zip(&marched)
+                        .filter(|(a, b)| a.to_bits() != b.to_bits())
+                        .count();
+                    let hits = skipped.iter().filter(|d| d.is_finite()).count();
+                    let name = format!("{map_name} s={s} eye {eye:?} auto/{max_step}");
+                    eprintln!("{name}: {differing} of {hits} hit pixels differ");
+                    assert!(hits > 0, "{name}: nothing drawn to compare");
+                    assert_eq!(differing, 0, "{name}: the air skip changed the depth");
+                }
+            }
+        }
+    }
+    t.finish();
+}
+
 /// 20 views: 5 azimuths × 4 elevations (3° is grazing) at the preset's eye distance.
 fn orbit(view: &FrameView) -> Vec<FrameView> {
     common::orbit(view, &[3.0, 12.0, 35.0, 70.0], 5, 0.4)
@@ -166,7 +229,9 @@ fn the_sampled_slab_leaves_no_interior_hole() {
 /// terrain, a near plane through the shell, the f32-floor and thick shells, a negative and
 /// a zero scale, sub-pixel and huge triangles) drawn by the slab with the exact rule (its
 /// own undersampling aside): no NaN, no negative depth, no interior hole against the exact
-/// reference, validation silent (`finish`). Control: the suite has such cases to draw.
+/// reference, validation silent (`finish`); and with the default `auto` rule, the same
+/// depth bit for bit with the air skip as without (glsl/slab.frag: it skips samples, not
+/// hits), no NaN, no negative depth. Control: the suite has such cases to draw.
 #[test]
 fn the_slab_survives_the_stress_suites_flat_cases() {
     use tetradisp::diagnose::stress::{cases, Expect};
@@ -202,6 +267,24 @@ fn the_slab_survives_the_stress_suites_flat_cases() {
             case.name
         );
         assert_eq!((nan, negative, holes), (0, 0, 0), "{}", case.name);
+        // The default adaptive rule (the skip runs under `auto` only).
+        let sampled = FrameView {
+            samples: Samples::Auto,
+            ..FrameView::from_scene(&sc)
+        };
+        let skipped = slab_depth_with(&t, &sc, &sampled, true);
+        let marched = slab_depth_with(&t, &sc, &sampled, false);
+        let bad = skipped.iter().filter(|d| d.is_nan() || **d < 0.0).count();
+        let differing = skipped
+            .iter()
+            .zip(&marched)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        eprintln!(
+            "{} (auto): {bad} NaN or negative; {differing} pixels differ with the air skip",
+            case.name
+        );
+        assert_eq!((bad, differing), (0, 0), "{} auto", case.name);
         drawn.push(case.name);
     }
     assert!(drawn.len() >= 8, "only {drawn:?}");

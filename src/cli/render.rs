@@ -93,7 +93,8 @@ pub struct MethodArgs {
     #[arg(long)]
     pub no_frustum_cull: bool,
     /// tetra, tetra-gpu, traverse: march the whole segment, without clipping it to its
-    /// prism's height range first (same image, more samples).
+    /// prism's height range first; slab: without skipping the air above the relief through
+    /// the cell pyramid first (same image, more samples).
     #[arg(long)]
     pub no_height_clip: bool,
     /// Smooth mapping: hand points that a prism's own map places beyond its edges over to the

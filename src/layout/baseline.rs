@@ -181,6 +181,10 @@ pub struct SlabPush {
     pub grad_v: [f32; 4],
     /// The heights a hit can have (before the shader widens them by the entry tolerance).
     pub h_range: [f32; 2],
+    /// The air skip's slack in height units (`render::method::slab::NODE_SLACK`).
+    pub node_slack: f32,
+    /// 1: skip the air above the relief through the cell pyramid; 0: march from the entry.
+    pub air_skip: u32,
 }
 
 pub const SLAB_PUSH_MEMBERS: &[(&str, usize)] = &[
@@ -189,4 +193,6 @@ pub const SLAB_PUSH_MEMBERS: &[(&str, usize)] = &[
     ("grad_u_sign", offset_of!(SlabPush, grad_u_sign)),
     ("grad_v", offset_of!(SlabPush, grad_v)),
     ("h_range", offset_of!(SlabPush, h_range)),
+    ("node_slack", offset_of!(SlabPush, node_slack)),
+    ("air_skip", offset_of!(SlabPush, air_skip)),
 ];

@@ -27,7 +27,8 @@ pub struct RenderOptions {
     /// The baselines' quality knobs (tess, pom).
     pub settings: BaselineSettings,
     /// tetra, tetra-gpu, traverse: clip each segment to its prism's height range before the
-    /// march (`shell::prism_height_ranges`, affine mapping). Speed only; the samples
+    /// march (`shell::prism_height_ranges`, affine mapping); slab: skip the air above the
+    /// relief through the cell pyramid first (glsl/slab.frag). Speed only; the samples
     /// taken are the whole march's that can matter, so the image is the same.
     pub height_clip: bool,
     /// Growth of each prism's height range, in height units (0 in use; the tests narrow the

@@ -1,10 +1,15 @@
 //! `slab`: the shell of a flat base as one affine cell (`shell::slab`, glsl/slab.frag).
 //! Built once: the shell's boundary faces, the cell's box as twelve triangles, and the
-//! cell's map, uv rectangle, height range and frame as push constants. Per frame
-//! one draw and no CPU work but a test of the eye against the box: from outside, the
-//! shell's boundary faces that face the eye (each fragment's ray enters the shell there, at
-//! the tight top of relief, as pom's does, but with silhouettes); with the near plane in
-//! the box, the box's back faces (one per pixel, the entry at the near plane).
+//! cell's map, uv rectangle, height range and frame as push constants. Per frame one draw
+//! and no CPU work but a test of the eye against the box. Under `auto` and the exact rule,
+//! the box's back faces: one fragment per pixel on twelve large triangles (llvmpipe shades
+//! every 4×4 block a triangle touches, and the shell's small faces touched 1.7–2.0 blocks'
+//! worth a covered pixel against 1.2–1.35 for the box), the segment from where the ray
+//! enters the box (or the near plane), and the air above the relief passed by the air skip
+//! or the exact walk's pyramid instead of samples. Under the paper's fixed N, whose N
+//! samples span the whole segment, from outside the shell's boundary faces that face the
+//! eye, so the segment starts where the ray enters the tight shell, at the top of the
+//! relief beneath it; with the near plane in the box, the box again.
 
 use ash::vk;
 
@@ -22,6 +27,15 @@ use crate::render::method::{
 use crate::render::FrameView;
 use crate::shell::adjacency;
 use crate::shell::slab::{SlabCell, SMOOTH_REFUSED};
+
+/// Slack of the air skip's node test (glsl/slab.frag, `air_skip`), in height units (the
+/// map's [0, 1]). The walk through the pyramid's nodes and the march's samples compute the
+/// ray's points apart, so rounding (t to ~1e-7 over a segment of up to ~10^3 cells) can put
+/// a sample up to ~1e-4 cells inside the neighbour of the node it was tested in; the
+/// bilinear sample there mixes that cell's texels with a weight ≤ 1e-4, so it lies within
+/// 1e-4 of the node's range for texel steps up to the map's whole range. Ten times that
+/// costs nothing: the skip ends 1e-3 of the relief's height early.
+pub const NODE_SLACK: f32 = 1e-3;
 
 pub struct Slab {
     cell_box: SlabCell,
@@ -44,8 +58,10 @@ pub fn applies(scene: &crate::scene::Scene) -> Result<(), String> {
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     let shell = ctx.shell;
-    let inflate = ctx.options.height_clip_inflate();
-    let cell = SlabCell::of(shell, |p| shell.clip_range(p, inflate)).map_err(|why| {
+    // The cell's heights are the prisms' ranges' union whether or not the march clips
+    // (`--no-height-clip` turns off the air skip alone), so that both march one segment.
+    let inflate = ctx.options.height_range_inflate;
+    let cell = SlabCell::of(shell, |p| shell.clip_range(p, Some(inflate))).map_err(|why| {
         crate::Error::input(format!(
             "--mode slab draws the shell of a flat base as one cell, and this one is not: \
              {why}. The traversal (--mode traverse) or the projected tetrahedra (--mode \
@@ -60,6 +76,8 @@ pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
         grad_u_sign: frame.grad_u.extend(frame.sign).to_array(),
         grad_v: frame.grad_v.extend(0.0).to_array(),
         h_range: [cell.h_range.0, cell.h_range.1],
+        air_skip: u32::from(ctx.options.height_clip),
+        node_slack: NODE_SLACK + inflate,
     };
     let box_verts: Vec<NearVertex> = cell
         .triangles()
@@ -113,7 +131,10 @@ impl DrawMethod for Slab {
             *c = clip_to_world.project_point3(glam::Vec3::new(x, y, 1.0));
         }
         let from_outside = self.cell_box.separated_from(&near);
-        let (stage, buffer, count) = if from_outside {
+        // The faces only where the rule spends a fixed N on the whole segment; `auto` and
+        // the exact rule pass the box's air without samples, on one fragment a pixel.
+        let faces = matches!(view.samples, crate::scene::Samples::Fixed(_)) && from_outside;
+        let (stage, buffer, count) = if faces {
             ("slab shell faces", &self.shell_faces, self.shell_vertices)
         } else {
             ("slab box back faces", &self.box_faces, self.box_vertices)
@@ -122,7 +143,7 @@ impl DrawMethod for Slab {
             let mut desc = PipelineDesc::new(name, shaders::TETRA_NEAR_VERT, shaders::SLAB_FRAG)
                 .vertices::<NearVertex>();
             desc.push_constant_bytes = std::mem::size_of::<SlabPush>() as u32;
-            desc.cull_mode = if from_outside {
+            desc.cull_mode = if faces {
                 vk::CullModeFlags::BACK
             } else {
                 vk::CullModeFlags::FRONT
