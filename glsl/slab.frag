@@ -66,7 +66,6 @@ float air_skip(vec3 ta, vec3 tb, float step_cells) {
     vec2 dxy = (tb.xy - ta.xy) * vec2(size);
     int top = textureQueryLevels(cell_pyramid) - 1;
     int level = min(top, findMSB(max(1, int(NODE_SAMPLES * step_cells))));
-    ivec2 nodes = max(cells >> level, ivec2(1));
     int nodes_max = int((abs(dxy.x) + abs(dxy.y)) / float(1 << level)) + 3;
     ivec2 k = clamp_cell(ivec2(floor(a)), size);
     float t = 0.0;
@@ -76,10 +75,7 @@ float air_skip(vec3 ta, vec3 tb, float step_cells) {
         float tx = exit_t(a.x, dxy.x, lo.x, hi.x, size.x, REPEAT_U);
         float ty = exit_t(a.y, dxy.y, lo.y, hi.y, size.y, REPEAT_V);
         float t1 = clamp(min(tx, ty), t, 1.0);
-        ivec2 node = k >> level;
-        node = ivec2(REPEAT_U ? wrap_index(node.x, nodes.x) : node.x,
-                     REPEAT_V ? wrap_index(node.y, nodes.y) : node.y);
-        vec2 mm = texelFetch(cell_pyramid, node, level).rg;
+        vec2 mm = node_range(k, level, cells);
         vec2 range = widened_height_range(mm.x - cell.node_slack, mm.y + cell.node_slack, tol);
         float c0, c1;
         if (clip_to_range(ta.z, tb.z, range, c0, c1) && max(c0, t) <= min(c1, t1)) {
@@ -88,14 +84,7 @@ float air_skip(vec3 ta, vec3 tb, float step_cells) {
         if (t1 >= 1.0) {
             return 2.0;
         }
-        if (tx <= ty) {
-            k.x = dxy.x > 0.0 ? hi.x : lo.x - 1;
-            k.y = clamp(int(floor(a.y + dxy.y * t1)), lo.y, hi.y - 1);
-        } else {
-            k.y = dxy.y > 0.0 ? hi.y : lo.y - 1;
-            k.x = clamp(int(floor(a.x + dxy.x * t1)), lo.x, hi.x - 1);
-        }
-        k = clamp_cell(k, size);
+        k = next_cell(lo, hi, tx, ty, a, dxy, t1, size);
         t = t1;
     }
     // The bound reached (rounding): everything before t was skipped rightly.

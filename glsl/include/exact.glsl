@@ -54,6 +54,31 @@ float exit_t(float a, float d, int lo, int hi, int n, bool repeat) {
     return EXACT_NONE;
 }
 
+// (min, max) of the level-`level` node that holds cell k (wrapped on a repeating axis);
+// `cells`: level 0's size.
+vec2 node_range(ivec2 k, int level, ivec2 cells) {
+    ivec2 node = k >> level;  // >> of a signed int extends the sign: floor
+    ivec2 nodes = max(cells >> level, ivec2(1));
+    node = ivec2(REPEAT_U ? wrap_index(node.x, nodes.x) : node.x,
+                 REPEAT_V ? wrap_index(node.y, nodes.y) : node.y);
+    return texelFetch(cell_pyramid, node, level).rg;
+}
+
+// The cell where the ray a + dxy·t goes on after leaving the node [lo, hi) at t1, through
+// its x face where tx ≤ ty, else its y face (exit_t's parameters).
+ivec2 next_cell(ivec2 lo, ivec2 hi, float tx, float ty, vec2 a, vec2 dxy, float t1,
+                ivec2 size) {
+    ivec2 k;
+    if (tx <= ty) {
+        k.x = dxy.x > 0.0 ? hi.x : lo.x - 1;
+        k.y = clamp(int(floor(a.y + dxy.y * t1)), lo.y, hi.y - 1);
+    } else {
+        k.y = dxy.y > 0.0 ? hi.y : lo.y - 1;
+        k.x = clamp(int(floor(a.x + dxy.x * t1)), lo.x, hi.x - 1);
+    }
+    return clamp_cell(k, size);
+}
+
 // The four texels of cell k: (c00, c10, c01, c11).
 vec4 cell_texels(ivec2 k, ivec2 size, ivec2 offset) {
     ivec2 ij = k - offset;
@@ -142,11 +167,7 @@ float march_exact(vec3 tf, vec3 tb) {
         float tx = exit_t(a.x, dxy.x, lo.x, hi.x, size.x, REPEAT_U);
         float ty = exit_t(a.y, dxy.y, lo.y, hi.y, size.y, REPEAT_V);
         float t1 = clamp(min(tx, ty), t, 1.0);
-        ivec2 node = k >> level;
-        ivec2 nodes = max(cells >> level, ivec2(1));
-        node = ivec2(REPEAT_U ? wrap_index(node.x, nodes.x) : node.x,
-                     REPEAT_V ? wrap_index(node.y, nodes.y) : node.y);
-        vec2 range = texelFetch(cell_pyramid, node, level).rg;
+        vec2 range = node_range(k, level, cells);
         float ha = h0 + dh * t;
         float hb = h0 + dh * t1;
         bool may_hit = max(ha, hb) >= range.x - EXACT_SKIP_SLACK
@@ -167,14 +188,7 @@ float march_exact(vec3 tf, vec3 tb) {
                 return -1.0;
             }
             ivec2 prev = k;
-            if (tx <= ty) {
-                k.x = dxy.x > 0.0 ? hi.x : lo.x - 1;
-                k.y = clamp(int(floor(a.y + dxy.y * t1)), lo.y, hi.y - 1);
-            } else {
-                k.y = dxy.y > 0.0 ? hi.y : lo.y - 1;
-                k.x = clamp(int(floor(a.x + dxy.x * t1)), lo.x, hi.x - 1);
-            }
-            k = clamp_cell(k, size);
+            k = next_cell(lo, hi, tx, ty, a, dxy, t1, size);
             t = t1;
             // Up a level when the step left the parent node as well.
             if (level < top && (k >> (level + 1)) != (prev >> (level + 1))) {
