@@ -325,3 +325,82 @@ fn pom_heat_map_counts_its_steps() {
     );
     t.finish();
 }
+
+/// The heat map's third plane counts the cell-pyramid nodes read, texel reads that are no
+/// height sample: the slab's air skip reads at least one node per fragment that has a
+/// segment, so every covered pixel counts at least its fragments; the exact walk reads them
+/// too (not per fragment: a hit at the entry returns before the walk). Controls: with the skip off (`height_clip` false) and for the traversal, which reads
+/// no pyramid, the plane is 0 everywhere; the instrument leaves the slab's depth bit for bit.
+#[test]
+fn the_heat_map_counts_cell_pyramid_fetches() {
+    use tetradisp::render::MethodId;
+    use tetradisp::scene::Samples;
+    let t = common::gpu();
+    let mut scene = tetradisp::scene::presets::scene("crater").unwrap();
+    scene.desc.render.width = 96;
+    scene.desc.render.height = 96;
+    let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
+    let mut run = |method: MethodId, height_clip: bool, samples: Samples| {
+        let view = FrameView {
+            samples,
+            ..FrameView::from_scene(&scene)
+        };
+        let options = RenderOptions {
+            height_clip,
+            ..RenderOptions::for_device(&t.device).with_method(method)
+        };
+        let mut r = ShellRenderer::for_scene(&t.device, &fl, &scene, options, false)
+            .unwrap()
+            .unwrap();
+        let plain = fl.render_one(&mut r, &view).unwrap();
+        r.set_instrument(Some(Instrument::Heatmap), 96, 96).unwrap();
+        let out = fl.render_one(&mut r, &view).unwrap();
+        assert!(
+            plain
+                .depth
+                .iter()
+                .zip(&out.depth)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{method:?}: the heat map changed the depth"
+        );
+        let (fragments, _) = r.instrument().unwrap().heatmap().unwrap();
+        let fetches = r.instrument().unwrap().pyramid_fetches().unwrap();
+        let covered: Vec<usize> = (0..fragments.len())
+            .filter(|&i| out.depth[i].is_finite())
+            .collect();
+        assert!(
+            covered.len() > 96 * 96 / 4,
+            "only {} covered",
+            covered.len()
+        );
+        (fragments, fetches, covered)
+    };
+    for samples in [Samples::Auto, Samples::Exact] {
+        let (fragments, fetches, covered) = run(MethodId::Slab, true, samples);
+        let short = covered
+            .iter()
+            .filter(|&&i| fetches[i] < fragments[i])
+            .count();
+        let total: u64 = fetches.iter().map(|&c| c as u64).sum();
+        eprintln!(
+            "slab {samples}: {total} pyramid fetches over {} covered pixels",
+            covered.len()
+        );
+        assert!(total > 0, "slab {samples}: no pyramid fetch counted");
+        if samples == Samples::Auto {
+            assert_eq!(
+                short, 0,
+                "slab {samples}: covered pixels with fewer fetches than fragments"
+            );
+        }
+    }
+    for (method, clip) in [(MethodId::Slab, false), (MethodId::Traverse, true)] {
+        let (_, fetches, _) = run(method, clip, Samples::Auto);
+        assert!(
+            fetches.iter().all(|&c| c == 0),
+            "{method:?} (height clip {clip}): pyramid fetches counted where none are read"
+        );
+    }
+    drop(fl);
+    t.finish();
+}

@@ -61,6 +61,7 @@ vec2 node_range(ivec2 k, int level, ivec2 cells) {
     ivec2 nodes = max(cells >> level, ivec2(1));
     node = ivec2(REPEAT_U ? wrap_index(node.x, nodes.x) : node.x,
                  REPEAT_V ? wrap_index(node.y, nodes.y) : node.y);
+    instrument_pyramid_fetch();
     return texelFetch(cell_pyramid, node, level).rg;
 }
 

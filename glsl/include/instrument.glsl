@@ -1,5 +1,5 @@
 // Instruments: one specialisation of the ray cast that counts (INSTRUMENT 1: heat map, per
-// pixel fragment invocations and samples) or records (INSTRUMENT 2: the probe, every
+// pixel fragment invocations, samples and cell-pyramid fetches) or records (INSTRUMENT 2: the probe, every
 // fragment on pixel (PROBE_X, PROBE_Y) with each sample's h − D) what its fragments did.
 // INSTRUMENT 0, the default, folds all of it away at pipeline creation.
 // Mirrored in Rust by `render::core::instrument` (layouts and flags).
@@ -32,6 +32,7 @@ layout(set = 2, binding = 3, std430) buffer InstrumentBuffer {
 
 int g_probe_slot = -1;
 uint g_samples = 0u;
+uint g_pyramid_fetches = 0u;
 
 uint instrument_pixel() {
     ivec2 p = ivec2(gl_FragCoord.xy);
@@ -72,11 +73,18 @@ void instrument_sample(float t, float f) {
     g_samples += 1u;
 }
 
+// One fetch of a cell-pyramid node (the exact walk's, the slab's air skip): a texel read
+// that is no height sample.
+void instrument_pyramid_fetch() {
+    g_pyramid_fetches += 1u;
+}
+
 // The fragment ends: flags added, the hit's t (−1: miss) and the depth written (0 if none).
 void instrument_end(uint flags, float t, float depth) {
     if (INSTRUMENT == 1) {
         uint n = uint(frame.depth_params.z) * uint(frame.depth_params.w);
         atomicAdd(instrument[n + instrument_pixel()], g_samples);
+        atomicAdd(instrument[2u * n + instrument_pixel()], g_pyramid_fetches);
     } else if (INSTRUMENT == 2 && g_probe_slot >= 0) {
         instrument[probe_word(1u)] |= flags;
         instrument[probe_word(2u)] = g_samples;

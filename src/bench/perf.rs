@@ -151,7 +151,10 @@ pub struct WorkCounts {
     pub covered_pixels: u64,
     pub fragments_per_covered_pixel: f64,
     pub samples_per_covered_pixel: f64,
+    /// Height samples' texels ([`TEXELS_PER_SAMPLE`] each) and cell-pyramid fetches.
     pub texel_fetches_per_covered_pixel: f64,
+    /// Of those, the cell-pyramid nodes fetched (the exact walk, the slab's air skip).
+    pub pyramid_fetches_per_covered_pixel: f64,
     pub fragments_total: u64,
     pub samples_total: u64,
 }
@@ -340,6 +343,10 @@ fn breakdown(
         tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
         fl.render_one(&mut tetra, view)?;
         let counts = tetra.instrument().and_then(|i| i.heatmap());
+        let pyramid: u64 = tetra
+            .instrument()
+            .and_then(|i| i.pyramid_fetches())
+            .map_or(0, |p| p.iter().map(|&c| c as u64).sum());
         tetra.set_instrument(None, view.width, view.height)?;
         counts.map(|(f, s)| {
             let (f, s) = (crate::heatmap::stats(&f), crate::heatmap::stats(&s));
@@ -348,7 +355,10 @@ fn breakdown(
                 covered_pixels: f.covered,
                 fragments_per_covered_pixel: f.total as f64 / covered,
                 samples_per_covered_pixel: s.total as f64 / covered,
-                texel_fetches_per_covered_pixel: TEXELS_PER_SAMPLE * s.total as f64 / covered,
+                texel_fetches_per_covered_pixel: (TEXELS_PER_SAMPLE * s.total as f64
+                    + pyramid as f64)
+                    / covered,
+                pyramid_fetches_per_covered_pixel: pyramid as f64 / covered,
                 fragments_total: f.total,
                 samples_total: s.total,
             }

@@ -52,7 +52,7 @@ impl Instrument {
 
     fn words(&self, width: u32, height: u32) -> usize {
         match self {
-            Instrument::Heatmap => 2 * width as usize * height as usize,
+            Instrument::Heatmap => 3 * width as usize * height as usize,
             Instrument::Probe { .. } => PROBE_HEADER_WORDS + PROBE_MAX_RECORDS * PROBE_RECORD_WORDS,
         }
     }
@@ -160,6 +160,17 @@ impl InstrumentBuffer {
         let w = self.words();
         let n = self.width as usize * self.height as usize;
         (w.len() >= 2 * n).then(|| (w[..n].to_vec(), w[n..2 * n].to_vec()))
+    }
+
+    /// Heat map: cell-pyramid fetches per pixel (the exact walk's nodes, the slab's air
+    /// skip), row 0 at the top: texel reads that are not height samples.
+    pub fn pyramid_fetches(&self) -> Option<Vec<u32>> {
+        if self.instrument != Instrument::Heatmap {
+            return None;
+        }
+        let w = self.words();
+        let n = self.width as usize * self.height as usize;
+        (w.len() >= 3 * n).then(|| w[2 * n..3 * n].to_vec())
     }
 
     /// Probe: the fragments that reached the probed pixel (in the order they recorded), and
