@@ -557,3 +557,48 @@ fn the_heat_map_key_shows_what_render_counts() {
         covered.len()
     );
 }
+
+/// A scene edit the current method cannot draw switches to the scene's default method and
+/// says so: crater opens with the slab, and `g` (the smooth mapping, whose prisms share no
+/// one map) lands a traversal, where before the build failed and kept the old scene on
+/// screen ("the build failed, keeping the last renderer", which the test refuses).
+#[test]
+fn a_scene_edit_the_method_cannot_draw_switches_to_the_default_method() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-method-gives-way");
+    std::fs::write(dir.join("script.txt"), "3 key g\n60 key p\n80 quit\n").unwrap();
+    let out = Command::new(bin())
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .args([
+            "--validate",
+            "view",
+            "--preset",
+            "crater",
+            "--size",
+            "64x64",
+        ])
+        .args(["--script", "script.txt"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "view failed: {stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    assert!(!stderr.contains("build failed"), "{stderr}");
+    let landed = stderr
+        .lines()
+        .find(|l| l.contains("cannot draw it"))
+        .unwrap_or_else(|| panic!("no method change on stderr: {stderr}"));
+    assert!(
+        landed.contains("mapping Smooth")
+            && landed.contains("slab")
+            && landed.contains(": traverse")
+            && landed.contains("built in"),
+        "{landed}"
+    );
+    assert!(
+        stdout.contains("--mode traverse"),
+        "the printed view names the traversal: {stdout}"
+    );
+}

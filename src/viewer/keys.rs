@@ -273,7 +273,17 @@ impl App {
     /// Changes the scene (`edit` returns what to tell the user) and builds its shell and
     /// renderer in the background; the camera, size and sampling rule stay.
     pub(super) fn edit_scene(&mut self, edit: impl FnOnce(&mut Scene) -> String) -> Result<()> {
-        let what = edit(&mut self.config.scene);
+        let mut what = edit(&mut self.config.scene);
+        // A method that cannot draw the edited scene (the slab under the smooth mapping)
+        // gives way to the scene's default, as `render` would choose, instead of a failed
+        // rebuild that keeps the old scene on screen.
+        if let Err(why) = (self.method.info().applies)(&self.config.scene) {
+            let (m, _) = MethodId::default_for(&self.config.scene);
+            what = format!("{what}; {} cannot draw it ({why}): {}", self.method, m);
+            let live = self.live.as_mut().expect("keys arrive after the window");
+            live.knobs.keeps_empty = m.info().keeps_empty;
+            self.method = m;
+        }
         let fresh = FrameView::from_scene(&self.config.scene);
         self.view = FrameView {
             camera: self.view.camera,
