@@ -329,8 +329,9 @@ fn pom_heat_map_counts_its_steps() {
 /// The heat map's third plane counts the cell-pyramid nodes read, texel reads that are no
 /// height sample: the slab's air skip reads at least one node per fragment that has a
 /// segment, so every covered pixel counts at least its fragments; the exact walk reads them
-/// too (not per fragment: a hit at the entry returns before the walk). Controls: with the skip off (`height_clip` false) and for the traversal, which reads
-/// no pyramid, the plane is 0 everywhere; the instrument leaves the slab's depth bit for bit.
+/// too (not per fragment: a hit at the entry returns before the walk). Controls: with the
+/// skip off (`height_clip` false) and for the traversal, which reads no pyramid, the plane is
+/// 0 everywhere; the instrument leaves the slab's depth bit for bit.
 #[test]
 fn the_heat_map_counts_cell_pyramid_fetches() {
     use tetradisp::render::MethodId;

@@ -34,6 +34,14 @@ fn slab_depth(t: &common::GpuTest, sc: &Scene, view: &FrameView) -> Vec<f32> {
     slab_depth_with(t, sc, view, true)
 }
 
+/// Pixels whose depths differ in any bit.
+fn bits_differ(a: &[f32], b: &[f32]) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count()
+}
+
 /// `air_skip` false: the march from each entry, without the skip through the cell pyramid.
 fn slab_depth_with(t: &common::GpuTest, sc: &Scene, view: &FrameView, air_skip: bool) -> Vec<f32> {
     let mut fl = FrameLoop::new(&t.device, view.width, view.height).unwrap();
@@ -129,8 +137,8 @@ fn the_exact_slab_is_the_exact_reference() {
 /// pyramid's nodes instead of sampled) skips samples, not hits: on a clamped and a repeating
 /// bumpy map, both signs of s and the six eyes of the exact test (outside, grazing, beside,
 /// inside and below the box), the default `auto` and `auto` at 4-texel steps (nodes 32 cells
-/// across) give the same depth bit for bit with the skip as without. tests/skipping.rs counts the samples it saves
-/// and narrows the ranges as its negative control.
+/// across) give the same depth bit for bit with the skip as without. tests/skipping.rs
+/// counts the samples it saves and narrows the ranges as its negative control.
 #[test]
 fn the_air_skip_skips_samples_not_hits() {
     let t = common::gpu();
@@ -163,11 +171,7 @@ fn the_air_skip_skips_samples_not_hits() {
                     };
                     let skipped = slab_depth_with(&t, &sc, &view, true);
                     let marched = slab_depth_with(&t, &sc, &view, false);
-                    let differing = skipped
-                        .iter()
-                        .zip(&marched)
-                        .filter(|(a, b)| a.to_bits() != b.to_bits())
-                        .count();
+                    let differing = bits_differ(&skipped, &marched);
                     let hits = skipped.iter().filter(|d| d.is_finite()).count();
                     let name = format!("{map_name} s={s} eye {eye:?} auto/{max_step}");
                     eprintln!("{name}: {differing} of {hits} hit pixels differ");
@@ -275,11 +279,7 @@ fn the_slab_survives_the_stress_suites_flat_cases() {
         let skipped = slab_depth_with(&t, &sc, &sampled, true);
         let marched = slab_depth_with(&t, &sc, &sampled, false);
         let bad = skipped.iter().filter(|d| d.is_nan() || **d < 0.0).count();
-        let differing = skipped
-            .iter()
-            .zip(&marched)
-            .filter(|(a, b)| a.to_bits() != b.to_bits())
-            .count();
+        let differing = bits_differ(&skipped, &marched);
         eprintln!(
             "{} (auto): {bad} NaN or negative; {differing} pixels differ with the air skip",
             case.name

@@ -1,6 +1,7 @@
 // Instruments: one specialisation of the ray cast that counts (INSTRUMENT 1: heat map, per
-// pixel fragment invocations, samples and cell-pyramid fetches) or records (INSTRUMENT 2: the probe, every
-// fragment on pixel (PROBE_X, PROBE_Y) with each sample's h − D) what its fragments did.
+// pixel fragment invocations, samples and cell-pyramid fetches) or records (INSTRUMENT 2:
+// the probe, every fragment on pixel (PROBE_X, PROBE_Y) with each sample's h − D) what its
+// fragments did.
 // INSTRUMENT 0, the default, folds all of it away at pipeline creation.
 // Mirrored in Rust by `render::core::instrument` (layouts and flags).
 #ifndef INSTRUMENT_GLSL
