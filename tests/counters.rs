@@ -267,6 +267,34 @@ fn probe_on_a_flat_plane_reports_the_analytic_hit_and_each_covering_tetrahedron(
     t.finish();
 }
 
+/// A renderer for `options` that has drawn `view` once plain and once with the heat map,
+/// and the second frame, after checking that the instrument left the depth bit for bit.
+fn heat_mapped(
+    t: &common::GpuTest,
+    fl: &mut FrameLoop,
+    scene: &tetradisp::scene::Scene,
+    view: &FrameView,
+    options: RenderOptions,
+    what: &str,
+) -> (ShellRenderer, tetradisp::render::frame_loop::RenderOutput) {
+    let mut r = ShellRenderer::for_scene(&t.device, fl, scene, options, false)
+        .unwrap()
+        .unwrap();
+    let plain = fl.render_one(&mut r, view).unwrap();
+    r.set_instrument(Some(Instrument::Heatmap), view.width, view.height)
+        .unwrap();
+    let out = fl.render_one(&mut r, view).unwrap();
+    assert!(
+        plain
+            .depth
+            .iter()
+            .zip(&out.depth)
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "{what}: the heat map changed the depth"
+    );
+    (r, out)
+}
+
 /// pom's heat map counts its own work: with N linear steps (min = max, secant refinement)
 /// a fragment going down reads the height at its entry and at most N more times, so every
 /// covered pixel's samples lie within [fragments, fragments × (N + 1)]; the instrument does
@@ -288,20 +316,7 @@ fn pom_heat_map_counts_its_steps() {
             },
             ..RenderOptions::for_device(&t.device).with_method(MethodId::Pom)
         };
-        let mut r = ShellRenderer::for_scene(&t.device, &fl, &scene, options, false)
-            .unwrap()
-            .unwrap();
-        let plain = fl.render_one(&mut r, &view).unwrap();
-        r.set_instrument(Some(Instrument::Heatmap), 96, 96).unwrap();
-        let out = fl.render_one(&mut r, &view).unwrap();
-        assert!(
-            plain
-                .depth
-                .iter()
-                .zip(&out.depth)
-                .all(|(a, b)| a.to_bits() == b.to_bits()),
-            "the heat map changed pom's depth"
-        );
+        let (r, out) = heat_mapped(&t, &mut fl, &scene, &view, options, "pom");
         let (fragments, samples) = r.instrument().unwrap().heatmap().unwrap();
         let mut covered = 0;
         for (i, (&f, &s)) in fragments.iter().zip(&samples).enumerate() {
@@ -350,20 +365,8 @@ fn the_heat_map_counts_cell_pyramid_fetches() {
             height_clip,
             ..RenderOptions::for_device(&t.device).with_method(method)
         };
-        let mut r = ShellRenderer::for_scene(&t.device, &fl, &scene, options, false)
-            .unwrap()
-            .unwrap();
-        let plain = fl.render_one(&mut r, &view).unwrap();
-        r.set_instrument(Some(Instrument::Heatmap), 96, 96).unwrap();
-        let out = fl.render_one(&mut r, &view).unwrap();
-        assert!(
-            plain
-                .depth
-                .iter()
-                .zip(&out.depth)
-                .all(|(a, b)| a.to_bits() == b.to_bits()),
-            "{method:?}: the heat map changed the depth"
-        );
+        let what = format!("{method:?}");
+        let (r, out) = heat_mapped(&t, &mut fl, &scene, &view, options, &what);
         let (fragments, _) = r.instrument().unwrap().heatmap().unwrap();
         let fetches = r.instrument().unwrap().pyramid_fetches().unwrap();
         let covered: Vec<usize> = (0..fragments.len())

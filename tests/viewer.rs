@@ -181,6 +181,27 @@ fn rgb(png: &Path) -> Vec<[u8; 3]> {
         .collect()
 }
 
+/// Runs `view --preset crater --size 64x64 --script script.txt EXTRA` (validation on) in
+/// `dir` to its end, `script` written there first.
+fn view_crater_64(x: &Xvfb, dir: &Path, script: &str, extra: &[&str]) -> std::process::Output {
+    std::fs::write(dir.join("script.txt"), script).unwrap();
+    Command::new(bin())
+        .current_dir(dir)
+        .env("DISPLAY", &x.display)
+        .args([
+            "--validate",
+            "view",
+            "--preset",
+            "crater",
+            "--size",
+            "64x64",
+        ])
+        .args(["--script", "script.txt"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 /// The last view the viewer printed (between its marker lines).
 fn printed_view(stdout: &str) -> String {
     let start = stdout
@@ -394,21 +415,7 @@ fn a_recorded_camera_path_replays_the_same_views() {
     let x = Xvfb::start();
     let dir = fresh_dir("viewer-path");
     let script = "1 key h\n2 key k\n3 key o\n5 drag 80 20\n8 key k\n9 key o\n12 wheel 2\n14 key k\n15 key o\n20 quit\n";
-    std::fs::write(dir.join("script.txt"), script).unwrap();
-    let out = Command::new(bin())
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .args([
-            "--validate",
-            "view",
-            "--preset",
-            "crater",
-            "--size",
-            "64x64",
-        ])
-        .args(["--script", "script.txt", "--record-path", "path.json"])
-        .output()
-        .unwrap();
+    let out = view_crater_64(&x, &dir, script, &["--record-path", "path.json"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "view: {stderr}");
     assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
@@ -566,21 +573,7 @@ fn the_heat_map_key_shows_what_render_counts() {
 fn a_scene_edit_the_method_cannot_draw_switches_to_the_default_method() {
     let x = Xvfb::start();
     let dir = fresh_dir("viewer-method-gives-way");
-    std::fs::write(dir.join("script.txt"), "3 key g\n60 key p\n80 quit\n").unwrap();
-    let out = Command::new(bin())
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .args([
-            "--validate",
-            "view",
-            "--preset",
-            "crater",
-            "--size",
-            "64x64",
-        ])
-        .args(["--script", "script.txt"])
-        .output()
-        .unwrap();
+    let out = view_crater_64(&x, &dir, "3 key g\n60 key p\n80 quit\n", &[]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "view failed: {stderr}");
