@@ -91,13 +91,6 @@ float air_skip(vec3 ta, vec3 tb, float step_cells) {
     return t;
 }
 
-// The view depth of reverse-Z depth `depth` (depth_from_view_z inverted).
-float view_z_from_depth(float depth) {
-    float n = frame.depth_params.x;
-    float f = frame.depth_params.y;
-    return n * f / (depth * (f - n) + n);
-}
-
 void main() {
     vec3 eye = frame.eye.xyz;
     vec3 d = ray_direction_world(gl_FragCoord.xy);   // a point at view depth z is eye + z d

@@ -30,6 +30,13 @@ float depth_from_view_z(float z) {
     return n * (f - z) / (z * (f - n));
 }
 
+// The view depth of reverse-Z depth `depth` (depth_from_view_z inverted).
+float view_z_from_depth(float depth) {
+    float n = frame.depth_params.x;
+    float f = frame.depth_params.y;
+    return n * f / (depth * (f - n) + n);
+}
+
 // Octahedral encoding of a unit vector into [-1, 1]² (the G-buffer's normal).
 vec2 oct_encode(vec3 n) {
     n /= abs(n.x) + abs(n.y) + abs(n.z);
