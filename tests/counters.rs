@@ -408,3 +408,51 @@ fn the_heat_map_counts_cell_pyramid_fetches() {
     drop(fl);
     t.finish();
 }
+
+/// The heat map's fourth plane counts the fragments that wrote a hit: every pixel the depth
+/// buffer kept a hit on counts at least one, every other pixel none, and no pixel more than
+/// its fragments. Controls, so that the plane is neither the coverage nor the fragment
+/// count: tetra on head has pixels with two hits or more (the shading overdraw that keeps it
+/// in the resolve, `MethodInfo::forward`) and pixels whose fragments all missed.
+#[test]
+fn the_heat_map_counts_the_hits() {
+    use tetradisp::render::MethodId;
+    let t = common::gpu();
+    let mut fl = FrameLoop::new(&t.device, 96, 96).unwrap();
+    for (preset, method) in [
+        ("crater", MethodId::Slab),
+        ("torus", MethodId::Traverse),
+        ("head", MethodId::Tetra),
+    ] {
+        let mut scene = tetradisp::scene::presets::scene(preset).unwrap();
+        scene.desc.render.width = 96;
+        scene.desc.render.height = 96;
+        let view = FrameView::from_scene(&scene);
+        let options = RenderOptions::for_device(&t.device).with_method(method);
+        let what = format!("{preset} {method:?}");
+        let (r, out) = heat_mapped(&t, &mut fl, &scene, &view, options, &what);
+        let (fragments, _) = r.instrument().unwrap().heatmap().unwrap();
+        let hits = r.instrument().unwrap().hits().unwrap();
+        let covered = out.depth.iter().filter(|d| d.is_finite()).count();
+        assert!(covered > 96 * 96 / 8, "{what}: only {covered} covered");
+        for (i, d) in out.depth.iter().enumerate() {
+            assert_eq!(
+                hits[i] > 0,
+                d.is_finite(),
+                "{what}: pixel {i} has {} hits, depth {d}",
+                hits[i]
+            );
+            assert!(hits[i] <= fragments[i], "{what}: pixel {i}");
+        }
+        let overdrawn = hits.iter().filter(|&&h| h >= 2).count();
+        let all_missed = (0..hits.len())
+            .filter(|&i| hits[i] == 0 && fragments[i] > 0)
+            .count();
+        eprintln!("{what}: {covered} covered, {overdrawn} with ≥ 2 hits, {all_missed} all missed");
+        if method == MethodId::Tetra {
+            assert!(overdrawn > 0 && all_missed > 0, "{what}");
+        }
+    }
+    drop(fl);
+    t.finish();
+}

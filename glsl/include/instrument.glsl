@@ -1,5 +1,5 @@
 // Instruments: one specialisation of the ray cast that counts (INSTRUMENT 1: heat map, per
-// pixel fragment invocations, samples and cell-pyramid fetches) or records (INSTRUMENT 2:
+// pixel fragment invocations, samples, cell-pyramid fetches and hits) or records (INSTRUMENT 2:
 // the probe, every fragment on pixel (PROBE_X, PROBE_Y) with each sample's h − D) what its
 // fragments did.
 // INSTRUMENT 0, the default, folds all of it away at pipeline creation.
@@ -86,6 +86,11 @@ void instrument_end(uint flags, float t, float depth) {
         uint n = uint(frame.depth_params.z) * uint(frame.depth_params.w);
         atomicAdd(instrument[n + instrument_pixel()], g_samples);
         atomicAdd(instrument[2u * n + instrument_pixel()], g_pyramid_fetches);
+        // The fragments that wrote a hit: more than one a pixel is shading overdraw, which
+        // the deferred resolve avoids and shading in the ray cast pays.
+        if (t >= 0.0) {
+            atomicAdd(instrument[3u * n + instrument_pixel()], 1u);
+        }
     } else if (INSTRUMENT == 2 && g_probe_slot >= 0) {
         instrument[probe_word(1u)] |= flags;
         instrument[probe_word(2u)] = g_samples;

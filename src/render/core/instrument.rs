@@ -30,7 +30,8 @@ pub const PROBE_OUTSIDE: u32 = 64;
 /// What the ray cast records.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Instrument {
-    /// Per pixel: fragment invocations and samples taken (two W×H count images).
+    /// Per pixel: fragment invocations, samples taken, cell-pyramid fetches and hits
+    /// written ([`HEATMAP_PLANES`] W×H count images).
     Heatmap,
     /// Every fragment of pixel (x, y), framebuffer coordinates, row 0 at the top.
     Probe { x: u32, y: u32 },
@@ -52,11 +53,15 @@ impl Instrument {
 
     fn words(&self, width: u32, height: u32) -> usize {
         match self {
-            Instrument::Heatmap => 3 * width as usize * height as usize,
+            Instrument::Heatmap => HEATMAP_PLANES * width as usize * height as usize,
             Instrument::Probe { .. } => PROBE_HEADER_WORDS + PROBE_MAX_RECORDS * PROBE_RECORD_WORDS,
         }
     }
 }
+
+/// The heat map's count images, in buffer order (glsl/include/instrument.glsl): fragments,
+/// samples, cell-pyramid fetches, hits.
+pub const HEATMAP_PLANES: usize = 4;
 
 /// The instruments' buffer and what it was made for.
 pub struct InstrumentBuffer {
@@ -154,23 +159,30 @@ impl InstrumentBuffer {
 
     /// Heat map: (fragment invocations, samples) per pixel, row 0 at the top.
     pub fn heatmap(&self) -> Option<(Vec<u32>, Vec<u32>)> {
-        if self.instrument != Instrument::Heatmap {
-            return None;
-        }
-        let w = self.words();
-        let n = self.width as usize * self.height as usize;
-        (w.len() >= 2 * n).then(|| (w[..n].to_vec(), w[n..2 * n].to_vec()))
+        Some((self.heatmap_plane(0)?, self.heatmap_plane(1)?))
     }
 
     /// Heat map: cell-pyramid fetches per pixel (the exact walk's nodes, the slab's air
     /// skip), row 0 at the top: texel reads that are not height samples.
     pub fn pyramid_fetches(&self) -> Option<Vec<u32>> {
+        self.heatmap_plane(2)
+    }
+
+    /// Heat map: fragments per pixel that wrote a hit, row 0 at the top. Above 1 on a pixel
+    /// is shading overdraw: what shading in the ray cast would pay for and the deferred
+    /// resolve does not.
+    pub fn hits(&self) -> Option<Vec<u32>> {
+        self.heatmap_plane(3)
+    }
+
+    /// Count image `k` of [`HEATMAP_PLANES`].
+    fn heatmap_plane(&self, k: usize) -> Option<Vec<u32>> {
         if self.instrument != Instrument::Heatmap {
             return None;
         }
         let w = self.words();
         let n = self.width as usize * self.height as usize;
-        (w.len() >= 3 * n).then(|| w[2 * n..3 * n].to_vec())
+        (w.len() >= HEATMAP_PLANES * n).then(|| w[k * n..(k + 1) * n].to_vec())
     }
 
     /// Probe: the fragments that reached the probed pixel (in the order they recorded), and
