@@ -210,7 +210,9 @@ fn a_captured_frame_replays_as_render_drew_it() {
 #[test]
 fn a_capture_of_another_method_fails_the_count_check() {
     let tetra_dir = fresh_dir("capture-control-tetra");
-    let tetra = capture(&tetra_dir, &["--preset", "crater"]);
+    // Both shade in the resolve (`--shading auto` for either), so their passes agree and the
+    // vertex counts are what tells them apart.
+    let tetra = capture(&tetra_dir, &["--preset", "crater", "--mode", "tetra"]);
     let dir = fresh_dir("capture-control-tet-faces");
     let other = capture(&dir, &["--preset", "crater", "--mode", "tet-faces"]);
     let r = replay(&dir.join("f.rdc"));

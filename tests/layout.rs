@@ -328,6 +328,14 @@ fn specialisation_constants_match_the_table_in_every_stage() {
     for (name, spirv) in ALL {
         used.extend(check_spec_constants(name, spirv).unwrap());
     }
+    // The forward-shading builds declare the shading's constants besides the ray cast's.
+    for (name, _, forward) in FORWARD {
+        let ids = check_spec_constants(name, forward).unwrap();
+        assert!(
+            ids.contains(&spec::id::SHININESS_INT),
+            "{name} (FORWARD_SHADING)"
+        );
+    }
     for row in spec::SPEC_CONSTANTS {
         assert!(
             used.contains(&row.id),

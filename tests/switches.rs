@@ -527,6 +527,20 @@ fn every_fragment_that_writes_nothing_ends_through_the_terminate_switch() {
             src.contains("END_FRAGMENT()"),
             "{name} may miss but does not call END_FRAGMENT()"
         );
+        // Its forward-shading build (`--shading forward`) ends its misses the same way.
+        if let Some((_, _, twin)) = shaders::FORWARD.iter().find(|(n, _, _)| n == name) {
+            let f = check(name, &module_words(name, twin));
+            assert!(
+                f.ok() && f.guarded_terminations >= 1 && f.guarded_demotions >= 1,
+                "{name} (FORWARD_SHADING): {:?}",
+                f.problems
+            );
+            assert_eq!(
+                (f.terminations, f.demotions, f.terminate_default),
+                (f.guarded_terminations, f.guarded_demotions, Some(true)),
+                "{name} (FORWARD_SHADING)"
+            );
+        }
     }
     for (name, why) in ALWAYS_WRITE {
         let r = check(name, &module_words(name, spirv_of(name)));

@@ -1,5 +1,5 @@
 // What every displacement renderer writes for a hit: its bump-mapped normal and uv in the
-// G-buffer (shaded once per pixel by glsl/resolve.frag). Needs `height_map` (set 1,
+// G-buffer (shaded once per pixel by glsl/resolve.frag), or its shaded colour. Needs `height_map` (set 1,
 // binding 0) declared before it.
 #ifndef SURFACE_GLSL
 #define SURFACE_GLSL
@@ -20,6 +20,22 @@ vec3 surface_normal(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
     return normalize(n0 - frame.displacement.x * (g.x * grad_u + g.y * grad_v));
 }
 
+#ifdef FORWARD_SHADING
+// Built a second time with FORWARD_SHADING (build.rs): the hit is shaded here, into the
+// target, instead of into the G-buffer for glsl/resolve.frag. The depth test still keeps the
+// nearest hit's colour, so the image is the resolve's wherever a pixel has one hit; each
+// further hit a pixel has is shaded once more (the heat map's hits plane counts them). No
+// colour texture: its screen derivatives would be taken across lanes that the march ended
+// (render::core::options::Shading says so).
+#include "shading.glsl"
+layout(location = 0) out vec4 out_color;
+
+void write_gbuffer(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
+    // The surface lies on the pixel's ray, so the direction to the eye is minus the ray's.
+    vec3 v = -normalize(ray_direction_world(gl_FragCoord.xy));
+    out_color = vec4(phong(surface_normal(uv, grad_u, grad_v, sgn), v, frame.albedo.rgb), 1.0);
+}
+#else
 // The hit's G-buffer texel (shaded once per pixel by glsl/resolve.frag), 8 bytes: the
 // octahedral world normal as two 16-bit snorms (~1e-4 rad) and the height-map uv as two
 // 16-bit unorms (1/65536 of the texture: finer than any texel the colour map has). The hit's
@@ -30,5 +46,6 @@ void write_gbuffer(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
     g_buffer = uvec2(packSnorm2x16(oct_encode(surface_normal(uv, grad_u, grad_v, sgn))),
                      packUnorm2x16(fract(uv)));
 }
+#endif
 
 #endif

@@ -14,6 +14,7 @@ use crate::pt::Decomposer;
 use crate::render::frame_loop::FrameLoop;
 use crate::render::mesh::MeshRenderer;
 use crate::render::method::MethodId;
+use crate::render::Shading;
 use crate::render::{FrameView, Renderer};
 use crate::render::{RenderOptions, ShellRenderer};
 use crate::scene::Scene;
@@ -87,6 +88,8 @@ pub struct FrameBreakdown {
     pub near_tetrahedra: usize,
     /// The method (`render::method::METHODS`).
     pub method: MethodId,
+    /// Where its hits were shaded: "forward" (in the ray cast) or "deferred" (the resolve).
+    pub shading: &'static str,
     /// Medians over the timed frames; a frame without the scope (reused decomposition,
     /// direct upload) counts as 0.
     pub cpu_decompose_ms: f64,
@@ -155,6 +158,8 @@ pub struct WorkCounts {
     pub texel_fetches_per_covered_pixel: f64,
     /// Of those, the cell-pyramid nodes fetched (the exact walk, the slab's air skip).
     pub pyramid_fetches_per_covered_pixel: f64,
+    /// Fragments that wrote a hit: above 1 is what shading in the ray cast shades twice.
+    pub hits_per_covered_pixel: f64,
     pub fragments_total: u64,
     pub samples_total: u64,
 }
@@ -284,10 +289,18 @@ pub fn frames(
             let Some(probe) = row.ceiling.take() else {
                 continue;
             };
+            // The ceiling of the same shader: shaded where the row's method shades.
+            let forward = row.renderer.shades_in_cast();
             let method = row.renderer.swap_method(probe)?;
+            row.renderer.set_shading(if forward {
+                Shading::Forward
+            } else {
+                Shading::Deferred
+            });
             let round = fl.run_views(&mut row.renderer, &views, 1, per_round)?;
             row.c_rounds.push(frame_median(&round));
             row.cr.extend(round);
+            row.renderer.set_shading(row.options.shading);
             row.renderer.set_plain_resolve(true);
             row.pr
                 .extend(fl.run_views(&mut row.renderer, &views, 1, per_round)?);
@@ -333,6 +346,7 @@ fn breakdown(
         ..
     } = row;
     let rounds = t_rounds.len();
+    let forward = tetra.shades_in_cast();
     let last = fl.render_one(&mut tetra, view)?;
     let work = if options
         .method
@@ -347,6 +361,10 @@ fn breakdown(
             .instrument()
             .and_then(|i| i.pyramid_fetches())
             .map_or(0, |p| p.iter().map(|&c| c as u64).sum());
+        let hits: u64 = tetra
+            .instrument()
+            .and_then(|i| i.hits())
+            .map_or(0, |p| p.iter().map(|&c| c as u64).sum());
         tetra.set_instrument(None, view.width, view.height)?;
         counts.map(|(f, s)| {
             let (f, s) = (crate::heatmap::stats(&f), crate::heatmap::stats(&s));
@@ -359,6 +377,7 @@ fn breakdown(
                     + pyramid as f64)
                     / covered,
                 pyramid_fetches_per_covered_pixel: pyramid as f64 / covered,
+                hits_per_covered_pixel: hits as f64 / covered,
                 fragments_total: f.total,
                 samples_total: s.total,
             }
@@ -402,6 +421,7 @@ fn breakdown(
         },
         near_tetrahedra: tetra.counts().near,
         method: options.method,
+        shading: if forward { "forward" } else { "deferred" },
         cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
         gpu_decompose_ms: medians(&tr, |r| r.gpu_ms("decompose").or(Some(0.0))).0,
         gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,

@@ -61,6 +61,18 @@ pub fn compile(
     include_dir: &Path,
     optimize: bool,
 ) -> Result<Compiled, ShaderError> {
+    compile_with(display_name, source, kind, include_dir, optimize, &[])
+}
+
+/// As [`compile`], with preprocessor macros defined (`#define NAME`) before the source.
+pub fn compile_with(
+    display_name: &str,
+    source: &str,
+    kind: shaderc::ShaderKind,
+    include_dir: &Path,
+    optimize: bool,
+    defines: &[&str],
+) -> Result<Compiled, ShaderError> {
     let err = |message: String| ShaderError {
         file: display_name.to_string(),
         message,
@@ -81,6 +93,9 @@ pub fn compile(
         shaderc::OptimizationLevel::Zero
     });
     options.set_warnings_as_errors();
+    for d in defines {
+        options.add_macro_definition(d, None);
+    }
 
     let includes = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
     let include_dir = include_dir.to_path_buf();

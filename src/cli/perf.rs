@@ -84,6 +84,10 @@ pub struct FramesArgs {
     /// it). Upload default: direct on unified memory, else staged; reuse default off.
     #[command(flatten)]
     method: crate::cli::render::MethodArgs,
+    /// Time each method once per shading (`--shading`'s values), interleaved in the same
+    /// rounds: e.g. `--shadings deferred,forward`, the A/B of shading in the ray cast.
+    #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "shading")]
+    shadings: Vec<crate::render::Shading>,
     /// The shell's mapping (default: each preset's own, affine).
     #[arg(long, value_parser = crate::cli::values::mapping())]
     mapping: Option<crate::shell::Mapping>,
@@ -231,19 +235,26 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             a.frames
         );
     }
-    crate::say!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | method / mesh [95 % CI] | ceiling frame ms (draw, resolve) | method / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain |");
+    crate::say!("| preset | method | size | N | tetrahedra | frustum-culled | PT triangles | CPU decompose ms | GPU decompose ms (M tetrahedra/s) | GPU upload ms | GPU draw ms | GPU resolve ms | GPU frame ms median [95 % CI] / p95 | warm-up frames | outliers | fps (wall) | fragments / covered px (heat map) | hits / covered px | samples / covered px | texel fetches / covered px | pipeline-statistics FS invocations (lavapipe: per 4×4 block) | per covered px | resolve fragments | mesh GPU frame ms | method / mesh [95 % CI] | ceiling frame ms (draw, resolve) | method / ceiling [95 % CI] | plain full-screen pass ms | resolve / plain | shading |");
     crate::say!(
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
     );
     let mut all = Vec::new();
     // perf frames' defaults: the device's upload, every frame decomposes (no reuse).
-    let defaults = crate::render::RenderOptions {
+    use crate::render::RenderOptions;
+    let defaults = RenderOptions {
         reuse: false,
         ..crate::render::RenderOptions::for_device(&device)
     };
     let mut rows = Vec::new();
     for &m in &methods {
-        rows.push((a.method.apply(m, defaults)?, a.method.keep_empty));
+        let options = a.method.apply(m, defaults)?;
+        if a.shadings.is_empty() {
+            rows.push((options, a.method.keep_empty));
+        }
+        for &shading in &a.shadings {
+            rows.push((RenderOptions { shading, ..options }, a.method.keep_empty));
+        }
     }
     let mut breakdowns = Vec::new();
     for scene in &scenes {
@@ -280,7 +291,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
                 .map_or("–".to_string(), |w| format!("{:.2}", f(w)))
         };
         crate::say!(
-            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {:.2} ({:.2}, {:.2}) | {:.2} {} | {:.2} | {:.2} |",
+            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {:.2} ({:.2}, {:.2}) | {:.2} {} | {:.2} | {:.2} | {} |",
             r.preset,
             r.method,
             r.width,
@@ -307,6 +318,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             if r.noisy { " (noisy)" } else { "" },
             r.wall_fps,
             work(|w| w.fragments_per_covered_pixel),
+            work(|w| w.hits_per_covered_pixel),
             work(|w| w.samples_per_covered_pixel),
             work(|w| w.texel_fetches_per_covered_pixel),
             r.fragment_invocations,
@@ -321,7 +333,8 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             r.ratio_to_ceiling,
             interval(r.ratio_to_ceiling_interval),
             r.plain_pass_ms,
-            r.resolve_over_plain
+            r.resolve_over_plain,
+            r.shading
         );
         all.push(r);
     }

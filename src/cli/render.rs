@@ -106,6 +106,11 @@ pub struct MethodArgs {
     /// never (diagnostic: not even with the eye inside).
     #[arg(long, value_enum, value_name = "skip|draw|never")]
     pub inner_layer: Option<InnerLayerDraw>,
+    /// Where the hits are shaded: auto (in the ray cast for the methods that write about one
+    /// hit a covered pixel, else in a resolve over the G-buffer; the default), deferred
+    /// (always the resolve), forward (always the ray cast; not with a colour texture).
+    #[arg(long, value_enum, value_name = "auto|deferred|forward")]
+    pub shading: Option<crate::render::Shading>,
     #[command(flatten)]
     pub baseline: BaselineArgs,
 }
@@ -169,6 +174,7 @@ impl MethodArgs {
             o.handover = h;
         }
         o.inner_layer = self.inner_layer.unwrap_or(base.inner_layer);
+        o.shading = self.shading.unwrap_or(base.shading);
         if let Some(order) = self.order {
             o.front_to_back = order == Order::FrontToBack;
         }

@@ -187,6 +187,16 @@ impl GBuffer {
         );
     }
 
+    /// Begins the ray cast that shades its hits itself (`Shading`): into the target's colour
+    /// and depth, both cleared; the G-buffer is not touched. With the early-out, first clears
+    /// the nearest-hit image.
+    pub fn begin_forward(&self, cmd: vk::CommandBuffer, target: &OffscreenTarget, early_out: bool) {
+        if early_out {
+            self.clear_nearest(cmd);
+        }
+        target.begin_rendering(cmd);
+    }
+
     fn clear_nearest(&self, cmd: vk::CommandBuffer) {
         let range = self.nearest.full_range();
         // The previous frame's fragments (storage reads and atomics) come first: this

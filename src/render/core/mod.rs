@@ -3,15 +3,18 @@
 //!
 //! Each frame the method prepares its draws (CPU work, transfers, pipeline variants from the
 //! core's cache), the core records them inside its G-buffer pass, a resolve pass shades each
-//! covered pixel once, and the wireframe overlay and the instruments follow. Switching
+//! covered pixel once (or, where [`Shading`] says so, the draws shade their hits into the
+//! target themselves and there is no G-buffer pass), and the wireframe overlay and the
+//! instruments follow. Switching
 //! methods ([`ShellRenderer::set_method`]) keeps the shared parts: textures, tables, the
 //! G-buffer, the pipelines built so far.
 //!
 //! Parts: `resources` (textures, the prism and hand-over tables, descriptor sets),
 //! `pipelines` (G-buffer pipelines cached per specialisation), `gbuffer` (G-buffer and
 //! resolve), `instrument` (heat map, pixel probe), `wireframe` (the edge overlay),
-//! `options`.
+//! `options`, `checks` (what the core refuses, and why).
 
+mod checks;
 pub mod gbuffer;
 pub mod instrument;
 pub mod options;
@@ -36,13 +39,14 @@ use crate::scene::heightmap::{HeightMap, Wrap};
 use crate::scene::Mesh;
 use crate::shell::Shell;
 
+use checks::{check_exact, check_map_fits, check_shading};
 use gbuffer::{GBuffer, ResolveVariant};
 use instrument::{Instrument, InstrumentBuffer};
 use pipelines::{DriverSwitches, InstrumentKey, RaycastPipelines, RaycastVariant, SampleMapping};
 use resources::CoreResources;
 use wireframe::Wireframe;
 
-pub use options::{InnerLayerDraw, RenderOptions};
+pub use options::{InnerLayerDraw, RenderOptions, Shading};
 
 /// What the core was built with and what it derived from the shell and the device.
 struct Config {
@@ -87,8 +91,9 @@ pub struct ShellRenderer {
     /// The heat map or pixel probe in use (None: the plain ray cast).
     instrument: Option<InstrumentBuffer>,
     method: Box<dyn DrawMethod>,
-    /// This frame's draws and resolve pipeline, between `prepare` and `record`.
-    plan: Option<(Prepared, pipelines::PipelineRef)>,
+    /// This frame's draws and resolve pipeline (None: shaded in the ray cast), between
+    /// `prepare` and `record`.
+    plan: Option<(Prepared, Option<pipelines::PipelineRef>)>,
     last: Last,
 }
 
@@ -128,6 +133,7 @@ impl ShellRenderer {
         first: &FrameView,
         options: RenderOptions,
     ) -> crate::Result<Self> {
+        check_shading(options.shading, color.is_some())?;
         // The prism table (144 B each) and the height map's textures; a method checks its
         // own tables when it is built.
         let map = check_map_fits(device, heights)?;
@@ -340,6 +346,11 @@ impl ShellRenderer {
         crate::render::method::emission::staged_bytes(&self.last.counts)
     }
 
+    /// Where the hits are shaded from the next frame on (`Shading`).
+    pub fn set_shading(&mut self, shading: Shading) {
+        self.config.options.shading = shading;
+    }
+
     /// Draws a constant colour in place of the resolve (same triangle, depth test and
     /// target), from the next frame on: what a plain full-screen pass costs.
     pub fn set_plain_resolve(&mut self, on: bool) {
@@ -400,10 +411,25 @@ impl ShellRenderer {
         self.pipelines.len()
     }
 
+    /// Whether this frame shades its hits in the ray cast instead of the resolve
+    /// (`Shading`). The plain-pass probe keeps the resolve it stands in for.
+    pub fn shades_in_cast(&self) -> bool {
+        let c = &self.config;
+        if c.plain_resolve || c.color_texture {
+            return false;
+        }
+        match c.options.shading {
+            Shading::Auto => self.method.id().info().forward,
+            Shading::Deferred => false,
+            Shading::Forward => true,
+        }
+    }
+
     /// The ray-cast specialisation `view` asks for, with the current instrument and switches.
     fn variant(&self, view: &FrameView, switches: DriverSwitches) -> RaycastVariant {
         let c = &self.config;
-        RaycastVariant::for_view(
+        let forward = self.shades_in_cast();
+        let variant = RaycastVariant::for_view(
             view,
             c.early_out,
             c.wrap,
@@ -414,7 +440,16 @@ impl ShellRenderer {
                 .map(|i| i.instrument.key())
                 .unwrap_or_default(),
             switches,
-        )
+        );
+        RaycastVariant {
+            forward,
+            shininess_int: if forward {
+                gbuffer::shininess_constant(view.light.shininess)
+            } else {
+                0
+            },
+            ..variant
+        }
     }
 
     /// Builds the projected tetrahedra's pipelines for `view` ahead of the first frame (the
@@ -460,25 +495,6 @@ fn build_method(
     })
 }
 
-/// The exact intersection needs the cell pyramid, which very wide clamped maps lack, and the
-/// affine mapping (it walks a straight line through texture space).
-fn check_exact(resources: &CoreResources, view: &FrameView, smooth: bool) -> Result<(), GpuError> {
-    if view.samples != crate::scene::Samples::Exact {
-        return Ok(());
-    }
-    if smooth {
-        return Err(GpuError::Limit(
-            "the exact intersection walks straight lines through texture space, which only \
-             the affine mapping gives: use --mapping affine with --intersect exact"
-                .into(),
-        ));
-    }
-    match &resources.exact_unavailable {
-        Some(why) => Err(GpuError::Limit(why.clone())),
-        None => Ok(()),
-    }
-}
-
 impl Renderer for ShellRenderer {
     fn name(&self) -> &'static str {
         self.method.id().name()
@@ -511,7 +527,11 @@ impl Renderer for ShellRenderer {
             counts: prepared.counts,
             reused: prepared.reused,
         };
-        let resolve = self.gbuffer.resolve_pipeline(resolve_variant)?;
+        let resolve = if variant.forward {
+            None
+        } else {
+            Some(self.gbuffer.resolve_pipeline(resolve_variant)?)
+        };
         self.plan = Some((prepared, resolve));
         Ok(())
     }
@@ -522,14 +542,20 @@ impl Renderer for ShellRenderer {
             i.record_clear(&self.device, cmd);
         }
         frame.breadcrumb("draw");
-        self.gbuffer.begin_raycast(
-            cmd,
-            target,
-            self.config.early_out,
-            self.config.color_texture,
-        );
-        frame.pass_begin("draw");
         let plan = self.plan.take();
+        let forward = matches!(plan, Some((_, None)));
+        if forward {
+            self.gbuffer
+                .begin_forward(cmd, target, self.config.early_out);
+        } else {
+            self.gbuffer.begin_raycast(
+                cmd,
+                target,
+                self.config.early_out,
+                self.config.color_texture,
+            );
+        }
+        frame.pass_begin("draw");
         if let Some((prepared, _)) = &plan {
             let sets: [vk::DescriptorSet; 3] = [
                 frame.frame_set(),
@@ -539,7 +565,7 @@ impl Renderer for ShellRenderer {
             self.method.record(prepared, &self.device, cmd, &sets);
         }
         frame.pass_end();
-        if let Some((_, resolve)) = plan {
+        if let Some((_, Some(resolve))) = plan {
             self.gbuffer
                 .resolve(frame, target, self.resources.texture_set(), resolve);
         }
@@ -551,36 +577,4 @@ impl Renderer for ShellRenderer {
             i.record_host_visible(&self.device, cmd);
         }
     }
-}
-
-/// Refuses a height map whose textures (`scene::map_memory`) exceed the device's memory or
-/// whose largest texture exceeds its largest allocation (each is one), with the figures.
-fn check_map_fits(
-    device: &Device,
-    heights: &HeightMap,
-) -> crate::Result<crate::scene::map_memory::MapFootprint> {
-    let map =
-        crate::scene::map_memory::MapFootprint::new(heights.width, heights.height, heights.wrap, 2);
-    device.check_budget(
-        map.device_bytes(),
-        &format!(
-            "a {}×{} height map ({})",
-            heights.width,
-            heights.height,
-            map.describe_device()
-        ),
-    )?;
-    let (largest, bytes) = map.largest_device_image();
-    if bytes > device.limits.max_allocation_bytes {
-        return Err(GpuError::Limit(format!(
-            "the {largest} texture of a {}×{} height map is {:.0} MB, more than this device's \
-             largest allocation ({:.0} MB); use a smaller map",
-            heights.width,
-            heights.height,
-            bytes as f64 / 1e6,
-            device.limits.max_allocation_bytes as f64 / 1e6
-        ))
-        .into());
-    }
-    Ok(map)
 }

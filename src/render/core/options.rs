@@ -44,6 +44,24 @@ pub struct RenderOptions {
     pub handover: bool,
     /// traverse: when the shell's inner layer is drawn (`InnerLayerDraw`).
     pub inner_layer: InnerLayerDraw,
+    /// Where a hit is shaded (`Shading`).
+    pub shading: Shading,
+}
+
+/// Where a hit is shaded: in a resolve pass over the G-buffer, once a pixel, or in the ray
+/// cast itself, once a hit (the depth test keeps the nearest hit's colour either way, so
+/// the image is the same up to the G-buffer's 16-bit normal).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Shading {
+    /// In the ray cast for the methods whose fragments write about one hit a covered pixel
+    /// (`MethodInfo::forward`, from the heat map's hits plane), deferred for the others and
+    /// wherever a colour texture is bound.
+    Auto,
+    /// The G-buffer and the resolve pass, for every method.
+    Deferred,
+    /// Every hit shaded in the ray cast, no G-buffer and no resolve. Not with a colour
+    /// texture, whose screen derivatives would be taken across lanes that ended their march.
+    Forward,
 }
 
 /// traverse: whether the walks that start on the shell's inner layer are drawn
@@ -87,6 +105,7 @@ impl RenderOptions {
             height_range_inflate: 0.0,
             handover: true,
             inner_layer: InnerLayerDraw::Skip,
+            shading: Shading::Auto,
         }
     }
 

@@ -35,6 +35,11 @@ pub struct RaycastVariant {
     /// Heat map or probe specialisation (`instrument`), and the driver switches.
     pub instrument: InstrumentKey,
     pub switches: DriverSwitches,
+    /// The hit shaded in the ray cast (the stage's FORWARD_SHADING build, drawing into the
+    /// target's colour) instead of written to the G-buffer, and then the shininess as
+    /// `gbuffer::shininess_constant` gives it (0 when deferred: the resolve has it).
+    pub forward: bool,
+    pub shininess_int: u32,
 }
 
 /// How the ray cast maps a sample to texture space: the paper's affine map, or the smooth
@@ -89,6 +94,8 @@ impl RaycastVariant {
             handover: mapping == SampleMapping::Smooth { handover: true },
             instrument,
             switches,
+            forward: false,
+            shininess_int: 0,
         }
     }
 
@@ -112,7 +119,15 @@ impl RaycastVariant {
         } else {
             format!(", {}", switches.join(", "))
         };
-        format!("{}{mapping}{instrument}{switches}", self.sampling())
+        let shading = if self.forward {
+            ", forward shading"
+        } else {
+            ""
+        };
+        format!(
+            "{}{mapping}{instrument}{switches}{shading}",
+            self.sampling()
+        )
     }
 
     fn sampling(&self) -> String {
@@ -188,6 +203,17 @@ impl RaycastPipelines {
             desc.constants = constants(&v);
             desc.fragment_modes = v.switches.fragment_modes();
             desc.color_formats = vec![GBUFFER_FORMAT];
+            if v.forward {
+                desc.fragment_spirv = crate::gpu::shaders::forward_twin(desc.fragment_spirv)
+                    .ok_or_else(|| {
+                        GpuError::Limit(format!(
+                            "{name}: its fragment stage writes no hit through \
+                             glsl/include/surface.glsl, so it has no forward-shading build: \
+                             use --shading deferred"
+                        ))
+                    })?;
+                desc.color_formats = vec![crate::gpu::target::COLOR_FORMAT];
+            }
             Pipeline::new(device, &desc)
         })?;
         Ok(PipelineRef::of(p))
@@ -231,5 +257,6 @@ fn constants(variant: &RaycastVariant) -> Vec<(u32, u32)> {
         (id::PROBE_Y, variant.instrument.probe.1 as u32),
         (id::TERMINATE, !variant.switches.no_terminate as u32),
         (id::SMOOTH_HANDOVER, variant.handover as u32),
+        (id::SHININESS_INT, variant.shininess_int),
     ]
 }

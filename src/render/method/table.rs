@@ -136,6 +136,15 @@ pub struct MethodInfo {
     /// Its shell keeps the tetrahedra that cannot hold a hit (prism casts through whole
     /// prisms).
     pub keeps_empty: bool,
+    /// `--shading auto` shades its hits in the ray cast (`render::Shading`). True for the
+    /// methods with about one fragment a covered pixel (slab, traverse, pom, ceiling: 1.00–
+    /// 1.16 on the presets), where that saves the G-buffer, its barrier and the resolve pass:
+    /// the median of the rounds' paired ratios to the deferred frame is 0.93–0.99 for the
+    /// traversal, 0.86–0.98 for the slab and 0.86–1.02 for pom (`perf frames --shadings
+    /// deferred,forward`, 500², two runs, docs/performance.md 2026-12-24). The
+    /// others run 3.8–9.8 fragments a pixel: llvmpipe shades every 4×4 block in which some
+    /// lane hits, so each of them pays the shading again (1.10–1.33× the deferred frame).
+    pub forward: bool,
     /// It draws the scene (the ceiling draws a synthetic layer: a cost, with no error to
     /// measure against the references; the bench's `all` leaves it out).
     pub renders_scene: bool,
@@ -175,6 +184,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        forward: false,
         renders_scene: true,
         build: Some(tetra::build),
         applies: any_scene,
@@ -198,6 +208,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        forward: false,
         renders_scene: true,
         build: Some(tetra_gpu::build),
         applies: any_scene,
@@ -222,6 +233,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        forward: true,
         renders_scene: true,
         build: Some(traverse::build),
         applies: traverse::applies,
@@ -238,6 +250,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::Samples, Opt::Wireframe, Opt::HeightClip, Opt::Heatmap],
         ray_cast: true,
         keeps_empty: false,
+        forward: true,
         renders_scene: true,
         build: Some(slab::build),
         applies: slab::applies,
@@ -254,6 +267,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::PxPerEdge, Opt::Wireframe],
         ray_cast: false,
         keeps_empty: false,
+        forward: false,
         renders_scene: true,
         build: Some(tess::build),
         applies: any_scene,
@@ -270,6 +284,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::PomSteps, Opt::PomRefine, Opt::Wireframe, Opt::Heatmap],
         ray_cast: false,
         keeps_empty: false,
+        forward: true,
         renders_scene: true,
         build: Some(pom::build),
         applies: any_scene,
@@ -286,6 +301,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[Opt::Samples, Opt::Handover, Opt::Wireframe],
         ray_cast: false,
         keeps_empty: true,
+        forward: false,
         renders_scene: true,
         build: Some(prism::build),
         applies: any_scene,
@@ -302,6 +318,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: RAY_CAST_OPTS,
         ray_cast: true,
         keeps_empty: false,
+        forward: true,
         renders_scene: false,
         build: Some(ceiling::build),
         applies: any_scene,
@@ -324,6 +341,7 @@ pub const METHODS: &[MethodInfo] = &[
         ],
         ray_cast: true,
         keeps_empty: false,
+        forward: false,
         renders_scene: true,
         build: Some(tet_faces::build),
         applies: any_scene,
@@ -340,6 +358,7 @@ pub const METHODS: &[MethodInfo] = &[
         accepts: &[],
         ray_cast: false,
         keeps_empty: false,
+        forward: false,
         renders_scene: true,
         build: None,
         applies: any_scene,
