@@ -72,8 +72,11 @@ fn the_default_method_is_the_slab_or_the_traversal_where_they_can_draw_the_mesh(
             Some(chosen),
             "{scene} {extra:?}: {stdout}"
         );
+        // Both defaults have one fragment a pixel, so `--shading auto` shades in the cast.
         assert!(
-            stdout.contains(&format!("method: {chosen} (no --mode given)")),
+            stdout.contains(&format!(
+                "method: {chosen} (no --mode given), shaded in the ray cast"
+            )),
             "{stdout}"
         );
         assert!(!stderr.contains("note: drawing"), "{stderr}");
@@ -104,7 +107,11 @@ fn the_default_method_is_the_slab_or_the_traversal_where_they_can_draw_the_mesh(
     );
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(method.as_deref(), Some("tetra"));
-    assert!(stdout.contains("method: tetra\n"), "{stdout}");
+    // Named, so no "(no --mode given)"; the tetrahedra's many fragments keep the resolve.
+    assert!(
+        stdout.contains("method: tetra, shaded in the resolve\n"),
+        "{stdout}"
+    );
     // The commands it suggests next draw the same method.
     assert!(
         stdout.contains("`tetradisp view --preset crater --size 32x32 --mode tetra`")

@@ -284,14 +284,29 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         )?);
     }
     for r in breakdowns {
-        let interval = |(lo, hi): (f64, f64)| format!("[{lo:.2}, {hi:.2}]");
+        // NaN: a figure the row has none of (no ceiling for a baseline, no resolve for a
+        // method shading in the ray cast).
+        let interval = |(lo, hi): (f64, f64)| {
+            if lo.is_nan() {
+                String::new()
+            } else {
+                format!("[{lo:.2}, {hi:.2}]")
+            }
+        };
+        let fixed = |x: f64, digits: usize| {
+            if x.is_nan() {
+                "–".to_string()
+            } else {
+                format!("{x:.digits$}")
+            }
+        };
         let work = |f: fn(&perf::WorkCounts) -> f64| {
             r.work
                 .as_ref()
                 .map_or("–".to_string(), |w| format!("{:.2}", f(w)))
         };
         crate::say!(
-            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {:.3} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {:.2} ({:.2}, {:.2}) | {:.2} {} | {:.2} | {:.2} | {} |",
+            "| {} | {} | {}×{} | {} | {} | {} | {} | {:.3} | {:.3} ({:.1}) | {:.3} | {:.3} | {} | {:.2} {} / {:.2} | {} | {}{} | {:.1} | {} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {:.1} {} | {} ({}, {}) | {} {} | {} | {} | {} |",
             r.preset,
             r.method,
             r.width,
@@ -309,7 +324,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             },
             r.gpu_upload_ms,
             r.gpu_draw_ms,
-            r.gpu_resolve_ms,
+            fixed(r.gpu_resolve_ms, 3),
             r.gpu_frame_ms,
             interval(r.gpu_frame_ms_interval),
             r.gpu_frame_p95_ms,
@@ -327,13 +342,13 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
             r.mesh_gpu_frame_ms,
             r.ratio_to_mesh,
             interval(r.ratio_to_mesh_interval),
-            r.ceiling_gpu_frame_ms,
-            r.ceiling_gpu_draw_ms,
-            r.ceiling_gpu_resolve_ms,
-            r.ratio_to_ceiling,
+            fixed(r.ceiling_gpu_frame_ms, 2),
+            fixed(r.ceiling_gpu_draw_ms, 2),
+            fixed(r.ceiling_gpu_resolve_ms, 2),
+            fixed(r.ratio_to_ceiling, 2),
             interval(r.ratio_to_ceiling_interval),
-            r.plain_pass_ms,
-            r.resolve_over_plain,
+            fixed(r.plain_pass_ms, 2),
+            fixed(r.resolve_over_plain, 2),
             r.shading
         );
         all.push(r);

@@ -470,11 +470,18 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
         Drawn::Shell(_) => mode.info().name,
         Drawn::Mesh(_) => MethodId::Mesh.info().name,
     };
+    // Where the hits were shaded (`--shading`); the plain mesh shades its own fragments.
+    let shading = match &drawn {
+        Drawn::Shell(r) if r.shades_in_cast() => "in the ray cast",
+        Drawn::Shell(_) => "in the resolve",
+        Drawn::Mesh(_) => "per fragment",
+    };
     if let Some(p) = &args.report {
         let mut value = serde_json::to_value(&out.report)
             .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
         if let Some(fields) = value.as_object_mut() {
             fields.insert("method".into(), drawn_name.into());
+            fields.insert("shading".into(), shading.into());
         }
         let json = serde_json::to_string_pretty(&value)
             .map_err(|e| Error::Runtime(format!("frame report: {e}")))?;
@@ -490,7 +497,7 @@ pub fn run(cli: &Cli, args: &RenderArgs) -> Result<()> {
     } else {
         ""
     };
-    crate::say!("method: {drawn_name}{chosen}");
+    crate::say!("method: {drawn_name}{chosen}, shaded {shading}");
     crate::say!("{}", out.report);
     if let Some(l) = heat_line {
         crate::say!("{l}");

@@ -5,9 +5,8 @@
 //! core's cache), the core records them inside its G-buffer pass, a resolve pass shades each
 //! covered pixel once (or, where [`Shading`] says so, the draws shade their hits into the
 //! target themselves and there is no G-buffer pass), and the wireframe overlay and the
-//! instruments follow. Switching
-//! methods ([`ShellRenderer::set_method`]) keeps the shared parts: textures, tables, the
-//! G-buffer, the pipelines built so far.
+//! instruments follow. Switching methods ([`ShellRenderer::set_method`]) keeps the shared
+//! parts: textures, tables, the G-buffer, the pipelines built so far.
 //!
 //! Parts: `resources` (textures, the prism and hand-over tables, descriptor sets),
 //! `pipelines` (G-buffer pipelines cached per specialisation), `gbuffer` (G-buffer and
