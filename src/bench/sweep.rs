@@ -110,6 +110,7 @@ pub struct ConfigResult {
     pub gpu_upload_ms_median: f64,
     pub gpu_draw_ms_median: f64,
     pub gpu_draw_ms_p95: f64,
+    /// 0 for a configuration that shades its hits in the ray cast (no resolve pass).
     pub gpu_resolve_ms_median: f64,
     pub cpu_decompose_ms_median: f64,
     pub fragment_invocations_mean: f64,
@@ -497,7 +498,8 @@ fn fill_timing(res: &mut ConfigResult, t: &crate::bench::rounds::Timed) {
     res.gpu_upload_ms_median = m(&|r| r.gpu_ms("upload")).0;
     res.gpu_draw_ms_median = draw;
     res.gpu_draw_ms_p95 = draw95;
-    res.gpu_resolve_ms_median = m(&|r| r.gpu_ms("resolve")).0;
+    // 0 where the hits were shaded in the ray cast (`--shading`): no resolve pass ran.
+    res.gpu_resolve_ms_median = m(&|r| r.gpu_ms("resolve").or(Some(0.0))).0;
     res.cpu_decompose_ms_median = m(&|r| r.cpu_ms("decompose").or(Some(0.0))).0;
     res.rounds = t.round_medians.len();
     res.gpu_frame_ms_interval = t.interval();
