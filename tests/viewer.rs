@@ -595,3 +595,52 @@ fn a_scene_edit_the_method_cannot_draw_switches_to_the_default_method() {
         "the printed view names the traversal: {stdout}"
     );
 }
+
+/// `d` rebuilds the renderer with the next `--shading`: crater's slab shades in the ray cast
+/// under `auto` (its screenshot's frame report has no resolve pass), one press makes it
+/// deferred (the report has one, and the depth is the same bit for bit), and two more bring
+/// it back. Control: the run without the key, whose report has none.
+#[test]
+fn the_shading_key_moves_the_shading_between_the_cast_and_the_resolve() {
+    let x = Xvfb::start();
+    let dir = fresh_dir("viewer-shading");
+    let run = |name: &str, script: &str| {
+        let out = view_crater_64(&x, &dir, script, &["--screenshot", &format!("{name}.png")]);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{name}: {stderr}");
+        assert!(
+            !stderr.contains("vulkan:"),
+            "{name}: validation messages: {stderr}"
+        );
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap(),
+        )
+        .unwrap();
+        let resolves = report["gpu"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["name"].as_str().unwrap().ends_with("resolve"));
+        let (_, _, depth) =
+            tetradisp::image_io::read_pfm(&dir.join(format!("{name}.pfm"))).unwrap();
+        (resolves, depth, stderr)
+    };
+    let (plain, plain_depth, _) = run("auto", "3 key o\n20 quit\n");
+    let (deferred, deferred_depth, stderr) = run("deferred", "3 key d\n40 key o\n60 quit\n");
+    let (back, _, _) = run("back", "3 key d\n4 key d\n5 key d\n40 key o\n60 quit\n");
+    assert!(!plain, "crater's slab resolved under auto");
+    assert!(
+        deferred,
+        "one d press did not move the shading to the resolve"
+    );
+    assert!(stderr.contains("shading deferred: built in"), "{stderr}");
+    assert!(!back, "three presses did not bring auto back");
+    assert_eq!(
+        plain_depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+        deferred_depth
+            .iter()
+            .map(|d| d.to_bits())
+            .collect::<Vec<_>>(),
+        "the shading changed the depth"
+    );
+}

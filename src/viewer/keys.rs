@@ -149,6 +149,17 @@ impl App {
             }
             Key::Auto => self.resample(Samples::Auto),
             Key::Exact => self.resample(Samples::Exact),
+            Key::Shading => {
+                use crate::render::Shading;
+                let live = self.live.as_mut().expect("keys arrive after the window");
+                let (next, name) = match live.knobs.shading {
+                    Shading::Auto => (Shading::Deferred, "deferred"),
+                    Shading::Deferred => (Shading::Forward, "forward"),
+                    Shading::Forward => (Shading::Auto, "auto"),
+                };
+                live.knobs.shading = next;
+                self.request(format!("shading {name}"));
+            }
             Key::Wireframe => {
                 let live = self.live.as_mut().expect("keys arrive after the window");
                 live.knobs.wireframe = !live.knobs.wireframe;

@@ -44,6 +44,7 @@ pub(super) struct Knobs {
     pub(super) keeps_empty: bool,
     pub(super) wireframe: bool,
     pub(super) handover: bool,
+    pub(super) shading: crate::render::Shading,
     pub(super) settings: crate::render::method::BaselineSettings,
     pub(super) switches: crate::gpu::switches::DriverSwitches,
     /// The heat map the window shows in place of the image (the ray cast counts every frame).
@@ -228,6 +229,7 @@ pub(super) fn build_and_warm(
         reuse: true,
         wireframe: knobs.wireframe,
         handover: knobs.handover,
+        shading: knobs.shading,
         settings: knobs.settings,
         ..RenderOptions::for_device(device)
     }

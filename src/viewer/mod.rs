@@ -255,6 +255,7 @@ impl App {
             keeps_empty: self.method.info().keeps_empty,
             wireframe: false,
             handover: true,
+            shading: crate::render::Shading::Auto,
             settings: Default::default(),
             switches: self.config.device.switches,
             heatmap: None,
@@ -343,6 +344,11 @@ impl App {
         }
         if live.shown.knobs.wireframe {
             s.push("wireframe".into());
+        }
+        match live.shown.knobs.shading {
+            crate::render::Shading::Auto => {}
+            crate::render::Shading::Deferred => s.push("shading deferred".into()),
+            crate::render::Shading::Forward => s.push("shading forward".into()),
         }
         let names = live.shown.knobs.switches.names();
         if !names.is_empty() {

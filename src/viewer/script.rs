@@ -39,6 +39,8 @@ pub enum Key {
     /// `a`: adaptive sampling; `e`: exact intersection.
     Auto,
     Exact,
+    /// `d`: where the hits are shaded, `--shading` auto, deferred, forward in turn.
+    Shading,
     /// `l`: the wireframe overlay; `f`: the heat map (fragments, then samples per pixel,
     /// then off) in place of the image.
     Wireframe,
@@ -81,6 +83,7 @@ impl Key {
             "=" => Key::ScaleUp,
             "-" => Key::ScaleDown,
             "e" => Key::Exact,
+            "d" => Key::Shading,
             "l" => Key::Wireframe,
             "f" => Key::Heatmap,
             "h" => Key::Hud,
