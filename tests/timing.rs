@@ -35,7 +35,8 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
         assert!(out.status.success(), "{stderr}");
         assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
         assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
-        assert!(stdout.contains("| crater | traverse | 48×40 |"), "{stdout}");
+        // perf frames' default, `--modes default`: what render draws there, the slab.
+        assert!(stdout.contains("| crater | slab | 48×40 |"), "{stdout}");
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         let rows = &v["rows"];
@@ -47,8 +48,8 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
         );
         assert!(v["environment"]["device"]["name"].is_string());
         // The work counts are the heat map's totals of the same view and method (perf
-        // frames' default list, the traversal; `render` would draw this flat base with the
-        // slab): what `render --heatmap` counts.
+        // frames' default list, each preset's default method: render's, without --mode):
+        // what `render --heatmap` counts.
         if flight.is_none() {
             for (kind, field) in [
                 ("fragments", "fragments_total"),
@@ -64,7 +65,7 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
                         "--size",
                         "48x40",
                     ])
-                    .args(["--mode", "traverse", "--heatmap", kind, "-o", "heat.png"])
+                    .args(["--heatmap", kind, "-o", "heat.png"])
                     .output()
                     .unwrap();
                 let stdout = String::from_utf8_lossy(&out.stdout).into_owned()

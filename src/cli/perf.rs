@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use crate::bench::perf;
 use crate::cli::output::{self, Kind};
+use crate::cli::values::ModeChoice;
 use crate::cli::{check_validation, parse_size, preset_scene, Cli};
 use crate::render::method::MethodId;
 use crate::scene::presets;
@@ -75,11 +76,12 @@ pub struct FramesArgs {
     /// eye lowered to 8° over the base plane).
     #[arg(long, value_enum, default_value_t = PerfView::Preset)]
     view: PerfView,
-    /// Methods, one row each per preset (names as `render --mode`, or all): each is timed
-    /// interleaved with the plain mesh and, for the ray-casting ones, the ceiling.
-    #[arg(long, value_parser = crate::cli::values::method_or_all(), value_delimiter = ',',
-          default_value = "traverse")]
-    modes: Vec<Option<MethodId>>,
+    /// Methods, one row each per preset (names as `render --mode`, all, or default: each
+    /// preset's own default method, what `render` draws there): each is timed interleaved
+    /// with the plain mesh and, for the ray-casting ones, the ceiling.
+    #[arg(long, value_parser = crate::cli::values::method_all_or_default(), value_delimiter = ',',
+          default_value = "default")]
+    modes: Vec<ModeChoice>,
     /// The options of the methods (as `render`'s; each refused for a method that ignores
     /// it). Upload default: direct on unified memory, else staged; reuse default off.
     #[command(flatten)]
@@ -146,6 +148,26 @@ fn decompose(names: &[String], reps: usize, subdivisions: &[u32]) -> Result<()> 
     Ok(())
 }
 
+/// The methods `modes` gives `scene`, in order, each once: `all` in table order, `default`
+/// the scene's own (`MethodId::default_for`, as `render` without `--mode`).
+fn scene_methods(modes: &[ModeChoice], scene: &crate::scene::Scene) -> Vec<MethodId> {
+    let mut out = Vec::new();
+    for choice in modes {
+        match *choice {
+            ModeChoice::One(m) => out.push(m),
+            ModeChoice::All => out.extend(
+                crate::render::method::METHODS
+                    .iter()
+                    .map(|i| i.id)
+                    .filter(|m| m.info().build.is_some()),
+            ),
+            ModeChoice::Default => out.push(MethodId::default_for(scene).0),
+        }
+    }
+    crate::cli::values::dedup_in_order(&mut out);
+    out
+}
+
 fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     if a.rounds == 0 || a.frames == 0 {
         return Err(Error::input("--rounds and --frames must be at least 1"));
@@ -193,15 +215,23 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     }
     // `all`: every method the shell renderer draws (the plain mesh is every row's
     // companion already).
-    let methods = crate::cli::values::expand_methods(&a.modes, |m| m.info().build.is_some());
-    for &m in &methods {
-        if m.info().build.is_none() {
-            return Err(Error::input(format!(
-                "--modes {m}: perf frames times the shell renderer's methods (the plain mesh is in every row)"
-            )));
+    for choice in &a.modes {
+        if let ModeChoice::One(m) = choice {
+            if m.info().build.is_none() {
+                return Err(Error::input(format!(
+                    "--modes {m}: perf frames times the shell renderer's methods (the plain mesh is in every row)"
+                )));
+            }
         }
     }
-    a.method.check_list(&methods)?;
+    // Each preset's methods (`default` stands for its own), and every option given read by
+    // one of them.
+    let methods_of: Vec<Vec<MethodId>> =
+        scenes.iter().map(|s| scene_methods(&a.modes, s)).collect();
+    let mut union: Vec<MethodId> = methods_of.iter().flatten().copied().collect();
+    union.sort();
+    union.dedup();
+    a.method.check_list(&union)?;
     let flight = a
         .camera_path
         .as_deref()
@@ -246,22 +276,21 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         reuse: false,
         ..crate::render::RenderOptions::for_device(&device)
     };
-    let mut rows = Vec::new();
-    for &m in &methods {
-        let options = a.method.apply(m, defaults)?;
-        if a.shadings.is_empty() {
-            rows.push((options, a.method.keep_empty));
-        }
-        for &shading in &a.shadings {
-            rows.push((RenderOptions { shading, ..options }, a.method.keep_empty));
-        }
-    }
     let mut breakdowns = Vec::new();
-    for scene in &scenes {
+    for (scene, methods) in scenes.iter().zip(&methods_of) {
+        let mut rows = Vec::new();
+        for &m in methods {
+            let options = a.method.apply(m, defaults)?;
+            if a.shadings.is_empty() {
+                rows.push((options, a.method.keep_empty));
+            }
+            for &shading in &a.shadings {
+                rows.push((RenderOptions { shading, ..options }, a.method.keep_empty));
+            }
+        }
         // The methods that cannot draw this scene are left out of its rows, with the reason.
         let rows: Vec<_> = rows
-            .iter()
-            .copied()
+            .into_iter()
             .filter(|(o, _)| match (o.method.info().applies)(scene) {
                 Ok(()) => true,
                 Err(why) => {

@@ -84,6 +84,29 @@ pub fn method_or_all() -> Named<Option<MethodId>> {
     Named(v)
 }
 
+/// One entry of `perf frames --modes`: a method, `all`, or `default`, each preset's own
+/// default method (what `render` draws there when no `--mode` is given).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeChoice {
+    One(MethodId),
+    All,
+    Default,
+}
+
+pub fn method_all_or_default() -> Named<ModeChoice> {
+    let mut v: Vec<_> = METHODS
+        .iter()
+        .map(|m| (m.name, ModeChoice::One(m.id), m.summary))
+        .collect();
+    v.push(("all", ModeChoice::All, "every method of the table"));
+    v.push((
+        "default",
+        ModeChoice::Default,
+        "each preset's own default method (what render draws when no --mode is given)",
+    ));
+    Named(v)
+}
+
 /// A `--modes` list with `all` expanded (in table order), duplicates dropped; `keep` says
 /// which methods `all` stands for.
 pub fn expand_methods(list: &[Option<MethodId>], keep: impl Fn(MethodId) -> bool) -> Vec<MethodId> {
@@ -94,13 +117,18 @@ pub fn expand_methods(list: &[Option<MethodId>], keep: impl Fn(MethodId) -> bool
             None => out.extend(METHODS.iter().map(|i| i.id).filter(|&id| keep(id))),
         }
     }
+    dedup_in_order(&mut out);
+    out
+}
+
+/// Drops the later repeats of each method, keeping the first order.
+pub fn dedup_in_order(methods: &mut Vec<MethodId>) {
     let mut seen = Vec::new();
-    out.retain(|m| {
+    methods.retain(|m| {
         let new = !seen.contains(m);
         seen.push(*m);
         new
     });
-    out
 }
 
 pub fn upload() -> Named<UploadMode> {
