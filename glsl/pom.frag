@@ -99,5 +99,5 @@ void main() {
     vec3 tex = mix(t0, t1, t_hit);
     gl_FragDepth = depth_from_view_z(z0 + t_hit * dz);
     instrument_end(PROBE_HIT, t_hit, gl_FragDepth);
-    write_gbuffer(tex.xy, v_grad_u, v_grad_v, v_sign);
+    write_surface(tex.xy, v_grad_u, v_grad_v, v_sign);
 }

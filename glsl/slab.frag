@@ -191,5 +191,5 @@ void main() {
     gl_FragDepth = depth;
     // The cell's frame is constant: the base's one frame. No early-out record either
     // (write_hit's): a pixel's later fragments, from a re-entry, are few.
-    write_gbuffer(tex.xy, cell.grad_u_sign.xyz, cell.grad_v.xyz, cell.grad_u_sign.w);
+    write_surface(tex.xy, cell.grad_u_sign.xyz, cell.grad_v.xyz, cell.grad_u_sign.w);
 }

@@ -9,5 +9,5 @@ layout(location = 2) in vec3 v_grad_v;
 layout(location = 3) flat in float v_sign;
 
 void main() {
-    write_gbuffer(v_uv, v_grad_u, v_grad_v, v_sign);
+    write_surface(v_uv, v_grad_u, v_grad_v, v_sign);
 }

@@ -318,7 +318,7 @@ void write_hit(vec3 tex, float z, vec3 grad_u, vec3 grad_v, float sgn) {
     if (EARLY_OUT) {
         imageAtomicMax(nearest_hit, ivec2(gl_FragCoord.xy), floatBitsToUint(depth));
     }
-    write_gbuffer(tex.xy, grad_u, grad_v, sgn);
+    write_surface(tex.xy, grad_u, grad_v, sgn);
 }
 
 #endif

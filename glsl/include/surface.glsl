@@ -1,6 +1,7 @@
-// What every displacement renderer writes for a hit: its bump-mapped normal and uv in the
-// G-buffer (shaded once per pixel by glsl/resolve.frag), or its shaded colour. Needs `height_map` (set 1,
-// binding 0) declared before it.
+// What every displacement renderer writes for a hit (write_surface): its bump-mapped normal
+// and uv in the G-buffer (shaded once per pixel by glsl/resolve.frag), or, built with
+// FORWARD_SHADING, its shaded colour. Needs `height_map` (set 1, binding 0) declared before
+// it.
 #ifndef SURFACE_GLSL
 #define SURFACE_GLSL
 #include "frame.glsl"
@@ -30,7 +31,7 @@ vec3 surface_normal(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
 #include "shading.glsl"
 layout(location = 0) out vec4 out_color;
 
-void write_gbuffer(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
+void write_surface(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
     // The surface lies on the pixel's ray, so the direction to the eye is minus the ray's.
     vec3 v = -normalize(ray_direction_world(gl_FragCoord.xy));
     out_color = vec4(phong(surface_normal(uv, grad_u, grad_v, sgn), v, frame.albedo.rgb), 1.0);
@@ -42,7 +43,7 @@ void write_gbuffer(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
 // depth is in the depth buffer, which also tells the resolve which pixels are covered.
 layout(location = 0) out uvec2 g_buffer;
 
-void write_gbuffer(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
+void write_surface(vec2 uv, vec3 grad_u, vec3 grad_v, float sgn) {
     g_buffer = uvec2(packSnorm2x16(oct_encode(surface_normal(uv, grad_u, grad_v, sgn))),
                      packUnorm2x16(fract(uv)));
 }
