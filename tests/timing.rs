@@ -91,6 +91,72 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `perf frames --shadings deferred,forward` times each method once per shading in the same
+/// rounds: two rows of the slab, named by the last column and in the JSON; the deferred one
+/// has a resolve pass, and so has its ceiling (the ceiling is shaded where its method is),
+/// the forward one neither. Control: `--shading` and `--shadings` together are refused.
+#[test]
+fn perf_frames_times_both_shadings_in_one_run() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-perf-shadings-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("perf.json");
+    let out = tetradisp()
+        .args([
+            "--validate",
+            "perf",
+            "frames",
+            "--presets",
+            "crater",
+            "--modes",
+            "slab",
+        ])
+        .args(["--size", "48x40", "--rounds", "1", "--frames", "2"])
+        .args(["--shadings", "deferred,forward", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    for shading in ["deferred", "forward"] {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with("| crater | slab |")
+                    && l.ends_with(&format!("| {shading} |"))),
+            "no {shading} row: {stdout}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        let deferred = r["shading"] == "deferred";
+        // serde_json writes a NaN (no such pass) as null.
+        let resolve = r["gpu_resolve_ms"].as_f64().filter(|ms| *ms > 0.0);
+        let ceiling_resolve = r["ceiling_gpu_resolve_ms"].as_f64().filter(|ms| *ms > 0.0);
+        assert_eq!(resolve.is_some(), deferred, "{r:#}");
+        assert_eq!(ceiling_resolve.is_some(), deferred, "{r:#}");
+    }
+    let stderr = refused(
+        tetradisp()
+            .args([
+                "perf",
+                "frames",
+                "--presets",
+                "crater",
+                "--shading",
+                "forward",
+            ])
+            .args(["--shadings", "deferred,forward"]),
+    );
+    assert!(stderr.contains("--shadings"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `diff` on two real runs: N = 64 against N = 4 on crater is slower, a run against itself
 /// is no change, and the attribute that differs (samples) is named. A file that is not a
 /// perf-frames result is refused with its name. The contrast is chosen to dwarf the noise:

@@ -274,7 +274,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     use crate::render::RenderOptions;
     let defaults = RenderOptions {
         reuse: false,
-        ..crate::render::RenderOptions::for_device(&device)
+        ..RenderOptions::for_device(&device)
     };
     let mut breakdowns = Vec::new();
     for (scene, methods) in scenes.iter().zip(&methods_of) {

@@ -106,9 +106,10 @@ pub struct MethodArgs {
     /// never (diagnostic: not even with the eye inside).
     #[arg(long, value_enum, value_name = "skip|draw|never")]
     pub inner_layer: Option<InnerLayerDraw>,
-    /// Where the hits are shaded: auto (in the ray cast for the methods that write about one
-    /// hit a covered pixel, else in a resolve over the G-buffer; the default), deferred
-    /// (always the resolve), forward (always the ray cast; not with a colour texture).
+    /// Where the hits are shaded: auto (in the ray cast for the methods with about one
+    /// fragment a covered pixel: traverse, slab, pom, ceiling; else in a resolve over the
+    /// G-buffer; the default), deferred (always the resolve), forward (always the ray cast;
+    /// not with a colour texture).
     #[arg(long, value_enum, value_name = "auto|deferred|forward")]
     pub shading: Option<crate::render::Shading>,
     #[command(flatten)]

@@ -49,13 +49,14 @@ pub struct RenderOptions {
 }
 
 /// Where a hit is shaded: in a resolve pass over the G-buffer, once a pixel, or in the ray
-/// cast itself, once a hit (the depth test keeps the nearest hit's colour either way, so
-/// the image is the same up to the G-buffer's 16-bit normal).
+/// cast itself, once a hit (on llvmpipe once for every 4×4 block of a triangle in which some
+/// lane hits). The depth test keeps the nearest hit's colour either way, so the image is the
+/// same up to the G-buffer's 16-bit normal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Shading {
-    /// In the ray cast for the methods whose fragments write about one hit a covered pixel
-    /// (`MethodInfo::forward`, from the heat map's hits plane), deferred for the others and
-    /// wherever a colour texture is bound.
+    /// In the ray cast for the methods with about one fragment a covered pixel
+    /// (`MethodInfo::forward`, measured against the heat map's fragments and hits), deferred
+    /// for the others and wherever a colour texture is bound.
     Auto,
     /// The G-buffer and the resolve pass, for every method.
     Deferred,
