@@ -290,13 +290,9 @@ pub fn frames(
                 continue;
             };
             // The ceiling of the same shader: shaded where the row's method shades.
-            let forward = row.renderer.shades_in_cast();
+            let shading = Shading::resolved(row.renderer.shades_in_cast());
             let method = row.renderer.swap_method(probe)?;
-            row.renderer.set_shading(if forward {
-                Shading::Forward
-            } else {
-                Shading::Deferred
-            });
+            row.renderer.set_shading(shading);
             let round = fl.run_views(&mut row.renderer, &views, 1, per_round)?;
             row.c_rounds.push(frame_median(&round));
             row.cr.extend(round);
@@ -357,14 +353,10 @@ fn breakdown(
         tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
         fl.render_one(&mut tetra, view)?;
         let counts = tetra.instrument().and_then(|i| i.heatmap());
-        let pyramid: u64 = tetra
-            .instrument()
-            .and_then(|i| i.pyramid_fetches())
-            .map_or(0, |p| p.iter().map(|&c| c as u64).sum());
-        let hits: u64 = tetra
-            .instrument()
-            .and_then(|i| i.hits())
-            .map_or(0, |p| p.iter().map(|&c| c as u64).sum());
+        let total =
+            |plane: Option<Vec<u32>>| plane.map_or(0, |p| p.iter().map(|&c| c as u64).sum::<u64>());
+        let pyramid = total(tetra.instrument().and_then(|i| i.pyramid_fetches()));
+        let hits = total(tetra.instrument().and_then(|i| i.hits()));
         tetra.set_instrument(None, view.width, view.height)?;
         counts.map(|(f, s)| {
             let (f, s) = (crate::heatmap::stats(&f), crate::heatmap::stats(&s));
@@ -421,7 +413,7 @@ fn breakdown(
         },
         near_tetrahedra: tetra.counts().near,
         method: options.method,
-        shading: if forward { "forward" } else { "deferred" },
+        shading: Shading::resolved(forward).name(),
         cpu_decompose_ms: medians(&tr, |r| r.cpu_ms("decompose").or(Some(0.0))).0,
         gpu_decompose_ms: medians(&tr, |r| r.gpu_ms("decompose").or(Some(0.0))).0,
         gpu_upload_ms: medians(&tr, |r| r.gpu_ms("upload").or(Some(0.0))).0,

@@ -152,12 +152,12 @@ impl App {
             Key::Shading => {
                 use crate::render::Shading;
                 let live = self.live.as_mut().expect("keys arrive after the window");
-                let (next, name) = match live.knobs.shading {
-                    Shading::Auto => (Shading::Deferred, "deferred"),
-                    Shading::Deferred => (Shading::Forward, "forward"),
-                    Shading::Forward => (Shading::Auto, "auto"),
+                live.knobs.shading = match live.knobs.shading {
+                    Shading::Auto => Shading::Deferred,
+                    Shading::Deferred => Shading::Forward,
+                    Shading::Forward => Shading::Auto,
                 };
-                live.knobs.shading = next;
+                let name = live.knobs.shading.name();
                 self.request(format!("shading {name}"));
             }
             Key::Wireframe => {

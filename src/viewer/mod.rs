@@ -345,10 +345,8 @@ impl App {
         if live.shown.knobs.wireframe {
             s.push("wireframe".into());
         }
-        match live.shown.knobs.shading {
-            crate::render::Shading::Auto => {}
-            crate::render::Shading::Deferred => s.push("shading deferred".into()),
-            crate::render::Shading::Forward => s.push("shading forward".into()),
+        if live.shown.knobs.shading != crate::render::Shading::Auto {
+            s.push(format!("shading {}", live.shown.knobs.shading.name()));
         }
         let names = live.shown.knobs.switches.names();
         if !names.is_empty() {

@@ -175,14 +175,16 @@ impl InstrumentBuffer {
         self.heatmap_plane(3)
     }
 
-    /// Count image `k` of [`HEATMAP_PLANES`].
+    /// Count image `k` of [`HEATMAP_PLANES`], copied out of the mapped buffer alone (the
+    /// viewer reads the heat map every frame it shows one).
     fn heatmap_plane(&self, k: usize) -> Option<Vec<u32>> {
         if self.instrument != Instrument::Heatmap {
             return None;
         }
-        let w = self.words();
-        let n = self.width as usize * self.height as usize;
-        (w.len() >= HEATMAP_PLANES * n).then(|| w[k * n..(k + 1) * n].to_vec())
+        let bytes = self.buffer.mapped()?;
+        let plane = 4 * self.width as usize * self.height as usize;
+        (bytes.len() >= HEATMAP_PLANES * plane)
+            .then(|| bytemuck::pod_collect_to_vec(&bytes[k * plane..(k + 1) * plane]))
     }
 
     /// Probe: the fragments that reached the probed pixel (in the order they recorded), and

@@ -79,6 +79,26 @@ pub enum InnerLayerDraw {
     Never,
 }
 
+impl Shading {
+    /// As the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Auto => "auto",
+            Shading::Deferred => "deferred",
+            Shading::Forward => "forward",
+        }
+    }
+
+    /// What `forward` (shading in the cast or not) resolved to: the shading a frame ran.
+    pub fn resolved(forward: bool) -> Self {
+        if forward {
+            Shading::Forward
+        } else {
+            Shading::Deferred
+        }
+    }
+}
+
 impl RenderOptions {
     /// Defaults for `device`, drawing `tetra`: direct drawing from the staging ring where
     /// all memory is device-local and host-visible (lavapipe, integrated GPUs: the copy buys
