@@ -120,3 +120,83 @@ fn the_default_method_is_the_slab_or_the_traversal_where_they_can_draw_the_mesh(
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `bench` with no `--modes` (`default`) sweeps each scene's own method, what `render`
+/// draws there: the slab on crater under the affine mapping, the traversal on crater under
+/// the smooth one (which the slab refuses) and on head, one method a scene for all its
+/// sampling rules (the paper's fixed N among them, which would send `render` to the
+/// traversal: the scene's own settings decide, not the swept rule). Control: `--modes
+/// traverse` sweeps the traversal on crater too.
+#[test]
+fn the_bench_sweeps_each_scene_s_own_method_by_default() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-default-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let bench = |extra: &[&str]| {
+        let out = tetradisp()
+            .args([
+                "--validate",
+                "bench",
+                "--presets",
+                "crater,head",
+                "--samples",
+                "4,auto",
+            ])
+            .args([
+                "--mappings",
+                "affine,smooth",
+                "--sizes",
+                "32x32",
+                "--views",
+                "1",
+            ])
+            .args([
+                "--warmup", "0", "--frames", "1", "--rounds", "1", "--quiet", "--out",
+            ])
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = std::fs::read_to_string(dir.join("results.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut rows: Vec<(String, String, String, String)> = v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                // Strings, but for a fixed N, which is a number.
+                let s = |k: &str| match &r[k] {
+                    serde_json::Value::String(t) => t.clone(),
+                    other => other.to_string(),
+                };
+                (s("preset"), s("mapping"), s("mode"), s("samples"))
+            })
+            .collect();
+        rows.sort();
+        rows
+    };
+    let rows = bench(&[]);
+    let expect = |preset: &str, mapping: &str, mode: &str| {
+        ["4", "auto"].map(|n| (preset.into(), mapping.into(), mode.into(), n.into()))
+    };
+    let mut want: Vec<_> = [
+        expect("crater", "affine", "slab"),
+        expect("crater", "smooth", "traverse"),
+        expect("head", "affine", "traverse"),
+        expect("head", "smooth", "traverse"),
+    ]
+    .concat();
+    want.sort();
+    assert_eq!(rows, want);
+    let named = bench(&["--modes", "traverse"]);
+    assert!(
+        named.iter().all(|r| r.2 == "traverse") && named.len() == want.len(),
+        "{named:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -12,7 +12,7 @@ use crate::bench::stats::median_p95;
 use crate::gpu::Device;
 use crate::reference::metrics::{depth_error, flip_mean, psnr, union_p99, DepthError};
 use crate::render::frame_loop::FrameLoop;
-use crate::render::method::{KnobKind, MethodId, Opt};
+use crate::render::method::{KnobKind, MethodId, ModeChoice, Opt};
 use crate::render::FrameView;
 use crate::render::{RenderOptions, ShellRenderer, UploadMode};
 use crate::scene::{presets, Samples, Scene};
@@ -43,9 +43,10 @@ pub struct SweepSpec {
     pub handover: Option<bool>,
     /// Base-mesh refinement tolerances (units of s); None: the preset's mesh as it is.
     pub refine_to: Vec<Option<f32>>,
-    /// The methods compared (`render::method::METHODS`), each sweeping its own knob: the
-    /// ray-casting ones and prism `samples`, tess `px_per_edge`, pom `pom_steps`.
-    pub modes: Vec<MethodId>,
+    /// The methods compared (`render::method::METHODS`; `all` and `default` resolved per
+    /// scene, [`SweepSpec::methods`]), each sweeping its own knob: the ray-casting ones and
+    /// prism `samples`, tess `px_per_edge`, pom `pom_steps`.
+    pub modes: Vec<ModeChoice>,
     pub px_per_edge: Vec<f32>,
     pub pom_steps: Vec<u32>,
     /// pom's refinements of its bracket (one secant step, or bisections).
@@ -215,24 +216,48 @@ pub fn orbit(view: &FrameView, n: usize) -> Vec<FrameView> {
 }
 
 impl SweepSpec {
-    /// Configurations the sweep runs (the progress total).
+    /// Configurations the sweep runs (the progress total). Builds each scene variant's
+    /// scene (not its shell) to resolve `default`; a variant that fails to build counts 0
+    /// (`run` reports its error).
     pub fn configurations(&self) -> usize {
-        self.presets.len()
-            * self.subdivisions.len().max(1)
-            * self.sizes.len()
-            * self.loose.len()
-            * self.scale_factors.len()
-            * self.refine_to.len()
-            * self
-                .mappings
-                .iter()
-                .map(|&m| {
-                    self.modes
-                        .iter()
-                        .map(|&method| self.knobs(method, m).len())
-                        .sum::<usize>()
-                })
-                .sum::<usize>()
+        let mut total = 0;
+        for name in &self.presets {
+            for sub in self.subdivision_list() {
+                for &factor in &self.scale_factors {
+                    let Ok(mut scene) = scene_variant(name, sub, self.sizes[0], false, factor)
+                    else {
+                        continue;
+                    };
+                    for &mapping in &self.mappings {
+                        scene.desc.shell.mapping = mapping;
+                        total += self
+                            .methods(&scene)
+                            .into_iter()
+                            .map(|method| self.knobs(method, mapping).len())
+                            .sum::<usize>();
+                    }
+                }
+            }
+        }
+        total * self.sizes.len() * self.loose.len() * self.refine_to.len()
+    }
+
+    /// The methods `modes` gives `scene` (its mapping set): `all` the shell renderer's methods
+    /// that render the scene (the bench's errors are against the scene's references),
+    /// `default` the scene's own.
+    pub fn methods(&self, scene: &Scene) -> Vec<MethodId> {
+        ModeChoice::methods_for(&self.modes, scene, |m| {
+            m.info().build.is_some() && m.info().renders_scene
+        })
+    }
+
+    /// The subdivisions swept: each preset's own (None) where the list is empty.
+    fn subdivision_list(&self) -> Vec<Option<u32>> {
+        if self.subdivisions.is_empty() {
+            vec![None]
+        } else {
+            self.subdivisions.iter().map(|&n| Some(n)).collect()
+        }
     }
 
     /// The (upload, knob) settings `method` sweeps under `mapping`: its own knob (the
@@ -337,13 +362,8 @@ pub fn run(
     mut progress: impl FnMut(&ConfigResult),
 ) -> Result<Vec<ConfigResult>> {
     let mut results = Vec::new();
-    let subdivisions: Vec<Option<u32>> = if spec.subdivisions.is_empty() {
-        vec![None]
-    } else {
-        spec.subdivisions.iter().map(|&n| Some(n)).collect()
-    };
     for name in &spec.presets {
-        for &sub in &subdivisions {
+        for sub in spec.subdivision_list() {
             for &size in &spec.sizes {
                 for (&loose, &factor) in spec
                     .loose
@@ -389,7 +409,7 @@ pub fn run(
                         let mut fl = FrameLoop::new(device, size.0, size.1)?;
                         let mut renderers = Vec::new();
                         let mut pending = Vec::new();
-                        for &method in &spec.modes {
+                        for method in spec.methods(&scene) {
                             if let Err(why) = (method.info().applies)(&scene) {
                                 eprintln!("note: bench: --mode {method} skips {name}: {why}");
                                 continue;

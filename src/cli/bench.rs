@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use crate::bench::{report, sweep};
 use crate::cli::{check_validation, parse_size, preset_scene, values, Cli};
-use crate::render::method::MethodId;
+use crate::render::method::ModeChoice;
 use crate::render::UploadMode;
 use crate::{Error, Result};
 
@@ -50,12 +50,13 @@ pub struct BenchArgs {
     /// `render --handover`).
     #[arg(long, value_parser = clap::builder::BoolishValueParser::new(), value_name = "on|off")]
     pub handover: Option<bool>,
-    /// Methods compared at equal error (names as `render --mode`, or all), each sweeping its
-    /// own quality knob: the ray-casting methods and prism --samples, tess --px-per-edge,
-    /// pom --pom-steps.
-    #[arg(long, default_value = "traverse", value_delimiter = ',',
-          value_parser = values::method_or_all())]
-    pub modes: Vec<Option<MethodId>>,
+    /// Methods compared at equal error (names as `render --mode`, all, or default: each
+    /// preset's own method, what `render` draws there with no --mode: the slab on a flat
+    /// base, the traversal elsewhere), each sweeping its own quality knob: the ray-casting
+    /// methods and prism --samples, tess --px-per-edge, pom --pom-steps.
+    #[arg(long, default_value = "default", value_delimiter = ',',
+          value_parser = values::method_all_or_default())]
+    pub modes: Vec<ModeChoice>,
     /// tess: target projected lengths of a generated edge (pixels) to sweep.
     #[arg(long, default_value = "16,8,4", value_delimiter = ',')]
     pub px_per_edge: Vec<f32>,
@@ -208,12 +209,10 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             }
         }
     }
-    // `all`: every method the shell renderer draws that renders the scene (the bench's
-    // frames are the shell's, and its errors are against the scene's references).
-    let modes = values::expand_methods(&a.modes, |m| {
-        m.info().build.is_some() && m.info().renders_scene
-    });
-    if let Some(m) = modes.iter().find(|m| m.info().build.is_none()) {
+    if let Some(m) = a.modes.iter().find_map(|m| match m {
+        ModeChoice::One(m) if m.info().build.is_none() => Some(m),
+        _ => None,
+    }) {
         return Err(Error::input(format!(
             "--modes {m}: the bench sweeps the shell renderer's methods"
         )));
@@ -236,7 +235,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
         mappings: a.mappings.clone(),
         handover: a.handover,
         refine_to: a.refine_to.clone(),
-        modes,
+        modes: a.modes.clone(),
         px_per_edge: a.px_per_edge.clone(),
         pom_steps: a.pom_steps.clone(),
         pom_refines: a.pom_refines.clone(),

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use crate::bench::perf;
 use crate::cli::output::{self, Kind};
-use crate::cli::values::ModeChoice;
 use crate::cli::{check_validation, parse_size, preset_scene, Cli};
 use crate::render::method::MethodId;
+use crate::render::method::ModeChoice;
 use crate::scene::presets;
 use crate::{Error, Result};
 
@@ -148,24 +148,10 @@ fn decompose(names: &[String], reps: usize, subdivisions: &[u32]) -> Result<()> 
     Ok(())
 }
 
-/// The methods `modes` gives `scene`, in order, each once: `all` in table order, `default`
-/// the scene's own (`MethodId::default_for`, as `render` without `--mode`).
+/// The methods `modes` gives `scene` (`ModeChoice::methods_for`): `all` every method the
+/// shell renderer builds.
 fn scene_methods(modes: &[ModeChoice], scene: &crate::scene::Scene) -> Vec<MethodId> {
-    let mut out = Vec::new();
-    for choice in modes {
-        match *choice {
-            ModeChoice::One(m) => out.push(m),
-            ModeChoice::All => out.extend(
-                crate::render::method::METHODS
-                    .iter()
-                    .map(|i| i.id)
-                    .filter(|m| m.info().build.is_some()),
-            ),
-            ModeChoice::Default => out.push(MethodId::default_for(scene).0),
-        }
-    }
-    crate::cli::values::dedup_in_order(&mut out);
-    out
+    ModeChoice::methods_for(modes, scene, |m| m.info().build.is_some())
 }
 
 fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {

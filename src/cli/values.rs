@@ -9,7 +9,7 @@ use clap::error::{ContextKind, ContextValue, ErrorKind};
 
 use crate::gpu::ValidationMode;
 use crate::heatmap::HeatmapKind;
-use crate::render::method::{MethodId, PomRefine, UploadMode, METHODS};
+use crate::render::method::{MethodId, ModeChoice, PomRefine, UploadMode, METHODS};
 use crate::shell::Mapping;
 
 /// A value parser over a table of (name, value, help).
@@ -74,25 +74,7 @@ pub fn method() -> Named<MethodId> {
     Named(METHODS.iter().map(|m| (m.name, m.id, m.summary)).collect())
 }
 
-/// One method or `all` (None) in a list.
-pub fn method_or_all() -> Named<Option<MethodId>> {
-    let mut v: Vec<_> = METHODS
-        .iter()
-        .map(|m| (m.name, Some(m.id), m.summary))
-        .collect();
-    v.push(("all", None, "every method of the table"));
-    Named(v)
-}
-
-/// One entry of `perf frames --modes`: a method, `all`, or `default`, each preset's own
-/// default method (what `render` draws there when no `--mode` is given).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ModeChoice {
-    One(MethodId),
-    All,
-    Default,
-}
-
+/// One method, `all` or `default` in a `--modes` list (`ModeChoice`).
 pub fn method_all_or_default() -> Named<ModeChoice> {
     let mut v: Vec<_> = METHODS
         .iter()
@@ -105,30 +87,6 @@ pub fn method_all_or_default() -> Named<ModeChoice> {
         "each preset's own default method (what render draws when no --mode is given)",
     ));
     Named(v)
-}
-
-/// A `--modes` list with `all` expanded (in table order), duplicates dropped; `keep` says
-/// which methods `all` stands for.
-pub fn expand_methods(list: &[Option<MethodId>], keep: impl Fn(MethodId) -> bool) -> Vec<MethodId> {
-    let mut out: Vec<MethodId> = Vec::new();
-    for m in list {
-        match m {
-            Some(m) => out.push(*m),
-            None => out.extend(METHODS.iter().map(|i| i.id).filter(|&id| keep(id))),
-        }
-    }
-    dedup_in_order(&mut out);
-    out
-}
-
-/// Drops the later repeats of each method, keeping the first order.
-pub fn dedup_in_order(methods: &mut Vec<MethodId>) {
-    let mut seen = Vec::new();
-    methods.retain(|m| {
-        let new = !seen.contains(m);
-        seen.push(*m);
-        new
-    });
 }
 
 pub fn upload() -> Named<UploadMode> {
@@ -218,8 +176,23 @@ mod tests {
         for m in METHODS {
             assert_eq!(p.name_of(&m.id), Some(m.name));
         }
-        let all = expand_methods(&[Some(MethodId::Pom), None], |_| true);
+        let all = ModeChoice::expand(
+            &[ModeChoice::One(MethodId::Pom), ModeChoice::All],
+            || unreachable!("no `default` in the list"),
+            |_| true,
+        );
         assert_eq!(all.len(), METHODS.len());
         assert_eq!(all[0], MethodId::Pom, "the named one first, no duplicate");
+        // `default` stands for the scene's own method, once, where the list puts it.
+        let listed = ModeChoice::expand(
+            &[
+                ModeChoice::One(MethodId::Pom),
+                ModeChoice::Default,
+                ModeChoice::One(MethodId::Slab),
+            ],
+            || MethodId::Slab,
+            |_| true,
+        );
+        assert_eq!(listed, [MethodId::Pom, MethodId::Slab]);
     }
 }

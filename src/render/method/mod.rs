@@ -46,7 +46,10 @@ use crate::shell::Shell;
 pub use draw::{Draw, DrawCount, Draws, Prepared, Push, MAX_DRAWS};
 pub use emission::UploadMode;
 pub use static_geometry::{BaselineSettings, PomRefine, POM_BISECTIONS, POM_MAX_STEPS};
-pub use table::{Build, KnobKind, Marker, MethodId, MethodInfo, Opt, PlotStyle, METHODS};
+pub use table::{
+    dedup_in_order, Build, KnobKind, Marker, MethodId, MethodInfo, ModeChoice, Opt, PlotStyle,
+    METHODS,
+};
 
 /// What a method is built from: the shell and the scene's base mesh, the options, and the
 /// device. Only the core makes one.

@@ -46,6 +46,60 @@ impl MethodId {
     }
 }
 
+/// One entry of a `--modes` list (`perf frames`, `bench`): a method, `all`, or `default`,
+/// the scene's own method (what `render` draws there when no `--mode` is given), resolved per
+/// scene since it differs between scenes (the slab on a flat base, the traversal elsewhere).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeChoice {
+    One(MethodId),
+    All,
+    Default,
+}
+
+impl ModeChoice {
+    /// The methods `choices` give `scene`, in order, each once: `all` the table's methods
+    /// that `keep` accepts, in table order, `default` the scene's own
+    /// ([`MethodId::default_for`]). The scene's own render settings decide its default, not
+    /// the sampling rule a sweep sets per configuration: `default` names one method for all
+    /// of a scene's rows.
+    pub fn methods_for(
+        choices: &[ModeChoice],
+        scene: &crate::scene::Scene,
+        keep: impl Fn(MethodId) -> bool,
+    ) -> Vec<MethodId> {
+        Self::expand(choices, || MethodId::default_for(scene).0, keep)
+    }
+
+    /// [`ModeChoice::methods_for`] with the default method given (asked for only where
+    /// `choices` hold `default`).
+    pub fn expand(
+        choices: &[ModeChoice],
+        default: impl Fn() -> MethodId,
+        keep: impl Fn(MethodId) -> bool,
+    ) -> Vec<MethodId> {
+        let mut out = Vec::new();
+        for choice in choices {
+            match *choice {
+                ModeChoice::One(m) => out.push(m),
+                ModeChoice::All => out.extend(METHODS.iter().map(|i| i.id).filter(|&m| keep(m))),
+                ModeChoice::Default => out.push(default()),
+            }
+        }
+        dedup_in_order(&mut out);
+        out
+    }
+}
+
+/// Drops the later repeats of each method, keeping the first order.
+pub fn dedup_in_order(methods: &mut Vec<MethodId>) {
+    let mut seen = Vec::new();
+    methods.retain(|m| {
+        let new = !seen.contains(m);
+        seen.push(*m);
+        new
+    });
+}
+
 /// A method's own quality knob: what the bench sweeps for it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum KnobKind {
