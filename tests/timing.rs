@@ -157,6 +157,102 @@ fn perf_frames_times_both_shadings_in_one_run() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The ceiling's shape (`--ceiling-grid`, `--ceiling-texels`) changes its triangles and its
+/// samples, not its pixels. At 64² a 16 × 16 grid's squares are llvmpipe's 4×4 blocks, each
+/// cut by its diagonal, so every block is shaded twice: 2 invocations a pixel, against the
+/// two-triangle layer's one plus the diagonal's blocks (≤ 1.25: 31 of 256 blocks). Both
+/// cover every pixel once (shared edges rasterise watertight: no crack, no pixel twice) and
+/// take the same samples: the segments are 4.5 texels, so the sample count ceil(texels) + 1
+/// is safe from the ~1e-7 by which another triangle's interpolation moves the length (at
+/// the default 4 it flips some pixels' count to 6), and a sample changes its side only where
+/// |h − D| < 1e-6 (~0.03 of the 4096 pixels' ~8 samples: two pixels allowed). A segment
+/// 3 × as long takes 3 × the grid samples before the first crossing at the same height
+/// fraction: at least one more a pixel. The control is the two-triangle layer's own row.
+/// An option only the ceiling reads is refused for a method without a ceiling probe.
+#[test]
+fn the_ceiling_s_shape_changes_its_triangles_and_samples_not_its_pixels() {
+    let dir = std::env::temp_dir().join(format!("tetradisp-ceiling-shape-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("perf.json");
+    let row = |shape: &[&str]| {
+        let out = tetradisp()
+            .args([
+                "--validate",
+                "perf",
+                "frames",
+                "--presets",
+                "crater",
+                "--modes",
+                "ceiling",
+            ])
+            .args([
+                "--size", "64x64", "--rounds", "1", "--frames", "1", "--json",
+            ])
+            .arg(&json)
+            .args(shape)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let r = &v["rows"][0];
+        let px = 64.0 * 64.0;
+        assert_eq!(r["covered_pixels"], 64 * 64, "{r:#}");
+        assert_eq!(r["work"]["fragments_per_covered_pixel"], 1.0, "{r:#}");
+        (
+            r["fragment_invocations"].as_f64().unwrap() / px,
+            r["work"]["samples_per_covered_pixel"].as_f64().unwrap(),
+        )
+    };
+    let (plain_fs, plain_samples) = row(&["--ceiling-texels", "4.5"]);
+    let (grid_fs, grid_samples) = row(&["--ceiling-texels", "4.5", "--ceiling-grid", "16"]);
+    let (_, long_samples) = row(&["--ceiling-texels", "13.5"]);
+    assert!(plain_fs <= 1.25, "{plain_fs}");
+    assert_eq!(grid_fs, 2.0);
+    assert!(
+        (grid_samples - plain_samples).abs() <= 2.0 / 4096.0,
+        "same segment, same samples: {plain_samples} {grid_samples}"
+    );
+    assert!(
+        long_samples >= plain_samples + 1.0,
+        "{plain_samples} {long_samples}"
+    );
+    for (args, named) in [
+        (
+            &["--modes", "pom", "--ceiling-grid", "4"][..],
+            "--ceiling-grid",
+        ),
+        (&["--ceiling-grid", "0"][..], "--ceiling-grid 0"),
+        (&["--ceiling-texels", "-1"][..], "--ceiling-texels -1"),
+    ] {
+        let stderr = refused(
+            tetradisp()
+                .args(["perf", "frames", "--presets", "crater"])
+                .args(args),
+        );
+        assert!(stderr.contains(named), "{args:?}: {stderr}");
+    }
+    let stderr = refused(
+        tetradisp()
+            .args([
+                "render",
+                "--preset",
+                "crater",
+                "--mode",
+                "slab",
+                "--ceiling-grid",
+                "4",
+            ])
+            .arg("-o")
+            .arg(dir.join("x.png")),
+    );
+    assert!(stderr.contains("--ceiling-grid"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `diff` on two real runs: N = 64 against N = 4 on crater is slower, a run against itself
 /// is no change, and the attribute that differs (samples) is named. A file that is not a
 /// perf-frames result is refused with its name. The contrast is chosen to dwarf the noise:

@@ -215,6 +215,10 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
     let methods_of: Vec<Vec<MethodId>> =
         scenes.iter().map(|s| scene_methods(&a.modes, s)).collect();
     let mut union: Vec<MethodId> = methods_of.iter().flatten().copied().collect();
+    // A ray-casting row's ceiling probe reads the ceiling's options too.
+    if union.iter().any(|m| m.info().ray_cast) {
+        union.push(MethodId::Ceiling);
+    }
     union.sort();
     union.dedup();
     a.method.check_list(&union)?;
@@ -242,6 +246,15 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
         "rounds: {} of {} frames per renderer, the methods of a preset interleaved in an order shuffled from seed {}",
         a.rounds, a.frames, a.seed
     );
+    let shape = a.method.ceiling_shape()?;
+    if shape != crate::render::CeilingShape::PLAIN {
+        crate::say!(
+            "ceiling: the layer as a {g} × {g} grid ({} triangles), a {}-texel segment a pixel",
+            2 * shape.grid * shape.grid,
+            shape.texels,
+            g = shape.grid
+        );
+    }
     if let (Some(p), Some(f)) = (&a.camera_path, &flight) {
         crate::say!(
             "flight: {} ({} keyframes over {:.2} s), each renderer's {} frames a round at equal steps of it",

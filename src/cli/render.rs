@@ -112,6 +112,15 @@ pub struct MethodArgs {
     /// not with a colour texture).
     #[arg(long, value_enum, value_name = "auto|deferred|forward")]
     pub shading: Option<crate::render::Shading>,
+    /// ceiling (and perf frames' ceiling probes): the full-screen layer as an N × N grid of
+    /// squares, two triangles each (default 1), pricing what a method drawn on small faces
+    /// pays for partial 4×4 blocks.
+    #[arg(long, value_name = "N")]
+    pub ceiling_grid: Option<u32>,
+    /// ceiling (and perf frames' ceiling probes): the segment every pixel marches, in
+    /// texels of the map's width (default 4), to match a method's samples a pixel.
+    #[arg(long, value_name = "TEXELS")]
+    pub ceiling_texels: Option<f32>,
     #[command(flatten)]
     pub baseline: BaselineArgs,
 }
@@ -130,6 +139,10 @@ impl MethodArgs {
             (self.no_height_clip, Opt::HeightClip),
             (self.handover.is_some(), Opt::Handover),
             (self.inner_layer.is_some(), Opt::InnerLayer),
+            (
+                self.ceiling_grid.is_some() || self.ceiling_texels.is_some(),
+                Opt::CeilingShape,
+            ),
             (b.px_per_edge.is_some(), Opt::PxPerEdge),
             (b.pom_min.is_some() || b.pom_max.is_some(), Opt::PomSteps),
             (b.pom_refine.is_some(), Opt::PomRefine),
@@ -142,7 +155,18 @@ impl MethodArgs {
     /// That `method` reads every option given, and the knobs' values.
     pub fn check(&self, method: MethodId) -> Result<()> {
         method.info().check(&self.given()).map_err(Error::input)?;
+        self.ceiling_shape()?;
         self.baseline.settings().map(|_| ())
+    }
+
+    /// The ceiling's layer as given (`CeilingShape::PLAIN` where not).
+    pub fn ceiling_shape(&self) -> Result<crate::render::CeilingShape> {
+        let plain = crate::render::CeilingShape::PLAIN;
+        crate::render::CeilingShape::new(
+            self.ceiling_grid.unwrap_or(plain.grid),
+            self.ceiling_texels.unwrap_or(plain.texels),
+        )
+        .map_err(Error::input)
     }
 
     /// For a list of methods (`--modes`): every option given is read by at least one of them
@@ -158,6 +182,7 @@ impl MethodArgs {
                 )));
             }
         }
+        self.ceiling_shape()?;
         self.baseline.settings().map(|_| ())
     }
 
@@ -176,6 +201,7 @@ impl MethodArgs {
         }
         o.inner_layer = self.inner_layer.unwrap_or(base.inner_layer);
         o.shading = self.shading.unwrap_or(base.shading);
+        o.ceiling = self.ceiling_shape()?;
         if let Some(order) = self.order {
             o.front_to_back = order == Order::FrontToBack;
         }

@@ -11,7 +11,7 @@ pub mod frame_loop;
 pub mod mesh;
 pub mod method;
 
-pub use self::core::{RenderOptions, Shading, ShellRenderer};
+pub use self::core::{CeilingShape, RenderOptions, Shading, ShellRenderer};
 pub use method::{MethodId, UploadMode};
 
 use glam::Mat4;

@@ -45,7 +45,7 @@ use pipelines::{DriverSwitches, InstrumentKey, RaycastPipelines, RaycastVariant,
 use resources::CoreResources;
 use wireframe::Wireframe;
 
-pub use options::{InnerLayerDraw, RenderOptions, Shading};
+pub use options::{CeilingShape, InnerLayerDraw, RenderOptions, Shading};
 
 /// What the core was built with and what it derived from the shell and the device.
 struct Config {

@@ -46,6 +46,51 @@ pub struct RenderOptions {
     pub inner_layer: InnerLayerDraw,
     /// Where a hit is shaded (`Shading`).
     pub shading: Shading,
+    /// ceiling: the layer's triangles and segment (`CeilingShape`).
+    pub ceiling: CeilingShape,
+}
+
+/// The ceiling probe's layer (`render::method::ceiling`): the full screen as a grid of
+/// `grid` × `grid` squares, two triangles each (1: the two triangles of the plain probe), and
+/// the segment every pixel marches, `texels` of the map's width long. More triangles price
+/// what a method drawn on small faces pays the rasteriser for its partial 4×4 blocks; a
+/// longer segment, a method's samples a pixel; the same shader does the same work per pixel
+/// either way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CeilingShape {
+    pub grid: u32,
+    pub texels: f32,
+}
+
+impl CeilingShape {
+    /// The plain probe: two triangles, a 4-texel segment (a 45° ray through the presets'
+    /// tetrahedra).
+    pub const PLAIN: CeilingShape = CeilingShape {
+        grid: 1,
+        texels: 4.0,
+    };
+    /// The finest grid: at 500² its squares are 4 pixels wide, with 4.8× the plain probe's
+    /// fragment-shader invocations (docs/performance.md); 129² vertices stage 1.7 MB a frame.
+    pub const MAX_GRID: u32 = 128;
+    /// The longest segment: a 4096-texel map's width.
+    pub const MAX_TEXELS: f32 = 4096.0;
+
+    /// The shape, or why not.
+    pub fn new(grid: u32, texels: f32) -> Result<Self, String> {
+        if !(1..=Self::MAX_GRID).contains(&grid) {
+            return Err(format!(
+                "--ceiling-grid {grid}: the grid has 1 to {} squares a side",
+                Self::MAX_GRID
+            ));
+        }
+        if !(texels > 0.0 && texels <= Self::MAX_TEXELS) {
+            return Err(format!(
+                "--ceiling-texels {texels}: the segment is longer than 0 and at most {} texels",
+                Self::MAX_TEXELS
+            ));
+        }
+        Ok(Self { grid, texels })
+    }
 }
 
 /// Where a hit is shaded: in a resolve pass over the G-buffer, once a pixel, or in the ray
@@ -127,6 +172,7 @@ impl RenderOptions {
             handover: true,
             inner_layer: InnerLayerDraw::Skip,
             shading: Shading::Auto,
+            ceiling: CeilingShape::PLAIN,
         }
     }
 

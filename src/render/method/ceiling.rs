@@ -4,6 +4,11 @@
 //! uv spanning the map across the screen. The same ray-cast shader as `tetra` then runs
 //! exactly once per pixel, with no triangle setup to speak of: the cost floor of a frame,
 //! which `perf frames` divides the other methods' frames by.
+//!
+//! `CeilingShape` reshapes the layer without changing its pixels' work: cut into a grid of
+//! small triangles it prices the partial 4×4 blocks of a method drawn on small faces, and a
+//! longer segment takes a method's samples a pixel, so that a method's distance from the
+//! ceiling splits into rasterisation, samples and the rest.
 
 use crate::gpu::frames::Frame;
 use crate::layout::PtVertex;
@@ -11,15 +16,17 @@ use crate::pt::DecomposeCounts;
 use crate::render::method::{
     tetra, BuildContext, Draw, DrawCount, DrawMethod, MethodId, PrepareContext, Prepared,
 };
-use crate::render::FrameView;
+use crate::render::{CeilingShape, FrameView};
 
 pub struct CeilingProbe {
     map_width: u32,
+    shape: CeilingShape,
 }
 
 pub fn build(ctx: &BuildContext) -> crate::Result<Box<dyn DrawMethod>> {
     Ok(Box::new(CeilingProbe {
         map_width: ctx.map_width,
+        shape: ctx.options.ceiling,
     }))
 }
 
@@ -34,10 +41,14 @@ impl DrawMethod for CeilingProbe {
         frame: &mut Frame,
         _view: &FrameView,
     ) -> crate::Result<Prepared> {
-        let du = 4.0 / self.map_width.max(1) as f32;
-        let vertices = frame.stage::<PtVertex>(4)?;
+        let du = self.shape.texels / self.map_width.max(1) as f32;
+        // (g + 1)² grid points over the screen, the layer's attributes affine in them, so
+        // every pixel carries the same segment whichever square it falls in.
+        let g = self.shape.grid as usize;
+        let n = g + 1;
+        let vertices = frame.stage::<PtVertex>(n * n)?;
         for (k, v) in vertices.data.iter_mut().enumerate() {
-            let (x, y) = ((k & 1) as f32, (k >> 1) as f32);
+            let (x, y) = ((k % n) as f32 / g as f32, (k / n) as f32 / g as f32);
             let (u, vv) = (x * (1.0 - du), y);
             *v = PtVertex {
                 clip: [x * 2.0 - 1.0, y * 2.0 - 1.0, 0.5, 1.0],
@@ -55,15 +66,20 @@ impl DrawMethod for CeilingProbe {
                 tetrahedron: 0,
             };
         }
-        let indices = frame.stage::<u32>(6)?;
-        indices.data.copy_from_slice(&[0, 1, 2, 1, 3, 2]);
+        let count = 6 * g * g;
+        let indices = frame.stage::<u32>(count)?;
+        for (square, out) in indices.data.chunks_exact_mut(6).enumerate() {
+            let corner = (square / g * n + square % g) as u32;
+            let (right, up) = (corner + 1, corner + n as u32);
+            out.copy_from_slice(&[corner, right, up, right, up + 1, up]);
+        }
         let raycast = tetra::raycast_pipeline(ctx.pipelines, ctx.variant)?;
         Ok(Prepared {
             counts: DecomposeCounts {
                 tetrahedra: 1,
                 class1: 1,
-                triangles: 2,
-                vertices: 4,
+                triangles: 2 * g * g,
+                vertices: n * n,
                 ..Default::default()
             },
             reused: false,
@@ -71,7 +87,10 @@ impl DrawMethod for CeilingProbe {
                 pipeline: raycast,
                 vertices: vertices.region,
                 indices: Some(indices.region),
-                count: DrawCount::Indexed { count: 6, chunk: 6 },
+                count: DrawCount::Indexed {
+                    count: count as u32,
+                    chunk: count as u32,
+                },
                 push: None,
             })
             .collect(),

@@ -131,6 +131,9 @@ pub enum Opt {
     PxPerEdge,
     PomSteps,
     PomRefine,
+    /// ceiling: `--ceiling-grid`, `--ceiling-texels` (`CeilingShape`); `perf frames` reads
+    /// them for every ray-casting method's ceiling probe.
+    CeilingShape,
 }
 
 impl Opt {
@@ -151,6 +154,7 @@ impl Opt {
             Opt::PxPerEdge => "--px-per-edge",
             Opt::PomSteps => "--pom-min/--pom-max",
             Opt::PomRefine => "--pom-refine",
+            Opt::CeilingShape => "--ceiling-grid/--ceiling-texels",
         }
     }
 }
@@ -214,8 +218,6 @@ pub struct MethodInfo {
 fn any_scene(_: &crate::scene::Scene) -> Result<(), String> {
     Ok(())
 }
-
-const RAY_CAST_OPTS: &[Opt] = &[Opt::Samples, Opt::Handover, Opt::Wireframe, Opt::KeepEmpty];
 
 /// The methods. The order is the order of the tables and of `--modes all`.
 pub const METHODS: &[MethodInfo] = &[
@@ -369,7 +371,14 @@ pub const METHODS: &[MethodInfo] = &[
         name: "ceiling",
         summary: "ceiling: one full-screen layer of the same ray cast, one fragment a pixel",
         knob: KnobKind::Samples,
-        accepts: RAY_CAST_OPTS,
+        accepts: &[
+            Opt::Samples,
+            Opt::Handover,
+            Opt::Wireframe,
+            Opt::KeepEmpty,
+            Opt::Heatmap,
+            Opt::CeilingShape,
+        ],
         ray_cast: true,
         keeps_empty: false,
         forward: true,
