@@ -393,9 +393,10 @@ impl ShellRenderer {
         self.config.switches = switches;
     }
 
-    /// Whether the early-out (nearest hit per pixel) is on.
+    /// Whether the early-out (nearest hit per pixel) is on: allowed by the options and the
+    /// device, and paying for the method (`MethodInfo::early_out`).
     pub fn early_out(&self) -> bool {
-        self.config.early_out
+        self.config.early_out && self.method.id().info().early_out
     }
 
     /// Whether the pipelines `view` needs (with the current instrument and switches) are
@@ -430,7 +431,7 @@ impl ShellRenderer {
         let forward = self.shades_in_cast();
         let variant = RaycastVariant::for_view(
             view,
-            c.early_out,
+            self.early_out(),
             c.wrap,
             c.bump,
             c.mapping,
@@ -544,15 +545,10 @@ impl Renderer for ShellRenderer {
         let plan = self.plan.take();
         let forward = matches!(plan, Some((_, None)));
         if forward {
-            self.gbuffer
-                .begin_forward(cmd, target, self.config.early_out);
+            self.gbuffer.begin_forward(cmd, target, self.early_out());
         } else {
-            self.gbuffer.begin_raycast(
-                cmd,
-                target,
-                self.config.early_out,
-                self.config.color_texture,
-            );
+            self.gbuffer
+                .begin_raycast(cmd, target, self.early_out(), self.config.color_texture);
         }
         frame.pass_begin("draw");
         if let Some((prepared, _)) = &plan {

@@ -14,8 +14,10 @@ pub struct RenderOptions {
     /// tetra: emit tetrahedra nearest first, so that the nearest hit of a pixel tends to be
     /// found first and the fragments behind it take the early-out (glsl/include/raycast.glsl).
     pub front_to_back: bool,
-    /// Fragments behind the pixel's nearest hit so far skip their march (where the device
-    /// has fragment stores and atomics). Speed only; the image is the same.
+    /// Fragments behind the pixel's nearest hit so far skip their march, for the methods
+    /// where that pays (`MethodInfo::early_out`: the projected tetrahedra) and where the
+    /// device has fragment stores and atomics; false turns it off for every method. Speed
+    /// only; the image is the same.
     pub early_out: bool,
     /// tetra: skip clusters of tetrahedra outside the view frustum before projecting and
     /// classifying them (`pt::cull`). Speed only; the image is the same.
@@ -148,7 +150,8 @@ impl RenderOptions {
     /// Defaults for `device`, drawing `tetra`: direct drawing from the staging ring where
     /// all memory is device-local and host-visible (lavapipe, integrated GPUs: the copy buys
     /// nothing), a staged copy elsewhere; front-to-back order everywhere (with the
-    /// nearest-hit early-out it pays also where early depth rejection is off); the smooth
+    /// nearest-hit early-out it pays also where early depth rejection is off); the early-out
+    /// allowed (each method's row says whether it is on); the smooth
     /// mapping's hand-over everywhere (its fitted correction costs a few multiply-adds per
     /// sample: measured on llvmpipe, 1.06–1.21× the smooth frame without it on the torus
     /// preset).
@@ -162,7 +165,7 @@ impl RenderOptions {
             },
             wireframe: false,
             front_to_back: true,
-            early_out: false,
+            early_out: true,
             frustum_cull: true,
             reuse: true,
             settings: BaselineSettings::default(),

@@ -203,6 +203,15 @@ pub struct MethodInfo {
     /// others run 3.8–9.8 fragments a pixel: llvmpipe shades every 4×4 block in which some
     /// lane hits, so each of them pays the shading again (1.10–1.33× the deferred frame).
     pub forward: bool,
+    /// The nearest-hit early-out is on (`RenderOptions::early_out`): a fragment whose front
+    /// point lies behind its pixel's nearest hit so far skips its march. True for the
+    /// projected tetrahedra (3.8–9.8 fragments a pixel), where whole 4×4 blocks of a
+    /// tetrahedron behind a hit skip: JIT instructions per invocation −4 to −8 % on head,
+    /// torus, earth and half-donut, 0 on crater (`tools/jit-instructions`, 160², 2026-12-25;
+    /// it pays only since END_FRAGMENT returns, docs/lavapipe.md). False for the traversal
+    /// (the outer layer's walks start first and its inner layer is not drawn: the test and
+    /// the atomic cost +1.7 % on head) and the methods without the nearest-hit image.
+    pub early_out: bool,
     /// It draws the scene (the ceiling draws a synthetic layer: a cost, with no error to
     /// measure against the references; the bench's `all` leaves it out).
     pub renders_scene: bool,
@@ -241,6 +250,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: false,
+        early_out: true,
         renders_scene: true,
         build: Some(tetra::build),
         applies: any_scene,
@@ -265,6 +275,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: false,
+        early_out: true,
         renders_scene: true,
         build: Some(tetra_gpu::build),
         applies: any_scene,
@@ -290,6 +301,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: true,
+        early_out: false,
         renders_scene: true,
         build: Some(traverse::build),
         applies: traverse::applies,
@@ -307,6 +319,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: true,
+        early_out: false,
         renders_scene: true,
         build: Some(slab::build),
         applies: slab::applies,
@@ -324,6 +337,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: false,
         keeps_empty: false,
         forward: false,
+        early_out: false,
         renders_scene: true,
         build: Some(tess::build),
         applies: any_scene,
@@ -341,6 +355,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: false,
         keeps_empty: false,
         forward: true,
+        early_out: false,
         renders_scene: true,
         build: Some(pom::build),
         applies: any_scene,
@@ -358,6 +373,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: false,
         keeps_empty: true,
         forward: false,
+        early_out: false,
         renders_scene: true,
         build: Some(prism::build),
         applies: any_scene,
@@ -382,6 +398,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: true,
+        early_out: false,
         renders_scene: false,
         build: Some(ceiling::build),
         applies: any_scene,
@@ -405,6 +422,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: true,
         keeps_empty: false,
         forward: false,
+        early_out: false,
         renders_scene: true,
         build: Some(tet_faces::build),
         applies: any_scene,
@@ -422,6 +440,7 @@ pub const METHODS: &[MethodInfo] = &[
         ray_cast: false,
         keeps_empty: false,
         forward: false,
+        early_out: false,
         renders_scene: true,
         build: None,
         applies: any_scene,
