@@ -561,7 +561,54 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
             row["vs_exact"]["depth_p99_union_rel"].as_f64().is_some(),
             "{row}"
         );
+        // Work counts: every method with the heat-map counters has them; tess and prism,
+        // whose shaders have none, have none. The
+        // totals obey the shaders' own bounds: a projected tetrahedron's fragment takes at
+        // most N samples (its segment's grid) and the secant steps, pom's at most its 8
+        // steps and the sample at the top (its default refinement, one secant, samples none); a texel fetch is 4 a bilinear sample plus the
+        // pyramid's nodes; every covered pixel had a fragment.
+        let work = &row["work"];
+        if row["mode"] == "tess" || row["mode"] == "prism" {
+            assert!(work.is_null(), "{row}");
+            continue;
+        }
+        let total = |k: &str| work[k].as_u64().unwrap_or_else(|| panic!("{k}: {row}"));
+        let per = |k: &str| work[k].as_f64().unwrap_or_else(|| panic!("{k}: {row}"));
+        let (covered, fragments, samples) = (
+            total("covered_pixels"),
+            total("fragments_total"),
+            total("samples_total"),
+        );
+        assert!(covered > 0 && fragments >= covered && samples > 0, "{row}");
+        let bound = match row["mode"].as_str().unwrap() {
+            "tetra" | "tetra-gpu" => {
+                Some(row["samples"].as_u64().unwrap() + row["secant_steps"].as_u64().unwrap())
+            }
+            "pom" => Some(9),
+            _ => None,
+        };
+        if let Some(n) = bound {
+            assert!(
+                samples <= n * fragments,
+                "{samples} samples, {fragments} fragments: {row}"
+            );
+        }
+        let texels = (4 * samples + total("pyramid_fetches_total")) as f64 / covered as f64;
+        // Both sides are sums of integers divided by one count: equal to f64 rounding.
+        assert!(
+            (per("texel_fetches_per_covered_pixel") - texels).abs() <= 1e-9 * texels,
+            "{row}"
+        );
     }
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains(",samples_per_covered_px,texel_fetches_per_covered_px,"),
+        "{header}"
+    );
+    assert!(
+        report.contains("| samples / covered px | texel fetches / covered px |"),
+        "{report}"
+    );
     assert!(
         report.contains("### crater: equal error, counting silhouettes"),
         "{report}"

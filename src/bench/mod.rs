@@ -13,3 +13,4 @@ pub mod report;
 pub mod rounds;
 pub mod stats;
 pub mod sweep;
+pub mod work;

@@ -7,6 +7,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::bench::stats::median_p95;
+use crate::bench::work::WorkCounts;
 use crate::gpu::timing::FrameReport;
 use crate::gpu::Device;
 use crate::layout::{NearVertex, PtVertex};
@@ -147,25 +148,6 @@ pub struct FrameBreakdown {
     /// the hit's normal and the resolve are not counted).
     pub work: Option<WorkCounts>,
 }
-
-/// Device-independent work of one frame (the heat-map counters' totals).
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct WorkCounts {
-    pub covered_pixels: u64,
-    pub fragments_per_covered_pixel: f64,
-    pub samples_per_covered_pixel: f64,
-    /// Height samples' texels ([`TEXELS_PER_SAMPLE`] each) and cell-pyramid fetches.
-    pub texel_fetches_per_covered_pixel: f64,
-    /// Of those, the cell-pyramid nodes fetched (the exact walk, the slab's air skip).
-    pub pyramid_fetches_per_covered_pixel: f64,
-    /// Fragments that wrote a hit: above 1 is what shading in the ray cast shades twice.
-    pub hits_per_covered_pixel: f64,
-    pub fragments_total: u64,
-    pub samples_total: u64,
-}
-
-/// Texels a bilinear height sample reads.
-pub const TEXELS_PER_SAMPLE: f64 = 4.0;
 
 /// Warm-up until steady: frames in batches of [`WARM_BATCH`] until a batch's median GPU
 /// frame is within [`WARM_TOLERANCE`] of the previous batch's, at most [`WARM_MAX`] frames.
@@ -344,39 +326,7 @@ fn breakdown(
     let rounds = t_rounds.len();
     let forward = tetra.shades_in_cast();
     let last = fl.render_one(&mut tetra, view)?;
-    let work = if options
-        .method
-        .info()
-        .accepts(crate::render::method::Opt::Heatmap)
-    {
-        use crate::render::core::instrument::Instrument;
-        tetra.set_instrument(Some(Instrument::Heatmap), view.width, view.height)?;
-        fl.render_one(&mut tetra, view)?;
-        let counts = tetra.instrument().and_then(|i| i.heatmap());
-        let total =
-            |plane: Option<Vec<u32>>| plane.map_or(0, |p| p.iter().map(|&c| c as u64).sum::<u64>());
-        let pyramid = total(tetra.instrument().and_then(|i| i.pyramid_fetches()));
-        let hits = total(tetra.instrument().and_then(|i| i.hits()));
-        tetra.set_instrument(None, view.width, view.height)?;
-        counts.map(|(f, s)| {
-            let (f, s) = (crate::heatmap::stats(&f), crate::heatmap::stats(&s));
-            let covered = f.covered.max(1) as f64;
-            WorkCounts {
-                covered_pixels: f.covered,
-                fragments_per_covered_pixel: f.total as f64 / covered,
-                samples_per_covered_pixel: s.total as f64 / covered,
-                texel_fetches_per_covered_pixel: (TEXELS_PER_SAMPLE * s.total as f64
-                    + pyramid as f64)
-                    / covered,
-                pyramid_fetches_per_covered_pixel: pyramid as f64 / covered,
-                hits_per_covered_pixel: hits as f64 / covered,
-                fragments_total: f.total,
-                samples_total: s.total,
-            }
-        })
-    } else {
-        None
-    };
+    let work = crate::bench::work::count(fl, &mut tetra, std::slice::from_ref(view))?;
     let paired =
         |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x / y).collect() };
     let tetra_frames: Vec<f64> = tr.iter().filter_map(|r| r.gpu_ms("frame")).collect();

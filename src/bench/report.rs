@@ -60,15 +60,68 @@ const COVERAGE_BOUND_PCT: f64 = 0.05;
 /// The targets of the equal-error tables: p99 |Δdepth| ≤ s/64 and ≤ s/256.
 pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/256")];
 
+/// The work columns of a row: FS invocations (pipeline statistics, lavapipe: per 4×4 block),
+/// then the heat map's samples and texel fetches per covered pixel ("—" for a method
+/// without the counters).
+fn work_cells(r: &ConfigResult) -> String {
+    let (samples, texels) = r.work.as_ref().map_or(("—".into(), "—".into()), |w| {
+        (
+            format!("{:.2}", w.samples_per_covered_pixel),
+            format!("{:.1}", w.texel_fetches_per_covered_pixel),
+        )
+    });
+    format!(
+        "{:.2} | {samples} | {texels}",
+        r.fragments_per_covered_pixel
+    )
+}
+
+/// The methods that reached one target, cheapest first by time, and the same methods
+/// ordered by texel fetches per covered pixel: the line under an equal-error table that
+/// says whether the work ranks them as lavapipe's time does.
+fn ranking_line(label: &str, reached: &[&ConfigResult]) -> Option<String> {
+    let counted: Vec<&&ConfigResult> = reached.iter().filter(|r| r.work.is_some()).collect();
+    if counted.len() < 2 {
+        return None;
+    }
+    let fetches = |r: &ConfigResult| {
+        r.work
+            .map_or(f64::NAN, |w| w.texel_fetches_per_covered_pixel)
+    };
+    let mut by_time = counted.clone();
+    by_time.sort_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median));
+    let mut by_work = counted.clone();
+    by_work.sort_by(|a, b| fetches(a).total_cmp(&fetches(b)));
+    let names = |v: &[&&ConfigResult]| {
+        v.iter()
+            .map(|r| r.mode.to_string())
+            .collect::<Vec<_>>()
+            .join(" < ")
+    };
+    let agree = by_time.iter().zip(&by_work).all(|(a, b)| a.mode == b.mode);
+    Some(format!(
+        "- {label}: by GPU time {}; by texel fetches / covered px {} ({})",
+        names(&by_time),
+        names(&by_work),
+        if agree {
+            "the same order"
+        } else {
+            "a different order"
+        }
+    ))
+}
+
 /// Per target and reference, the cheapest configuration (GPU frame ms) of each method that
-/// reaches it, its ratio to tetra's cheapest, and the coverage mismatch beside it.
+/// reaches it, its ratio to tetra's cheapest, the coverage mismatch and its work beside it,
+/// then, per target and reference, the methods that reached it ranked by time and by work.
 fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
     let mut methods: Vec<crate::render::method::MethodId> = rows.iter().map(|r| r.mode).collect();
     methods.sort();
     methods.dedup();
+    let mut rankings = Vec::new();
     // `\|` keeps the absolute-value bars from splitting the cell (GitHub-flavoured tables).
-    out!(s, "| target p99 \\|Δdepth\\| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | frags/px |");
-    out!(s, "|---|---|---|---|---:|---:|---:|---:|");
+    out!(s, "| target p99 \\|Δdepth\\| | reference | method | cheapest reaching it | GPU frame ms | × tetra | coverage mismatch % | FS invocations / covered px | samples / covered px | texel fetches / covered px |");
+    out!(s, "|---|---|---|---|---:|---:|---:|---:|---:|---:|");
     for (target, name) in TARGETS {
         let (exact_error, smooth_error): (ErrorOf, ErrorOf) = match metric {
             Metric::Union => (p99_union_vs_exact, p99_union_vs_smooth),
@@ -95,25 +148,30 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
             };
             let cheapest = |m| {
                 rows.iter()
+                    .copied()
                     .filter(|r| r.mode == m && error_of(r) <= target && allowed(r))
                     .min_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median))
             };
             let tetra_ms =
                 cheapest(crate::render::method::MethodId::Tetra).map(|r| r.gpu_frame_ms_median);
+            let mut reached = Vec::new();
             for &m in &methods {
                 match cheapest(m) {
-                    Some(r) => out!(
-                        s,
-                        "| ≤ {name} | {reference} | {m} | {} | {:.2} | {} | {:.3} | {:.2} |",
-                        r.sampling(),
-                        r.gpu_frame_ms_median,
-                        tetra_ms.map_or("—".into(), |t| format!(
-                            "{:.2}",
-                            r.gpu_frame_ms_median / t
-                        )),
-                        cov_of(r),
-                        r.fragments_per_covered_pixel
-                    ),
+                    Some(r) => {
+                        reached.push(r);
+                        out!(
+                            s,
+                            "| ≤ {name} | {reference} | {m} | {} | {:.2} | {} | {:.3} | {} |",
+                            r.sampling(),
+                            r.gpu_frame_ms_median,
+                            tetra_ms.map_or("—".into(), |t| format!(
+                                "{:.2}",
+                                r.gpu_frame_ms_median / t
+                            )),
+                            cov_of(r),
+                            work_cells(r)
+                        )
+                    }
                     None => {
                         let best = rows
                             .iter()
@@ -122,12 +180,12 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
                         match best {
                             Some(r) => out!(
                                 s,
-                                "| ≤ {name} | {reference} | {m} | never reaches it (best: {} with p99/s {:.2e}) | {:.2} | — | {:.3} | {:.2} |",
+                                "| ≤ {name} | {reference} | {m} | never reaches it (best: {} with p99/s {:.2e}) | {:.2} | — | {:.3} | {} |",
                                 r.sampling(),
                                 error_of(r),
                                 r.gpu_frame_ms_median,
                                 cov_of(r),
-                                r.fragments_per_covered_pixel
+                                work_cells(r)
                             ),
                             None => {
                                 // Nothing within the coverage bound: say how close it came.
@@ -138,20 +196,29 @@ fn equal_error(s: &mut String, rows: &[&ConfigResult], metric: Metric) {
                                 match (metric, least) {
                                     (Metric::BothHitCoverage, Some(r)) => out!(
                                         s,
-                                        "| ≤ {name} | {reference} | {m} | never within {COVERAGE_BOUND_PCT} % coverage mismatch (least: {} with {:.3} %) | {:.2} | — | {:.3} | {:.2} |",
+                                        "| ≤ {name} | {reference} | {m} | never within {COVERAGE_BOUND_PCT} % coverage mismatch (least: {} with {:.3} %) | {:.2} | — | {:.3} | {} |",
                                         r.sampling(),
                                         cov_of(r),
                                         r.gpu_frame_ms_median,
                                         cov_of(r),
-                                        r.fragments_per_covered_pixel
+                                        work_cells(r)
                                     ),
-                                    _ => out!(s, "| ≤ {name} | {reference} | {m} | no error data | | | | |"),
+                                    _ => out!(s, "| ≤ {name} | {reference} | {m} | no error data | | | | | | |"),
                                 }
                             }
                         }
                     }
                 }
             }
+            rankings.extend(ranking_line(&format!("≤ {name}, {reference}"), &reached));
+        }
+    }
+    if !rankings.is_empty() {
+        out!(s);
+        out!(s, "The methods that reach each target, cheapest first:");
+        out!(s);
+        for line in rankings {
+            out!(s, "{line}");
         }
     }
     out!(s);
@@ -229,7 +296,7 @@ fn csv_field(s: &str) -> String {
 }
 
 fn csv(results: &[ConfigResult]) -> String {
-    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_ci_lo,gpu_frame_ms_ci_hi,rounds,warmup_frames,outliers,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,exact_depth_p99_union_rel,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr,smooth_depth_p99_union_rel\n");
+    let mut s = String::from("preset,mode,quality,mapping,refine_to,base_triangles,scale,samples,subdivisions,width,height,shell,upload,tetrahedra,pt_triangles,gpu_frame_ms_median,gpu_frame_ms_ci_lo,gpu_frame_ms_ci_hi,rounds,warmup_frames,outliers,gpu_frame_ms_p95,gpu_upload_ms,gpu_draw_ms,gpu_draw_ms_p95,gpu_resolve_ms,cpu_decompose_ms,fragment_invocations,fragments_per_covered_px,samples_per_covered_px,texel_fetches_per_covered_px,pyramid_fetches_per_covered_px,hits_per_covered_px,exact_coverage_mismatch_pct,exact_holes,exact_depth_mean,exact_depth_p99,exact_depth_max,exact_depth_mean_rel,exact_flip,exact_psnr,exact_depth_p99_union_rel,smooth_coverage_mismatch_pct,smooth_holes,smooth_depth_mean,smooth_depth_p99,smooth_depth_max,smooth_depth_mean_rel,smooth_flip,smooth_psnr,smooth_depth_p99_union_rel\n");
     for r in results {
         let e = |x: &Option<crate::bench::sweep::ErrorSummary>| match x {
             Some(e) => format!(
@@ -246,9 +313,19 @@ fn csv(results: &[ConfigResult]) -> String {
             ),
             None => ",,,,,,,,".into(),
         };
+        // Empty cells for a method without the heat-map counters.
+        let work = r.work.map_or(",,,".into(), |w| {
+            format!(
+                "{},{},{},{}",
+                w.samples_per_covered_pixel,
+                w.texel_fetches_per_covered_pixel,
+                w.pyramid_fetches_per_covered_pixel,
+                w.hits_per_covered_pixel
+            )
+        });
         out!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:?},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             csv_field(&r.preset),
             r.mode,
             csv_field(&r.quality),
@@ -278,6 +355,7 @@ fn csv(results: &[ConfigResult]) -> String {
             r.cpu_decompose_ms_median,
             r.fragment_invocations_mean,
             r.fragments_per_covered_pixel,
+            work,
             e(&r.vs_exact),
             e(&r.vs_smooth)
         );
@@ -319,13 +397,14 @@ fn markdown(
         spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.rounds.rounds, spec.rounds.frames, spec.rounds.switch_in, spec.rounds.seed, wall_s
     );
     out!(s, "- GPU frame: the median over every timed frame, [the 95 % order-statistic interval of the rounds' medians], (p95); a row marked `noisy` has more than 5 % of its frames beyond Tukey's far fence (3 IQR). Draw, resolve and decomposition are medians over every timed frame.");
+    out!(s, "- Work, one untimed frame per view, over the pixels any fragment reached: FS inv/px is the draw's fragment-shader invocations (pipeline statistics; lavapipe counts one a 4×4 block it shades), samples/px the height samples (each a bilinear fetch of {} texels) and texel fetches/px those texels plus the cell-pyramid nodes read (the heat map's counters; — for a method without them). Work that a GPU pays per sample ranks the methods as these columns do; lavapipe also pays per 4×4 block.", crate::bench::work::TEXELS_PER_SAMPLE);
     out!(s, "- GPU times are medians of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();
     for p in presets {
         out!(s, "## {p}\n");
-        out!(s, "| method / N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms [95 % CI] (p95) | draw ms | resolve ms | CPU decomp ms | frags/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
-        out!(s, "|---:|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        out!(s, "| method / N | mapping | s | subdiv | size | shell | upload | tets | GPU frame ms [95 % CI] (p95) | draw ms | resolve ms | CPU decomp ms | FS inv/px | samples/px | texel fetches/px | exact: cov % | holes | depth mean | p99 | max | rel | ꟻLIP | PSNR | smooth: cov % | holes | depth mean | p99 | rel | off edges: rel | p99 / s |");
+        out!(s, "|---:|---|---:|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in results.iter().filter(|r| r.preset == p) {
             let (e, m) = (
                 r.vs_exact.clone().unwrap_or_default(),
@@ -333,7 +412,7 @@ fn markdown(
             );
             out!(
                 s,
-                "| {} | {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} [{:.2}, {:.2}] ({:.2}){} | {:.2} | {:.2} | {:.3} | {:.2} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                "| {} | {} | {:.4} | {} | {}×{} | {} | {:?} | {} | {:.2} [{:.2}, {:.2}] ({:.2}){} | {:.2} | {:.2} | {:.3} | {} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.4} | {:.1} | {:.3} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 r.sampling(),
                 r.shape(),
                 r.scale,
@@ -351,7 +430,7 @@ fn markdown(
                 r.gpu_draw_ms_median,
                 r.gpu_resolve_ms_median,
                 r.cpu_decompose_ms_median,
-                r.fragments_per_covered_pixel,
+                work_cells(r),
                 e.coverage_mismatch_pct,
                 e.holes,
                 e.depth_mean,
@@ -431,4 +510,46 @@ fn markdown(
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::work::WorkCounts;
+    use crate::render::method::MethodId;
+
+    fn row(mode: MethodId, ms: f64, samples: u64, pyramid: u64) -> ConfigResult {
+        ConfigResult {
+            mode,
+            gpu_frame_ms_median: ms,
+            work: Some(WorkCounts::from_totals(100, 120, samples, pyramid, 90)),
+            ..ConfigResult::default()
+        }
+    }
+
+    /// The line says which order each ranking gives and whether they agree; texel fetches
+    /// count the pyramid's nodes beside 4 a sample, so they can reorder what samples alone
+    /// rank; a method without counters is left out of both rankings.
+    #[test]
+    fn the_ranking_line_orders_by_time_and_by_texel_fetches() {
+        let slab = row(MethodId::Slab, 3.6, 800, 0);
+        let pom = row(MethodId::Pom, 3.0, 1500, 0);
+        let line = ranking_line("≤ s/64, exact", &[&slab, &pom]).unwrap();
+        assert_eq!(
+            line,
+            "- ≤ s/64, exact: by GPU time pom < slab; by texel fetches / covered px slab < pom (a different order)"
+        );
+        // Fewer samples than pom, but 4 × 900 + 2500 nodes = 6100 fetches against its 6000.
+        let slab_walk = row(MethodId::Slab, 3.6, 900, 2500);
+        let line = ranking_line("t", &[&slab_walk, &pom]).unwrap();
+        assert!(
+            line.ends_with("by texel fetches / covered px pom < slab (the same order)"),
+            "{line}"
+        );
+        let mut tess = row(MethodId::Tess, 1.0, 0, 0);
+        tess.work = None;
+        assert_eq!(ranking_line("t", &[&tess, &pom]), None);
+        let line = ranking_line("t", &[&tess, &slab, &pom]).unwrap();
+        assert!(!line.contains("tess"), "{line}");
+    }
 }

@@ -9,6 +9,7 @@ use serde::Serialize;
 pub use crate::bench::knob::{Knob, SampleRule};
 use crate::bench::references::{references, smooth_references, summarize, References};
 use crate::bench::stats::median_p95;
+use crate::bench::work::WorkCounts;
 use crate::gpu::Device;
 use crate::reference::metrics::{depth_error, flip_mean, psnr, union_p99, DepthError};
 use crate::render::frame_loop::FrameLoop;
@@ -116,6 +117,10 @@ pub struct ConfigResult {
     pub cpu_decompose_ms_median: f64,
     pub fragment_invocations_mean: f64,
     pub fragments_per_covered_pixel: f64,
+    /// The heat-map counters over one counted frame per view (None for a method without
+    /// them): samples and texel fetches per covered pixel, the work the equal-error tables
+    /// rank beside the time.
+    pub work: Option<WorkCounts>,
     pub vs_exact: Option<ErrorSummary>,
     pub vs_smooth: Option<ErrorSummary>,
     /// Exact reference (of this row's mapping and mesh) against the smooth-shell reference
@@ -163,6 +168,7 @@ impl Default for ConfigResult {
             cpu_decompose_ms_median: 0.0,
             fragment_invocations_mean: 0.0,
             fragments_per_covered_pixel: 0.0,
+            work: None,
             vs_exact: None,
             vs_smooth: None,
             tetra_distortion: None,
@@ -550,9 +556,9 @@ fn measure(
     let (mut tris, mut fs, mut covered) = (Vec::new(), Vec::new(), 0usize);
     let (mut ex, mut sm) = (Vec::new(), Vec::new());
     let width = views[0].width;
+    let views: Vec<FrameView> = views.iter().map(|v| rule.on(v)).collect();
     for (vi, v) in views.iter().enumerate() {
-        let v = rule.on(v);
-        let out = fl.render_one(r, &v)?;
+        let out = fl.render_one(r, v)?;
         tris.push(r.counts().triangles as f64);
         fs.push(
             out.report
@@ -574,12 +580,14 @@ fn measure(
             }
         }
     }
+    let work = crate::bench::work::count(fl, r, &views)?;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     Ok(Measured {
         timing: ConfigResult {
             pt_triangles_mean: mean(&tris),
             fragment_invocations_mean: mean(&fs),
             fragments_per_covered_pixel: fs.iter().sum::<f64>() / covered.max(1) as f64,
+            work,
             ..ConfigResult::default()
         },
         exact: ex,

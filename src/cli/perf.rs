@@ -328,7 +328,7 @@ fn frames_table(cli: &Cli, a: &FramesArgs) -> Result<()> {
                 format!("{x:.digits$}")
             }
         };
-        let work = |f: fn(&perf::WorkCounts) -> f64| {
+        let work = |f: fn(&crate::bench::work::WorkCounts) -> f64| {
             r.work
                 .as_ref()
                 .map_or("–".to_string(), |w| format!("{:.2}", f(w)))
