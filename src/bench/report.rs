@@ -76,38 +76,70 @@ fn work_cells(r: &ConfigResult) -> String {
     )
 }
 
+/// Texel fetches within this fraction of each other rank as a tie: the counts are exact,
+/// but a 1 % difference in work is no order that frame times noisy by ±10 % on a shared
+/// host could confirm or contradict.
+const WORK_TIE: f64 = 0.01;
+
 /// The methods that reached one target, cheapest first by time, and the same methods
-/// ordered by texel fetches per covered pixel: the line under an equal-error table that
-/// says whether the work ranks them as lavapipe's time does.
+/// ordered by texel fetches per covered pixel (`≈` between a tie): the line under an
+/// equal-error table that says whether the work ranks them as lavapipe's time does.
 fn ranking_line(label: &str, reached: &[&ConfigResult]) -> Option<String> {
-    let counted: Vec<&&ConfigResult> = reached.iter().filter(|r| r.work.is_some()).collect();
-    if counted.len() < 2 {
-        return None;
-    }
     let fetches = |r: &ConfigResult| {
         r.work
             .map_or(f64::NAN, |w| w.texel_fetches_per_covered_pixel)
     };
+    let counted: Vec<&ConfigResult> = reached
+        .iter()
+        .copied()
+        .filter(|r| r.work.is_some())
+        .collect();
+    if counted.len() < 2 {
+        return None;
+    }
+    let tied = |a: f64, b: f64| (a - b).abs() <= WORK_TIE * a.max(b);
     let mut by_time = counted.clone();
     by_time.sort_by(|a, b| a.gpu_frame_ms_median.total_cmp(&b.gpu_frame_ms_median));
     let mut by_work = counted.clone();
     by_work.sort_by(|a, b| fetches(a).total_cmp(&fetches(b)));
-    let names = |v: &[&&ConfigResult]| {
-        v.iter()
-            .map(|r| r.mode.to_string())
-            .collect::<Vec<_>>()
-            .join(" < ")
-    };
-    let agree = by_time.iter().zip(&by_work).all(|(a, b)| a.mode == b.mode);
-    Some(format!(
-        "- {label}: by GPU time {}; by texel fetches / covered px {} ({})",
-        names(&by_time),
-        names(&by_work),
-        if agree {
-            "the same order"
+    let time_names = by_time
+        .iter()
+        .map(|r| r.mode.to_string())
+        .collect::<Vec<_>>()
+        .join(" < ");
+    let mut work_names = by_work[0].mode.to_string();
+    for w in by_work.windows(2) {
+        let sep = if tied(fetches(w[0]), fetches(w[1])) {
+            " ≈ "
         } else {
-            "a different order"
-        }
+            " < "
+        };
+        work_names.push_str(sep);
+        work_names.push_str(&w[1].mode.to_string());
+    }
+    // The orders agree where no method faster than another does clearly more work.
+    let agree = by_time.iter().enumerate().all(|(i, a)| {
+        by_time[i + 1..]
+            .iter()
+            .all(|b| fetches(a) <= fetches(b) || tied(fetches(a), fetches(b)))
+    });
+    let uncounted: String = reached
+        .iter()
+        .filter(|r| r.work.is_none())
+        .map(|r| {
+            format!(
+                "; {} ({:.2} ms) has no counters",
+                r.mode, r.gpu_frame_ms_median
+            )
+        })
+        .collect();
+    let order = if agree {
+        "the same order"
+    } else {
+        "a different order"
+    };
+    Some(format!(
+        "- {label}: by GPU time {time_names}; by texel fetches / covered px {work_names} ({order}){uncounted}"
     ))
 }
 
@@ -546,10 +578,21 @@ mod tests {
             line.ends_with("by texel fetches / covered px pom < slab (the same order)"),
             "{line}"
         );
+        // Within 1 %: a tie, which agrees with either time order.
+        let slab_tie = row(MethodId::Slab, 3.6, 1490, 0);
+        let line = ranking_line("t", &[&slab_tie, &pom]).unwrap();
+        assert!(
+            line.ends_with("pom ≈ slab (the same order)")
+                || line.ends_with("slab ≈ pom (the same order)"),
+            "{line}"
+        );
         let mut tess = row(MethodId::Tess, 1.0, 0, 0);
         tess.work = None;
         assert_eq!(ranking_line("t", &[&tess, &pom]), None);
         let line = ranking_line("t", &[&tess, &slab, &pom]).unwrap();
-        assert!(!line.contains("tess"), "{line}");
+        assert!(
+            line.ends_with("slab < pom (a different order); tess (1.00 ms) has no counters"),
+            "{line}"
+        );
     }
 }

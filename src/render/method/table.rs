@@ -207,7 +207,8 @@ pub struct MethodInfo {
     /// point lies behind its pixel's nearest hit so far skips its march. True for the
     /// projected tetrahedra (3.8–9.8 fragments a pixel), where whole 4×4 blocks of a
     /// tetrahedron behind a hit skip: JIT instructions per invocation −4 to −8 % on head,
-    /// torus, earth and half-donut, 0 on crater (`tools/jit-instructions`, 160², 2026-12-25;
+    /// torus, earth and half-donut, 0 on crater; tetra-gpu −2.1 and −4.0 % on head and torus
+    /// (`tools/jit-instructions`, 160², 2026-12-25;
     /// it pays only since END_FRAGMENT returns, docs/lavapipe.md). False for the traversal
     /// (the outer layer's walks start first and its inner layer is not drawn: the test and
     /// the atomic cost +1.7 % on head) and the methods without the nearest-hit image.
