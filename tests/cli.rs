@@ -617,6 +617,36 @@ fn reference_compare_and_bench_commands_produce_their_outputs() {
         report.contains("### crater: equal error at coverage mismatch ≤ 0.05 %"),
         "{report}"
     );
+    // --no-work: no counted frames, so no counts, and the columns say so.
+    run(&[
+        "--validate",
+        "bench",
+        "--presets",
+        "crater",
+        "--modes",
+        "slab",
+        "--samples",
+        "auto",
+        "--sizes",
+        "32x32",
+        "--views",
+        "1",
+        "--rounds",
+        "1",
+        "--no-errors",
+        "--no-work",
+        "--quiet",
+        "--out",
+        "b-no-work",
+    ]);
+    let uncounted: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("b-no-work/results.json")).unwrap())
+            .unwrap();
+    let rows = uncounted["results"].as_array().unwrap();
+    assert!(
+        !rows.is_empty() && rows.iter().all(|r| r["work"].is_null()),
+        "{uncounted}"
+    );
     // diff reads bench results too: a run against itself is no change throughout.
     let same = run(&["diff", "b/results.json", "b/results.json", "--json", "-"]);
     let same: serde_json::Value = serde_json::from_str(&same).unwrap();

@@ -60,9 +60,9 @@ const COVERAGE_BOUND_PCT: f64 = 0.05;
 /// The targets of the equal-error tables: p99 |Δdepth| ≤ s/64 and ≤ s/256.
 pub const TARGETS: [(f64, &str); 2] = [(1.0 / 64.0, "s/64"), (1.0 / 256.0, "s/256")];
 
-/// The work columns of a row: FS invocations (pipeline statistics, lavapipe: per 4×4 block),
-/// then the heat map's samples and texel fetches per covered pixel ("—" for a method
-/// without the counters).
+/// The work columns of a row: FS invocations (pipeline statistics; lavapipe counts whole
+/// 4×4 blocks, a partial one's dead lanes included), then the heat map's samples and texel
+/// fetches per covered pixel ("—" for a method without the counters).
 fn work_cells(r: &ConfigResult) -> String {
     let (samples, texels) = r.work.as_ref().map_or(("—".into(), "—".into()), |w| {
         (
@@ -429,7 +429,7 @@ fn markdown(
         spec.presets, spec.samples, spec.subdivisions, spec.sizes, spec.loose, spec.scale_factors, spec.uploads, spec.mappings, spec.refine_to, spec.views, spec.rounds.rounds, spec.rounds.frames, spec.rounds.switch_in, spec.rounds.seed, wall_s
     );
     out!(s, "- GPU frame: the median over every timed frame, [the 95 % order-statistic interval of the rounds' medians], (p95); a row marked `noisy` has more than 5 % of its frames beyond Tukey's far fence (3 IQR). Draw, resolve and decomposition are medians over every timed frame.");
-    out!(s, "- Work, one untimed frame per view, over the pixels any fragment reached: FS inv/px is the draw's fragment-shader invocations (pipeline statistics; lavapipe counts one a 4×4 block it shades), samples/px the height samples (each a bilinear fetch of {} texels) and texel fetches/px those texels plus the cell-pyramid nodes read (the heat map's counters; — for a method without them). Work that a GPU pays per sample ranks the methods as these columns do; lavapipe also pays per 4×4 block.", crate::bench::work::TEXELS_PER_SAMPLE);
+    out!(s, "- Work, one untimed frame per view, over the pixels any fragment reached: FS inv/px is the draw's fragment-shader invocations (pipeline statistics; lavapipe counts whole 4×4 blocks, a partial one's dead lanes included), samples/px the height samples (each a bilinear fetch of {} texels) and texel fetches/px those texels plus the cell-pyramid nodes read (the heat map's counters; — for a method without them). Work that a GPU pays per sample ranks the methods as these columns do; lavapipe also pays per 4×4 block.", crate::bench::work::TEXELS_PER_SAMPLE);
     out!(s, "- GPU times are medians of the timestamp scopes over all timed frames of all views; errors are means over the views (max: over all views) against the exact tetrahedral reference and the smooth-shell reference. Depth errors are world units along the view axis; `rel` divides the mean by the displacement scale s. Against the smooth-shell reference only coverage and depth are compared: it is shaded from its own fine geometry without the colour texture, so its image metrics (in results.json) are not a like-for-like comparison. On a CPU device the timings are noisy (±10–20 %): compare rows of one run.\n");
     let mut presets: Vec<&str> = results.iter().map(|r| r.preset.as_str()).collect();
     presets.dedup();

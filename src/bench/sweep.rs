@@ -57,6 +57,8 @@ pub struct SweepSpec {
     pub rounds: crate::bench::rounds::RoundSpec,
     /// Measure errors against the references (the costly part).
     pub errors: bool,
+    /// Count each configuration's work (`bench::work`: one heat-map frame per view).
+    pub work: bool,
 }
 
 /// Error of one configuration against one reference, averaged over the views (max: the
@@ -445,6 +447,7 @@ pub fn run(
                                     rule,
                                     refs.as_ref(),
                                     scene.scale() as f64,
+                                    spec.work,
                                 )?;
                                 let res = ConfigResult {
                                     preset: name.clone(),
@@ -552,6 +555,7 @@ fn measure(
     rule: SampleRule,
     refs: Option<&References>,
     scale: f64,
+    count_work: bool,
 ) -> Result<Measured> {
     let (mut tris, mut fs, mut covered) = (Vec::new(), Vec::new(), 0usize);
     let (mut ex, mut sm) = (Vec::new(), Vec::new());
@@ -580,7 +584,11 @@ fn measure(
             }
         }
     }
-    let work = crate::bench::work::count(fl, r, &views)?;
+    let work = if count_work {
+        crate::bench::work::count(fl, r, &views)?
+    } else {
+        None
+    };
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     Ok(Measured {
         timing: ConfigResult {

@@ -94,6 +94,10 @@ pub struct BenchArgs {
     /// Skip the references (timing only).
     #[arg(long)]
     pub no_errors: bool,
+    /// Skip the work counts (the heat-map frame per view and configuration, about 0.6 s a
+    /// configuration on lavapipe): the work columns say "—".
+    #[arg(long)]
+    pub no_work: bool,
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
     /// No progress bar.
@@ -247,6 +251,7 @@ pub fn spec(a: &BenchArgs) -> Result<sweep::SweepSpec> {
             seed: a.seed,
         },
         errors: !a.no_errors,
+        work: !a.no_work,
     })
 }
 
