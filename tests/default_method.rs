@@ -129,8 +129,7 @@ fn the_default_method_is_the_slab_or_the_traversal_where_they_can_draw_the_mesh(
 /// traverse` sweeps the traversal on crater too.
 #[test]
 fn the_bench_sweeps_each_scene_s_own_method_by_default() {
-    let dir = std::env::temp_dir().join(format!("tetradisp-default-bench-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::fresh_dir("default-bench");
     let bench = |extra: &[&str]| {
         let out = tetradisp()
             .args([

@@ -11,34 +11,41 @@ fn tetradisp() -> Command {
     Command::new(common::bin())
 }
 
+/// `perf frames ARGS --json JSON` under validation: asserts it succeeds with no validation
+/// message, returns its stdout and the JSON it wrote.
+fn perf_frames(args: &[&str], json: &std::path::Path) -> (String, serde_json::Value) {
+    let out = tetradisp()
+        .args(["--validate", "perf", "frames"])
+        .args(args)
+        .arg("--json")
+        .arg(json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+    let v = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    (stdout, v)
+}
+
 /// `perf frames` runs (its table and JSON row), also flying a camera path, which it names;
 /// a path file that is not one is refused with its name, before any device work.
 #[test]
 fn perf_frames_times_the_preset_view_and_a_flight() {
-    let dir = std::env::temp_dir().join(format!("tetradisp-perf-frames-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::fresh_dir("perf-frames");
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/paths/crater.json");
     for flight in [None, Some(path)] {
         let json = dir.join("perf.json");
-        let mut cmd = tetradisp();
-        cmd.args(["--validate", "perf", "frames", "--presets", "crater"])
-            .args(["--size", "48x40", "--rounds", "1", "--frames", "2"])
-            .arg("--json")
-            .arg(&json);
+        let mut args = vec!["--presets", "crater", "--size", "48x40", "--rounds", "1"];
+        args.extend(["--frames", "2"]);
         if let Some(p) = flight {
-            cmd.args(["--camera-path", p]);
+            args.extend(["--camera-path", p]);
         }
-        let out = cmd.output().unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{stderr}");
-        assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+        let (stdout, v) = perf_frames(&args, &json);
         assert_eq!(stdout.contains("flight: "), flight.is_some(), "{stdout}");
         // perf frames' default, `--modes default`: what render draws there, the slab.
         assert!(stdout.contains("| crater | slab | 48×40 |"), "{stdout}");
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         let rows = &v["rows"];
         assert_eq!(rows.as_array().map(Vec::len), Some(1));
         assert!(rows[0]["gpu_frame_ms"].as_f64().is_some_and(|ms| ms > 0.0));
@@ -97,29 +104,25 @@ fn perf_frames_times_the_preset_view_and_a_flight() {
 /// the forward one neither. Control: `--shading` and `--shadings` together are refused.
 #[test]
 fn perf_frames_times_both_shadings_in_one_run() {
-    let dir = std::env::temp_dir().join(format!("tetradisp-perf-shadings-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::fresh_dir("perf-shadings");
     let json = dir.join("perf.json");
-    let out = tetradisp()
-        .args([
-            "--validate",
-            "perf",
-            "frames",
+    let (stdout, v) = perf_frames(
+        &[
             "--presets",
             "crater",
             "--modes",
             "slab",
-        ])
-        .args(["--size", "48x40", "--rounds", "1", "--frames", "2"])
-        .args(["--shadings", "deferred,forward", "--json"])
-        .arg(&json)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
+            "--size",
+            "48x40",
+            "--rounds",
+            "1",
+            "--frames",
+            "2",
+            "--shadings",
+            "deferred,forward",
+        ],
+        &json,
+    );
     for shading in ["deferred", "forward"] {
         assert!(
             stdout
@@ -129,8 +132,6 @@ fn perf_frames_times_both_shadings_in_one_run() {
             "no {shading} row: {stdout}"
         );
     }
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
     for r in rows {
@@ -171,33 +172,20 @@ fn perf_frames_times_both_shadings_in_one_run() {
 /// An option only the ceiling reads is refused for a method without a ceiling probe.
 #[test]
 fn the_ceiling_s_shape_changes_its_triangles_and_samples_not_its_pixels() {
-    let dir = std::env::temp_dir().join(format!("tetradisp-ceiling-shape-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::fresh_dir("ceiling-shape");
     let json = dir.join("perf.json");
     let row = |shape: &[&str]| {
-        let out = tetradisp()
-            .args([
-                "--validate",
-                "perf",
-                "frames",
-                "--presets",
-                "crater",
-                "--modes",
-                "ceiling",
-            ])
-            .args([
-                "--size", "64x64", "--rounds", "1", "--frames", "1", "--json",
-            ])
-            .arg(&json)
-            .args(shape)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{stderr}");
-        assert!(!stderr.contains("vulkan:"), "validation messages: {stderr}");
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let mut args = vec![
+            "--presets",
+            "crater",
+            "--modes",
+            "ceiling",
+            "--size",
+            "64x64",
+        ];
+        args.extend(["--rounds", "1", "--frames", "1"]);
+        args.extend(shape);
+        let (_, v) = perf_frames(&args, &json);
         let r = &v["rows"][0];
         let px = 64.0 * 64.0;
         assert_eq!(r["covered_pixels"], 64 * 64, "{r:#}");

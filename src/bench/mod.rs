@@ -6,6 +6,7 @@ pub mod distribution;
 pub mod environment;
 pub mod interval;
 pub mod knob;
+pub mod measure;
 pub mod perf;
 pub mod plot;
 pub mod references;

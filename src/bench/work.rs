@@ -88,7 +88,7 @@ pub fn count(
             let f = crate::heatmap::stats(&f);
             covered += f.covered;
             fragments += f.total;
-            samples += s.iter().map(|&c| u64::from(c)).sum::<u64>();
+            samples += total(Some(s));
         }
         pyramid += total(instrument.pyramid_fetches());
         hits += total(instrument.hits());
